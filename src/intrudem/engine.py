@@ -1,0 +1,344 @@
+"""Simulation: disks, sphero-lines and a contact law, advanced by jitted n-step calls.
+
+`run(n)` splits n steps only where a driven sphero-line's velocity is resampled (every
+`motion_chunk` steps, at fixed multiples of the global step count), so a run split into
+several calls is bit-identical to one call. Each call of the kernel is one jitted loop.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Mapping
+
+import numba
+import numpy as np
+
+from .errors import IntrudemError, SimulationError
+from .kernels import neighbours, step as kstep
+from .kernels.contact import spheroline_contact
+from .state import ContactLaw, Contacts, Particles, SpheroLine
+
+Trajectory = Callable[[float], tuple[float, float]]
+
+_CAUSE = ("probable cause: the time step is too large for the stiffness (reduce dt), or "
+          "k_n is too soft for the load (raise k_n)")
+
+
+def critical_time_step(min_mass: float, kn: float) -> float:
+    """dt_c = sqrt(m_min / k_n) [s]."""
+    return math.sqrt(min_mass / kn)
+
+
+class Simulation:
+    """A 2D DEM system of disks and sphero-lines.
+
+    particles: the disks; walls: sphero-lines (fixed unless named in `motions`); law: the
+    contact law; dt [s] or dt_fraction of dt_c = sqrt(m_min/k_n) (one of the two);
+    gravity [m/s^2]; skin [m] of the Verlet lists (default 0.1 mean diameter);
+    threads: 1 for the serial kernel, more for numba threads (same results bit for bit);
+    motions: {wall name: trajectory(t) -> centre (x, y) [m]}; force_dt: accept
+    dt > 0.2 dt_c; max_overlap: stop when an overlap exceeds this fraction of a diameter.
+    """
+
+    max_dt_fraction = 0.2
+
+    def __init__(self, particles: Particles, walls: list[SpheroLine], law: ContactLaw, *,
+                 dt: float | None = None, dt_fraction: float | None = None,
+                 gravity: tuple[float, float] = (0.0, -9.81), skin: float | None = None,
+                 threads: int = 1, motions: Mapping[str, Trajectory] | None = None,
+                 force_dt: bool = False, max_overlap: float = 0.05, motion_chunk: int = 1000):
+        self.particles = particles
+        self.law = law
+        self.wall_names = [w.name for w in walls]
+        if len(set(self.wall_names)) != len(self.wall_names):
+            raise IntrudemError(f"sphero-line names must be unique, got {self.wall_names}")
+        n = len(particles)
+        mass = particles.mass
+        self.dt_critical = critical_time_step(float(mass.min()), law.kn)
+        if (dt is None) == (dt_fraction is None):
+            raise IntrudemError("give exactly one of dt [s] and dt_fraction (of dt_c)")
+        self.dt = float(dt) if dt is not None else float(dt_fraction) * self.dt_critical
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise IntrudemError(f"time step must be > 0, got {self.dt}")
+        if self.dt > self.max_dt_fraction * self.dt_critical and not force_dt:
+            raise IntrudemError(
+                f"time step {self.dt:.3g} s is {self.dt / self.dt_critical:.3g} dt_c, above the "
+                f"stable limit {self.max_dt_fraction} dt_c (dt_c = sqrt(m_min/k_n) = "
+                f"{self.dt_critical:.3g} s): use dt <= {self.max_dt_fraction * self.dt_critical:.3g}"
+                f" s or a fraction near 0.1, or force it")
+        if threads < 1:
+            raise IntrudemError(f"threads must be >= 1, got {threads}")
+        if threads > numba.config.NUMBA_NUM_THREADS:
+            raise IntrudemError(f"threads = {threads} exceeds the {numba.config.NUMBA_NUM_THREADS}"
+                                " threads numba can use here")
+        self.threads = int(threads)
+        if motion_chunk < 1:
+            raise IntrudemError("motion_chunk must be >= 1")
+        self.motion_chunk = int(motion_chunk)
+        self.motions = dict(motions or {})
+        for name in self.motions:
+            if name not in self.wall_names:
+                raise IntrudemError(f"motion given for unknown sphero-line {name!r}; "
+                                    f"known: {self.wall_names}")
+        d_mean = float(particles.diameter.mean())
+        self.skin = 0.1 * d_mean if skin is None else float(skin)
+        if not self.skin > 0:
+            raise IntrudemError(f"skin must be > 0, got {self.skin}")
+
+        self.step = 0
+        # state, structure of arrays (positions interleaved x, y for the pair gathers)
+        self.position = particles.position.copy()
+        self.velocity = particles.velocity.copy()
+        self.spin = particles.spin.copy()
+        self.diameter = particles.diameter.copy()
+        self.radius = 0.5 * self.diameter
+        self.mass = mass
+        self.inv_mass = 1.0 / mass
+        self.inv_inertia = 1.0 / particles.inertia
+        self.cn_wall = 2.0 * law.zeta * np.sqrt(law.kn * mass)
+        self.force = np.zeros((n, 2))
+        self.torque = np.zeros(n)
+        self.walls = (np.array([w.row() for w in walls]) if walls
+                      else np.zeros((0, 8)))
+        nw = self.walls.shape[0]
+        self.params = np.zeros(kstep.N_PARAMS)
+        p = self.params
+        p[kstep.P_DT] = self.dt
+        p[kstep.P_GX], p[kstep.P_GY] = gravity
+        p[kstep.P_KN] = law.kn
+        p[kstep.P_KT] = law.kt
+        p[kstep.P_MU] = law.mu
+        p[kstep.P_KR] = law.kr
+        p[kstep.P_MU_ROLL] = law.mu_roll
+        p[kstep.P_ZETA] = law.zeta
+        p[kstep.P_SKIN] = self.skin
+        p[kstep.P_MAX_OVERLAP] = max_overlap
+        # lists and histories
+        self.pos_build = np.zeros((n, 2))
+        self.wall_build = np.zeros((nw, 2))
+        self.istart = np.zeros(n + 1, np.int64)
+        self.old_istart = np.zeros(n + 1, np.int64)
+        self.jstart = np.zeros(n + 1, np.int64)
+        self.cell_head = np.zeros(4 * n + 64, np.int64)
+        self.cell_next = np.zeros(n, np.int64)
+        self.wstart = np.zeros(n + 1, np.int64)
+        self.wall_ft = np.zeros((n, nw))
+        self.wall_mr = np.zeros((n, nw))
+        self.wall_fn = np.zeros((n, nw))
+        self.wall_force = np.zeros((nw, 3))
+        self.wall_force_sum = np.zeros((nw, 3))
+        self.counters = np.zeros(5, np.int64)
+        self.counters[2] = 1  # lists must be built before the first step
+        self.flags = np.zeros(4, np.int64)
+        self.status = np.zeros(4, np.int64)
+        pair_cap, wall_cap = neighbours.initial_capacity(n)
+        self._alloc_pairs(pair_cap)
+        self._alloc_wall_candidates(wall_cap)
+        self._steps_in_mean = 0
+        self._set_motion_velocities()
+        self._advance(0)  # builds the lists and the forces of the initial state
+        self._evaluate_initial_forces()
+
+    # ---------------------------------------------------------------- buffers
+    def _alloc_pairs(self, cap: int, keep: int = 0):
+        def grow(old, shape, dtype=np.float64):
+            new = np.zeros(shape, dtype)
+            if old is not None and keep:
+                new[:keep] = old[:keep]
+            return new
+        g = lambda name, shape, dtype=np.float64: grow(getattr(self, name, None), shape, dtype)
+        self.pair_i = g("pair_i", cap, np.int64)
+        self.pair_j = g("pair_j", cap, np.int64)
+        self.pair_cn = g("pair_cn", cap)
+        self.pair_ft = g("pair_ft", cap)
+        self.pair_mr = g("pair_mr", cap)
+        self.pair_fn = g("pair_fn", cap)
+        self.pair_buf = np.zeros((cap, 4))
+        self.pair_active = np.zeros(cap, np.uint8)
+        self.jpairs = np.zeros(cap, np.int64)
+        self.old_j = np.zeros(cap, np.int64)
+        self.old_ft = np.zeros(cap)
+        self.old_mr = np.zeros(cap)
+        self.old_fn = np.zeros(cap)
+
+    def _alloc_wall_candidates(self, cap: int):
+        self.wc_p = np.zeros(cap, np.int64)
+        self.wc_w = np.zeros(cap, np.int64)
+        self.wc_buf = np.zeros((cap, 3))
+
+    # ---------------------------------------------------------------- stepping
+    def _kernel_args(self):
+        return (self.position, self.velocity, self.spin, self.force, self.torque, self.radius,
+                self.mass, self.inv_mass, self.inv_inertia, self.cn_wall, self.walls,
+                self.pos_build, self.wall_build, self.pair_i, self.pair_j, self.pair_cn,
+                self.pair_ft, self.pair_mr, self.pair_fn, self.pair_buf, self.pair_active,
+                self.istart, self.jstart, self.jpairs, self.old_j, self.old_ft, self.old_mr,
+                self.old_fn, self.old_istart, self.cell_head, self.cell_next, self.wc_p,
+                self.wc_w, self.wstart, self.wc_buf, self.wall_ft, self.wall_mr, self.wall_fn,
+                self.wall_force, self.wall_force_sum, self.params, self.counters, self.flags,
+                self.status)
+
+    def _advance(self, n_steps: int):
+        """One or more kernel calls for n_steps, regrowing the lists when they overflow."""
+        numba.set_num_threads(self.threads)
+        gathered = self.threads > 1
+        remaining = n_steps
+        while True:
+            kstep.run_steps(remaining, gathered, *self._kernel_args())
+            code, done = int(self.status[0]), int(self.status[1])
+            self.step += done
+            self._steps_in_mean += done
+            remaining -= done
+            if code == neighbours.OK:
+                return
+            if code == neighbours.PAIR_OVERFLOW:
+                self._alloc_pairs(int(1.5 * self.counters[4]) + 64, keep=int(self.counters[0]))
+                self.counters[2] = 1
+            elif code == neighbours.WALL_OVERFLOW:
+                self._alloc_wall_candidates(int(1.5 * self.counters[4]) + 64)
+                self.counters[2] = 1
+            else:
+                self._raise_blowup(code)
+
+    def _raise_blowup(self, code: int):
+        p, other = int(self.status[2]), int(self.status[3])
+        where = f"step {self.step} (t = {self.time:.6g} s)"
+        limit = 100 * self.params[kstep.P_MAX_OVERLAP]
+        if code == kstep.NOT_FINITE:
+            raise SimulationError(f"{where}: disk {p} has a non-finite position or velocity; "
+                                  f"{_CAUSE}")
+        if code == kstep.PAIR_OVERLAP:
+            raise SimulationError(f"{where}: disks {p} and {other} overlap by more than "
+                                  f"{limit:g} % of a diameter; {_CAUSE}")
+        raise SimulationError(f"{where}: disk {p} overlaps sphero-line "
+                              f"{self.wall_names[other]!r} by more than {limit:g} % of its "
+                              f"diameter; {_CAUSE}")
+
+    def _evaluate_initial_forces(self):
+        """Forces of the initial state, so that the first half kick uses them: one step
+        with dt = 0 leaves positions, velocities and histories as they are."""
+        dt = self.params[kstep.P_DT]
+        self.params[kstep.P_DT] = 0.0
+        try:
+            self._advance(1)
+        finally:
+            self.params[kstep.P_DT] = dt
+        self.step -= 1
+        self.wall_force_sum[:] = 0.0
+        self._steps_in_mean = 0
+        self.counters[2] = 1  # rebuild with the real dt's prediction on the next call
+
+    def _set_motion_velocities(self):
+        """Velocity of each driven line over the current motion chunk [m/s]."""
+        c = self.motion_chunk
+        k0 = (self.step // c) * c
+        t0, t1 = k0 * self.dt, (k0 + c) * self.dt
+        for name, trajectory in self.motions.items():
+            w = self.wall_names.index(name)
+            a = trajectory(t0)
+            b = trajectory(t1)
+            if self.step == k0:  # on a chunk boundary the line sits exactly on the path
+                self.walls[w, 0], self.walls[w, 1] = a
+            self.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
+            self.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
+
+    def run(self, n_steps: int) -> "Simulation":
+        """Advance n_steps time steps. Mean sphero-line forces over this call are then in
+        `mean_wall_force`."""
+        if n_steps < 0:
+            raise IntrudemError(f"n_steps must be >= 0, got {n_steps}")
+        self.wall_force_sum[:] = 0.0
+        self._steps_in_mean = 0
+        remaining = int(n_steps)
+        while remaining > 0:
+            self._set_motion_velocities()
+            to_boundary = self.motion_chunk - self.step % self.motion_chunk
+            n = min(remaining, to_boundary) if self.motions else remaining
+            self._advance(n)
+            remaining -= n
+        self._set_motion_velocities()
+        return self
+
+    # ---------------------------------------------------------------- read back
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.step * self.dt
+
+    def wall_index(self, name: str) -> int:
+        try:
+            return self.wall_names.index(name)
+        except ValueError:
+            raise IntrudemError(f"no sphero-line called {name!r}; known: {self.wall_names}")
+
+    def wall_position(self, name: str) -> np.ndarray:
+        """Centre (x, y) [m] of a sphero-line."""
+        return self.walls[self.wall_index(name), :2].copy()
+
+    def wall_load(self, name: str) -> np.ndarray:
+        """(F_x [N/m], F_y [N/m], torque [N] about the line's centre) of the disks on the
+        line at the last step."""
+        return self.wall_force[self.wall_index(name)].copy()
+
+    def mean_wall_force(self, name: str) -> np.ndarray:
+        """The same as `wall_load`, averaged over the steps of the last `run` call."""
+        k = max(self._steps_in_mean, 1)
+        return self.wall_force_sum[self.wall_index(name)] / k
+
+    @property
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy [J/m]."""
+        v2 = np.einsum("ij,ij->i", self.velocity, self.velocity)
+        return float(0.5 * np.sum(self.mass * v2)
+                     + 0.5 * np.sum(self.spin ** 2 / self.inv_inertia))
+
+    def contacts(self) -> Contacts:
+        """All touching pairs (disk-disk and disk-sphero-line) at the current state."""
+        npairs = int(self.counters[0])
+        i = self.pair_i[:npairs]
+        j = self.pair_j[:npairs]
+        branch = self.position[i] - self.position[j]
+        dist = np.hypot(branch[:, 0], branch[:, 1])
+        overlap = dist - self.radius[i] - self.radius[j]
+        touch = overlap < 0
+        i, j, dist, overlap, branch = i[touch], j[touch], dist[touch], overlap[touch], branch[touch]
+        normal = branch / dist[:, None]
+        point = self.position[i] - (self.radius[i] + 0.5 * overlap)[:, None] * normal
+        sel = np.nonzero(touch)[0]
+        fn, ft, mr = self.pair_fn[sel], self.pair_ft[sel], self.pair_mr[sel]
+
+        nwc = int(self.counters[1])
+        wp, ww = self.wc_p[:nwc], self.wc_w[:nwc]
+        wn = np.zeros((nwc, 2))
+        wd = np.zeros(nwc)
+        for c in range(nwc):  # geometry from the same kernel function the stepping uses
+            w = self.walls[ww[c]]
+            wd[c], wn[c, 0], wn[c, 1] = spheroline_contact(
+                self.position[wp[c], 0], self.position[wp[c], 1], w[0], w[1], w[2], w[3], w[4])
+        wov = wd - self.radius[wp] - self.walls[ww, 5]
+        wt = wov < 0
+        wp, ww, wn, wov = wp[wt], ww[wt], wn[wt], wov[wt]
+        wpoint = self.position[wp] - (self.radius[wp] + 0.5 * wov)[:, None] * wn
+
+        fn_all = np.concatenate([fn, self.wall_fn[wp, ww]])
+        ft_all = np.concatenate([ft, self.wall_ft[wp, ww]])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mu_star = np.where(fn_all > 0, ft_all / (self.law.mu * fn_all), 0.0)
+        if self.law.mu == 0:
+            mu_star = np.zeros_like(fn_all)
+        return Contacts(
+            i=np.concatenate([i, wp]), j=np.concatenate([j, -1 - ww]),
+            point=np.concatenate([point, wpoint]), normal=np.concatenate([normal, wn]),
+            overlap=np.concatenate([overlap, wov]), normal_force=fn_all,
+            tangential_force=ft_all,
+            rolling_moment=np.concatenate([mr, self.wall_mr[wp, ww]]), mu_star=mu_star,
+            wall_names=list(self.wall_names))
+
+    def elastic_energy(self) -> float:
+        """Energy stored in the normal, tangential and rolling springs [J/m]."""
+        c = self.contacts()
+        e = 0.5 * self.law.kn * np.sum(c.overlap ** 2)
+        if self.law.kt > 0:
+            e += 0.5 * np.sum(c.tangential_force ** 2) / self.law.kt
+        if self.law.kr > 0:
+            e += 0.5 * np.sum(c.rolling_moment ** 2) / self.law.kr
+        return float(e)

@@ -1,0 +1,1 @@
+"""Numba kernels: arrays and scalars in, nothing of intrudem imported."""

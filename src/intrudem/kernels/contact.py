@@ -1,0 +1,63 @@
+"""Contact law and sphero-line geometry for 2D disks (MODEL.md sections 3 and 4).
+
+Only arrays and scalars come in; nothing of intrudem is imported here.
+"""
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def contact_law(overlap, vn, vt, dw, ft_old, mr_old, kn, cn, kt, mu, kr, mu_roll, dt):
+    """Forces of one contact from its kinematics and history.
+
+    overlap [m] (<= 0 in contact), vn, vt [m/s] normal and tangential relative velocity
+    at the contact point, dw [rad/s] relative spin, ft_old [N/m] and mr_old [N] stored
+    tangential force and rolling moment. Returns (F_n [N/m] >= 0, F_t [N/m], M_r [N]).
+    """
+    fn = -kn * overlap - cn * vn
+    if fn < 0.0:  # never attractive: the dashpot may not pull
+        fn = 0.0
+    ft = ft_old - kt * vt * dt
+    lim = mu * fn
+    if ft > lim:
+        ft = lim
+    elif ft < -lim:
+        ft = -lim
+    mr = mr_old - kr * dw * dt
+    lim = mu_roll * fn
+    if mr > lim:
+        mr = lim
+    elif mr < -lim:
+        mr = -lim
+    return fn, ft, mr
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def spheroline_contact(px, py, cx, cy, ux, uy, half_length):
+    """Distance from a point to a segment and the normal pointing from it to the point.
+
+    Segment: centre (cx, cy) [m], unit axis (ux, uy), half length [m] (caps excluded).
+    Returns (distance [m], nx, ny). The flat side's normal is +-v, v = u rotated +90 deg;
+    beyond the ends the normal is along the branch from the nearer end (the cap).
+    """
+    rx = px - cx
+    ry = py - cy
+    s = rx * ux + ry * uy
+    if s <= -half_length or s >= half_length:
+        if s <= -half_length:
+            ex = cx - half_length * ux
+            ey = cy - half_length * uy
+        else:
+            ex = cx + half_length * ux
+            ey = cy + half_length * uy
+        bx = px - ex
+        by = py - ey
+        dist = math.sqrt(bx * bx + by * by)
+        if dist > 0.0:
+            return dist, bx / dist, by / dist
+        return 0.0, -uy, ux
+    h = -rx * uy + ry * ux  # CO . v with v = (-uy, ux)
+    if h >= 0.0:
+        return h, -uy, ux
+    return -h, uy, -ux

@@ -1,0 +1,195 @@
+"""What a system is made of: disks, sphero-lines, the contact law (MODEL.md sections 2-4)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import IntrudemError
+
+
+def damping_ratio(restitution: float) -> float:
+    """zeta = 1/sqrt(1 + (pi/ln e)^2) [-] for a normal restitution coefficient e in (0, 1]."""
+    if not 0.0 < restitution <= 1.0:
+        raise IntrudemError(f"restitution coefficient must be in (0, 1], got {restitution}")
+    if restitution == 1.0:
+        return 0.0
+    return 1.0 / math.sqrt(1.0 + (math.pi / math.log(restitution)) ** 2)
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """Linear spring-dashpot with Coulomb friction and rolling resistance (MODEL.md 3).
+
+    kn [N/m] normal stiffness, kt [N/m] tangential stiffness, restitution [-] (sets the
+    damping ratio), mu [-] Coulomb friction, kr [N m/rad] rolling stiffness, mu_roll [m]
+    rolling-resistance length (|M_r| <= mu_roll * F_n). Forces are per metre of depth.
+    """
+
+    kn: float
+    kt: float
+    restitution: float
+    mu: float
+    kr: float
+    mu_roll: float
+
+    def __post_init__(self):
+        for name in ("kn", "kt", "kr", "mu", "mu_roll"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise IntrudemError(f"contact law: {name} must be finite and >= 0, got {value}")
+        if self.kn <= 0.0:
+            raise IntrudemError(f"contact law: kn must be > 0, got {self.kn}")
+        damping_ratio(self.restitution)
+
+    @property
+    def zeta(self) -> float:
+        """Damping ratio [-]; c_n = 2 zeta sqrt(m_eff k_n)."""
+        return damping_ratio(self.restitution)
+
+    @classmethod
+    def from_material(cls, young: float = 64e9, d_mean: float = 3e-3, restitution: float = 0.9,
+                      mu: float = 0.5, rolling: bool = True) -> "ContactLaw":
+        """MODEL.md's choices: kn = E d, kt = kn/2, kr = d^2 kn 1e-4, mu_roll = mu d 1e-2."""
+        kn = young * d_mean
+        return cls(kn=kn, kt=0.5 * kn, restitution=restitution, mu=mu,
+                   kr=d_mean ** 2 * kn * 1e-4 if rolling else 0.0,
+                   mu_roll=mu * d_mean * 1e-2 if rolling else 0.0)
+
+
+@dataclass
+class Particles:
+    """Disks as structure-of-arrays. position, velocity (N, 2) [m], [m/s]; spin (N,) [rad/s];
+    diameter (N,) [m]; density [kg/m^3] of a disk of unit depth, so mass = rho pi d^2/4 [kg/m]
+    and inertia = mass d^2/8 [kg m]."""
+
+    position: np.ndarray
+    diameter: np.ndarray
+    density: float = 2500.0
+    velocity: np.ndarray | None = None
+    spin: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.position = np.array(self.position, dtype=np.float64, order="C")
+        self.diameter = np.array(self.diameter, dtype=np.float64)
+        n = self.diameter.shape[0]
+        if self.position.shape != (n, 2):
+            raise IntrudemError(f"particles: position must have shape ({n}, 2), "
+                                f"got {self.position.shape}")
+        if n == 0:
+            raise IntrudemError("particles: at least one disk is needed")
+        if not np.all(np.isfinite(self.position)):
+            raise IntrudemError("particles: positions must be finite")
+        if not (np.all(np.isfinite(self.diameter)) and np.all(self.diameter > 0)):
+            raise IntrudemError("particles: diameters must be finite and > 0")
+        if not self.density > 0:
+            raise IntrudemError(f"particles: density must be > 0, got {self.density}")
+        self.velocity = (np.zeros((n, 2)) if self.velocity is None
+                         else np.array(self.velocity, dtype=np.float64, order="C"))
+        self.spin = np.zeros(n) if self.spin is None else np.array(self.spin, dtype=np.float64)
+        if self.velocity.shape != (n, 2) or self.spin.shape != (n,):
+            raise IntrudemError("particles: velocity must be (N, 2) and spin (N,)")
+
+    def __len__(self) -> int:
+        return self.diameter.shape[0]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(N,) [kg/m]."""
+        return self.density * np.pi * self.diameter ** 2 / 4.0
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """(N,) [kg m]: moment of inertia of a disk, m d^2/8."""
+        return self.mass * self.diameter ** 2 / 8.0
+
+
+@dataclass
+class SpheroLine:
+    """A segment p1-p2 [m] swept by a disk of diameter `thickness` [m] (a 2D capsule).
+
+    Walls are fixed; a sphero-line given a trajectory in the Simulation is driven
+    kinematically (infinite mass) and the force of the disks on it is recorded.
+    """
+
+    p1: tuple[float, float]
+    p2: tuple[float, float]
+    thickness: float = 0.0
+    name: str = ""
+
+    def __post_init__(self):
+        self.p1 = (float(self.p1[0]), float(self.p1[1]))
+        self.p2 = (float(self.p2[0]), float(self.p2[1]))
+        if not all(math.isfinite(v) for v in self.p1 + self.p2):
+            raise IntrudemError(f"sphero-line {self.name!r}: end points must be finite")
+        if not (math.isfinite(self.thickness) and self.thickness >= 0.0):
+            raise IntrudemError(f"sphero-line {self.name!r}: thickness must be >= 0")
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return (0.5 * (self.p1[0] + self.p2[0]), 0.5 * (self.p1[1] + self.p2[1]))
+
+    def row(self) -> np.ndarray:
+        """Kernel row [cx, cy, ux, uy, half_length, R, vx, vy]."""
+        dx = self.p2[0] - self.p1[0]
+        dy = self.p2[1] - self.p1[1]
+        length = math.hypot(dx, dy)
+        ux, uy = (dx / length, dy / length) if length > 0 else (1.0, 0.0)
+        cx, cy = self.centre
+        return np.array([cx, cy, ux, uy, 0.5 * length, 0.5 * self.thickness, 0.0, 0.0])
+
+
+def intruder(x_centre: float, height: float, length: float = 0.010,
+             thickness: float = 0.002, name: str = "intruder") -> SpheroLine:
+    """The horizontal intruder of MODEL.md 4: total length `length` [m] caps included, axis at
+    `height` [m] above the cell bottom."""
+    half = 0.5 * (length - thickness)
+    if half < 0:
+        raise IntrudemError(f"intruder: length {length} m is shorter than its thickness "
+                            f"{thickness} m")
+    return SpheroLine((x_centre - half, height), (x_centre + half, height), thickness, name)
+
+
+def cell_walls(width: float, height: float) -> list[SpheroLine]:
+    """Left (x = 0), right (x = width) and bottom (y = 0) inner faces, zero thickness."""
+    if not (width > 0 and height > 0):
+        raise IntrudemError(f"cell: width and height must be > 0, got {width}, {height}")
+    return [SpheroLine((0.0, 0.0), (0.0, height), 0.0, "left"),
+            SpheroLine((width, 0.0), (width, height), 0.0, "right"),
+            SpheroLine((0.0, 0.0), (width, 0.0), 0.0, "bottom")]
+
+
+@dataclass
+class Contacts:
+    """Contact table at one instant, one row per touching pair.
+
+    i (M,) disk index; j (M,) partner: disk index >= 0, or -1 - w for sphero-line w;
+    point (M, 2) [m] contact point; normal (M, 2) unit normal from j to i; overlap (M,) [m]
+    (<= 0); normal_force (M,) [N/m]; tangential_force (M,) [N/m] along t = normal rotated
+    +90 deg, acting on i; rolling_moment (M,) [N] on i; mu_star (M,) = F_t/(mu F_n) [-].
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    overlap: np.ndarray
+    normal_force: np.ndarray
+    tangential_force: np.ndarray
+    rolling_moment: np.ndarray
+    mu_star: np.ndarray
+    wall_names: list[str] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return self.i.shape[0]
+
+    @property
+    def force(self) -> np.ndarray:
+        """(M, 2) [N/m] contact force on i."""
+        t = np.stack([-self.normal[:, 1], self.normal[:, 0]], axis=1)
+        return self.normal_force[:, None] * self.normal + self.tangential_force[:, None] * t
+
+    def with_wall(self, name: str) -> np.ndarray:
+        """Boolean mask of the contacts with the sphero-line called `name`."""
+        return self.j == -1 - self.wall_names.index(name)
