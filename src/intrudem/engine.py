@@ -53,18 +53,7 @@ class Simulation:
             raise IntrudemError(f"sphero-line names must be unique, got {self.wall_names}")
         n = len(particles)
         mass = particles.mass
-        self.dt_critical = critical_time_step(float(mass.min()), law.kn)
-        if (dt is None) == (dt_fraction is None):
-            raise IntrudemError("give exactly one of dt [s] and dt_fraction (of dt_c)")
-        self.dt = float(dt) if dt is not None else float(dt_fraction) * self.dt_critical
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise IntrudemError(f"time step must be > 0, got {self.dt}")
-        if self.dt > self.max_dt_fraction * self.dt_critical and not force_dt:
-            raise IntrudemError(
-                f"time step {self.dt:.3g} s is {self.dt / self.dt_critical:.3g} dt_c, above the "
-                f"stable limit {self.max_dt_fraction} dt_c (dt_c = sqrt(m_min/k_n) = "
-                f"{self.dt_critical:.3g} s): use dt <= {self.max_dt_fraction * self.dt_critical:.3g}"
-                f" s or a fraction near 0.1, or force it")
+        self._check_time_step(law, dt, dt_fraction, force_dt)
         if threads < 1:
             raise IntrudemError(f"threads must be >= 1, got {threads}")
         if threads > numba.config.NUMBA_NUM_THREADS:
@@ -85,6 +74,9 @@ class Simulation:
             raise IntrudemError(f"skin must be > 0, got {self.skin}")
 
         self.step = 0
+        # time = _t0 + (step - _step0) dt, so that dt may change (set_contact_law)
+        self._t0 = 0.0
+        self._step0 = 0
         # state, structure of arrays (positions interleaved x, y for the pair gathers)
         self.position = particles.position.copy()
         self.velocity = particles.velocity.copy()
@@ -137,6 +129,41 @@ class Simulation:
         self._set_motion_velocities()
         self._advance(0)  # builds the lists and the forces of the initial state
         self._evaluate_initial_forces()
+
+    def _check_time_step(self, law: ContactLaw, dt, dt_fraction, force_dt: bool):
+        """Set self.dt and self.dt_critical, refusing dt > 0.2 dt_c unless forced."""
+        self.dt_critical = critical_time_step(float(self.particles.mass.min()), law.kn)
+        if (dt is None) == (dt_fraction is None):
+            raise IntrudemError("give exactly one of dt [s] and dt_fraction (of dt_c)")
+        value = float(dt) if dt is not None else float(dt_fraction) * self.dt_critical
+        if not (math.isfinite(value) and value > 0):
+            raise IntrudemError(f"time step must be > 0, got {value}")
+        if value > self.max_dt_fraction * self.dt_critical and not force_dt:
+            raise IntrudemError(
+                f"time step {value:.3g} s is {value / self.dt_critical:.3g} dt_c, above the "
+                f"stable limit {self.max_dt_fraction} dt_c (dt_c = sqrt(m_min/k_n) = "
+                f"{self.dt_critical:.3g} s): use dt <= {self.max_dt_fraction * self.dt_critical:.3g}"
+                f" s or a fraction near 0.1, or force it")
+        self.dt = value
+
+    def set_contact_law(self, law: ContactLaw, *, dt: float | None = None,
+                        dt_fraction: float | None = None, force_dt: bool = False):
+        """Change the contact law (and the time step) keeping every contact history, e.g.
+        to stiffen a bed prepared with a soft k_n. Time keeps its value; the motion chunks
+        restart from the current step."""
+        self._t0, self._step0 = self.time, self.step
+        self._check_time_step(law, dt, dt_fraction, force_dt)
+        self.law = law
+        p = self.params
+        p[kstep.P_DT] = self.dt
+        p[kstep.P_KN] = law.kn
+        p[kstep.P_KT] = law.kt
+        p[kstep.P_MU] = law.mu
+        p[kstep.P_KR] = law.kr
+        p[kstep.P_MU_ROLL] = law.mu_roll
+        p[kstep.P_ZETA] = law.zeta
+        self.cn_wall[:] = 2.0 * law.zeta * np.sqrt(law.kn * self.mass)
+        self.counters[2] = 1  # the rebuild recomputes the pair damping coefficients
 
     # ---------------------------------------------------------------- buffers
     def _alloc_pairs(self, cap: int, keep: int = 0):
@@ -230,8 +257,9 @@ class Simulation:
     def _set_motion_velocities(self):
         """Velocity of each driven line over the current motion chunk [m/s]."""
         c = self.motion_chunk
-        k0 = (self.step // c) * c
-        t0, t1 = k0 * self.dt, (k0 + c) * self.dt
+        k0 = self._step0 + ((self.step - self._step0) // c) * c
+        t0 = self._t0 + (k0 - self._step0) * self.dt
+        t1 = self._t0 + (k0 + c - self._step0) * self.dt
         for name, trajectory in self.motions.items():
             w = self.wall_names.index(name)
             a = trajectory(t0)
@@ -251,7 +279,7 @@ class Simulation:
         remaining = int(n_steps)
         while remaining > 0:
             self._set_motion_velocities()
-            to_boundary = self.motion_chunk - self.step % self.motion_chunk
+            to_boundary = self.motion_chunk - (self.step - self._step0) % self.motion_chunk
             n = min(remaining, to_boundary) if self.motions else remaining
             self._advance(n)
             remaining -= n
@@ -262,7 +290,7 @@ class Simulation:
     @property
     def time(self) -> float:
         """Simulated time [s]."""
-        return self.step * self.dt
+        return self._t0 + (self.step - self._step0) * self.dt
 
     def wall_index(self, name: str) -> int:
         try:
