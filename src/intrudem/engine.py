@@ -165,6 +165,19 @@ class Simulation:
         self.cn_wall[:] = 2.0 * law.zeta * np.sqrt(law.kn * self.mass)
         self.counters[2] = 1  # the rebuild recomputes the pair damping coefficients
 
+    def drive(self, name: str, trajectory: Trajectory | None):
+        """Make sphero-line `name` follow trajectory(t) -> centre (x, y) [m] from now on
+        (None: hold it still). The motion chunks restart at the current step."""
+        self.wall_index(name)
+        self._t0, self._step0 = self.time, self.step
+        if trajectory is None:
+            self.motions.pop(name, None)
+            self.walls[self.wall_index(name), 6:8] = 0.0
+        else:
+            self.motions[name] = trajectory
+        self._set_motion_velocities()
+        self.counters[2] = 1
+
     # ---------------------------------------------------------------- buffers
     def _alloc_pairs(self, cap: int, keep: int = 0):
         def grow(old, shape, dtype=np.float64):

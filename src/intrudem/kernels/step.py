@@ -29,8 +29,9 @@ WALL_OVERLAP = 5
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                kn, kt, mu, kr, mu_roll, dt):
-    """Force on i from j for pair k: (active, fx, fy, torque_i, torque_j, fn, ft, mr, overlap/d)."""
+                kn, kt, mu, kr, mu_roll, dt, max_overlap):
+    """Force on i from j for pair k: (active, fx, fy, torque_i, torque_j, fn, ft, mr,
+    excessive), excessive when the overlap exceeds max_overlap times the smaller diameter."""
     i = pair_i[k]
     j = pair_j[k]
     dx = pos[i, 0] - pos[j, 0]
@@ -40,10 +41,11 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     rsum = ri + rj
     r2 = dx * dx + dy * dy
     if r2 >= rsum * rsum:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
     dist = math.sqrt(r2)
-    nx = dx / dist
-    ny = dy / dist
+    inv = 1.0 / dist
+    nx = dx * inv
+    ny = dy * inv
     overlap = dist - rsum
     # lever arms to the contact point, the middle of the overlap zone
     ai = ri + 0.5 * overlap
@@ -56,7 +58,8 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
                              kn, pair_cn[k], kt, mu, kr, mu_roll, dt)
     fx = fn * nx - ft * ny
     fy = fn * ny + ft * nx
-    return True, fx, fy, mr - ai * ft, -mr - aj * ft, fn, ft, mr, -overlap / (2.0 * min(ri, rj))
+    excessive = -overlap > max_overlap * 2.0 * min(ri, rj)
+    return True, fx, fy, mr - ai * ft, -mr - aj * ft, fn, ft, mr, excessive
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -134,7 +137,7 @@ def run_steps(n_steps, gathered, pos, vel, omega, force, torque, radius, mass, i
             for k in range(npairs):
                 active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
                     k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                    kn, kt, mu, kr, mu_roll, dt)
+                    kn, kt, mu, kr, mu_roll, dt, max_overlap)
                 pair_ft[k] = ft
                 pair_mr[k] = mr
                 pair_fn[k] = fn
@@ -147,13 +150,13 @@ def run_steps(n_steps, gathered, pos, vel, omega, force, torque, radius, mass, i
                     force[j, 0] -= fx
                     force[j, 1] -= fy
                     torque[j] += tj
-                    if ov > max_overlap:
+                    if ov:
                         flags[0] = 1
         else:
             for k in prange(npairs):
                 active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
                     k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                    kn, kt, mu, kr, mu_roll, dt)
+                    kn, kt, mu, kr, mu_roll, dt, max_overlap)
                 pair_ft[k] = ft
                 pair_mr[k] = mr
                 pair_fn[k] = fn
@@ -162,7 +165,7 @@ def run_steps(n_steps, gathered, pos, vel, omega, force, torque, radius, mass, i
                 pair_buf[k, 1] = fy
                 pair_buf[k, 2] = ti
                 pair_buf[k, 3] = tj
-                if active and ov > max_overlap:
+                if ov:
                     flags[0] = 1
 
         for p in prange(n):

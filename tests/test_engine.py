@@ -1,0 +1,172 @@
+"""Sphero-line geometry, determinism, list rebuilds, time-step and blow-up checks."""
+import math
+
+import numpy as np
+import pytest
+
+from intrudem import (ConstantVelocity, ContactLaw, IntrudemError, Particles, Simulation,
+                      SimulationError, SpheroLine, cell_walls, intruder)
+from intrudem.kernels.contact import spheroline_contact
+from intrudem.scenarios.deposit import triangular_lattice
+
+
+# ------------------------------------------------------------------ sphero-lines
+def reference_distance(p, c1, c2):
+    """Brute force: the nearest of 200001 points along the segment."""
+    s = np.linspace(0.0, 1.0, 200001)[:, None]
+    pts = np.asarray(c1) + s * (np.asarray(c2) - np.asarray(c1))
+    return np.min(np.hypot(*(pts - np.asarray(p)).T))
+
+
+def as_kernel(c1, c2):
+    w = SpheroLine(c1, c2, 0.002).row()
+    return w[0], w[1], w[2], w[3], w[4]
+
+
+@pytest.mark.parametrize("p, case", [((-0.3, 0.2), "cap C1"), ((1.4, -0.5), "cap C2"),
+                                     ((0.4, 0.3), "flat +v"), ((0.7, -0.2), "flat -v")])
+def test_spheroline_cases(p, case):
+    c1, c2 = (0.0, 0.0), (1.0, 0.0)
+    dist, nx, ny = spheroline_contact(*p, *as_kernel(c1, c2))
+    assert dist == pytest.approx(reference_distance(p, c1, c2), abs=1e-5)
+    expected = {"cap C1": np.subtract(p, c1), "cap C2": np.subtract(p, c2),
+                "flat +v": (0.0, 1.0), "flat -v": (0.0, -1.0)}[case]
+    expected = np.asarray(expected) / np.hypot(*expected)
+    np.testing.assert_allclose((nx, ny), expected, atol=1e-12)
+
+
+def test_spheroline_oblique_random_points():
+    rng = np.random.default_rng(0)
+    c1, c2 = (0.1, -0.2), (0.6, 0.5)
+    for p in rng.uniform(-1, 1, (20, 2)):
+        dist, nx, ny = spheroline_contact(*p, *as_kernel(c1, c2))
+        assert dist == pytest.approx(reference_distance(p, c1, c2), abs=1e-5)
+        assert math.hypot(nx, ny) == pytest.approx(1.0, abs=1e-12)
+        # the normal points from the nearest point of the segment to p
+        foot = np.asarray(p) - dist * np.array([nx, ny])
+        assert reference_distance(foot, c1, c2) < 1e-5
+
+
+def test_spheroline_of_zero_length_is_a_disk():
+    dist, nx, ny = spheroline_contact(0.3, 0.4, *as_kernel((0.0, 0.0), (0.0, 0.0)))
+    assert dist == pytest.approx(0.5) and (nx, ny) == pytest.approx((0.6, 0.8))
+
+
+def test_disk_on_intruder_cap_and_side_are_capsule_contacts():
+    """The overlap with the intruder is |CO| - (d + D)/2 at the caps and side alike."""
+    law = ContactLaw(kn=1e6, kt=5e5, restitution=0.9, mu=0.5, kr=0.0, mu_roll=0.0)
+    plate = intruder(0.05, 0.01, length=0.010, thickness=0.002)
+    # disk of radius 1.5 mm beyond the right cap (cap centre x = 0.054), 10 um overlap
+    x = 0.054 + 0.001 + 0.0015 - 1e-5
+    sim = Simulation(Particles([[x, 0.01]], [3e-3]), [plate], law, dt_fraction=0.05,
+                     gravity=(0, 0))
+    c = sim.contacts()
+    assert len(c) == 1 and c.overlap[0] == pytest.approx(-1e-5, rel=1e-6)
+    np.testing.assert_allclose(c.normal[0], (1.0, 0.0), atol=1e-12)
+    assert c.normal_force[0] == pytest.approx(1e6 * 1e-5, rel=1e-6)
+
+
+# ------------------------------------------------------------------ determinism
+def bed(threads, skin=None, n=300):
+    rng = np.random.default_rng(42)
+    pos = triangular_lattice(n, 0.0, 0.04, 0.006, 4.1e-3)
+    d = rng.uniform(2e-3, 4e-3, n)
+    law = ContactLaw.from_material(young=1e6 / 3e-3, restitution=0.5)
+    walls = cell_walls(0.04, 0.3) + [intruder(0.02, 0.002)]
+    return Simulation(Particles(pos, d), walls, law, dt_fraction=0.1, threads=threads,
+                      skin=skin, motions={"intruder": ConstantVelocity((0.02, 0.002),
+                                                                       (0.0, 0.05))})
+
+
+def state(sim):
+    return (sim.position.copy(), sim.velocity.copy(), sim.spin.copy(),
+            sim.wall_load("intruder"))
+
+
+def test_bit_identical_for_one_and_two_threads():
+    a, b = bed(1), bed(2)
+    for sim in (a, b):
+        sim.run(3000)
+    assert a.counters[3] > 5  # several rebuilds happened
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
+
+
+def test_bit_identical_when_split_into_several_runs():
+    a, b = bed(1), bed(1)
+    a.run(2500)
+    for n in (1, 499, 1000, 1000):  # splits off the motion-chunk boundaries
+        b.run(n)
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
+
+
+def test_histories_survive_rebuilds():
+    """A tiny skin (a rebuild almost every step) and a wide one give the same trajectory bit
+    for bit: histories are carried over and no contact is missed."""
+    a, b = bed(1, skin=1e-6), bed(1, skin=1e-3)
+    a.run(2000)
+    b.run(2000)
+    assert a.counters[3] > 20 * b.counters[3]
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
+
+
+def test_memory_grows_linearly():
+    def nbytes(n):
+        sim = bed(1, n=n)
+        return sum(v.nbytes for v in vars(sim).values() if isinstance(v, np.ndarray))
+    small, large = nbytes(200), nbytes(1600)
+    assert large / small < 8 * 1.1
+
+
+# ------------------------------------------------------------------ checks
+def single(dt=None, dt_fraction=None, **kw):
+    law = ContactLaw(kn=1e6, kt=5e5, restitution=0.9, mu=0.5, kr=0.0, mu_roll=0.0)
+    return Simulation(Particles([[0.01, 0.01]], [3e-3]), cell_walls(0.02, 0.02), law,
+                      dt=dt, dt_fraction=dt_fraction, **kw)
+
+
+def test_time_step_above_limit_is_refused():
+    dt_c = math.sqrt(2500 * math.pi * 9e-6 / 4 / 1e6)
+    assert single(dt_fraction=0.1).dt == pytest.approx(0.1 * dt_c)
+    assert single(dt=0.2 * dt_c).dt == pytest.approx(0.2 * dt_c)
+    with pytest.raises(IntrudemError, match="dt_c") as err:
+        single(dt=0.25 * dt_c)
+    assert "\n" not in str(err.value)
+    assert single(dt=0.25 * dt_c, force_dt=True).dt == pytest.approx(0.25 * dt_c)
+    with pytest.raises(IntrudemError):
+        single()  # neither dt nor dt_fraction
+
+
+def test_excessive_overlap_stops_with_step_and_particle():
+    law = ContactLaw(kn=1e3, kt=5e2, restitution=0.9, mu=0.5, kr=0.0, mu_roll=0.0)
+    pos = [[0.01, 0.01], [0.0135, 0.01]]
+    sim = Simulation(Particles(pos, [3e-3, 3e-3], velocity=[[1.0, 0], [-1.0, 0]]), [], law,
+                     dt_fraction=0.05, gravity=(0, 0))
+    with pytest.raises(SimulationError, match=r"step \d+ .*disks 0 and 1 overlap.*reduce dt"):
+        sim.run(10000)
+
+
+def test_non_finite_state_stops_naming_the_disk():
+    sim = single(dt_fraction=0.1)
+    sim.velocity[0, 1] = np.nan
+    with pytest.raises(SimulationError, match="step 1 .*disk 0 has a non-finite"):
+        sim.run(10)
+
+
+@pytest.mark.parametrize("bad", [
+    dict(position=[[0, 0]], diameter=[-1e-3]),
+    dict(position=[[np.nan, 0]], diameter=[1e-3]),
+    dict(position=[[0, 0, 0]], diameter=[1e-3]),
+])
+def test_bad_particles_are_refused(bad):
+    with pytest.raises(IntrudemError):
+        Particles(**bad)
+
+
+def test_bad_contact_law_is_refused():
+    with pytest.raises(IntrudemError, match="restitution"):
+        ContactLaw(kn=1.0, kt=0.5, restitution=0.0, mu=0.5, kr=0, mu_roll=0)
+    with pytest.raises(IntrudemError, match="kn"):
+        ContactLaw(kn=-1.0, kt=0.5, restitution=0.5, mu=0.5, kr=0, mu_roll=0)
