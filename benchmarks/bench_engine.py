@@ -75,10 +75,12 @@ def main(argv=None):
     ap.add_argument("--particles", type=int, default=1600, help="disks (tiles the bed)")
     ap.add_argument("--threads", type=int, default=1, help="numba threads")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="time each engine this many times and keep the fastest")
     ap.add_argument("--no-lammps", action="store_true", help="skip LAMMPS even if present")
     args = ap.parse_args(argv)
-    if args.steps < 1 or args.particles < 1 or args.threads < 1:
-        ap.error("--steps, --particles and --threads must be >= 1")
+    if min(args.steps, args.particles, args.threads, args.repeat) < 1:
+        ap.error("--steps, --particles, --threads and --repeat must be >= 1")
 
     position, diameter = base_bed(HERE / "_cache" / "bed1600.npz")
     position, diameter, width, height, seams = tiled(position, diameter, args.particles)
@@ -86,12 +88,15 @@ def main(argv=None):
     walls = cell_walls(width, cell_height) + [intruder(WIDTH / 2, 0.0015)] + seams
     sim = Simulation(Particles(position, diameter), walls, PAPER, dt=DT, threads=args.threads)
     sim.run(500)  # compile (cached after the first time)
-    t0 = time.perf_counter()
-    sim.run(args.steps)
-    seconds = time.perf_counter() - t0
+    seconds = math.inf
+    for _ in range(args.repeat):  # the fastest of several: this machine is shared and noisy
+        t0 = time.perf_counter()
+        sim.run(args.steps)
+        seconds = min(seconds, time.perf_counter() - t0)
     n = len(diameter)
     out = {"particles": n, "steps": args.steps, "seconds": round(seconds, 4),
            "particle_steps_per_s": n * args.steps / seconds, "threads": args.threads,
+           "repeat": args.repeat,
            "contacts": len(sim.contacts()), "pairs_in_list": int(sim.counters[0]),
            "rebuilds": int(sim.counters[3]), "k_n": PAPER.kn, "dt": DT}
 
@@ -101,9 +106,13 @@ def main(argv=None):
 
         m_eff = 0.5 * float(sim.mass.mean())
         gamma_n = 2.0 * PAPER.zeta * math.sqrt(PAPER.kn / m_eff)  # LAMMPS: F = m_eff g_n v_n
-        with tempfile.TemporaryDirectory() as work:
-            peer = run_lammps(sim.position, diameter, 2500.0, width, cell_height, PAPER.kn,
-                              PAPER.kt, gamma_n, PAPER.mu, DT, args.steps, work, lmp=lmp)
+        peer = None
+        for _ in range(args.repeat):
+            with tempfile.TemporaryDirectory() as work:
+                run = run_lammps(position, diameter, 2500.0, width, cell_height, PAPER.kn,
+                                 PAPER.kt, gamma_n, PAPER.mu, DT, args.steps, work, lmp=lmp)
+            if peer is None or run["lammps_seconds"] < peer["lammps_seconds"]:
+                peer = run
         out.update(peer)
         out["ratio_vs_lammps"] = out["particle_steps_per_s"] / peer["lammps_particle_steps_per_s"]
     if args.json:

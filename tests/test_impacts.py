@@ -122,3 +122,25 @@ def test_oblique_impact_no_slip(vx):
     assert sim.spin[0] == pytest.approx(jx * R / (MASS * R * R / 2), rel=TOL)
     # the rebound spin and slip differ in sign from the sliding case: a real stick test
     assert u1 < 0
+
+
+def test_oblique_disk_disk_sliding_spins_both_disks_the_same_way():
+    """Two equal disks meet along x while sliding past each other along y (gross sliding):
+    J_t = mu J_n, J_n = m_eff (1 + e_eff) v_n, and each disk spins by -mu J_n r / I.
+
+    The branch vector turns as the disks slide past each other, which shortens the contact
+    by about (v_t t_c)^2 / D relative to the overlap; a stiff k_n keeps that below 0.5 %."""
+    vn, vt, mu, e, kn = 0.1, 0.3, 0.3, 0.9, 1e9
+    assert vt / (2 * vn) > mu  # sliding from the first step
+    pos = [[0.0, 0.0], [D + 2e-7, 0.0]]
+    vel = [[vn / 2, vt / 2], [-vn / 2, -vt / 2]]
+    sim = Simulation(Particles(pos, [D, D], RHO, velocity=vel), [], law(e, mu, kn),
+                     dt_fraction=0.002, gravity=(0, 0))
+    track_contact(sim, lambda s: s.force[0, 0])
+    _, e_eff = clamped_dashpot(e, MASS / 2, kn)
+    jn = MASS / 2 * (1 + e_eff) * vn
+    assert vt > 6 * mu * jn / MASS  # and still sliding at the end
+    inertia = MASS * R * R / 2
+    np.testing.assert_allclose(sim.spin, [-mu * jn * R / inertia] * 2, rtol=TOL)
+    np.testing.assert_allclose(sim.velocity[:, 1], [vt / 2 - mu * jn / MASS,
+                                                    -vt / 2 + mu * jn / MASS], rtol=TOL)

@@ -248,8 +248,7 @@ def run_steps(n_steps, gathered, pos, vel, omega, force, torque, radius, mass, i
             vel[p, 0] = vx
             vel[p, 1] = vy
             omega[p] = om + half * tq * inv_inertia[p]
-            if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(px)
-                    and math.isfinite(py)):
+            if not math.isfinite(vx + vy + px + py):  # a NaN or inf anywhere spoils the sum
                 flags[2] = 1
             qx = px + dt * (vx + half * fx * inv_mass[p]) - pos_build[p, 0]
             qy = py + dt * (vy + half * fy * inv_mass[p]) - pos_build[p, 1]
