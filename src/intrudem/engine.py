@@ -47,7 +47,6 @@ class Simulation:
                  threads: int = 1, motions: Mapping[str, Trajectory] | None = None,
                  force_dt: bool = False, max_overlap: float = 0.05, motion_chunk: int = 1000):
         self.particles = particles
-        self.law = law
         self.wall_names = [w.name for w in walls]
         if len(set(self.wall_names)) != len(self.wall_names):
             raise IntrudemError(f"sphero-line names must be unique, got {self.wall_names}")
@@ -86,7 +85,7 @@ class Simulation:
         self.mass = mass
         self.inv_mass = 1.0 / mass
         self.inv_inertia = 1.0 / particles.inertia
-        self.cn_wall = 2.0 * law.zeta * np.sqrt(law.kn * mass)
+        self.cn_wall = np.zeros(n)
         self.force = np.zeros((n, 2))
         self.torque = np.zeros(n)
         self.walls = (np.array([w.row() for w in walls]) if walls
@@ -94,16 +93,10 @@ class Simulation:
         nw = self.walls.shape[0]
         self.params = np.zeros(kstep.N_PARAMS)
         p = self.params
-        p[kstep.P_DT] = self.dt
         p[kstep.P_GX], p[kstep.P_GY] = gravity
-        p[kstep.P_KN] = law.kn
-        p[kstep.P_KT] = law.kt
-        p[kstep.P_MU] = law.mu
-        p[kstep.P_KR] = law.kr
-        p[kstep.P_MU_ROLL] = law.mu_roll
-        p[kstep.P_ZETA] = law.zeta
         p[kstep.P_SKIN] = self.skin
         p[kstep.P_MAX_OVERLAP] = max_overlap
+        self._apply_law(law)
         # lists and histories
         self.pos_build = np.zeros((n, 2))
         self.wall_build = np.zeros((nw, 2))
@@ -153,6 +146,11 @@ class Simulation:
         restart from the current step."""
         self._t0, self._step0 = self.time, self.step
         self._check_time_step(law, dt, dt_fraction, force_dt)
+        self._apply_law(law)
+        self.counters[2] = 1  # the rebuild recomputes the pair damping coefficients
+
+    def _apply_law(self, law: ContactLaw):
+        """Copy the law and self.dt into the kernel parameters."""
         self.law = law
         p = self.params
         p[kstep.P_DT] = self.dt
@@ -163,7 +161,6 @@ class Simulation:
         p[kstep.P_MU_ROLL] = law.mu_roll
         p[kstep.P_ZETA] = law.zeta
         self.cn_wall[:] = 2.0 * law.zeta * np.sqrt(law.kn * self.mass)
-        self.counters[2] = 1  # the rebuild recomputes the pair damping coefficients
 
     def drive(self, name: str, trajectory: Trajectory | None):
         """Make sphero-line `name` follow trajectory(t) -> centre (x, y) [m] from now on
