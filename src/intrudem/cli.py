@@ -64,9 +64,5 @@ def version():
     typer.echo(__version__)
 
 
-def main():  # pragma: no cover - console entry
-    app()
-
-
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(app())

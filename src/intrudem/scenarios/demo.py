@@ -16,7 +16,7 @@ from .deposit import deposit
 class DemoResult:
     """height (K,) [m] intruder axis height at the end of each interval; drag_force (K,)
     [N/m] vertical force of the disks on the intruder, averaged over the interval (positive
-    = downward load that resists the pull); n_particles; bed_height [m]; wall_seconds."""
+    = downward load that resists the pull); n_particles; bed_height [m]."""
 
     height: np.ndarray
     drag_force: np.ndarray
