@@ -79,10 +79,13 @@ def test_normal_impact_disk_disk(e):
     assert abs(sim.velocity[0, 0] + sim.velocity[1, 0]) < 1e-15
 
 
-def test_nominal_restitution_is_close_to_effective():
-    """The clamp raises the restitution slightly above the nominal e (documented)."""
-    _, e_eff = clamped_dashpot(0.9, MASS, KN)
-    assert 0.9 < e_eff < 0.91
+def test_clamp_raises_restitution_slightly_above_nominal():
+    """The engine's rebound for the paper's e = 0.9 lies just above 0.9 (documented)."""
+    v0 = 0.2
+    sim = Simulation(Particles([[0.0, R + 1e-6]], [D], RHO, velocity=[[0.0, -v0]]), floor(),
+                     law(0.9), dt_fraction=0.002, gravity=(0, 0))
+    track_contact(sim, lambda s: s.wall_load("floor")[1])
+    assert 0.9 < sim.velocity[0, 1] / v0 < 0.91
 
 
 def oblique(vx, vn, mu, e):

@@ -165,11 +165,11 @@ class Simulation:
     def drive(self, name: str, trajectory: Trajectory | None):
         """Make sphero-line `name` follow trajectory(t) -> centre (x, y) [m] from now on
         (None: hold it still). The motion chunks restart at the current step."""
-        self.wall_index(name)
+        w = self.wall_index(name)
         self._t0, self._step0 = self.time, self.step
         if trajectory is None:
             self.motions.pop(name, None)
-            self.walls[self.wall_index(name), 6:8] = 0.0
+            self.walls[w, 6:8] = 0.0
         else:
             self.motions[name] = trajectory
         self._set_motion_velocities()
@@ -301,6 +301,11 @@ class Simulation:
     def time(self) -> float:
         """Simulated time [s]."""
         return self._t0 + (self.step - self._step0) * self.dt
+
+    @property
+    def gravity(self) -> tuple[float, float]:
+        """Gravitational acceleration (g_x, g_y) [m/s^2]."""
+        return float(self.params[kstep.P_GX]), float(self.params[kstep.P_GY])
 
     def wall_index(self, name: str) -> int:
         try:

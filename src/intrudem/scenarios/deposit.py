@@ -9,7 +9,7 @@ import numpy as np
 
 from ..engine import Simulation
 from ..errors import IntrudemError
-from ..state import ContactLaw, Particles, SpheroLine
+from ..state import ContactLaw, Particles, SpheroLine, cell_walls
 
 
 def diameters(n: int, d_min: float, d_max: float, rng: np.random.Generator,
@@ -49,7 +49,7 @@ def settle(sim: Simulation, rest_energy: float = 1e-7, max_time: float = 2.0,
            chunk_time: float = 5e-3) -> bool:
     """Run until the kinetic energy per disk, in units of m_mean g d_mean, is below
     `rest_energy`; False when `max_time` [s] elapses first."""
-    g = max(math.hypot(*sim.params[1:3]), 1e-30)
+    g = max(math.hypot(*sim.gravity), 1e-30)
     scale = len(sim.mass) * float(sim.mass.mean()) * g * float(sim.diameter.mean())
     chunk = max(int(chunk_time / sim.dt), 1)
     t_end = sim.time + max_time
@@ -71,8 +71,6 @@ def deposit(n: int, width: float, law: ContactLaw, *, d_min: float = 2e-3,
     obstacles: extra fixed sphero-lines (e.g. the intruder); by default the lattice starts
     above the highest of them. Returns the settled Simulation (walls: left, right, bottom,
     then the obstacles)."""
-    from ..state import cell_walls
-
     rng = np.random.default_rng(seed)
     d = diameters(n, d_min, d_max, rng, distribution)
     obstacles = list(obstacles or [])
