@@ -6,8 +6,12 @@ import math
 
 from numba import njit
 
+# Fused multiply-add only: no reassociation, NaN and inf keep their meaning, and the
+# same expression rounds the same way in every caller (results stay bit-reproducible).
+FMA = {"contract"}
 
-@njit(cache=True, inline="always", error_model="numpy")
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def contact_law(overlap, vn, vt, dw, ft_old, mr_old, kn, cn, kt, mu, kr, mu_roll, dt):
     """Forces of one contact from its kinematics and history.
 
@@ -15,25 +19,15 @@ def contact_law(overlap, vn, vt, dw, ft_old, mr_old, kn, cn, kt, mu, kr, mu_roll
     at the contact point, dw [rad/s] relative spin, ft_old [N/m] and mr_old [N] stored
     tangential force and rolling moment. Returns (F_n [N/m] >= 0, F_t [N/m], M_r [N]).
     """
-    fn = -kn * overlap - cn * vn
-    if fn < 0.0:  # never attractive: the dashpot may not pull
-        fn = 0.0
-    ft = ft_old - kt * vt * dt
+    fn = max(-kn * overlap - cn * vn, 0.0)  # never attractive: the dashpot may not pull
     lim = mu * fn
-    if ft > lim:
-        ft = lim
-    elif ft < -lim:
-        ft = -lim
-    mr = mr_old - kr * dw * dt
+    ft = min(max(ft_old - kt * vt * dt, -lim), lim)  # min/max: no mispredicted branches
     lim = mu_roll * fn
-    if mr > lim:
-        mr = lim
-    elif mr < -lim:
-        mr = -lim
+    mr = min(max(mr_old - kr * dw * dt, -lim), lim)
     return fn, ft, mr
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def spheroline_contact(px, py, cx, cy, ux, uy, half_length):
     """Distance from a point to a segment and the normal pointing from it to the point.
 

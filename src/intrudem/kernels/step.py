@@ -15,7 +15,7 @@ import math
 
 from numba import njit, prange
 
-from .contact import contact_law, spheroline_contact
+from .contact import FMA, contact_law, spheroline_contact
 from .neighbours import OK, rebuild
 
 # rows of `params`
@@ -27,7 +27,7 @@ PAIR_OVERLAP = 4
 WALL_OVERLAP = 5
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
                 kn, kt, mu, kr, mu_roll, dt, max_overlap):
     """Force on i from j for pair k: (active, fx, fy, torque_i, torque_j, fn, ft, mr,
@@ -62,7 +62,7 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, fn, ft, mr, excessive
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
 def run_steps(n_steps, gathered, pos, vel, omega, force, torque, radius, mass, inv_mass,
          inv_inertia, cn_wall, walls, pos_build, wall_build,
          pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, pair_active,
