@@ -1,37 +1,60 @@
-"""The quick-start command end to end, on a tiny bed, and its bad-input handling."""
+"""The command line: config show/check, bad input, info on a finished run."""
+import json
 import subprocess
 import sys
 
-import numpy as np
+import pytest
 
 
-def intrudem(*args):
+def intrudem(*args, **kw):
     return subprocess.run([sys.executable, "-m", "intrudem.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+                          text=True, timeout=600, **kw)
 
 
-def test_demo_writes_drag_force_csv_and_plot(tmp_path):
-    out = tmp_path / "demo"
-    r = intrudem("demo", "--out", str(out), "--particles", "120", "--pull", "0.001")
-    assert r.returncode == 0, r.stderr
-    data = np.loadtxt(out / "drag_force.csv", delimiter=",")
-    assert data.shape == (25, 2)
-    # the intruder rose by the pull distance at 1.2 mm/s from H0 = 1.5 mm
-    np.testing.assert_allclose(data[-1, 0], 0.0015 + 0.001, rtol=1e-6)
-    assert np.all(np.diff(data[:, 0]) > 0)
-    # the bed lies on the intruder: it resists the pull
-    assert data[:, 1].mean() > 0
-    assert (out / "drag_force.png").stat().st_size > 1000
-    assert "mean drag" in r.stdout
-
-
-def test_demo_bad_input_is_one_line_exit_2(tmp_path):
-    blocker = tmp_path / "file"
-    blocker.write_text("keep me")
-    r = intrudem("demo", "--out", str(blocker))
-    assert r.returncode == 2
-    assert r.stderr.strip().count("\n") == 0 and "not a folder" in r.stderr
+def one_line_error(r, code=2):
+    assert r.returncode == code, (r.stdout, r.stderr)
     assert "Traceback" not in r.stderr
-    assert blocker.read_text() == "keep me"
-    r = intrudem("demo", "--out", str(tmp_path / "x"), "--speed", "-1")
-    assert r.returncode == 2 and "must be > 0" in r.stderr
+    assert r.stderr.startswith("error: ") and r.stderr.strip().count("\n") == 0, r.stderr
+    return r.stderr
+
+
+@pytest.mark.parametrize("name", ["paper", "fast", "quick"])
+def test_config_show_round_trips_through_check(tmp_path, name):
+    r = intrudem("config", "show", name)
+    assert r.returncode == 0, r.stderr
+    path = tmp_path / f"{name}.toml"
+    path.write_text(r.stdout)
+    r = intrudem("config", "check", str(path))
+    assert r.returncode == 0 and "valid" in r.stdout, r.stderr
+
+
+@pytest.mark.parametrize("edit, message", [
+    ("[cell]\nwidht = 0.1\n", "unknown key 'cell.widht'"),
+    ("[cell]\nwidth = 'wide'\n", "cell.width: Input should be a valid number"),
+    ("[cell]\nwidth = -0.1\n", "cell.width: Input should be greater than 0"),
+    ("[particles]\nd_min = 0.005\n", "d_min = 0.005 m is larger than d_max"),
+    ("[intruder]\nlength = 0.2\n", "intruder length 0.2 m is not smaller than the cell"),
+    ("[intruder]\nx = 0.098\n", "does not fit inside the cell"),
+    ("[particles]\ncount = 100000\n", "100000 disks do not fit"),
+    ("[time]\ndt = 1e-5\n", "unstable time step"),
+    ("[cell\n", "not valid TOML"),
+])
+def test_config_check_names_the_problem(tmp_path, edit, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(edit)
+    err = one_line_error(intrudem("config", "check", str(path)))
+    assert message in err
+
+
+def test_unknown_preset_and_missing_files(tmp_path):
+    assert "unknown preset" in one_line_error(intrudem("config", "show", "slow"))
+    assert "no such configuration file" in one_line_error(
+        intrudem("config", "check", str(tmp_path / "none.toml")))
+    junk = tmp_path / "junk.h5"
+    junk.write_bytes(b"not hdf5 at all")
+    assert "not a readable HDF5 run file" in one_line_error(intrudem("info", str(junk)))
+    assert junk.read_bytes() == b"not hdf5 at all"
+    assert "no such run folder" in one_line_error(intrudem("resume", str(tmp_path / "x")))
+    assert "not a run folder" in one_line_error(intrudem("resume", str(tmp_path)))
+    assert "no such bed file" in one_line_error(
+        intrudem("run", "quick", "--out", str(tmp_path / "r"), "--bed", str(junk) + "x"))

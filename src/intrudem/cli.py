@@ -1,59 +1,244 @@
-"""The `intrudem` command: thin commands over the public API."""
+"""The `intrudem` command: thin commands over the public API.
+
+Exit status: 0 done, 2 bad input or unreadable file (one line on stderr), 1 a run that
+became unphysical, 130 interrupted (Ctrl-C or SIGTERM; a checkpoint was written).
+"""
 from __future__ import annotations
 
+import json
+import signal
 import sys
-import time
 from pathlib import Path
+from typing import Optional
 
 import typer
 
 from .errors import IntrudemError, SimulationError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="2D DEM of an intruder pulled through a granular bed.")
+config_app = typer.Typer(no_args_is_help=True, help="Presets and configuration files.")
+export_app = typer.Typer(no_args_is_help=True, help="Export a run for other tools.")
+app.add_typer(config_app, name="config")
+app.add_typer(export_app, name="export")
+
+CONFIG_HELP = "a TOML file or a preset name (paper, fast, quick)"
 
 
-def _fail(message: str):
+def _fail(message: str, code: int = 2):
     typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
+    raise typer.Exit(code)
 
 
-@app.command()
-def demo(out: Path = typer.Option(Path("out/demo"), help="folder for the CSV and the plot"),
-         particles: int = typer.Option(400, min=10, help="number of disks"),
-         pull: float = typer.Option(5e-3, help="distance to pull the intruder up [m]"),
-         speed: float = typer.Option(1.2e-3, help="pull-off speed [m/s]"),
-         kn: float = typer.Option(1e6, help="normal stiffness [N/m] (soft, for speed)"),
-         seed: int = typer.Option(0, help="random seed of the disk sizes")):
-    """Deposit a small bed around the intruder, pull it up, print and plot the drag force."""
+def _guard(fn):
+    """Run fn() turning our errors into one line and an exit status."""
+    try:
+        return fn()
+    except IntrudemError as err:
+        _fail(str(err))
+    except SimulationError as err:
+        _fail(f"the simulation became unphysical: {err}", 1)
+    except OSError as err:
+        _fail(f"{getattr(err, 'filename', '') or ''}: {err.strerror or err}")
+
+
+def _load(config: str):
+    from . import config as cfgmod
+
+    return cfgmod.load(config)
+
+
+# ---------------------------------------------------------------- config
+@config_app.command("show")
+def config_show(preset: str = typer.Argument(..., help="paper, fast or quick")):
+    """Print a preset as TOML, to start one's own file from."""
+    from . import config as cfgmod
+
+    typer.echo(_guard(lambda: cfgmod.preset(preset)).to_toml(), nl=False)
+
+
+@config_app.command("check")
+def config_check(config: str = typer.Argument(..., help=CONFIG_HELP)):
+    """Validate a configuration: exit 0 when valid, 2 with the error otherwise."""
+    cfg = _guard(lambda: _load(config))
+    typer.echo(f"{config}: valid ({cfg.particles.count} disks, k_n = {cfg.law.kn:.3g} N/m, "
+               f"dt = {cfg.time_step:.3g} s = {cfg.time_step / cfg.dt_critical:.3g} dt_c, "
+               f"{cfg.preparation.method} filling)")
+
+
+# ---------------------------------------------------------------- preparation
+def _prepare(cfg, out: Path):
+    from .io.bed import save_bed
+    from .progress import Reporter
+    from .scenarios.fill import prepare
+
+    rep = Reporter(f"preparing a bed of {cfg.particles.count} disks "
+                   f"({cfg.preparation.method} filling)")
+    try:
+        sim, report = prepare(cfg, lambda phase, t, left: rep.update(
+            0, None, f"{phase}: t = {t:.3f} s, {left} disks in the hopper"))
+    except KeyboardInterrupt:
+        rep.close()
+        _fail("interrupted during the preparation; no bed was written", 130)
+    save_bed(out, sim, cfg, report)
+    rep.close(f"bed written to {out}: {report.clogs} clogs cleared, surface at "
+              f"{report.bed_height * 1e3:.1f} mm (top {report.bed_top * 1e3:.1f} mm), "
+              f"{report.simulated_time:.2f} s simulated in {report.wall_time:.0f} s")
+    return report
+
+
+@app.command("prepare")
+def prepare_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
+                out: Path = typer.Option(..., "--out", help="bed file to write (.h5)")):
+    """Prepare a bed (hopper or rain filling) and save it for any number of runs."""
+    cfg = _guard(lambda: _load(config))
+    if out.is_dir():
+        _fail(f"{out} is a folder; give a file name such as {out / 'bed.h5'}")
+    _guard(lambda: out.parent.mkdir(parents=True, exist_ok=True))
+    _guard(lambda: _prepare(cfg, out))
+
+
+# ---------------------------------------------------------------- pull-off
+def _pull(run, run_dir: Path):
     from .plots.drag import plot_drag
-    from .scenarios.demo import pull_demo
+    from .progress import Reporter
+    from .scenarios.pulloff import expected_records
 
-    if not (pull > 0 and speed > 0 and kn > 0):
-        _fail("pull, speed and kn must be > 0")
+    cfg = run.cfg
+    total = expected_records(run.driver, cfg.pulloff.velocity, run.sim.dt)
+    rep = Reporter(f"pull-off in {run_dir}: V = {cfg.pulloff.velocity * 1e3:g} mm/s, "
+                   f"{len(run.sim.mass)} disks, dt = {run.sim.dt:.3g} s")
+
+    def show(sim, driver, row):
+        rep.update(driver["records"], total,
+                   f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * 1e3:.2f} mm"
+                   f"  drag = {row.get('drag_force', 0):.3g} N/m", step=sim.step)
+
+    def stop(signum, frame):
+        run.stop_requested = True
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        status = run.run(show)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if status == "interrupted":
+        rep.close(f"interrupted at t = {run.sim.time:.4f} s; checkpoint written; continue "
+                  f"with: intrudem resume {run_dir}")
+        raise typer.Exit(130)
+    from .io.runfile import open_run
+
+    r = open_run(run_dir)
+    ts = r.timeseries
+    png = plot_drag(ts["intruder_height"], ts["drag_force"], run_dir / "drag_force.png",
+                    f"{len(r.diameter)} disks, V = {cfg.pulloff.velocity * 1e3:g} mm/s")
+    rep.close(f"complete: {len(ts['time'])} samples, {r.n_frames} frames in "
+              f"{r.path}; peak drag {ts['drag_force'].max():.4g} N/m; plot {png}")
+
+
+@app.command("run")
+def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
+            out: Path = typer.Option(..., "--out", help="run folder to create"),
+            bed: Optional[Path] = typer.Option(None, help="a prepared bed file; default: "
+                                               "prepare one into RUN_DIR/bed.h5")):
+    """Prepare a bed (unless --bed is given), then pull the intruder off."""
+    from .io.bed import Bed
+    from .scenarios.pulloff import PullOff
+
+    cfg = _guard(lambda: _load(config))
     if out.exists() and not out.is_dir():
         _fail(f"{out} exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    typer.echo(f"depositing {particles} disks around the intruder, then pulling it "
-               f"{pull * 1e3:g} mm up at {speed * 1e3:g} mm/s (k_n = {kn:g} N/m)")
-    typer.echo(f"{'H [mm]':>8} {'drag [N/m]':>11}")
-    t0 = time.perf_counter()
-    try:
-        res = pull_demo(particles, pull=pull, speed=speed, kn=kn, seed=seed,
-                        interval=pull / 25,
-                        report=lambda h, f: typer.echo(f"{h * 1e3:8.3f} {f:11.4f}"))
-    except (IntrudemError, SimulationError) as err:
-        _fail(str(err))
-    csv = out / "drag_force.csv"
-    with open(csv, "w") as fh:
-        fh.write("# intruder_height [m], drag_force [N/m] (per metre of depth)\n")
-        for h, f in zip(res.height, res.drag_force):
-            fh.write(f"{h:.9e},{f:.9e}\n")
-    png = plot_drag(res.height, res.drag_force, out / "drag_force.png",
-                    f"{res.n_particles} disks, bed {res.bed_height * 1e3:.0f} mm deep")
-    typer.echo(f"mean drag {res.drag_force.mean():.4f} N/m, peak {res.drag_force.max():.4f} "
-               f"N/m; {time.perf_counter() - t0:.1f} s wall time")
-    typer.echo(f"wrote {csv} and {png}")
+    if (out / "run.h5").exists() or (out / "config.toml").exists():
+        _fail(f"{out} already holds a run; continue it with 'intrudem resume {out}' or "
+              "choose another --out")
+    bed_obj = _guard(lambda: Bed(bed)) if bed is not None else None
+    if bed_obj is not None:
+        _guard(lambda: bed_obj.check_compatible(cfg))
+    _guard(lambda: out.mkdir(parents=True, exist_ok=True))
+    (out / "config.toml").write_text(cfg.to_toml())
+    if bed_obj is None:
+        _guard(lambda: _prepare(cfg, out / "bed.h5"))
+        bed_obj = _guard(lambda: Bed(out / "bed.h5"))
+    run = _guard(lambda: PullOff.start(cfg, bed_obj, out))
+    _guard(lambda: _pull(run, out))
+
+
+@app.command("resume")
+def resume_cmd(run_dir: Path = typer.Argument(..., help="the run folder")):
+    """Continue a run stopped in any way (Ctrl-C, SIGKILL, a lost machine)."""
+    from . import config as cfgmod
+    from .io.bed import Bed
+    from .scenarios.pulloff import PullOff
+
+    if not run_dir.is_dir():
+        _fail(f"{run_dir}: no such run folder")
+    if (run_dir / "run.h5").exists():
+        run = _guard(lambda: PullOff.resume(run_dir))
+    else:  # stopped before the pull-off began: redo what is missing
+        cfg_path = run_dir / "config.toml"
+        if not cfg_path.exists():
+            _fail(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
+        cfg = _guard(lambda: cfgmod.load(cfg_path))
+        if not (run_dir / "bed.h5").exists():
+            _guard(lambda: _prepare(cfg, run_dir / "bed.h5"))
+        run = _guard(lambda: PullOff.start(cfg, Bed(run_dir / "bed.h5"), run_dir))
+    _guard(lambda: _pull(run, run_dir))
+
+
+# ---------------------------------------------------------------- inspection
+def run_summary(path: Path) -> dict:
+    """What a run holds, how far it got and its key figures (JSON-able)."""
+    import numpy as np
+
+    from .io.runfile import open_run
+    from .scenarios.pulloff import expected_records
+
+    r = open_run(path)
+    ts, cfg, d = r.timeseries, r.config, r.driver
+    n = len(ts["time"])
+    total = expected_records(d, cfg.pulloff.velocity, float(r.attrs["dt"])) if d else None
+    out = {"path": str(r.path), "status": r.status, "intrudem_version": r.attrs.get(
+        "intrudem_version"), "particles": len(r.diameter), "kn [N/m]": r.attrs.get("kn"),
+        "dt [s]": r.attrs.get("dt"), "velocity [m/s]": cfg.pulloff.velocity,
+        "bed_height [m]": r.attrs.get("bed_height"), "bed_clogs": r.attrs.get("bed_clogs"),
+        "samples": n, "frames": r.n_frames,
+        "progress": None if not total else round(min(n / total, 1.0), 4)}
+    if n:
+        k = int(np.argmax(ts["drag_force"]))
+        out.update({"time [s]": float(ts["time"][-1]),
+                    "intruder_height [m]": float(ts["intruder_height"][-1]),
+                    "peak_drag [N/m]": float(ts["drag_force"][k]),
+                    "peak_height [m]": float(ts["intruder_height"][k]),
+                    "mean_drag [N/m]": float(ts["drag_force"].mean())})
+    return out
+
+
+@app.command("info")
+def info_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+             as_json: bool = typer.Option(False, "--json", help="print JSON")):
+    """What a run holds, how far it got, and its key figures."""
+    summary = _guard(lambda: run_summary(run))
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+        return
+    for k, v in summary.items():
+        typer.echo(f"{k:>22}: {v:.6g}" if isinstance(v, float) else f"{k:>22}: {v}")
+
+
+@export_app.command("vtk")
+def export_vtk_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+                   out: Optional[Path] = typer.Option(None, help="folder for the series; "
+                                                      "default RUN_DIR/vtk"),
+                   every: int = typer.Option(1, help="export every n-th frame")):
+    """Write a ParaView series: disks, contacts as lines (F_n, mu_star), walls, intruder."""
+    from .io.runfile import open_run, run_file
+    from .io.vtk import export_vtk
+
+    r = _guard(lambda: open_run(run))
+    target = out if out is not None else run_file(run).parent / "vtk"
+    paths = _guard(lambda: export_vtk(r, target, every=every))
+    typer.echo(f"wrote {len(paths)} files to {target} (open the .pvd files in ParaView)")
 
 
 @app.command()
@@ -62,6 +247,10 @@ def version():
     from . import __version__
 
     typer.echo(__version__)
+
+
+def main():  # pragma: no cover
+    app()
 
 
 if __name__ == "__main__":  # pragma: no cover

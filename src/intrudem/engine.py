@@ -296,6 +296,74 @@ class Simulation:
         self._set_motion_velocities()
         return self
 
+    def place(self, name: str, centre: tuple[float, float]):
+        """Move a fixed sphero-line's centre to `centre` [m] at once (e.g. to open a hopper
+        outlet by taking its gate away); its contacts open on the next step."""
+        w = self.wall_index(name)
+        if name in self.motions:
+            raise IntrudemError(f"sphero-line {name!r} is driven; use drive() instead")
+        self.walls[w, 0:2] = centre
+        self.walls[w, 6:8] = 0.0
+        self.counters[2] = 1
+
+    @property
+    def max_overlap(self) -> float:
+        """Overlap above which a run stops, as a fraction of a diameter [-]."""
+        return float(self.params[kstep.P_MAX_OVERLAP])
+
+    @max_overlap.setter
+    def max_overlap(self, value: float):
+        if not value > 0:
+            raise IntrudemError(f"max_overlap must be > 0, got {value}")
+        self.params[kstep.P_MAX_OVERLAP] = value
+
+    # ---------------------------------------------------------------- exact state
+    _SCALARS = ("step", "_t0", "_step0", "dt", "_steps_in_mean", "skin", "motion_chunk")
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Everything needed to continue this run bit for bit: every array the kernels
+        read or write (lists, contact histories, accumulators) and the clock, as copies.
+        Trajectories are not included: pass them again to `from_state`."""
+        out = {k: v.copy() for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+        for k in self._SCALARS:
+            out[k] = np.array(getattr(self, k))
+        law = self.law
+        out["law"] = np.array([law.kn, law.kt, law.restitution, law.mu, law.kr, law.mu_roll])
+        out["density"] = np.array(self.particles.density)
+        out["wall_names"] = np.array(self.wall_names, dtype=np.bytes_)
+        return out
+
+    @classmethod
+    def from_state(cls, state: Mapping[str, np.ndarray], *,
+                   motions: Mapping[str, Trajectory] | None = None,
+                   threads: int = 1) -> "Simulation":
+        """A Simulation that continues exactly from `state()` (motions: the trajectories
+        of the driven lines, as they were)."""
+        try:
+            names = [bytes(b).decode() for b in state["wall_names"]]
+            walls = []
+            for (cx, cy, ux, uy, half, r, _, _), nm in zip(state["walls"], names):
+                walls.append(SpheroLine((cx - half * ux, cy - half * uy),
+                                        (cx + half * ux, cy + half * uy), 2.0 * r, nm))
+            law = ContactLaw(*(float(v) for v in state["law"]))
+            particles = Particles(state["position"], state["diameter"],
+                                  float(state["density"]), state["velocity"], state["spin"])
+            sim = cls(particles, walls, law, dt=float(state["dt"]), force_dt=True,
+                      threads=threads, motions=motions,
+                      max_overlap=float(state["params"][kstep.P_MAX_OVERLAP]))
+            for k, v in state.items():
+                if k in cls._SCALARS:
+                    setattr(sim, k, type(getattr(sim, k))(v[()]))
+                elif isinstance(getattr(sim, k, None), np.ndarray):
+                    old = getattr(sim, k)
+                    if old.dtype != v.dtype or old.ndim != v.ndim:
+                        raise IntrudemError(f"state array {k!r} has the wrong type")
+                    setattr(sim, k, np.array(v, copy=True))
+        except KeyError as err:
+            raise IntrudemError(f"incomplete simulation state: {err.args[0]!r} is missing"
+                                ) from None
+        return sim
+
     # ---------------------------------------------------------------- read back
     @property
     def time(self) -> float:

@@ -1,0 +1,310 @@
+"""Typed, validated run configuration: TOML in and out, built-in presets (MODEL.md 1-6).
+
+Every parameter of the model has a key; `load(path_or_preset)` validates a file (unknown
+keys, wrong types, non-positive sizes, inconsistent geometry, unstable dt) and raises
+IntrudemError with one line that names the problem. See docs/configuration.md.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal, Optional
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import IntrudemError
+from .state import ContactLaw
+
+
+
+PAPER_DT = 1e-7  # [s], MODEL.md 5
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, validate_assignment=True)
+
+
+class Cell(_Section):
+    """Glass cell: inner length along x and height [m]."""
+    width: float = Field(0.100, gt=0, description="Lc, inner length along x [m]")
+    height: float = Field(0.500, gt=0, description="Hc, height of the cell [m]")
+
+
+class ParticlesConfig(_Section):
+    count: int = Field(1600, gt=0, description="number of disks")
+    d_min: float = Field(0.002, gt=0, description="smallest diameter [m]")
+    d_max: float = Field(0.004, gt=0, description="largest diameter [m]")
+    density: float = Field(2500.0, gt=0, description="rho [kg/m^3], m = rho pi d^2/4 per m")
+    distribution: Literal["uniform_diameter", "uniform_area"] = "uniform_diameter"
+
+    @model_validator(mode="after")
+    def _sizes(self):
+        if self.d_min > self.d_max:
+            raise ValueError(f"d_min = {self.d_min} m is larger than d_max = {self.d_max} m")
+        return self
+
+    @property
+    def d_mean(self) -> float:
+        """Mean diameter [m] of the size distribution."""
+        if self.distribution == "uniform_diameter":
+            return 0.5 * (self.d_min + self.d_max)
+        # uniform in area: E[sqrt(a)] over a uniform in [d_min^2, d_max^2]
+        a0, a1 = self.d_min ** 2, self.d_max ** 2
+        return (2.0 / 3.0) * (a1 ** 1.5 - a0 ** 1.5) / (a1 - a0) if a1 > a0 else self.d_min
+
+
+class Material(_Section):
+    young: float = Field(64e9, gt=0, description="E [Pa]; k_n = E d_mean unless contact.kn")
+    restitution: float = Field(0.9, gt=0, le=1, description="normal restitution e [-]")
+    mu: float = Field(0.5, ge=0, description="Coulomb friction, all contacts [-]")
+
+
+class Contact(_Section):
+    kn: Optional[float] = Field(None, gt=0, description="k_n [N/m]; default E d_mean")
+    kt_ratio: float = Field(0.5, ge=0, description="k_t / k_n [-]")
+    rolling: bool = True
+    kr_factor: float = Field(1e-4, ge=0, description="k_r = kr_factor d_mean^2 k_n")
+    mu_roll_factor: float = Field(1e-2, ge=0, description="mu_r = mu_roll_factor mu d_mean")
+
+
+class Time(_Section):
+    dt: Optional[float] = Field(None, gt=0, description="time step [s]; default 1e-7")
+    dt_fraction: Optional[float] = Field(None, gt=0, description="dt / dt_c")
+    force_dt: bool = Field(False, description="accept dt > 0.2 dt_c")
+    max_overlap: float = Field(0.05, gt=0, description="stop above this overlap / d [-]")
+    threads: int = Field(1, ge=1, description="numba threads (results are identical)")
+
+    @model_validator(mode="after")
+    def _one(self):
+        if self.dt is not None and self.dt_fraction is not None:
+            raise ValueError("give only one of dt [s] and dt_fraction")
+        return self
+
+
+class Preparation(_Section):
+    method: Literal["hopper", "rain"] = "hopper"
+    outlet: float = Field(0.011, gt=0, description="Dp, hopper outlet aperture [m]")
+    outlet_height: float = Field(0.447, gt=0, description="Hh, outlet above the bottom [m]")
+    angle: float = Field(50.0, gt=0, lt=90, description="hopper walls from horizontal [deg]")
+    top: float = Field(0.8, gt=0, description="top of the side walls above the hopper [m]")
+    lattice_gap: float = Field(0.02, ge=0, description="extra lattice spacing / d_max [-]")
+    rest_energy: float = Field(1e-7, gt=0, description="rest: KE per disk / (m g d) [-]")
+    settle_time: float = Field(2.0, gt=0, description="longest settling in the hopper [s]")
+    clog_time: float = Field(0.1, gt=0, description="no discharge this long = clog [s]")
+    kick_speed: float = Field(0.2, gt=0, description="first kick of the arch disks [m/s]")
+    kick_radius: float = Field(1.5, gt=0, description="arch region radius / Dp [-]")
+    max_clogs: int = Field(500, ge=0, description="give up after this many clogs")
+    max_time: float = Field(120.0, gt=0, description="longest discharge [s]")
+    relax_time: float = Field(5.0, gt=0, description="longest final relaxation [s]")
+    max_overlap: float = Field(0.3, gt=0, description="overlap limit while filling / d [-]")
+
+
+class Intruder(_Section):
+    length: float = Field(0.010, gt=0, description="L, caps included [m]")
+    thickness: float = Field(0.002, gt=0, description="D [m]")
+    x: Optional[float] = Field(None, description="centre x [m]; default Lc/2")
+    start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default D/2+0.5mm")
+
+
+class PullOff(_Section):
+    motion: Literal["constant", "cyclic"] = "constant"
+    velocity: float = Field(1.2e-3, description="V [m/s]; > 0 pull-off, < 0 penetration")
+    amplitude: float = Field(0.005, gt=0, description="cyclic: amplitude [m]")
+    period: float = Field(2.0, gt=0, description="cyclic: period [s]")
+    stop_height: Optional[float] = Field(
+        None, description="stop at this H [m]; default: intruder above the bed surface")
+    duration: Optional[float] = Field(None, gt=0, description="stop after this time [s]")
+
+
+class Recording(_Section):
+    interval: float = Field(0.01, gt=0, description="time-series interval [s]")
+    frame_every: Literal["height", "time"] = "height"
+    frame_interval: float = Field(1e-3, gt=0, description="[m] of H, or [s]")
+    contacts: bool = Field(True, description="store the contact table with each frame")
+
+
+class Checkpoint(_Section):
+    interval: float = Field(120.0, gt=0, description="wall-clock seconds between checkpoints")
+
+
+class Config(_Section):
+    """The whole study: one TOML file, one section per table below."""
+    seed: int = Field(0, ge=0)
+    cell: Cell = Cell()
+    particles: ParticlesConfig = ParticlesConfig()
+    material: Material = Material()
+    contact: Contact = Contact()
+    time: Time = Time()
+    preparation: Preparation = Preparation()
+    intruder: Intruder = Intruder()
+    pulloff: PullOff = PullOff()
+    recording: Recording = Recording()
+    checkpoint: Checkpoint = Checkpoint()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        cell, intr, prep = self.cell, self.intruder, self.preparation
+        if intr.length >= cell.width:
+            raise ValueError(f"intruder length {intr.length} m is not smaller than the cell "
+                             f"width {cell.width} m")
+        if intr.thickness > intr.length:
+            raise ValueError(f"intruder thickness {intr.thickness} m exceeds its length "
+                             f"{intr.length} m")
+        x = self.intruder_x
+        if not (0.5 * intr.length <= x <= cell.width - 0.5 * intr.length):
+            raise ValueError(f"intruder at x = {x} m does not fit inside the cell "
+                             f"[0, {cell.width}] m")
+        if not 0.5 * intr.thickness <= self.intruder_start_height < cell.height:
+            raise ValueError(f"intruder start height {self.intruder_start_height} m is "
+                             f"outside the cell (needs >= D/2 and < {cell.height} m)")
+        if self.particles.d_max >= cell.width / 2:
+            raise ValueError("d_max must be well below the cell width")
+        if prep.method == "hopper":
+            if prep.outlet >= cell.width:
+                raise ValueError(f"hopper outlet {prep.outlet} m is not narrower than the "
+                                 f"cell {cell.width} m")
+            if not self.intruder_start_height < prep.outlet_height < prep.top:
+                raise ValueError("hopper outlet height must lie between the intruder and "
+                                 "preparation.top")
+        if self.pulloff.motion == "cyclic" and self.pulloff.duration is None:
+            raise ValueError("pulloff.duration is required for cyclic motion")
+        if self.pulloff.motion == "constant" and self.pulloff.velocity == 0:
+            raise ValueError("pulloff.velocity must be non-zero")
+        if self.recording.frame_every == "height" and self.pulloff.motion == "cyclic":
+            raise ValueError("frames by height need monotone motion; use frame_every = "
+                             "'time' with cyclic motion")
+        from .scenarios.fill import lattice_sites  # geometry lives with the filling
+        try:
+            lattice_sites(self)
+        except IntrudemError as err:
+            raise ValueError(str(err)) from None
+        dt, dt_c = self.time_step, self.dt_critical
+        if dt > 0.2 * dt_c and not self.time.force_dt:
+            raise ValueError(f"unstable time step: dt = {dt:.3g} s is {dt / dt_c:.3g} dt_c "
+                             f"(dt_c = sqrt(m_min/k_n) = {dt_c:.3g} s); use dt <= "
+                             f"{0.2 * dt_c:.3g} s or set time.force_dt = true")
+        return self
+
+    # ------------------------------------------------------------ derived values
+    @property
+    def intruder_x(self) -> float:
+        """Intruder centre x [m]."""
+        return self.cell.width / 2 if self.intruder.x is None else self.intruder.x
+
+    @property
+    def intruder_start_height(self) -> float:
+        """H0 [m]: the axis height where the intruder rests before the filling."""
+        h0 = self.intruder.start_height
+        return self.intruder.thickness / 2 + 0.5e-3 if h0 is None else h0
+
+    @property
+    def law(self) -> ContactLaw:
+        """The contact law of MODEL.md 3 from the material and contact sections."""
+        d = self.particles.d_mean
+        c = self.contact
+        kn = self.material.young * d if c.kn is None else c.kn
+        return ContactLaw(kn=kn, kt=c.kt_ratio * kn, restitution=self.material.restitution,
+                          mu=self.material.mu,
+                          kr=c.kr_factor * d ** 2 * kn if c.rolling else 0.0,
+                          mu_roll=c.mu_roll_factor * self.material.mu * d if c.rolling else 0.0)
+
+    @property
+    def dt_critical(self) -> float:
+        """dt_c = sqrt(m_min / k_n) [s] with m_min = rho pi d_min^2 / 4."""
+        m_min = self.particles.density * math.pi * self.particles.d_min ** 2 / 4
+        return math.sqrt(m_min / self.law.kn)
+
+    @property
+    def time_step(self) -> float:
+        """dt [s]."""
+        t = self.time
+        if t.dt_fraction is not None:
+            return t.dt_fraction * self.dt_critical
+        return t.dt if t.dt is not None else PAPER_DT
+
+    def bed_sections(self) -> dict[str, Any]:
+        """The sections a prepared bed depends on: a run may reuse a bed only when these
+        agree (the pull-off, recording and checkpoint sections may differ)."""
+        d = _drop_none(self.model_dump(mode="json"))
+        d["time"].pop("threads")  # results do not depend on it
+        return {k: d[k] for k in ("seed", "cell", "particles", "material", "contact", "time",
+                                  "preparation", "intruder")}
+
+    def to_toml(self) -> str:
+        """The full configuration as TOML (None values are left out: defaults apply)."""
+        return tomli_w.dumps(_drop_none(self.model_dump(mode="json")))
+
+
+def _drop_none(d):
+    if isinstance(d, dict):
+        return {k: _drop_none(v) for k, v in d.items() if v is not None}
+    return d
+
+
+# ---------------------------------------------------------------- presets
+PRESETS: dict[str, dict[str, Any]] = {
+    # MODEL.md exactly: k_n = E d_mean = 1.92e8 N/m, dt = 1e-7 s, hopper filling
+    "paper": {"time": {"dt": 1e-7}},
+    # same physics, softer contacts: k_n = 3e6 N/m keeps the hydrostatic overlap at the
+    # bottom of a 0.15 m bed near 1e-3 d, dt = dt_c/10 (docs/configuration.md)
+    "fast": {"contact": {"kn": 3e6}, "time": {"dt_fraction": 0.1, "threads": 2}},
+    # demonstration: 400 disks rained around the intruder, pulled through a ~4 cm bed
+    "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
+              "time": {"dt_fraction": 0.1, "threads": 2},
+              "preparation": {"method": "rain", "relax_time": 2.0},
+              "recording": {"interval": 0.02, "frame_interval": 2e-3}},
+}
+
+
+def preset(name: str) -> Config:
+    """A built-in configuration by name: 'paper', 'fast' or 'quick'."""
+    if name not in PRESETS:
+        raise IntrudemError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+    return from_dict(PRESETS[name], source=f"preset {name}")
+
+
+def from_dict(data: dict[str, Any], source: str = "configuration") -> Config:
+    """Validate a nested dict (as read from TOML)."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as err:
+        raise IntrudemError(f"{source}: {_first_error(err)}") from None
+
+
+def _first_error(err: ValidationError) -> str:
+    e = err.errors()[0]
+    loc = ".".join(str(p) for p in e["loc"])
+    msg = e["msg"].removeprefix("Value error, ")
+    if e["type"] == "extra_forbidden":
+        return f"unknown key '{loc}'"
+    if loc:
+        got = e.get("input")
+        shown = "" if isinstance(got, dict) or e["type"] == "missing" else f" (got {got!r})"
+        return f"{loc}: {msg}{shown}"
+    return msg
+
+
+def load(source: str | Path) -> Config:
+    """A preset name or a TOML file path -> validated Config."""
+    text = str(source)
+    if text in PRESETS:
+        return preset(text)
+    path = Path(source)
+    if not path.is_file():
+        raise IntrudemError(f"{source}: no such configuration file and not a preset "
+                            f"({', '.join(sorted(PRESETS))})")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise IntrudemError(f"{path}: not valid TOML: {err}") from None
+    return from_dict(data, source=str(path))
+
+
+def from_toml(text: str, source: str = "configuration") -> Config:
+    """Validate TOML text (e.g. the copy stored in a run file)."""
+    try:
+        return from_dict(tomllib.loads(text), source)
+    except tomllib.TOMLDecodeError as err:
+        raise IntrudemError(f"{source}: not valid TOML: {err}") from None

@@ -1,0 +1,98 @@
+"""Atomic HDF5 writes and the simulation-state group shared by bed files and checkpoints.
+
+A file is never modified in place: `atomic_h5` writes a sibling temporary file (a copy of
+the old one when appending), flushes it to disk and renames it over the target, so a
+reader, or a process killed at any instant, sees either the old file or the new one.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from ..errors import IntrudemError
+
+# units of the Simulation.state() arrays that a user may want to read; the rest are
+# engine internals (lists, scratch) described in docs/file-format.md
+STATE_UNITS = {
+    "position": "m", "velocity": "m/s", "spin": "rad/s", "force": "N/m", "torque": "N",
+    "diameter": "m", "radius": "m", "mass": "kg/m", "inv_mass": "m/kg",
+    "inv_inertia": "1/(kg m)", "dt": "s", "_t0": "s", "skin": "m", "density": "kg/m^3",
+    "walls": "m, m, 1, 1, m, m, m/s, m/s", "law": "N/m, N/m, 1, 1, N m/rad, m",
+    "wall_force": "N/m, N/m, N", "wall_force_sum": "N/m, N/m, N", "pair_fn": "N/m",
+    "pair_ft": "N/m", "pair_mr": "N", "wall_fn": "N/m", "wall_ft": "N/m", "wall_mr": "N",
+}
+
+_FAULT = os.environ.get("INTRUDEM_FAULT", "")
+
+
+def fault_point(name: str):
+    """Test hook: INTRUDEM_FAULT='name:k' SIGKILLs this process at the k-th time it passes
+    the point `name` (used to test that a killed run resumes exactly)."""
+    if not _FAULT:
+        return
+    point, _, count = _FAULT.partition(":")
+    if point != name:
+        return
+    fault_point.seen[name] = fault_point.seen.get(name, 0) + 1
+    if fault_point.seen[name] >= int(count or 1):
+        os.kill(os.getpid(), 9)
+
+
+fault_point.seen = {}
+
+
+@contextlib.contextmanager
+def atomic_h5(path: Path, append: bool = False):
+    """Yield an h5py.File that replaces `path` atomically when the block ends without error
+    (append: start from a copy of the existing file)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    if append:
+        shutil.copyfile(path, tmp)
+    try:
+        with h5py.File(tmp, "a" if append else "w") as f:
+            yield f
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_state(group: h5py.Group, state: dict[str, np.ndarray]):
+    """Store a Simulation.state() dict, one dataset per array, with units."""
+    for k, (name, value) in enumerate(sorted(state.items())):
+        ds = group.create_dataset(name, data=value)
+        ds.attrs["units"] = STATE_UNITS.get(name, "1 (engine internal)")
+        if k == len(state) // 2:
+            fault_point("checkpoint")
+
+
+def read_state(group: h5py.Group) -> dict[str, np.ndarray]:
+    return {name: group[name][()] for name in group}
+
+
+def open_h5(path: Path, kind: str) -> h5py.File:
+    """Open an intrudem HDF5 file for reading, with a one-line error when it is not one."""
+    path = Path(path)
+    if not path.is_file():
+        raise IntrudemError(f"{path}: no such {kind} file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise IntrudemError(f"{path}: not a readable HDF5 {kind} file") from None
+    if f.attrs.get("format") != f"intrudem-{kind}":
+        f.close()
+        raise IntrudemError(f"{path}: not an intrudem {kind} file")
+    return f

@@ -1,0 +1,247 @@
+"""The run file: one self-describing HDF5 file per run (layout in docs/file-format.md).
+
+Recorded rows are buffered in memory and written by `RunWriter.flush`, which replaces the
+file atomically together with the checkpoint of the state they lead up to: the file on
+disk is always readable, and its data and its checkpoint always agree, whenever the
+process dies.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..config import Config, from_toml
+from ..errors import IntrudemError
+from .files import atomic_h5, fault_point, open_h5, read_state, write_state
+
+TIMESERIES = {  # name: (units, description)
+    "time": ("s", "simulated time at the end of the interval"),
+    "step": ("1", "time step count at the end of the interval"),
+    "intruder_height": ("m", "height H of the intruder axis above the cell bottom"),
+    "drag_force": ("N/m", "vertical force of the disks on the intruder, downward "
+                   "positive (resists a pull-off), mean over the interval, per metre of depth"),
+    "horizontal_force": ("N/m", "horizontal force of the disks on the intruder (+x), mean "
+                         "over the interval"),
+    "torque": ("N", "torque of the disks on the intruder about its centre (counter-"
+               "clockwise positive), N m per metre of depth, mean over the interval"),
+    "kinetic_energy": ("J/m", "kinetic energy of the disks at the end of the interval"),
+    "intruder_contacts": ("1", "number of disks touching the intruder at the end of the "
+                          "interval"),
+}
+FRAME_SCALARS = {"time": "s", "step": "1", "intruder_height": "m",
+                 "contact_start": "1", "contact_count": "1"}
+FRAME_ARRAYS = {"position": ("m", 2), "velocity": ("m/s", 2), "spin": ("rad/s", 0)}
+CONTACT_FIELDS = {  # name: (units, columns, dtype)
+    "i": ("1 (disk index)", 0, np.int32),
+    "j": ("1 (disk index, or -1-w for sphero-line w of /walls)", 0, np.int32),
+    "point": ("m", 2, np.float64), "normal": ("1 (unit vector from j to i)", 2, np.float64),
+    "overlap": ("m (negative when touching)", 0, np.float64),
+    "normal_force": ("N/m", 0, np.float64), "tangential_force": ("N/m", 0, np.float64),
+    "mu_star": ("1", 0, np.float64),
+}
+
+
+def _resizable(group: h5py.Group, name: str, columns: tuple, dtype, units: str,
+               description: str = ""):
+    ds = group.create_dataset(name, shape=(0, *columns), maxshape=(None, *columns),
+                              dtype=dtype, chunks=True)
+    ds.attrs["units"] = units
+    if description:
+        ds.attrs["description"] = description
+    return ds
+
+
+def _append(ds: h5py.Dataset, rows: np.ndarray):
+    if len(rows):
+        n = ds.shape[0]
+        ds.resize(n + len(rows), axis=0)
+        ds[n:] = rows
+
+
+class RunWriter:
+    """Collects time-series rows and frames, and writes them with a checkpoint.
+
+    header: attributes written once at creation (besides the configuration and version).
+    """
+
+    def __init__(self, path: Path, cfg: Config, diameter: np.ndarray, wall_names: list[str],
+                 walls: np.ndarray, header: dict[str, Any], create: bool = True):
+        self.path = Path(path)
+        self.cfg = cfg
+        self.rows: list[dict[str, float]] = []
+        self.frames: list[dict[str, np.ndarray]] = []
+        if create:
+            with atomic_h5(self.path) as f:
+                self._create(f, diameter, wall_names, walls, header)
+
+    def _create(self, f: h5py.File, diameter, wall_names, walls, header):
+        f.attrs["format"] = "intrudem-run"
+        f.attrs["format_version"] = 1
+        f.attrs["intrudem_version"] = __version__
+        f.attrs["config"] = self.cfg.to_toml()
+        f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+        f.attrs["status"] = "running"
+        for k, v in header.items():
+            f.attrs[k] = v
+        p = f.create_group("particles")
+        ds = p.create_dataset("diameter", data=diameter)
+        ds.attrs["units"] = "m"
+        p.attrs["density"] = self.cfg.particles.density
+        p.attrs["density_units"] = "kg/m^3 (mass per metre of depth: rho pi d^2/4)"
+        w = f.create_group("walls")
+        w.create_dataset("name", data=np.array(wall_names, dtype=h5py.string_dtype()))
+        w.attrs["member_id"] = "contact member j = -1 - (index in walls/name)"
+        ds = w.create_dataset("geometry", data=walls)
+        ds.attrs["units"] = "m, m, 1, 1, m, m, m/s, m/s"
+        ds.attrs["columns"] = ("centre x, centre y, unit axis x, unit axis y, half length, "
+                               "radius (half thickness), velocity x, velocity y; at the start")
+        ts = f.create_group("timeseries")
+        for name, (units, text) in TIMESERIES.items():
+            _resizable(ts, name, (), np.int64 if name in ("step", "intruder_contacts")
+                       else np.float64, units, text)
+        fr = f.create_group("frames")
+        n = len(diameter)
+        for name, units in FRAME_SCALARS.items():
+            _resizable(fr, name, (), np.float64 if units != "1" else np.int64, units)
+        for name, (units, cols) in FRAME_ARRAYS.items():
+            _resizable(fr, name, (n, cols) if cols else (n,), np.float64, units)
+        c = fr.create_group("contacts")
+        for name, (units, cols, dtype) in CONTACT_FIELDS.items():
+            _resizable(c, name, (cols,) if cols else (), dtype, units)
+
+    def add_row(self, row: dict[str, float]):
+        self.rows.append(row)
+
+    def add_frame(self, frame: dict[str, np.ndarray]):
+        self.frames.append(frame)
+
+    def flush(self, checkpoint: dict[str, np.ndarray], driver: dict[str, Any], status: str):
+        """Append the buffered rows and frames and replace the checkpoint, atomically."""
+        with atomic_h5(self.path, append=True) as f:
+            ts = f["timeseries"]
+            for name in TIMESERIES:
+                _append(ts[name], np.array([r[name] for r in self.rows]))
+            fr = f["frames"]
+            start = int(fr["contacts/i"].shape[0])
+            for k, frame in enumerate(self.frames):
+                c = frame["contacts"]
+                count = len(c["i"]) if c else 0
+                _append(fr["contact_start"], np.array([start]))
+                _append(fr["contact_count"], np.array([count]))
+                start += count
+                for name in ("time", "step", "intruder_height"):
+                    _append(fr[name], np.array([frame[name]]))
+                for name in FRAME_ARRAYS:
+                    _append(fr[name], frame[name][None])
+                if k == len(self.frames) // 2:
+                    fault_point("frame")
+                for name in CONTACT_FIELDS:
+                    if c:
+                        _append(fr["contacts"][name], c[name])
+            if "checkpoint" in f:
+                del f["checkpoint"]
+            g = f.create_group("checkpoint")
+            g.attrs["driver"] = json.dumps(driver)
+            write_state(g, checkpoint)
+            f.attrs["status"] = status
+            f.attrs["updated"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+        self.rows.clear()
+        self.frames.clear()
+
+    def set_status(self, status: str):
+        with atomic_h5(self.path, append=True) as f:
+            f.attrs["status"] = status
+
+
+def run_file(path: Path) -> Path:
+    """RUN as a run folder or its HDF5 file -> the HDF5 file."""
+    path = Path(path)
+    return path / "run.h5" if path.is_dir() else path
+
+
+@dataclass
+class Frame:
+    """One recorded frame: time [s], step, intruder_height [m], position (N, 2) [m],
+    velocity (N, 2) [m/s], spin (N,) [rad/s], contacts (dict of contact-table arrays)."""
+
+    time: float
+    step: int
+    intruder_height: float
+    position: np.ndarray
+    velocity: np.ndarray
+    spin: np.ndarray
+    contacts: dict[str, np.ndarray]
+
+
+class Run:
+    """A run file read back as NumPy arrays (see `open_run`)."""
+
+    def __init__(self, path: Path):
+        self.path = run_file(path)
+        with open_h5(self.path, "run") as f:
+            try:
+                self.attrs = {k: (v.item() if isinstance(v, np.generic) else v)
+                              for k, v in f.attrs.items()}
+                self.config = from_toml(f.attrs["config"], f"{self.path} (configuration)")
+                self.timeseries = {k: f["timeseries"][k][()] for k in f["timeseries"]}
+                self.units = {f"timeseries/{k}": f["timeseries"][k].attrs["units"]
+                              for k in f["timeseries"]}
+                self.diameter = f["particles/diameter"][()]
+                self.walls = f["walls/geometry"][()]
+                self.wall_names = [s.decode() if isinstance(s, bytes) else str(s)
+                                   for s in f["walls/name"][()]]
+                fr = f["frames"]
+                self.frame_time = fr["time"][()]
+                self.frame_height = fr["intruder_height"][()]
+                self._contact_start = fr["contact_start"][()]
+                self._contact_count = fr["contact_count"][()]
+                self.has_checkpoint = "checkpoint" in f
+                self.driver = (json.loads(f["checkpoint"].attrs["driver"])
+                               if self.has_checkpoint else {})
+            except (KeyError, OSError, ValueError) as err:
+                raise IntrudemError(f"{self.path}: incomplete run file ({err})") from None
+
+    @property
+    def status(self) -> str:
+        """'running' (or stopped without a clean exit), 'interrupted' or 'complete'."""
+        return str(self.attrs.get("status", "unknown"))
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.frame_time)
+
+    def frame(self, k: int) -> Frame:
+        """Frame k (negative k counts from the end)."""
+        n = self.n_frames
+        if not -n <= k < n:
+            raise IntrudemError(f"{self.path}: frame {k} out of range (the run has {n})")
+        k %= n
+        a, b = int(self._contact_start[k]), int(self._contact_start[k] + self._contact_count[k])
+        with open_h5(self.path, "run") as f:
+            fr = f["frames"]
+            contacts = {name: fr["contacts"][name][a:b] for name in CONTACT_FIELDS}
+            return Frame(float(fr["time"][k]), int(fr["step"][k]),
+                         float(fr["intruder_height"][k]), fr["position"][k],
+                         fr["velocity"][k], fr["spin"][k], contacts)
+
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        """The Simulation.state() saved with the last flush."""
+        with open_h5(self.path, "run") as f:
+            if "checkpoint" not in f:
+                raise IntrudemError(f"{self.path}: the run file holds no checkpoint")
+            return read_state(f["checkpoint"])
+
+
+def open_run(path: str | Path) -> Run:
+    """Read a run folder or run file: `.timeseries` (dict of (K,) arrays, units in
+    `.units`), `.frame(k)`, `.frame_time`, `.frame_height`, `.diameter`, `.config`,
+    `.attrs`, `.status`, `.walls` ((W, 8) sphero-line rows at the start, names in
+    `.wall_names`)."""
+    return Run(Path(path))

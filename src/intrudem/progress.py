@@ -1,0 +1,66 @@
+"""Progress of long commands: a live rich bar in a terminal, a plain line every few
+seconds elsewhere (CI logs, pipes, nohup)."""
+from __future__ import annotations
+
+import os
+import time
+
+from rich.console import Console
+from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn,
+                           TimeRemainingColumn)
+
+
+def _clock(seconds: float) -> str:
+    seconds = int(max(seconds, 0))
+    return f"{seconds // 3600:d}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+class Reporter:
+    """update(done, total, info): `done` of `total` units of work (total None: unknown);
+    info is the text shown (simulated time, H, drag force ...). Steps per second and the
+    ETA are added from the calls' timing. Plain lines come every `every` seconds
+    (INTRUDEM_PROGRESS_EVERY overrides)."""
+
+    def __init__(self, title: str, every: float = 10.0):
+        self.console = Console(stderr=True)
+        self.live = self.console.is_terminal
+        self.every = float(os.environ.get("INTRUDEM_PROGRESS_EVERY", every))
+        self.t_start = time.monotonic()
+        self.t_last = -1e30
+        self.step0 = None
+        self.title = title
+        if self.live:
+            self.bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                                TaskProgressColumn(), TextColumn("{task.fields[info]}"),
+                                TimeRemainingColumn(), console=self.console)
+            self.task = self.bar.add_task(title, total=None, info="")
+            self.bar.start()
+        else:
+            self.console.print(f"{title}", highlight=False)
+
+    def update(self, done: float, total: float | None, info: str, step: int | None = None):
+        now = time.monotonic()
+        if step is not None:
+            if self.step0 is None:
+                self.step0, self.t_step0 = step, now
+            elapsed = now - self.t_step0
+            if elapsed > 0 and step > self.step0:
+                info += f"  {(step - self.step0) / elapsed:,.0f} steps/s"
+        if self.live:
+            self.bar.update(self.task, completed=done, total=total, info=info)
+            return
+        if now - self.t_last < self.every:
+            return
+        self.t_last = now
+        line = f"[{_clock(now - self.t_start)}] {info}"
+        if total and done > 0:
+            frac = min(done / total, 1.0)
+            eta = (now - self.t_start) * (1.0 - frac) / frac
+            line += f"  {100 * frac:5.1f} %  ETA {_clock(eta)}"
+        self.console.print(line, highlight=False, soft_wrap=True)
+
+    def close(self, message: str = ""):
+        if self.live:
+            self.bar.stop()
+        if message:
+            self.console.print(message, highlight=False)

@@ -1,0 +1,178 @@
+"""Bed preparation (MODEL.md 6): hopper filling with clog clearing, or a quicker rain.
+
+Hopper: disks on a triangular lattice in the hopper, outlet closed by a gate; settle; take
+the gate away; discharge into the cell around the intruder; when the number of disks in
+the hopper has not fallen for `clog_time`, the outlet is clogged by an arch: the disks
+within `kick_radius` Dp of the outlet centre get a random upward velocity of at most
+`kick_speed` (the smallest action that breaks a 2D arch, like a tap on the hopper); count
+the clogs; relax to rest. Rain: the same lattice over the whole cell width above the
+intruder, released at once. Both return the Simulation at rest and a FillReport.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..config import Config
+from ..engine import Simulation
+from ..errors import IntrudemError
+from ..state import Particles, SpheroLine, intruder
+from .deposit import diameters, settle, triangular_lattice
+
+Progress = Callable[[str, float, int], None]  # (phase, simulated time [s], disks left)
+
+
+@dataclass
+class FillReport:
+    """What a preparation did: method, clogs cleared, simulated time [s], wall time [s],
+    bed surface height (mean of the column tops) and bed top (highest disk top) [m]."""
+
+    method: str
+    clogs: int
+    simulated_time: float
+    wall_time: float
+    bed_height: float
+    bed_top: float
+
+
+def walls_for(cfg: Config) -> list[SpheroLine]:
+    """Side walls up to preparation.top, bottom, the hopper's two inclined walls and its
+    gate (hopper filling only), and the intruder, in this order."""
+    c, p = cfg.cell, cfg.preparation
+    top = max(p.top, c.height)
+    walls = [SpheroLine((0.0, 0.0), (0.0, top), 0.0, "left"),
+             SpheroLine((c.width, 0.0), (c.width, top), 0.0, "right"),
+             SpheroLine((0.0, 0.0), (c.width, 0.0), 0.0, "bottom")]
+    if p.method == "hopper":
+        x0, x1 = 0.5 * (c.width - p.outlet), 0.5 * (c.width + p.outlet)
+        rise = x0 * math.tan(math.radians(p.angle))
+        walls += [SpheroLine((0.0, p.outlet_height + rise), (x0, p.outlet_height), 0.0,
+                             "hopper_left"),
+                  SpheroLine((x1, p.outlet_height), (c.width, p.outlet_height + rise), 0.0,
+                             "hopper_right"),
+                  SpheroLine((x0, p.outlet_height), (x1, p.outlet_height), 0.0, "gate")]
+    i = cfg.intruder
+    walls.append(intruder(cfg.intruder_x, cfg.intruder_start_height, i.length, i.thickness))
+    return walls
+
+
+def lattice_sites(cfg: Config) -> np.ndarray:
+    """(count, 2) [m] lattice sites for the disks: in the closed hopper above its inclined
+    walls, or above the intruder for the rain. Raises IntrudemError when they do not fit
+    below preparation.top."""
+    c, p, n = cfg.cell, cfg.preparation, cfg.particles.count
+    spacing = cfg.particles.d_max * (1.0 + p.lattice_gap)
+    top = max(p.top, c.height)
+    if p.method == "hopper":
+        y0 = p.outlet_height
+    else:
+        y0 = cfg.intruder_start_height + 0.5 * cfg.intruder.thickness
+    rows = int((top - y0) / (spacing * math.sqrt(3) / 2)) + 1
+    per_row = int(c.width / spacing)
+    sites = triangular_lattice(rows * per_row, 0.0, c.width, y0, spacing)
+    keep = sites[:, 1] + 0.5 * spacing < top
+    if p.method == "hopper":
+        for wall in walls_for(cfg)[3:5]:
+            keep &= _above(sites, wall, 0.5 * spacing)
+    sites = sites[keep]
+    if len(sites) < n:
+        raise IntrudemError(f"{n} disks do not fit: the {p.method} lattice below "
+                            f"preparation.top = {top} m holds {len(sites)} of d_max = "
+                            f"{cfg.particles.d_max} m; raise preparation.top or lower "
+                            f"particles.count")
+    return sites[:n]
+
+
+def _above(sites: np.ndarray, wall: SpheroLine, clearance: float) -> np.ndarray:
+    """Sites on the upper side of `wall`, at least `clearance` [m] from it."""
+    (x1, y1), (x2, y2) = wall.p1, wall.p2
+    ux, uy = x2 - x1, y2 - y1
+    length = math.hypot(ux, uy)
+    ux, uy = ux / length, uy / length
+    rx, ry = sites[:, 0] - x1, sites[:, 1] - y1
+    s = np.clip(rx * ux + ry * uy, 0.0, length)
+    dist = np.hypot(rx - s * ux, ry - s * uy)
+    side = (rx * -uy + ry * ux) * math.copysign(1.0, ux)  # > 0 above a left-to-right line
+    return (dist > clearance) & (side > 0)
+
+
+def surface(sim: Simulation, width: float, columns: int = 10) -> tuple[float, float]:
+    """(mean over `columns` columns of the highest disk top, highest disk top) [m]."""
+    top = sim.position[:, 1] + sim.radius
+    col = np.clip((sim.position[:, 0] / width * columns).astype(int), 0, columns - 1)
+    highs = [top[col == k].max() for k in range(columns) if np.any(col == k)]
+    return float(np.mean(highs)), float(top.max())
+
+
+def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, FillReport]:
+    """Prepare the bed of `cfg` (hopper or rain) and return it at rest."""
+    t_wall = time.perf_counter()
+    p = cfg.preparation
+    rng = np.random.default_rng(cfg.seed)
+    pc = cfg.particles
+    d = diameters(pc.count, pc.d_min, pc.d_max, rng, pc.distribution)
+    sites = lattice_sites(cfg)
+    sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.law,
+                     dt=cfg.time_step, force_dt=cfg.time.force_dt, threads=cfg.time.threads,
+                     max_overlap=p.max_overlap)
+    report = progress or (lambda phase, t, left: None)
+    clogs = 0
+    if p.method == "hopper":
+        _settle_reporting(sim, p.rest_energy, p.settle_time, "settling in the hopper", report)
+        clogs = _discharge(sim, cfg, rng, report)
+    _settle_reporting(sim, p.rest_energy, p.relax_time, "relaxing in the cell", report)
+    sim.velocity[:] = 0.0
+    sim.spin[:] = 0.0
+    sim.max_overlap = cfg.time.max_overlap
+    height, top = surface(sim, cfg.cell.width)
+    return sim, FillReport(p.method, clogs, sim.time, time.perf_counter() - t_wall, height,
+                           top)
+
+
+def _settle_reporting(sim, rest_energy, max_time, phase, report, chunk_time=0.05):
+    t_end = sim.time + max_time
+    while sim.time < t_end - 1e-12:
+        if settle(sim, rest_energy, max_time=min(chunk_time, t_end - sim.time),
+                  chunk_time=chunk_time / 10):
+            break
+        report(phase, sim.time, len(sim.mass))
+
+
+def _discharge(sim: Simulation, cfg: Config, rng: np.random.Generator, report) -> int:
+    """Open the outlet and run until no disk is left above it; returns the clog count."""
+    p = cfg.preparation
+    sim.place("gate", (-10.0 * cfg.cell.width, p.outlet_height))
+    centre = np.array([0.5 * cfg.cell.width, p.outlet_height])
+    check = max(int(round(0.02 / sim.dt)), 1)
+    t_open = sim.time
+    left = int(np.count_nonzero(sim.position[:, 1] > p.outlet_height))
+    fewest, t_fewest, clogs, kicks_in_row = left, sim.time, 0, 0
+    while left > 0:
+        sim.run(check)
+        left = int(np.count_nonzero(sim.position[:, 1] > p.outlet_height))
+        report("discharging", sim.time, left)
+        if left < fewest:
+            fewest, t_fewest, kicks_in_row = left, sim.time, 0
+        elif sim.time - t_fewest > p.clog_time:
+            clogs += kicks_in_row == 0
+            if clogs > p.max_clogs:
+                raise IntrudemError(f"hopper clogged more than preparation.max_clogs = "
+                                    f"{p.max_clogs} times; raise kick_speed or the outlet")
+            # kicks that fail in a row grow stronger, up to 8 kick_speed
+            speed = p.kick_speed * min(1.5 ** (kicks_in_row), 8.0)
+            arch = np.hypot(*(sim.position - centre).T) < p.kick_radius * p.outlet
+            arch &= sim.position[:, 1] > p.outlet_height - cfg.particles.d_max
+            k = int(np.count_nonzero(arch))
+            angle = rng.uniform(0.0, 2.0 * math.pi, k)
+            sim.velocity[arch, 0] = speed * np.cos(angle)
+            sim.velocity[arch, 1] = speed * np.sin(angle)
+            t_fewest = sim.time
+            kicks_in_row += 1
+        if sim.time - t_open > p.max_time:
+            raise IntrudemError(f"{left} disks still in the hopper after preparation."
+                                f"max_time = {p.max_time} s of discharge")
+    return clogs

@@ -1,0 +1,241 @@
+"""The pull-off test (MODEL.md 6): drive the intruder along a trajectory from a prepared
+bed, record a time series and frames into the run file, checkpoint, resume.
+
+The loop advances the Simulation one recording interval at a time (one `run` call, many
+jitted steps), hands the interval to the recorders, and every `checkpoint.interval`
+seconds of wall time flushes the buffered records together with the exact state into the
+run file. Nothing here depends on when the flushes happen, so a resumed run is bit for bit
+the run that was never stopped.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from ..config import Config
+from ..engine import Simulation, Trajectory
+from ..errors import IntrudemError
+from ..io.bed import Bed
+from ..io.files import fault_point
+from ..io.runfile import RunWriter, open_run, run_file
+from ..trajectories import ConstantVelocity, Cyclic
+
+INTRUDER = "intruder"
+
+
+def trajectory(cfg: Config, start: tuple[float, float], t0: float) -> Trajectory:
+    """The intruder's motion from `start` [m] at time t0 [s]: constant velocity (0, V) or a
+    vertical oscillation of the configured amplitude and period about `start`."""
+    p = cfg.pulloff
+    if p.motion == "constant":
+        return ConstantVelocity(tuple(start), (0.0, p.velocity), t0=t0)
+    return _Shifted(Cyclic(tuple(start), p.amplitude, p.period), t0)
+
+
+@dataclass(frozen=True)
+class _Shifted:
+    """A trajectory that starts at time t0 instead of 0."""
+
+    inner: Any
+    t0: float
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        return self.inner(t - self.t0)
+
+
+class Recorder(Protocol):
+    """An observer called at the end of each recording interval it asked for."""
+
+    group: str
+
+    def wants(self, sim: Simulation, index: int) -> bool: ...
+
+    def record(self, sim: Simulation) -> dict: ...
+
+
+class TimeSeriesRecorder:
+    """One row per interval: the intruder load averaged over it, H, energy, contacts."""
+
+    group = "timeseries"
+
+    def wants(self, sim: Simulation, index: int) -> bool:
+        return True
+
+    def record(self, sim: Simulation) -> dict:
+        fx, fy, torque = sim.mean_wall_force(INTRUDER)
+        w = sim.wall_index(INTRUDER)
+        return {"time": sim.time, "step": sim.step,
+                "intruder_height": float(sim.walls[w, 1]), "drag_force": -float(fy),
+                "horizontal_force": float(fx), "torque": float(torque),
+                "kinetic_energy": sim.kinetic_energy,
+                "intruder_contacts": int(np.count_nonzero(sim.wall_fn[:, w] > 0.0))}
+
+
+class FrameRecorder:
+    """Every `every`-th interval: the disks and, optionally, the contact table."""
+
+    group = "frames"
+
+    def __init__(self, every: int, contacts: bool = True):
+        self.every = every
+        self.contacts = contacts
+
+    def wants(self, sim: Simulation, index: int) -> bool:
+        return index % self.every == 0
+
+    def record(self, sim: Simulation) -> dict:
+        table = {}
+        if self.contacts:
+            c = sim.contacts()
+            table = {"i": c.i, "j": c.j, "point": c.point, "normal": c.normal,
+                     "overlap": c.overlap, "normal_force": c.normal_force,
+                     "tangential_force": c.tangential_force, "mu_star": c.mu_star}
+        return {"time": sim.time, "step": sim.step,
+                "intruder_height": float(sim.wall_position(INTRUDER)[1]),
+                "position": sim.position.copy(), "velocity": sim.velocity.copy(),
+                "spin": sim.spin.copy(), "contacts": table}
+
+
+def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
+    """The driver's fixed numbers for a run starting now from `sim` (JSON-able)."""
+    dt = sim.dt
+    rec = cfg.recording
+    n_ts = max(int(round(rec.interval / dt)), 1)
+    if rec.frame_every == "height":
+        frame_time = rec.frame_interval / abs(cfg.pulloff.velocity)
+    else:
+        frame_time = rec.frame_interval
+    every = max(int(round(frame_time / (n_ts * dt))), 1)
+    start = [float(v) for v in sim.wall_position(INTRUDER)]
+    p = cfg.pulloff
+    stop = p.stop_height
+    if stop is None and p.motion == "constant":
+        if p.velocity > 0:  # the intruder's bottom d_max above the highest disk of the bed
+            stop = bed_top + cfg.particles.d_max + 0.5 * cfg.intruder.thickness
+        else:
+            stop = 0.5 * cfg.intruder.thickness + cfg.particles.d_min
+    if p.motion == "constant" and stop is not None and (stop - start[1]) * p.velocity <= 0:
+        raise IntrudemError(f"pulloff.stop_height = {stop} m lies behind the intruder's "
+                            f"start H = {start[1]:.4g} m for velocity {p.velocity} m/s")
+    end = None if p.duration is None else sim.time + p.duration
+    return {"start": start, "t0": sim.time, "step0": sim.step, "steps_per_record": n_ts,
+            "frame_every": every, "stop_height": stop, "end_time": end, "records": 0,
+            "frames": 0, "bed_top": bed_top, "done": False}
+
+
+def expected_records(driver: dict[str, Any], velocity: float, dt: float) -> int | None:
+    """Total number of intervals the run will take, for progress and ETA."""
+    n_ts = driver["steps_per_record"]
+    times = []
+    if driver["end_time"] is not None:
+        times.append(driver["end_time"] - driver["t0"])
+    if driver["stop_height"] is not None and velocity:
+        times.append((driver["stop_height"] - driver["start"][1]) / velocity)
+    return int(math.ceil(min(times) / (n_ts * dt))) if times else None
+
+
+Progress = Callable[[Simulation, dict, dict], None]  # (sim, driver, last row)
+
+
+class PullOff:
+    """Runs (or resumes) a pull-off into RUN_DIR/run.h5.
+
+    Use `start(...)` for a new run from a bed, `resume(run_dir)` to continue one."""
+
+    def __init__(self, cfg: Config, sim: Simulation, writer: RunWriter,
+                 driver: dict[str, Any]):
+        self.cfg, self.sim, self.writer, self.driver = cfg, sim, writer, driver
+        self.recorders: list[Recorder] = [
+            TimeSeriesRecorder(), FrameRecorder(driver["frame_every"], cfg.recording.contacts)]
+        self.stop_requested = False
+
+    @classmethod
+    def start(cls, cfg: Config, bed: Bed, run_dir: Path) -> "PullOff":
+        bed.check_compatible(cfg)
+        run_dir = Path(run_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        sim = Simulation.from_state(bed.state, threads=cfg.time.threads)
+        sim.max_overlap = cfg.time.max_overlap
+        driver = plan(cfg, sim, bed.bed_top)
+        sim.drive(INTRUDER, trajectory(cfg, tuple(driver["start"]), driver["t0"]))
+        header = {"bed_file": str(bed.path), "bed_method": bed.method, "bed_clogs": bed.clogs,
+                  "bed_height": bed.bed_height, "bed_top": bed.bed_top,
+                  "bed_height_units": "m", "dt": sim.dt, "dt_units": "s",
+                  "kn": sim.law.kn, "kn_units": "N/m", "n_particles": len(sim.mass)}
+        writer = RunWriter(run_file(run_dir), cfg, sim.diameter, sim.wall_names, sim.walls,
+                           header)
+        run = cls(cfg, sim, writer, driver)
+        run._record(0)  # the frame of the initial state (frame 0)
+        writer.flush(sim.state(), driver, "running")
+        return run
+
+    @classmethod
+    def resume(cls, run_dir: Path) -> "PullOff":
+        r = open_run(run_dir)
+        if not r.has_checkpoint:
+            raise IntrudemError(f"{r.path}: no checkpoint to resume from")
+        if r.status == "complete":
+            raise IntrudemError(f"{r.path}: the run is already complete")
+        cfg, driver = r.config, dict(r.driver)
+        motions = {INTRUDER: trajectory(cfg, tuple(driver["start"]), driver["t0"])}
+        sim = Simulation.from_state(r.checkpoint(), motions=motions, threads=cfg.time.threads)
+        writer = RunWriter(r.path, cfg, sim.diameter, sim.wall_names, sim.walls, {},
+                           create=False)
+        return cls(cfg, sim, writer, driver)
+
+    def _record(self, index: int):
+        for rec in self.recorders:
+            if rec.wants(self.sim, index):
+                data = rec.record(self.sim)
+                if rec.group == "frames":
+                    self.writer.add_frame(data)
+                    self.driver["frames"] += 1
+                    self._last_frame_step = self.sim.step
+                elif index > 0:  # no interval has elapsed at index 0
+                    self.writer.add_row(data)
+                    self.driver["records"] += 1
+                    self.last_row = data
+
+    def finished(self) -> bool:
+        d, sim = self.driver, self.sim
+        if d["end_time"] is not None and sim.time >= d["end_time"] - 0.5 * sim.dt:
+            return True
+        h = float(sim.wall_position(INTRUDER)[1])
+        stop = d["stop_height"]
+        if stop is None:
+            return False
+        return h >= stop if self.cfg.pulloff.velocity > 0 else h <= stop
+
+    def run(self, progress: Progress | None = None) -> str:
+        """Advance to the end; returns 'complete', or 'interrupted' when `stop_requested`
+        was set (by a signal handler) — the state is then checkpointed."""
+        d, sim = self.driver, self.sim
+        interval = self.cfg.checkpoint.interval
+        last_flush = time.monotonic()
+        self.last_row = getattr(self, "last_row", {})
+        self._last_frame_step = -1
+        while not d["done"]:
+            sim.run(d["steps_per_record"])
+            fault_point("step")
+            self._record(d["records"] + 1)
+            if self.finished():
+                d["done"] = True
+                if self._last_frame_step != sim.step:  # a last frame at the end
+                    self.writer.add_frame(FrameRecorder(1, self.cfg.recording.contacts)
+                                          .record(sim))
+                    d["frames"] += 1
+            if progress:
+                progress(sim, d, self.last_row)
+            if d["done"] or self.stop_requested or time.monotonic() - last_flush >= interval:
+                status = ("complete" if d["done"] else
+                          "interrupted" if self.stop_requested else "running")
+                self.writer.flush(sim.state(), d, status)
+                last_flush = time.monotonic()
+                if self.stop_requested and not d["done"]:
+                    return "interrupted"
+        return "complete"
