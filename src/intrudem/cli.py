@@ -76,7 +76,8 @@ def _prepare(cfg, out: Path):
                    f"({cfg.preparation.method} filling)")
     try:
         sim, report = prepare(cfg, lambda phase, t, left: rep.update(
-            0, None, f"{phase}: t = {t:.3f} s, {left} disks in the hopper"))
+            0, None, f"{phase}: t = {t:.3f} s" + (f", {left} disks in the hopper"
+                                                  if phase == "discharging" else "")))
     except KeyboardInterrupt:
         rep.close()
         _fail("interrupted during the preparation; no bed was written", 130)
@@ -144,7 +145,7 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
                                                "prepare one into RUN_DIR/bed.h5")):
     """Prepare a bed (unless --bed is given), then pull the intruder off."""
     from .io.bed import Bed
-    from .scenarios.pulloff import PullOff
+    from .io.files import copy_atomic
 
     cfg = _guard(lambda: _load(config))
     if out.exists() and not out.is_dir():
@@ -157,33 +158,39 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
         _guard(lambda: bed_obj.check_compatible(cfg))
     _guard(lambda: out.mkdir(parents=True, exist_ok=True))
     (out / "config.toml").write_text(cfg.to_toml())
-    if bed_obj is None:
-        _guard(lambda: _prepare(cfg, out / "bed.h5"))
-        bed_obj = _guard(lambda: Bed(out / "bed.h5"))
-    run = _guard(lambda: PullOff.start(cfg, bed_obj, out))
-    _guard(lambda: _pull(run, out))
+    if bed is not None:  # a copy, so that the run folder is self-contained
+        _guard(lambda: copy_atomic(bed, out / "bed.h5"))
+    _start(cfg, out)
+
+
+def _start(cfg, run_dir: Path):
+    """Prepare RUN_DIR/bed.h5 if it is missing, then start and do the pull-off."""
+    from .io.bed import Bed
+    from .scenarios.pulloff import PullOff
+
+    if not (run_dir / "bed.h5").exists():
+        _guard(lambda: _prepare(cfg, run_dir / "bed.h5"))
+    run = _guard(lambda: PullOff.start(cfg, Bed(run_dir / "bed.h5"), run_dir))
+    _guard(lambda: _pull(run, run_dir))
 
 
 @app.command("resume")
 def resume_cmd(run_dir: Path = typer.Argument(..., help="the run folder")):
     """Continue a run stopped in any way (Ctrl-C, SIGKILL, a lost machine)."""
     from . import config as cfgmod
-    from .io.bed import Bed
     from .scenarios.pulloff import PullOff
 
     if not run_dir.is_dir():
         _fail(f"{run_dir}: no such run folder")
     if (run_dir / "run.h5").exists():
         run = _guard(lambda: PullOff.resume(run_dir))
-    else:  # stopped before the pull-off began: redo what is missing
-        cfg_path = run_dir / "config.toml"
-        if not cfg_path.exists():
-            _fail(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
-        cfg = _guard(lambda: cfgmod.load(cfg_path))
-        if not (run_dir / "bed.h5").exists():
-            _guard(lambda: _prepare(cfg, run_dir / "bed.h5"))
-        run = _guard(lambda: PullOff.start(cfg, Bed(run_dir / "bed.h5"), run_dir))
-    _guard(lambda: _pull(run, run_dir))
+        _guard(lambda: _pull(run, run_dir))
+        return
+    # stopped before the pull-off began: redo what is missing
+    cfg_path = run_dir / "config.toml"
+    if not cfg_path.exists():
+        _fail(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
+    _start(_guard(lambda: cfgmod.load(cfg_path)), run_dir)
 
 
 # ---------------------------------------------------------------- inspection

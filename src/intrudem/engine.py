@@ -348,8 +348,10 @@ class Simulation:
             law = ContactLaw(*(float(v) for v in state["law"]))
             particles = Particles(state["position"], state["diameter"],
                                   float(state["density"]), state["velocity"], state["spin"])
+            # motions are attached after the state is in place: the constructor would
+            # otherwise put the driven lines back where their trajectories start
             sim = cls(particles, walls, law, dt=float(state["dt"]), force_dt=True,
-                      threads=threads, motions=motions,
+                      threads=threads,
                       max_overlap=float(state["params"][kstep.P_MAX_OVERLAP]))
             for k, v in state.items():
                 if k in cls._SCALARS:
@@ -362,6 +364,9 @@ class Simulation:
         except KeyError as err:
             raise IntrudemError(f"incomplete simulation state: {err.args[0]!r} is missing"
                                 ) from None
+        for name, trajectory in (motions or {}).items():
+            sim.wall_index(name)
+            sim.motions[name] = trajectory
         return sim
 
     # ---------------------------------------------------------------- read back

@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 from pathlib import Path
 
 import h5py
@@ -31,16 +32,17 @@ _FAULT = os.environ.get("INTRUDEM_FAULT", "")
 
 
 def fault_point(name: str):
-    """Test hook: INTRUDEM_FAULT='name:k' SIGKILLs this process at the k-th time it passes
-    the point `name` (used to test that a killed run resumes exactly)."""
+    """Test hook: INTRUDEM_FAULT='name:k' SIGKILLs this process the k-th time it passes the
+    point `name` ('name:k:INT' sends SIGINT, as Ctrl-C does), to test that a run stopped
+    there resumes exactly."""
     if not _FAULT:
         return
-    point, _, count = _FAULT.partition(":")
+    point, count, sig = (_FAULT.split(":") + ["", ""])[:3]
     if point != name:
         return
     fault_point.seen[name] = fault_point.seen.get(name, 0) + 1
-    if fault_point.seen[name] >= int(count or 1):
-        os.kill(os.getpid(), 9)
+    if fault_point.seen[name] == int(count or 1):
+        os.kill(os.getpid(), signal.SIGINT if sig == "INT" else signal.SIGKILL)
 
 
 fault_point.seen = {}
@@ -68,6 +70,13 @@ def atomic_h5(path: Path, append: bool = False):
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def copy_atomic(source: Path, target: Path):
+    """Copy a file so that `target` is either absent or complete."""
+    tmp = Path(target).with_name(Path(target).name + ".tmp")
+    shutil.copyfile(source, tmp)
+    os.replace(tmp, target)
 
 
 def write_state(group: h5py.Group, state: dict[str, np.ndarray]):

@@ -68,18 +68,17 @@ def _append(ds: h5py.Dataset, rows: np.ndarray):
 class RunWriter:
     """Collects time-series rows and frames, and writes them with a checkpoint.
 
-    header: attributes written once at creation (besides the configuration and version).
+    The file is created by the first flush, so it exists only with a checkpoint in it.
+    header: attributes written at creation (besides the configuration and version).
     """
 
     def __init__(self, path: Path, cfg: Config, diameter: np.ndarray, wall_names: list[str],
-                 walls: np.ndarray, header: dict[str, Any], create: bool = True):
+                 walls: np.ndarray, header: dict[str, Any]):
         self.path = Path(path)
         self.cfg = cfg
+        self._layout = (diameter, wall_names, walls, header)
         self.rows: list[dict[str, float]] = []
         self.frames: list[dict[str, np.ndarray]] = []
-        if create:
-            with atomic_h5(self.path) as f:
-                self._create(f, diameter, wall_names, walls, header)
 
     def _create(self, f: h5py.File, diameter, wall_names, walls, header):
         f.attrs["format"] = "intrudem-run"
@@ -124,7 +123,10 @@ class RunWriter:
 
     def flush(self, checkpoint: dict[str, np.ndarray], driver: dict[str, Any], status: str):
         """Append the buffered rows and frames and replace the checkpoint, atomically."""
-        with atomic_h5(self.path, append=True) as f:
+        exists = self.path.exists()
+        with atomic_h5(self.path, append=exists) as f:
+            if not exists:
+                self._create(f, *self._layout)
             ts = f["timeseries"]
             for name in TIMESERIES:
                 _append(ts[name], np.array([r[name] for r in self.rows]))
@@ -154,10 +156,6 @@ class RunWriter:
             f.attrs["updated"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         self.rows.clear()
         self.frames.clear()
-
-    def set_status(self, status: str):
-        with atomic_h5(self.path, append=True) as f:
-            f.attrs["status"] = status
 
 
 def run_file(path: Path) -> Path:

@@ -184,8 +184,7 @@ class PullOff:
         cfg, driver = r.config, dict(r.driver)
         motions = {INTRUDER: trajectory(cfg, tuple(driver["start"]), driver["t0"])}
         sim = Simulation.from_state(r.checkpoint(), motions=motions, threads=cfg.time.threads)
-        writer = RunWriter(r.path, cfg, sim.diameter, sim.wall_names, sim.walls, {},
-                           create=False)
+        writer = RunWriter(r.path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
         return cls(cfg, sim, writer, driver)
 
     def _record(self, index: int):

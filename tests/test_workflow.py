@@ -1,0 +1,220 @@
+"""The workflow end to end on a small bed: preparation, run file, checkpoints, resume.
+
+A run killed with SIGKILL at a kernel call, in the middle of a frame write or of a
+checkpoint write, or stopped by Ctrl-C, must resume to results bit-identical to those of
+the same run done in one go (np.array_equal, no tolerance), with no sample lost or
+duplicated, and its run file must stay readable at every point.
+"""
+import math
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import tomli_w
+
+from intrudem import config
+from intrudem.io.bed import Bed
+from intrudem.io.runfile import open_run
+from intrudem.scenarios.fill import prepare, walls_for
+
+SMALL = {
+    "seed": 3,
+    "cell": {"width": 0.04, "height": 0.1},
+    "particles": {"count": 60},
+    "contact": {"kn": 1e6},
+    "time": {"dt_fraction": 0.1},
+    "preparation": {"method": "rain", "relax_time": 0.4, "top": 0.2},
+    "pulloff": {"velocity": 0.02, "stop_height": 0.012},
+    "recording": {"interval": 0.004, "frame_interval": 0.001},
+    "checkpoint": {"interval": 1e-6},  # a checkpoint after every sample
+}
+
+
+def intrudem(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "intrudem.cli", *args], capture_output=True,
+                          text=True, timeout=600, env=env)
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """A config file and a bed prepared from it, shared by the tests of this module."""
+    root = tmp_path_factory.mktemp("small")
+    path = root / "small.toml"
+    path.write_text(tomli_w.dumps(SMALL))
+    r = intrudem("prepare", str(path), "--out", str(root / "bed.h5"))
+    assert r.returncode == 0, r.stderr
+    return path, root / "bed.h5"
+
+
+@pytest.fixture(scope="module")
+def reference(small, tmp_path_factory):
+    cfg, bed = small
+    out = tmp_path_factory.mktemp("ref") / "run"
+    r = intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed))
+    assert r.returncode == 0, r.stderr
+    return open_run(out)
+
+
+def assert_identical(a, b):
+    assert a.status == b.status == "complete"
+    assert a.timeseries.keys() == b.timeseries.keys()
+    for k in a.timeseries:
+        assert np.array_equal(a.timeseries[k], b.timeseries[k]), k
+    assert a.n_frames == b.n_frames
+    for k in range(a.n_frames):
+        fa, fb = a.frame(k), b.frame(k)
+        for name in ("position", "velocity", "spin"):
+            assert np.array_equal(getattr(fa, name), getattr(fb, name)), (k, name)
+        for name in fa.contacts:
+            assert np.array_equal(fa.contacts[name], fb.contacts[name]), (k, name)
+    ca, cb = a.checkpoint(), b.checkpoint()
+    for name in ("position", "velocity", "spin", "pair_ft", "wall_ft"):
+        assert np.array_equal(ca[name], cb[name]), name
+
+
+def test_run_file_is_self_describing(reference, small):
+    r = reference
+    cfg = config.load(small[0])
+    assert r.config == cfg and r.attrs["intrudem_version"]
+    ts = r.timeseries
+    n = len(ts["time"])
+    dt = cfg.time_step
+    steps = round(cfg.recording.interval / dt)
+    # contiguous samples, one recording interval apart, no gap and no duplicate
+    assert np.array_equal(np.diff(ts["step"]), np.full(n - 1, steps))
+    np.testing.assert_allclose(np.diff(ts["time"]), steps * dt, rtol=1e-9)
+    # the intruder moves at V from its start: H = H0 + V t exactly at the samples
+    h0 = cfg.intruder_start_height
+    t0 = ts["time"][0] - steps * dt
+    np.testing.assert_allclose(ts["intruder_height"], h0 + 0.02 * (ts["time"] - t0),
+                               rtol=0, atol=1e-12)
+    assert ts["intruder_height"][-1] >= 0.012 > ts["intruder_height"][-2]
+    # the bed rests on the intruder at first: it resists the pull
+    assert ts["drag_force"][:5].mean() > 0
+    for name in ts:
+        assert r.units[f"timeseries/{name}"]
+    assert r.units["timeseries/drag_force"] == "N/m"
+    # frames: the first at the start, then every whole number of samples nearest to 1 mm
+    # of travel (12.5 samples -> 13 here), and one at the end
+    every = r.driver["frame_every"]
+    assert every == 13
+    np.testing.assert_allclose(np.diff(r.frame_height[:-1]), every * steps * dt * 0.02,
+                               rtol=1e-9)
+    assert r.frame_height[-1] == ts["intruder_height"][-1]
+    f = r.frame(-1)
+    assert f.position.shape == (60, 2) and len(r.diameter) == 60
+    c = f.contacts
+    assert len(c["i"]) > 50
+    assert np.all(np.abs(c["mu_star"]) <= 1 + 1e-9) and np.all(c["normal_force"] >= 0)
+    walls = np.unique(c["j"][c["j"] < 0])
+    assert {r.wall_names[-1 - w] for w in walls} <= {"left", "right", "bottom", "intruder"}
+
+
+@pytest.mark.parametrize("fault", ["step:7", "frame:2", "checkpoint:4", "checkpoint:1"])
+def test_sigkill_then_resume_is_bit_identical(small, reference, tmp_path, fault):
+    cfg, bed = small
+    out = tmp_path / "run"
+    env = dict(os.environ, INTRUDEM_FAULT=fault)
+    r = intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed), env=env)
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    if fault == "checkpoint:1":  # killed while creating the run file: there is none yet
+        assert not (out / "run.h5").exists()
+    else:
+        partial = open_run(out)  # readable after the kill
+        assert partial.status == "running"
+        assert len(partial.timeseries["time"]) < len(reference.timeseries["time"])
+    r = intrudem("resume", str(out))
+    assert r.returncode == 0, r.stderr
+    assert_identical(open_run(out), reference)
+
+
+def test_ctrl_c_writes_a_checkpoint_and_resumes_exactly(small, reference, tmp_path):
+    cfg, bed = small
+    out = tmp_path / "run"
+    slow = dict(SMALL, checkpoint={"interval": 3600.0})
+    path = tmp_path / "slow.toml"
+    path.write_text(tomli_w.dumps(slow))
+    env = dict(os.environ, INTRUDEM_FAULT="step:20:INT")  # Ctrl-C at the 20th sample
+    r = intrudem("run", str(path), "--out", str(out), "--bed", str(bed), env=env)
+    err = r.stderr
+    p = r
+    assert p.returncode == 130, err
+    assert "intrudem resume" in err and "Traceback" not in err
+    assert open_run(out).status == "interrupted"
+    r = intrudem("resume", str(out))
+    assert r.returncode == 0, r.stderr
+    b = open_run(out)
+    for k in reference.timeseries:
+        assert np.array_equal(b.timeseries[k], reference.timeseries[k])
+    assert b.n_frames == reference.n_frames
+
+
+def test_info_and_refusals(small, reference, tmp_path):
+    cfg, bed = small
+    r = intrudem("info", str(reference.path.parent), "--json")
+    assert r.returncode == 0, r.stderr
+    import json
+    info = json.loads(r.stdout)
+    assert info["status"] == "complete" and info["progress"] == 1
+    assert info["samples"] == len(reference.timeseries["time"])
+    assert info["peak_drag [N/m]"] == reference.timeseries["drag_force"].max()
+    # a finished run is not resumed, an existing run is not overwritten
+    before = reference.path.read_bytes()
+    r = intrudem("resume", str(reference.path.parent))
+    assert r.returncode == 2 and "already complete" in r.stderr
+    r = intrudem("run", str(cfg), "--out", str(reference.path.parent), "--bed", str(bed))
+    assert r.returncode == 2 and "already holds a run" in r.stderr
+    assert reference.path.read_bytes() == before
+    # a bed prepared with other particles is refused
+    other = tmp_path / "other.toml"
+    other.write_text(tomli_w.dumps(dict(SMALL, seed=4)))
+    r = intrudem("run", str(other), "--out", str(tmp_path / "o"), "--bed", str(bed))
+    assert r.returncode == 2 and "bed was prepared with another [seed]" in r.stderr
+    # an incomplete (truncated) run file
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(before[: len(before) // 2])
+    r = intrudem("info", str(cut))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def test_export_vtk_of_a_run(reference, tmp_path):
+    r = intrudem("export", "vtk", str(reference.path), "--out", str(tmp_path / "vtk"),
+                 "--every", "3")
+    assert r.returncode == 0, r.stderr
+    n = len(range(0, reference.n_frames, 3))
+    assert len(list((tmp_path / "vtk").glob("disks_*.vtu"))) == n
+    assert (tmp_path / "vtk" / "contacts.pvd").is_file()
+
+
+def test_one_bed_many_runs(small, reference, tmp_path):
+    """A second speed from the same bed starts from the same state."""
+    cfg, bed = small
+    faster = dict(SMALL, pulloff={"velocity": 0.04, "stop_height": 0.004})
+    path = tmp_path / "faster.toml"
+    path.write_text(tomli_w.dumps(faster))
+    r = intrudem("run", str(path), "--out", str(tmp_path / "f"), "--bed", str(bed))
+    assert r.returncode == 0, r.stderr
+    a, b = open_run(tmp_path / "f"), reference
+    assert np.array_equal(a.frame(0).position, b.frame(0).position)
+    assert a.timeseries["intruder_height"][-1] >= 0.004
+
+
+def test_hopper_filling_discharges_into_the_cell_and_comes_to_rest():
+    """Small hopper: every disk ends below the outlet; at rest the walls and the intruder
+    carry the weight of the bed (sum of their vertical loads = M g within 1 %)."""
+    cfg = config.from_dict({
+        "seed": 1, "cell": {"width": 0.04, "height": 0.1}, "particles": {"count": 120},
+        "contact": {"kn": 1e6}, "time": {"dt_fraction": 0.1},
+        "preparation": {"outlet_height": 0.08, "top": 0.2, "settle_time": 0.5,
+                        "relax_time": 1.0}})
+    sim, report = prepare(cfg)
+    assert report.method == "hopper" and report.clogs >= 0
+    assert np.all(sim.position[:, 1] < cfg.preparation.outlet_height)
+    load = sum(sim.wall_load(w.name)[1] for w in walls_for(cfg))
+    weight = sim.mass.sum() * 9.81
+    assert abs(-load - weight) < 0.01 * weight
+    assert report.bed_top < cfg.preparation.outlet_height
+    assert 0 < report.bed_height <= report.bed_top
