@@ -75,9 +75,9 @@ def _prepare(cfg, out: Path):
     rep = Reporter(f"preparing a bed of {cfg.particles.count} disks "
                    f"({cfg.preparation.method} filling)")
     try:
-        sim, report = prepare(cfg, lambda phase, t, left: rep.update(
-            0, None, f"{phase}: t = {t:.3f} s" + (f", {left} disks in the hopper"
-                                                  if phase == "discharging" else "")))
+        sim, report = prepare(cfg, lambda phase, sim, left: rep.update(
+            0, None, f"{phase}: t = {sim.time:.3f} s"
+            + (f", {left} disks in the hopper" if left >= 0 else ""), step=sim.step))
     except KeyboardInterrupt:
         rep.close()
         _fail("interrupted during the preparation; no bed was written", 130)
@@ -140,7 +140,9 @@ def _pull(run, run_dir: Path):
 
 @app.command("run")
 def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
-            out: Path = typer.Option(..., "--out", help="run folder to create"),
+            out: Optional[Path] = typer.Option(
+                None, "--out", help="run folder to create; default runs/NAME, or "
+                "runs/NAME-2, -3 ... when taken"),
             bed: Optional[Path] = typer.Option(None, help="a prepared bed file; default: "
                                                "prepare one into RUN_DIR/bed.h5")):
     """Prepare a bed (unless --bed is given), then pull the intruder off."""
@@ -148,6 +150,9 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
     from .io.files import copy_atomic
 
     cfg = _guard(lambda: _load(config))
+    if out is None:
+        out = _free_folder(Path("runs") / Path(config).stem)
+        typer.echo(f"run folder: {out}")
     if out.exists() and not out.is_dir():
         _fail(f"{out} exists and is not a folder")
     if (out / "run.h5").exists() or (out / "config.toml").exists():
@@ -161,6 +166,15 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
     if bed is not None:  # a copy, so that the run folder is self-contained
         _guard(lambda: copy_atomic(bed, out / "bed.h5"))
     _start(cfg, out)
+
+
+def _free_folder(base: Path) -> Path:
+    """base, or base-2, base-3 ...: the first that does not exist."""
+    k, path = 1, base
+    while path.exists():
+        k += 1
+        path = base.with_name(f"{base.name}-{k}")
+    return path
 
 
 def _start(cfg, run_dir: Path):
@@ -210,6 +224,8 @@ def run_summary(path: Path) -> dict:
         "dt [s]": r.attrs.get("dt"), "velocity [m/s]": cfg.pulloff.velocity,
         "bed_height [m]": r.attrs.get("bed_height"), "bed_clogs": r.attrs.get("bed_clogs"),
         "samples": n, "frames": r.n_frames,
+        "wall_time [s]": {k: r.attrs.get(f"wall_time_{k}") for k in
+                          ("stepping", "recording", "writing")},
         "progress": None if not total else round(min(n / total, 1.0), 4)}
     if n:
         k = int(np.argmax(ts["drag_force"]))

@@ -37,7 +37,8 @@ class ParticlesConfig(_Section):
     d_min: float = Field(0.002, gt=0, description="smallest diameter [m]")
     d_max: float = Field(0.004, gt=0, description="largest diameter [m]")
     density: float = Field(2500.0, gt=0, description="rho [kg/m^3], m = rho pi d^2/4 per m")
-    distribution: Literal["uniform_diameter", "uniform_area"] = "uniform_diameter"
+    distribution: Literal["uniform_diameter", "uniform_area"] = Field(
+        "uniform_diameter", description="sizes uniform in diameter or in area")
 
     @model_validator(mode="after")
     def _sizes(self):
@@ -64,7 +65,7 @@ class Material(_Section):
 class Contact(_Section):
     kn: Optional[float] = Field(None, gt=0, description="k_n [N/m]; default E d_mean")
     kt_ratio: float = Field(0.5, ge=0, description="k_t / k_n [-]")
-    rolling: bool = True
+    rolling: bool = Field(True, description="rolling resistance on")
     kr_factor: float = Field(1e-4, ge=0, description="k_r = kr_factor d_mean^2 k_n")
     mu_roll_factor: float = Field(1e-2, ge=0, description="mu_r = mu_roll_factor mu d_mean")
 
@@ -84,7 +85,7 @@ class Time(_Section):
 
 
 class Preparation(_Section):
-    method: Literal["hopper", "rain"] = "hopper"
+    method: Literal["hopper", "rain"] = Field("hopper", description="filling procedure")
     outlet: float = Field(0.011, gt=0, description="Dp, hopper outlet aperture [m]")
     outlet_height: float = Field(0.447, gt=0, description="Hh, outlet above the bottom [m]")
     angle: float = Field(50.0, gt=0, lt=90, description="hopper walls from horizontal [deg]")
@@ -109,7 +110,8 @@ class Intruder(_Section):
 
 
 class PullOff(_Section):
-    motion: Literal["constant", "cyclic"] = "constant"
+    motion: Literal["constant", "cyclic"] = Field(
+        "constant", description="constant velocity, or a vertical oscillation")
     velocity: float = Field(1.2e-3, description="V [m/s]; > 0 pull-off, < 0 penetration")
     amplitude: float = Field(0.005, gt=0, description="cyclic: amplitude [m]")
     period: float = Field(2.0, gt=0, description="cyclic: period [s]")
@@ -120,7 +122,8 @@ class PullOff(_Section):
 
 class Recording(_Section):
     interval: float = Field(0.01, gt=0, description="time-series interval [s]")
-    frame_every: Literal["height", "time"] = "height"
+    frame_every: Literal["height", "time"] = Field(
+        "height", description="frame interval in intruder travel or in time")
     frame_interval: float = Field(1e-3, gt=0, description="[m] of H, or [s]")
     contacts: bool = Field(True, description="store the contact table with each frame")
 
@@ -131,7 +134,7 @@ class Checkpoint(_Section):
 
 class Config(_Section):
     """The whole study: one TOML file, one section per table below."""
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, description="random seed of the sizes and of the kicks")
     cell: Cell = Cell()
     particles: ParticlesConfig = ParticlesConfig()
     material: Material = Material()
@@ -235,6 +238,23 @@ class Config(_Section):
     def to_toml(self) -> str:
         """The full configuration as TOML (None values are left out: defaults apply)."""
         return tomli_w.dumps(_drop_none(self.model_dump(mode="json")))
+
+
+def reference_markdown() -> str:
+    """Every key of the configuration as Markdown tables (docs/configuration.md)."""
+    out = []
+    top = [(n, f) for n, f in Config.model_fields.items()
+           if not isinstance(f.default, BaseModel)]
+    sections = [(n, f) for n, f in Config.model_fields.items()
+                if isinstance(f.default, BaseModel)]
+    for title, fields in [("top level", top)] + [
+            (f"[{n}]", list(type(f.default).model_fields.items())) for n, f in sections]:
+        out += [f"### {title}", "", "| key | default | meaning |", "|---|---|---|"]
+        for name, f in fields:
+            default = "none" if f.default is None else repr(f.default)
+            out.append(f"| `{name}` | {default} | {f.description or ''} |")
+        out.append("")
+    return "\n".join(out)
 
 
 def _drop_none(d):

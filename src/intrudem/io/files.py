@@ -24,7 +24,7 @@ STATE_UNITS = {
     "diameter": "m", "radius": "m", "mass": "kg/m", "inv_mass": "m/kg",
     "inv_inertia": "1/(kg m)", "dt": "s", "_t0": "s", "skin": "m", "density": "kg/m^3",
     "walls": "m, m, 1, 1, m, m, m/s, m/s", "law": "N/m, N/m, 1, 1, N m/rad, m",
-    "wall_force": "N/m, N/m, N", "wall_force_sum": "N/m, N/m, N", "pair_fn": "N/m",
+    "wall_force": "N/m, N/m, N", "cn_wall": "N s/m^2", "pair_cn": "N s/m^2", "wall_force_sum": "N/m, N/m, N", "pair_fn": "N/m",
     "pair_ft": "N/m", "pair_mr": "N", "wall_fn": "N/m", "wall_ft": "N/m", "wall_mr": "N",
 }
 

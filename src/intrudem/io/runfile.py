@@ -95,7 +95,8 @@ class RunWriter:
         p.attrs["density"] = self.cfg.particles.density
         p.attrs["density_units"] = "kg/m^3 (mass per metre of depth: rho pi d^2/4)"
         w = f.create_group("walls")
-        w.create_dataset("name", data=np.array(wall_names, dtype=h5py.string_dtype()))
+        w.create_dataset("name", data=np.array(wall_names, dtype=h5py.string_dtype())
+                         ).attrs["units"] = "text"
         w.attrs["member_id"] = "contact member j = -1 - (index in walls/name)"
         ds = w.create_dataset("geometry", data=walls)
         ds.attrs["units"] = "m, m, 1, 1, m, m, m/s, m/s"
@@ -121,8 +122,12 @@ class RunWriter:
     def add_frame(self, frame: dict[str, np.ndarray]):
         self.frames.append(frame)
 
-    def flush(self, checkpoint: dict[str, np.ndarray], driver: dict[str, Any], status: str):
-        """Append the buffered rows and frames and replace the checkpoint, atomically."""
+    def flush(self, checkpoint: dict[str, np.ndarray], driver: dict[str, Any], status: str,
+              timing: dict[str, float] | None = None):
+        """Append the buffered rows and frames and replace the checkpoint, atomically.
+        timing: wall seconds spent so far in stepping, recording and writing, over all
+        sessions of the run (attributes wall_time_*; with `updated`, the only part of the
+        file that depends on the machine)."""
         exists = self.path.exists()
         with atomic_h5(self.path, append=exists) as f:
             if not exists:
@@ -153,6 +158,8 @@ class RunWriter:
             g.attrs["driver"] = json.dumps(driver)
             write_state(g, checkpoint)
             f.attrs["status"] = status
+            for k, v in (timing or {}).items():
+                f.attrs[f"wall_time_{k}"] = v
             f.attrs["updated"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         self.rows.clear()
         self.frames.clear()

@@ -23,7 +23,8 @@ from ..errors import IntrudemError
 from ..state import Particles, SpheroLine, intruder
 from .deposit import diameters, settle, triangular_lattice
 
-Progress = Callable[[str, float, int], None]  # (phase, simulated time [s], disks left)
+# progress callback: (phase, the Simulation, disks left in the hopper or -1)
+Progress = Callable[[str, Simulation, int], None]
 
 
 @dataclass
@@ -119,7 +120,7 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.law,
                      dt=cfg.time_step, force_dt=cfg.time.force_dt, threads=cfg.time.threads,
                      max_overlap=p.max_overlap)
-    report = progress or (lambda phase, t, left: None)
+    report = progress or (lambda phase, sim, left: None)
     clogs = 0
     if p.method == "hopper":
         _settle_reporting(sim, p.rest_energy, p.settle_time, "settling in the hopper", report)
@@ -139,7 +140,7 @@ def _settle_reporting(sim, rest_energy, max_time, phase, report, chunk_time=0.05
         if settle(sim, rest_energy, max_time=min(chunk_time, t_end - sim.time),
                   chunk_time=chunk_time / 10):
             break
-        report(phase, sim.time, len(sim.mass))
+        report(phase, sim, -1)
 
 
 def _discharge(sim: Simulation, cfg: Config, rng: np.random.Generator, report) -> int:
@@ -154,7 +155,7 @@ def _discharge(sim: Simulation, cfg: Config, rng: np.random.Generator, report) -
     while left > 0:
         sim.run(check)
         left = int(np.count_nonzero(sim.position[:, 1] > p.outlet_height))
-        report("discharging", sim.time, left)
+        report("discharging", sim, left)
         if left < fewest:
             fewest, t_fewest, kicks_in_row = left, sim.time, 0
         elif sim.time - t_fewest > p.clog_time:

@@ -153,6 +153,8 @@ class PullOff:
         self.recorders: list[Recorder] = [
             TimeSeriesRecorder(), FrameRecorder(driver["frame_every"], cfg.recording.contacts)]
         self.stop_requested = False
+        # wall time [s] of this process in the kernels, the recorders and the flushes
+        self.timing = {"stepping": 0.0, "recording": 0.0, "writing": 0.0}
 
     @classmethod
     def start(cls, cfg: Config, bed: Bed, run_dir: Path) -> "PullOff":
@@ -165,13 +167,14 @@ class PullOff:
         sim.drive(INTRUDER, trajectory(cfg, tuple(driver["start"]), driver["t0"]))
         header = {"bed_file": str(bed.path), "bed_method": bed.method, "bed_clogs": bed.clogs,
                   "bed_height": bed.bed_height, "bed_top": bed.bed_top,
-                  "bed_height_units": "m", "dt": sim.dt, "dt_units": "s",
+                  "bed_height_units": "m", "bed_top_units": "m", "dt": sim.dt,
+                  "dt_units": "s",
                   "kn": sim.law.kn, "kn_units": "N/m", "n_particles": len(sim.mass)}
         writer = RunWriter(run_file(run_dir), cfg, sim.diameter, sim.wall_names, sim.walls,
                            header)
         run = cls(cfg, sim, writer, driver)
         run._record(0)  # the frame of the initial state (frame 0)
-        writer.flush(sim.state(), driver, "running")
+        writer.flush(sim.state(), driver, "running", run.timing)
         return run
 
     @classmethod
@@ -185,7 +188,10 @@ class PullOff:
         motions = {INTRUDER: trajectory(cfg, tuple(driver["start"]), driver["t0"])}
         sim = Simulation.from_state(r.checkpoint(), motions=motions, threads=cfg.time.threads)
         writer = RunWriter(r.path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
-        return cls(cfg, sim, writer, driver)
+        run = cls(cfg, sim, writer, driver)
+        for k in run.timing:  # the time spent before the stop counts too
+            run.timing[k] = float(r.attrs.get(f"wall_time_{k}", 0.0))
+        return run
 
     def _record(self, index: int):
         for rec in self.recorders:
@@ -218,8 +224,11 @@ class PullOff:
         last_flush = time.monotonic()
         self.last_row = getattr(self, "last_row", {})
         self._last_frame_step = -1
+        clock = self.timing
         while not d["done"]:
+            t0 = time.perf_counter()
             sim.run(d["steps_per_record"])
+            t1 = time.perf_counter()
             fault_point("step")
             self._record(d["records"] + 1)
             if self.finished():
@@ -228,12 +237,16 @@ class PullOff:
                     self.writer.add_frame(FrameRecorder(1, self.cfg.recording.contacts)
                                           .record(sim))
                     d["frames"] += 1
+            t2 = time.perf_counter()
+            clock["stepping"] += t1 - t0
+            clock["recording"] += t2 - t1
             if progress:
                 progress(sim, d, self.last_row)
             if d["done"] or self.stop_requested or time.monotonic() - last_flush >= interval:
                 status = ("complete" if d["done"] else
                           "interrupted" if self.stop_requested else "running")
-                self.writer.flush(sim.state(), d, status)
+                self.writer.flush(sim.state(), d, status, clock)
+                clock["writing"] += time.perf_counter() - t2
                 last_flush = time.monotonic()
                 if self.stop_requested and not d["done"]:
                     return "interrupted"
