@@ -218,3 +218,47 @@ def test_hopper_filling_discharges_into_the_cell_and_comes_to_rest():
     assert abs(-load - weight) < 0.01 * weight
     assert report.bed_top < cfg.preparation.outlet_height
     assert 0 < report.bed_height <= report.bed_top
+
+
+def _pull(bed_path, run_dir, **pulloff):
+    from intrudem.scenarios.pulloff import PullOff
+
+    d = dict(SMALL, pulloff=pulloff,
+             recording={"interval": 0.002, "frame_every": "time", "frame_interval": 0.01})
+    cfg = config.from_dict(d)
+    status = PullOff.start(cfg, Bed(bed_path), run_dir).run()
+    assert status == "complete"
+    return cfg, open_run(run_dir)
+
+
+def test_penetration_downward_stops_at_its_height(small, tmp_path):
+    cfg, r = _pull(small[1], tmp_path / "down", velocity=-0.01, stop_height=0.0012)
+    h = r.timeseries["intruder_height"]
+    assert np.all(np.diff(h) < 0) and h[-1] <= 0.0012 < h[-2]
+    np.testing.assert_allclose(np.diff(h), -0.01 * np.diff(r.timeseries["time"]), atol=1e-12)
+
+
+def test_cyclic_motion_follows_the_sine_for_its_duration(small, tmp_path):
+    amplitude, period = 4e-4, 0.1
+    cfg, r = _pull(small[1], tmp_path / "cyc", motion="cyclic", amplitude=amplitude,
+                   period=period, duration=0.1)
+    ts = r.timeseries
+    t0 = r.driver["t0"]
+    h0 = cfg.intruder_start_height
+    expected = h0 + amplitude * np.sin(2 * math.pi * (ts["time"] - t0) / period)
+    # the engine moves the line along chords between samples of the trajectory taken every
+    # 1000 steps (8.9 ms): chord error <= A (omega dt_chunk)^2 / 8 = 1.6e-5 m
+    np.testing.assert_allclose(ts["intruder_height"], expected, rtol=0, atol=2e-5)
+    assert ts["time"][-1] - t0 == pytest.approx(0.1, abs=cfg.recording.interval)
+
+
+def test_truncated_or_foreign_bed_files_are_refused(small, tmp_path):
+    data = small[1].read_bytes()
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(data[: len(data) // 3])
+    r = intrudem("run", str(small[0]), "--out", str(tmp_path / "r"), "--bed", str(cut))
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert not (tmp_path / "r").exists()
+    r = intrudem("run", str(small[0]), "--out", str(tmp_path / "r2"), "--bed",
+                 str(tmp_path / "x.h5"))
+    assert r.returncode == 2 and "no such bed file" in r.stderr
