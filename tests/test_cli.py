@@ -38,12 +38,20 @@ def test_config_show_round_trips_through_check(tmp_path, name):
     ("[particles]\ncount = 100000\n", "100000 disks do not fit"),
     ("[time]\ndt = 1e-5\n", "unstable time step"),
     ("[cell\n", "not valid TOML"),
+    ("[cell]\nwidth = inf\n", "cell.width: Input should be a finite number"),
+    ("[pulloff]\nvelocity = nan\n", "pulloff.velocity: Input should be a finite number"),
+    ("[pulloff]\nmotion = 'cyclic'\nduration = 1.0\n[recording]\nframe_every = 'time'\n",
+     "leaves the cell"),
+    ("[pulloff]\nvelocity = -0.001\n", "lies behind the intruder's start"),
+    ("[pulloff]\nstop_height = 2.0\n", "pulloff.stop_height = 2.0 m is outside"),
+    ("[preparation]\noutlet = 0.003\n", "not wider than d_max"),
+    # micrometre disks: checked row by row (no memory blow-up), then refused for their dt
+    ("[particles]\nd_max = 4e-6\nd_min = 2e-6\n", "unstable time step"),
 ])
 def test_config_check_names_the_problem(tmp_path, edit, message):
     path = tmp_path / "bad.toml"
     path.write_text(edit)
-    err = one_line_error(intrudem("config", "check", str(path)))
-    assert message in err
+    assert message in one_line_error(intrudem("config", "check", str(path)))
 
 
 def test_unknown_preset_and_missing_files(tmp_path):
@@ -58,3 +66,12 @@ def test_unknown_preset_and_missing_files(tmp_path):
     assert "not a run folder" in one_line_error(intrudem("resume", str(tmp_path)))
     assert "no such bed file" in one_line_error(
         intrudem("run", "quick", "--out", str(tmp_path / "r"), "--bed", str(junk) + "x"))
+
+
+def test_a_run_folder_in_use_is_refused(tmp_path):
+    from intrudem.io.files import RunLock
+
+    (tmp_path / "config.toml").write_text("")
+    with RunLock(tmp_path):
+        err = one_line_error(intrudem("resume", str(tmp_path)))
+    assert "another intrudem process is working on this run" in err

@@ -53,7 +53,7 @@ def setup(tmp_path):
     ]
     for k, t in enumerate(TIMES):
         pos = pos0 + k * np.array([0.0, 0.001])
-        writer.add_frame({"time": t, "step": 10 * k, "intruder_height": HEIGHTS[k],
+        writer.add("frames", {"time": t, "step": 10 * k, "intruder_height": HEIGHTS[k],
                           "position": pos, "velocity": np.full((3, 2), 0.1 * k),
                           "spin": np.array([1.0, -2.0, 3.0]) * k,
                           "contacts": contacts[k]})

@@ -39,7 +39,18 @@ def _guard(fn):
     except SimulationError as err:
         _fail(f"the simulation became unphysical: {err}", 1)
     except OSError as err:
-        _fail(f"{getattr(err, 'filename', '') or ''}: {err.strerror or err}")
+        where = f"{err.filename}: " if getattr(err, "filename", None) else ""
+        _fail(f"{where}{err.strerror or err}")
+    except KeyboardInterrupt:
+        _fail("interrupted", 130)
+
+
+@app.callback()
+def _main():
+    """2D DEM of an intruder pulled through a granular bed."""
+    # SIGTERM (a batch system, a shutdown) stops like Ctrl-C; the pull-off loop replaces
+    # both with a handler that checkpoints first
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
 
 
 def _load(config: str):
@@ -82,6 +93,10 @@ def _prepare(cfg, out: Path):
         rep.close()
         _fail("interrupted during the preparation; no bed was written", 130)
     save_bed(out, sim, cfg, report)
+    if not report.at_rest:
+        rep.console.print(f"warning: the bed did not reach rest within preparation."
+                          f"relax_time = {cfg.preparation.relax_time} s (velocities were set "
+                          "to zero); consider a longer relax_time", highlight=False)
     rep.close(f"bed written to {out}: {report.clogs} clogs cleared, surface at "
               f"{report.bed_height * 1e3:.1f} mm (top {report.bed_top * 1e3:.1f} mm), "
               f"{report.simulated_time:.2f} s simulated in {report.wall_time:.0f} s")
@@ -147,7 +162,7 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
                                                "prepare one into RUN_DIR/bed.h5")):
     """Prepare a bed (unless --bed is given), then pull the intruder off."""
     from .io.bed import Bed
-    from .io.files import copy_atomic
+    from .io.files import RunLock, copy_atomic
 
     cfg = _guard(lambda: _load(config))
     if out is None:
@@ -162,10 +177,11 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
     if bed_obj is not None:
         _guard(lambda: bed_obj.check_compatible(cfg))
     _guard(lambda: out.mkdir(parents=True, exist_ok=True))
-    (out / "config.toml").write_text(cfg.to_toml())
-    if bed is not None:  # a copy, so that the run folder is self-contained
-        _guard(lambda: copy_atomic(bed, out / "bed.h5"))
-    _start(cfg, out)
+    with _guard(lambda: RunLock(out)):
+        _guard(lambda: (out / "config.toml").write_text(cfg.to_toml()))
+        if bed is not None:  # a copy, so that the run folder is self-contained
+            _guard(lambda: copy_atomic(bed, out / "bed.h5"))
+        _start(cfg, out)
 
 
 def _free_folder(base: Path) -> Path:
@@ -192,19 +208,21 @@ def _start(cfg, run_dir: Path):
 def resume_cmd(run_dir: Path = typer.Argument(..., help="the run folder")):
     """Continue a run stopped in any way (Ctrl-C, SIGKILL, a lost machine)."""
     from . import config as cfgmod
+    from .io.files import RunLock
     from .scenarios.pulloff import PullOff
 
     if not run_dir.is_dir():
         _fail(f"{run_dir}: no such run folder")
-    if (run_dir / "run.h5").exists():
-        run = _guard(lambda: PullOff.resume(run_dir))
-        _guard(lambda: _pull(run, run_dir))
-        return
-    # stopped before the pull-off began: redo what is missing
-    cfg_path = run_dir / "config.toml"
-    if not cfg_path.exists():
+    if not ((run_dir / "run.h5").exists() or (run_dir / "config.toml").exists()):
         _fail(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
-    _start(_guard(lambda: cfgmod.load(cfg_path)), run_dir)
+    with _guard(lambda: RunLock(run_dir)):
+        if (run_dir / "run.h5").exists():
+            run = _guard(lambda: PullOff.resume(run_dir))
+            for w in run.warnings:
+                typer.echo(f"warning: {w}", err=True)
+            _guard(lambda: _pull(run, run_dir))
+        else:  # stopped before the pull-off began: redo what is missing
+            _start(_guard(lambda: cfgmod.load(run_dir / "config.toml")), run_dir)
 
 
 # ---------------------------------------------------------------- inspection
@@ -218,8 +236,10 @@ def run_summary(path: Path) -> dict:
     r = open_run(path)
     ts, cfg, d = r.timeseries, r.config, r.driver
     n = len(ts["time"])
-    total = expected_records(d, cfg.pulloff.velocity, float(r.attrs["dt"])) if d else None
-    out = {"path": str(r.path), "status": r.status, "intrudem_version": r.attrs.get(
+    dt = r.attrs.get("dt")
+    total = expected_records(d, cfg.pulloff.velocity, float(dt)) if d and dt else None
+    out = {"path": str(r.path), "status": r.status, "error": r.attrs.get("error"),
+           "intrudem_version": r.attrs.get(
         "intrudem_version"), "particles": len(r.diameter), "kn [N/m]": r.attrs.get("kn"),
         "dt [s]": r.attrs.get("dt"), "velocity [m/s]": cfg.pulloff.velocity,
         "bed_height [m]": r.attrs.get("bed_height"), "bed_clogs": r.attrs.get("bed_clogs"),

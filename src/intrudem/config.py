@@ -23,7 +23,8 @@ PAPER_DT = 1e-7  # [s], MODEL.md 5
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", strict=True, validate_assignment=True,
+                              allow_inf_nan=False)
 
 
 class Cell(_Section):
@@ -171,10 +172,10 @@ class Config(_Section):
             if not self.intruder_start_height < prep.outlet_height < prep.top:
                 raise ValueError("hopper outlet height must lie between the intruder and "
                                  "preparation.top")
-        if self.pulloff.motion == "cyclic" and self.pulloff.duration is None:
-            raise ValueError("pulloff.duration is required for cyclic motion")
-        if self.pulloff.motion == "constant" and self.pulloff.velocity == 0:
-            raise ValueError("pulloff.velocity must be non-zero")
+        if prep.method == "hopper" and prep.outlet <= self.particles.d_max:
+            raise ValueError(f"hopper outlet {prep.outlet} m is not wider than d_max = "
+                             f"{self.particles.d_max} m: it would never discharge")
+        self._check_trajectory()
         if self.recording.frame_every == "height" and self.pulloff.motion == "cyclic":
             raise ValueError("frames by height need monotone motion; use frame_every = "
                              "'time' with cyclic motion")
@@ -190,7 +191,43 @@ class Config(_Section):
                              f"{0.2 * dt_c:.3g} s or set time.force_dt = true")
         return self
 
+    def _check_trajectory(self):
+        """The intruder must stay inside the cell: above the floor (H >= D/2) and below
+        the top of the side walls."""
+        p, h0 = self.pulloff, self.intruder_start_height
+        low, high = 0.5 * self.intruder.thickness, max(self.preparation.top, self.cell.height)
+        if p.motion == "cyclic":
+            if p.duration is None:
+                raise ValueError("pulloff.duration is required for cyclic motion")
+            if h0 - p.amplitude < low or h0 + p.amplitude > high:
+                raise ValueError(f"cyclic motion of amplitude {p.amplitude} m about H0 = "
+                                 f"{h0:.4g} m leaves the cell (H must stay in [{low:.4g}, "
+                                 f"{high:.4g}] m); lower the amplitude or raise "
+                                 "intruder.start_height")
+            return
+        if p.velocity == 0:
+            raise ValueError("pulloff.velocity must be non-zero")
+        stop = p.stop_height
+        if stop is None and p.velocity < 0:
+            stop = low + self.particles.d_min
+        if stop is not None:
+            if not low <= stop <= high:
+                raise ValueError(f"pulloff.stop_height = {stop} m is outside [{low:.4g}, "
+                                 f"{high:.4g}] m")
+            if (stop - h0) * p.velocity <= 0:
+                raise ValueError(f"pulloff.stop_height = {stop:.4g} m lies behind the "
+                                 f"intruder's start H0 = {h0:.4g} m for velocity "
+                                 f"{p.velocity} m/s")
+
     # ------------------------------------------------------------ derived values
+    @property
+    def threads(self) -> int:
+        """time.threads, at most the threads numba can use on this machine (results do
+        not depend on it)."""
+        import numba
+
+        return max(1, min(self.time.threads, numba.config.NUMBA_NUM_THREADS))
+
     @property
     def intruder_x(self) -> float:
         """Intruder centre x [m]."""
@@ -232,6 +269,7 @@ class Config(_Section):
         agree (the pull-off, recording and checkpoint sections may differ)."""
         d = _drop_none(self.model_dump(mode="json"))
         d["time"].pop("threads")  # results do not depend on it
+        d["time"].pop("max_overlap")  # a pull-off setting
         return {k: d[k] for k in ("seed", "cell", "particles", "material", "contact", "time",
                                   "preparation", "intruder")}
 

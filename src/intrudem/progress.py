@@ -28,6 +28,7 @@ class Reporter:
         self.t_start = time.monotonic()
         self.t_last = -1e30
         self.step0 = None
+        self.done0 = None
         self.title = title
         if self.live:
             self.bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
@@ -53,10 +54,13 @@ class Reporter:
             return
         self.t_last = now
         line = f"[{_clock(now - self.t_start)}] {info}"
-        if total and done > 0:
-            frac = min(done / total, 1.0)
-            eta = (now - self.t_start) * (1.0 - frac) / frac
-            line += f"  {100 * frac:5.1f} %  ETA {_clock(eta)}"
+        if self.done0 is None:  # a resumed run starts part way: rate from here on
+            self.done0, self.t_done0 = done, now
+        if total:
+            line += f"  {100 * min(done / total, 1.0):5.1f} %"
+            if done > self.done0:
+                rate = (done - self.done0) / (now - self.t_done0)
+                line += f"  ETA {_clock((total - done) / rate)}"
         self.console.print(line, highlight=False, soft_wrap=True)
 
     def close(self, message: str = ""):

@@ -52,7 +52,8 @@ class Bed:
                 self.bed_top = float(f.attrs["bed_top"])
                 self.simulated_time = float(f.attrs["simulated_time"])
                 self.wall_time = float(f.attrs["wall_time"])
-            except (KeyError, OSError) as err:
+                self.at_rest = bool(f.attrs.get("at_rest", True))
+            except (KeyError, OSError, ValueError) as err:
                 raise IntrudemError(f"{path}: incomplete bed file ({err})") from None
 
     def check_compatible(self, cfg: Config):

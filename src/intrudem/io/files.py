@@ -7,6 +7,7 @@ reader, or a process killed at any instant, sees either the old file or the new 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import shutil
 import signal
@@ -75,8 +76,35 @@ def atomic_h5(path: Path, append: bool = False):
 def copy_atomic(source: Path, target: Path):
     """Copy a file so that `target` is either absent or complete."""
     tmp = Path(target).with_name(Path(target).name + ".tmp")
-    shutil.copyfile(source, tmp)
-    os.replace(tmp, target)
+    try:
+        shutil.copyfile(source, tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+class RunLock:
+    """An exclusive lock on RUN_DIR/.lock, taken at construction (IntrudemError when
+    another process holds it) and released at the end of a `with` block or when the
+    process dies, SIGKILL included: two processes must never write one run."""
+
+    def __init__(self, run_dir: Path):
+        self._fh = open(Path(run_dir) / ".lock", "a")
+        try:
+            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._fh.close()
+            raise IntrudemError(f"{run_dir}: another intrudem process is working on this "
+                                "run") from None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._fh.close()
 
 
 def write_state(group: h5py.Group, state: dict[str, np.ndarray]):

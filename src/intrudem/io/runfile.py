@@ -87,6 +87,7 @@ class RunWriter:
         f.attrs["config"] = self.cfg.to_toml()
         f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         f.attrs["status"] = "running"
+        f.attrs["n_particles"] = len(diameter)
         for k, v in header.items():
             f.attrs[k] = v
         p = f.create_group("particles")
@@ -116,18 +117,16 @@ class RunWriter:
         for name, (units, cols, dtype) in CONTACT_FIELDS.items():
             _resizable(c, name, (cols,) if cols else (), dtype, units)
 
-    def add_row(self, row: dict[str, float]):
-        self.rows.append(row)
-
-    def add_frame(self, frame: dict[str, np.ndarray]):
-        self.frames.append(frame)
+    def add(self, group: str, data: dict):
+        """Buffer a time-series row (group 'timeseries') or a frame ('frames')."""
+        {"timeseries": self.rows, "frames": self.frames}[group].append(data)
 
     def flush(self, checkpoint: dict[str, np.ndarray], driver: dict[str, Any], status: str,
-              timing: dict[str, float] | None = None):
+              timing: dict[str, float] | None = None, error: str | None = None):
         """Append the buffered rows and frames and replace the checkpoint, atomically.
         timing: wall seconds spent so far in stepping, recording and writing, over all
         sessions of the run (attributes wall_time_*; with `updated`, the only part of the
-        file that depends on the machine)."""
+        file that depends on the machine). error: why the run failed (attribute `error`)."""
         exists = self.path.exists()
         with atomic_h5(self.path, append=exists) as f:
             if not exists:
@@ -158,6 +157,8 @@ class RunWriter:
             g.attrs["driver"] = json.dumps(driver)
             write_state(g, checkpoint)
             f.attrs["status"] = status
+            if error:
+                f.attrs["error"] = error
             for k, v in (timing or {}).items():
                 f.attrs[f"wall_time_{k}"] = v
             f.attrs["updated"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
@@ -230,11 +231,14 @@ class Run:
         k %= n
         a, b = int(self._contact_start[k]), int(self._contact_start[k] + self._contact_count[k])
         with open_h5(self.path, "run") as f:
-            fr = f["frames"]
-            contacts = {name: fr["contacts"][name][a:b] for name in CONTACT_FIELDS}
-            return Frame(float(fr["time"][k]), int(fr["step"][k]),
-                         float(fr["intruder_height"][k]), fr["position"][k],
-                         fr["velocity"][k], fr["spin"][k], contacts)
+            try:
+                fr = f["frames"]
+                contacts = {name: fr["contacts"][name][a:b] for name in CONTACT_FIELDS}
+                return Frame(float(fr["time"][k]), int(fr["step"][k]),
+                             float(fr["intruder_height"][k]), fr["position"][k],
+                             fr["velocity"][k], fr["spin"][k], contacts)
+            except (KeyError, OSError, ValueError, IndexError) as err:
+                raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None
 
     def checkpoint(self) -> dict[str, np.ndarray]:
         """The Simulation.state() saved with the last flush."""

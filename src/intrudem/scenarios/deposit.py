@@ -26,22 +26,28 @@ def diameters(n: int, d_min: float, d_max: float, rng: np.random.Generator,
                         "use 'uniform_diameter' or 'uniform_area'")
 
 
-def triangular_lattice(n: int, x0: float, x1: float, y0: float, spacing: float) -> np.ndarray:
-    """(n, 2) [m] sites of a triangular lattice between x0 and x1, rows upward from y0.
-
-    Sites are `spacing` apart, so disks of diameter < spacing do not overlap."""
+def lattice_row(r: int, x0: float, x1: float, y0: float, spacing: float) -> np.ndarray:
+    """(k, 2) [m] sites of row r of a triangular lattice between x0 and x1 whose first row
+    is at y0 + spacing/2; odd rows are shifted by half a spacing and hold one site less."""
     per_row = int((x1 - x0 - spacing) / spacing) + 1
     if per_row < 2:
         raise IntrudemError(f"lattice: width {x1 - x0} m holds fewer than two disks of "
                             f"{spacing} m")
-    rows = math.ceil(n / (per_row - 1)) + 1
-    sites = []
-    dy = spacing * math.sqrt(3.0) / 2.0
-    for r in range(rows):
-        shift = 0.5 * spacing * (r % 2)
-        count = per_row - (r % 2)
-        xs = x0 + 0.5 * spacing + shift + spacing * np.arange(count)
-        sites.append(np.column_stack([xs, np.full(count, y0 + 0.5 * spacing + r * dy)]))
+    count = per_row - (r % 2)
+    xs = x0 + 0.5 * spacing + 0.5 * spacing * (r % 2) + spacing * np.arange(count)
+    y = y0 + 0.5 * spacing + r * spacing * math.sqrt(3.0) / 2.0
+    return np.column_stack([xs, np.full(count, y)])
+
+
+def triangular_lattice(n: int, x0: float, x1: float, y0: float, spacing: float) -> np.ndarray:
+    """(n, 2) [m] sites of a triangular lattice between x0 and x1, rows upward from y0.
+
+    Sites are `spacing` apart, so disks of diameter < spacing do not overlap."""
+    sites, count, r = [], 0, 0
+    while count < n:
+        sites.append(lattice_row(r, x0, x1, y0, spacing))
+        count += len(sites[-1])
+        r += 1
     return np.concatenate(sites)[:n]
 
 

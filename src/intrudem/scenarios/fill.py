@@ -3,9 +3,9 @@
 Hopper: disks on a triangular lattice in the hopper, outlet closed by a gate; settle; take
 the gate away; discharge into the cell around the intruder; when the number of disks in
 the hopper has not fallen for `clog_time`, the outlet is clogged by an arch: the disks
-within `kick_radius` Dp of the outlet centre get a random upward velocity of at most
-`kick_speed` (the smallest action that breaks a 2D arch, like a tap on the hopper); count
-the clogs; relax to rest. Rain: the same lattice over the whole cell width above the
+within `kick_radius` Dp of the outlet centre get a velocity of `kick_speed` in a random
+direction (like a tap on the hopper), 1.5 times stronger at each kick that fails, up to 8
+times; a series of kicks is one clog; relax to rest. Rain: the same lattice over the whole cell width above the
 intruder, released at once. Both return the Simulation at rest and a FillReport.
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ from ..config import Config
 from ..engine import Simulation
 from ..errors import IntrudemError
 from ..state import Particles, SpheroLine, intruder
-from .deposit import diameters, settle, triangular_lattice
+from .deposit import diameters, lattice_row, settle
 
 # progress callback: (phase, the Simulation, disks left in the hopper or -1)
 Progress = Callable[[str, Simulation, int], None]
@@ -30,7 +30,9 @@ Progress = Callable[[str, Simulation, int], None]
 @dataclass
 class FillReport:
     """What a preparation did: method, clogs cleared, simulated time [s], wall time [s],
-    bed surface height (mean of the column tops) and bed top (highest disk top) [m]."""
+    bed surface height (mean of the column tops) and bed top (highest disk top) [m], and
+    whether the bed reached rest (kinetic energy per disk below rest_energy m g d) before
+    relax_time ran out."""
 
     method: str
     clogs: int
@@ -38,6 +40,7 @@ class FillReport:
     wall_time: float
     bed_height: float
     bed_top: float
+    at_rest: bool = True
 
 
 def walls_for(cfg: Config) -> list[SpheroLine]:
@@ -72,14 +75,19 @@ def lattice_sites(cfg: Config) -> np.ndarray:
         y0 = p.outlet_height
     else:
         y0 = cfg.intruder_start_height + 0.5 * cfg.intruder.thickness
-    rows = int((top - y0) / (spacing * math.sqrt(3) / 2)) + 1
-    per_row = int(c.width / spacing)
-    sites = triangular_lattice(rows * per_row, 0.0, c.width, y0, spacing)
-    keep = sites[:, 1] + 0.5 * spacing < top
-    if p.method == "hopper":
-        for wall in walls_for(cfg)[3:5]:
-            keep &= _above(sites, wall, 0.5 * spacing)
-    sites = sites[keep]
+    hopper = walls_for(cfg)[3:5] if p.method == "hopper" else []
+    rows, count, r = [], 0, 0
+    while count < n:  # row by row, so that tiny disks cannot exhaust memory
+        row = lattice_row(r, 0.0, c.width, y0, spacing)
+        if row[0, 1] + 0.5 * spacing >= top:
+            break
+        keep = np.ones(len(row), bool)
+        for wall in hopper:
+            keep &= _above(row, wall, 0.5 * spacing)
+        rows.append(row[keep])
+        count += int(keep.sum())
+        r += 1
+    sites = np.concatenate(rows) if rows else np.zeros((0, 2))
     if len(sites) < n:
         raise IntrudemError(f"{n} disks do not fit: the {p.method} lattice below "
                             f"preparation.top = {top} m holds {len(sites)} of d_max = "
@@ -118,29 +126,31 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     d = diameters(pc.count, pc.d_min, pc.d_max, rng, pc.distribution)
     sites = lattice_sites(cfg)
     sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.law,
-                     dt=cfg.time_step, force_dt=cfg.time.force_dt, threads=cfg.time.threads,
+                     dt=cfg.time_step, force_dt=cfg.time.force_dt, threads=cfg.threads,
                      max_overlap=p.max_overlap)
     report = progress or (lambda phase, sim, left: None)
     clogs = 0
     if p.method == "hopper":
         _settle_reporting(sim, p.rest_energy, p.settle_time, "settling in the hopper", report)
         clogs = _discharge(sim, cfg, rng, report)
-    _settle_reporting(sim, p.rest_energy, p.relax_time, "relaxing in the cell", report)
+    at_rest = _settle_reporting(sim, p.rest_energy, p.relax_time, "relaxing in the cell",
+                                report)
     sim.velocity[:] = 0.0
     sim.spin[:] = 0.0
-    sim.max_overlap = cfg.time.max_overlap
     height, top = surface(sim, cfg.cell.width)
     return sim, FillReport(p.method, clogs, sim.time, time.perf_counter() - t_wall, height,
-                           top)
+                           top, at_rest)
 
 
-def _settle_reporting(sim, rest_energy, max_time, phase, report, chunk_time=0.05):
+def _settle_reporting(sim, rest_energy, max_time, phase, report, chunk_time=0.05) -> bool:
+    """settle() in slices of chunk_time [s], reporting after each; True when at rest."""
     t_end = sim.time + max_time
     while sim.time < t_end - 1e-12:
         if settle(sim, rest_energy, max_time=min(chunk_time, t_end - sim.time),
                   chunk_time=chunk_time / 10):
-            break
+            return True
         report(phase, sim, -1)
+    return False
 
 
 def _discharge(sim: Simulation, cfg: Config, rng: np.random.Generator, report) -> int:

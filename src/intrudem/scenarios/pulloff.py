@@ -17,9 +17,10 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
+from .. import __version__
 from ..config import Config
 from ..engine import Simulation, Trajectory
-from ..errors import IntrudemError
+from ..errors import IntrudemError, SimulationError
 from ..io.bed import Bed
 from ..io.files import fault_point
 from ..io.runfile import RunWriter, open_run, run_file
@@ -49,11 +50,13 @@ class _Shifted:
 
 
 class Recorder(Protocol):
-    """An observer called at the end of each recording interval it asked for."""
+    """An observer: at the end of recording interval `index` (0: the start, before any
+    interval; final: the last one) it says whether it records, and returns a row of
+    its group of the run file."""
 
     group: str
 
-    def wants(self, sim: Simulation, index: int) -> bool: ...
+    def wants(self, index: int, final: bool) -> bool: ...
 
     def record(self, sim: Simulation) -> dict: ...
 
@@ -63,8 +66,8 @@ class TimeSeriesRecorder:
 
     group = "timeseries"
 
-    def wants(self, sim: Simulation, index: int) -> bool:
-        return True
+    def wants(self, index: int, final: bool) -> bool:
+        return index > 0
 
     def record(self, sim: Simulation) -> dict:
         fx, fy, torque = sim.mean_wall_force(INTRUDER)
@@ -85,8 +88,8 @@ class FrameRecorder:
         self.every = every
         self.contacts = contacts
 
-    def wants(self, sim: Simulation, index: int) -> bool:
-        return index % self.every == 0
+    def wants(self, index: int, final: bool) -> bool:
+        return index % self.every == 0 or final
 
     def record(self, sim: Simulation) -> dict:
         table = {}
@@ -125,7 +128,7 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
     end = None if p.duration is None else sim.time + p.duration
     return {"start": start, "t0": sim.time, "step0": sim.step, "steps_per_record": n_ts,
             "frame_every": every, "stop_height": stop, "end_time": end, "records": 0,
-            "frames": 0, "bed_top": bed_top, "done": False}
+            "counts": {"timeseries": 0, "frames": 0}, "bed_top": bed_top, "done": False}
 
 
 def expected_records(driver: dict[str, Any], velocity: float, dt: float) -> int | None:
@@ -153,6 +156,8 @@ class PullOff:
         self.recorders: list[Recorder] = [
             TimeSeriesRecorder(), FrameRecorder(driver["frame_every"], cfg.recording.contacts)]
         self.stop_requested = False
+        self.last_row: dict = {}
+        self.warnings: list[str] = []
         # wall time [s] of this process in the kernels, the recorders and the flushes
         self.timing = {"stepping": 0.0, "recording": 0.0, "writing": 0.0}
 
@@ -161,7 +166,7 @@ class PullOff:
         bed.check_compatible(cfg)
         run_dir = Path(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
-        sim = Simulation.from_state(bed.state, threads=cfg.time.threads)
+        sim = Simulation.from_state(bed.state, threads=cfg.threads)
         sim.max_overlap = cfg.time.max_overlap
         driver = plan(cfg, sim, bed.bed_top)
         sim.drive(INTRUDER, trajectory(cfg, tuple(driver["start"]), driver["t0"]))
@@ -169,11 +174,11 @@ class PullOff:
                   "bed_height": bed.bed_height, "bed_top": bed.bed_top,
                   "bed_height_units": "m", "bed_top_units": "m", "dt": sim.dt,
                   "dt_units": "s",
-                  "kn": sim.law.kn, "kn_units": "N/m", "n_particles": len(sim.mass)}
+                  "kn": sim.law.kn, "kn_units": "N/m"}
         writer = RunWriter(run_file(run_dir), cfg, sim.diameter, sim.wall_names, sim.walls,
                            header)
         run = cls(cfg, sim, writer, driver)
-        run._record(0)  # the frame of the initial state (frame 0)
+        run._record()  # index 0: the frame of the initial state
         writer.flush(sim.state(), driver, "running", run.timing)
         return run
 
@@ -184,26 +189,31 @@ class PullOff:
             raise IntrudemError(f"{r.path}: no checkpoint to resume from")
         if r.status == "complete":
             raise IntrudemError(f"{r.path}: the run is already complete")
+        if r.status == "failed":
+            raise IntrudemError(f"{r.path}: the run failed and cannot be resumed: "
+                                f"{r.attrs.get('error', 'unknown error')}")
         cfg, driver = r.config, dict(r.driver)
         motions = {INTRUDER: trajectory(cfg, tuple(driver["start"]), driver["t0"])}
-        sim = Simulation.from_state(r.checkpoint(), motions=motions, threads=cfg.time.threads)
+        sim = Simulation.from_state(r.checkpoint(), motions=motions, threads=cfg.threads)
         writer = RunWriter(r.path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
         run = cls(cfg, sim, writer, driver)
         for k in run.timing:  # the time spent before the stop counts too
             run.timing[k] = float(r.attrs.get(f"wall_time_{k}", 0.0))
+        if r.attrs.get("intrudem_version") != __version__:
+            run.warnings.append(f"the run was started with intrudem "
+                                f"{r.attrs.get('intrudem_version')}, this is {__version__}:"
+                                " the resumed part may differ in the last bits")
         return run
 
-    def _record(self, index: int):
+    def _record(self, final: bool = False):
+        """Hand the interval just ended (driver['records']) to the recorders."""
+        index = self.driver["records"]
         for rec in self.recorders:
-            if rec.wants(self.sim, index):
+            if rec.wants(index, final):
                 data = rec.record(self.sim)
-                if rec.group == "frames":
-                    self.writer.add_frame(data)
-                    self.driver["frames"] += 1
-                    self._last_frame_step = self.sim.step
-                elif index > 0:  # no interval has elapsed at index 0
-                    self.writer.add_row(data)
-                    self.driver["records"] += 1
+                self.writer.add(rec.group, data)
+                self.driver["counts"][rec.group] += 1
+                if rec.group == "timeseries":
                     self.last_row = data
 
     def finished(self) -> bool:
@@ -222,21 +232,19 @@ class PullOff:
         d, sim = self.driver, self.sim
         interval = self.cfg.checkpoint.interval
         last_flush = time.monotonic()
-        self.last_row = getattr(self, "last_row", {})
-        self._last_frame_step = -1
         clock = self.timing
         while not d["done"]:
             t0 = time.perf_counter()
-            sim.run(d["steps_per_record"])
+            try:
+                sim.run(d["steps_per_record"])
+            except SimulationError as err:  # keep what was recorded; resume will refuse
+                self.writer.flush(sim.state(), d, "failed", clock, error=str(err))
+                raise
             t1 = time.perf_counter()
             fault_point("step")
-            self._record(d["records"] + 1)
-            if self.finished():
-                d["done"] = True
-                if self._last_frame_step != sim.step:  # a last frame at the end
-                    self.writer.add_frame(FrameRecorder(1, self.cfg.recording.contacts)
-                                          .record(sim))
-                    d["frames"] += 1
+            d["records"] += 1
+            d["done"] = self.finished()
+            self._record(final=d["done"])
             t2 = time.perf_counter()
             clock["stepping"] += t1 - t0
             clock["recording"] += t2 - t1
