@@ -8,6 +8,8 @@ tables) and writing (atomic flushes with checkpoints), the recording overhead
 (same bed size and stepping rate, 1e-7 s steps instead of this run's dt).
 
     .venv/bin/python benchmarks/bench_workflow.py                 # runs quick (~3 min)
+    .venv/bin/python benchmarks/bench_workflow.py --config fast --bed runs/fast/bed.h5 \
+        --stop-height 0.02       # the first 2 cm of a fast pull-off, default recording
     .venv/bin/python benchmarks/bench_workflow.py --run runs/fast # figures of a fast run
 """
 from __future__ import annotations
@@ -57,7 +59,10 @@ def figures(run_dir: Path, total_wall: float | None = None) -> dict:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="quick")
+    ap.add_argument("--config", default="quick", help="preset name or TOML file")
+    ap.add_argument("--bed", type=Path, default=None, help="start from this bed")
+    ap.add_argument("--stop-height", type=float, default=None,
+                    help="end the pull-off at this intruder height [m]")
     ap.add_argument("--run", type=Path, nargs="*", default=None,
                     help="finished run folders to report instead of running")
     ap.add_argument("--json", type=Path, default=None)
@@ -67,10 +72,17 @@ def main(argv=None):
         results = [figures(p) for p in args.run]
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / args.preset
+            cfg = config.load(args.config)
+            if args.stop_height is not None:
+                cfg.pulloff.stop_height = args.stop_height
+            path = Path(tmp) / "config.toml"
+            path.write_text(cfg.to_toml())
+            out = Path(tmp) / "run"
+            cmd = [sys.executable, "-m", "intrudem.cli", "run", str(path), "--out", str(out)]
+            if args.bed is not None:
+                cmd += ["--bed", str(args.bed)]
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "intrudem.cli", "run", args.preset,
-                            "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             results = [figures(out, time.perf_counter() - t0)]
     for r in results:
         print(json.dumps(r, indent=2))

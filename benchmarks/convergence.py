@@ -54,7 +54,7 @@ def figures(run_dir: Path, smoothing: float = 1e-3) -> dict:
     ts = open_run(run_dir).timeseries
     h, f = ts["intruder_height"], ts["drag_force"]
     dh = float(np.median(np.diff(h)))
-    w = max(int(round(smoothing / dh)), 1)
+    w = min(max(int(round(smoothing / dh)), 1), len(f))
     trend = np.convolve(f, np.ones(w) / w, mode="same")
     inner = slice(w // 2, len(f) - w // 2) if len(f) > w else slice(None)
     mean = float(f.mean())
@@ -62,7 +62,8 @@ def figures(run_dir: Path, smoothing: float = 1e-3) -> dict:
     k = int(np.argmax(f))
     return {"mean_drag": mean, "fluctuation": float(np.std((f - trend)[inner])),
             "events": int(len(peaks)), "peak_drag": float(f[k]),
-            "peak_height_mm": float(h[k] * 1e3), "samples": int(len(f))}
+            "peak_height_mm": float(h[k] * 1e3), "samples": int(len(f)),
+            "_curve": (h[inner], trend[inner])}
 
 
 def main(argv=None):
@@ -104,9 +105,19 @@ def main(argv=None):
             run = PullOff.start(cfg, Bed(stiff_bed), out)
             run.run(lambda s, d, row: None)
         wall = time.perf_counter() - t0
+        if wall < 1.0:  # an earlier, complete run: its own record of the time it took
+            a = open_run(out).attrs
+            wall = sum(float(a.get(f"wall_time_{k}", 0.0))
+                       for k in ("stepping", "recording", "writing"))
         row = {"kn": kn, "dt": cfg.time_step, "wall_time_s": wall, **figures(out)}
         results.append(row)
-        print(json.dumps(row), flush=True)
+        print(json.dumps({k: v for k, v in row.items() if k != "_curve"}), flush=True)
+        write_doc(args, argv, bed, results, sorted(args.kn))
+    print(f"wrote {args.doc}")
+
+
+def write_doc(args, argv, bed, results, planned):
+    """The table so far (rows still to come are listed as pending)."""
     ref = results[-1]
     lines = [
         "# Validation: the `fast` preset against the paper's contact stiffness",
@@ -121,25 +132,34 @@ def main(argv=None):
         f"{args.distance * 1e3:g} mm at 1.2 mm/s. The drag force is sampled every 10 ms "
         "(12 um of travel). Fluctuation = standard deviation of F minus its 1 mm running "
         "mean; events = drag peaks with a prominence above 10 % of the mean drag. "
-        f"Differences are relative to k_n = {ref['kn']:.3g} N/m.",
+        f"Differences are relative to k_n = {ref['kn']:.3g} N/m (the stiffest so far); "
+        "rms d F(H) is the rms distance between the 1 mm running means of F(H), over the "
+        "mean drag.",
         "",
         "| k_n [N/m] | dt [s] | mean drag [N/m] | fluctuation [N/m] | events | initial peak "
-        "[N/m] at H [mm] | wall time [s] | d mean | d fluct. |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "[N/m] at H [mm] | wall time [s] | d mean | d fluct. | rms d F(H) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    h_ref, f_ref = ref["_curve"]
+    for r in results:
+        # rms distance of the 1 mm running means, on the reference's heights
+        r["curve_rms"] = float(np.sqrt(np.mean(
+            (np.interp(h_ref, *r["_curve"]) - f_ref) ** 2)) / ref["mean_drag"])
     for r in results:
         lines.append(
             f"| {r['kn']:.3g} | {r['dt']:.3g} | {r['mean_drag']:.3g} | {r['fluctuation']:.3g} "
             f"| {r['events']} | {r['peak_drag']:.3g} at {r['peak_height_mm']:.2f} | "
             f"{r['wall_time_s']:.0f} | {r['mean_drag'] / ref['mean_drag'] - 1:+.1%} | "
-            f"{r['fluctuation'] / ref['fluctuation'] - 1:+.1%} |")
+            f"{r['fluctuation'] / ref['fluctuation'] - 1:+.1%} | {r['curve_rms']:.1%} |")
+    for kn in planned[len(results):]:
+        lines.append(f"| {kn:.3g} | (pending) | | | | | | | | |")
     kept = ""
     if args.doc.exists() and CONCLUSION_MARK in args.doc.read_text():
         kept = args.doc.read_text().split(CONCLUSION_MARK, 1)[1]
     args.doc.write_text("\n".join(lines) + "\n\n" + CONCLUSION_MARK + kept.rstrip() + "\n")
     if args.json:
-        args.json.write_text(json.dumps(results, indent=2))
-    print(f"wrote {args.doc}")
+        args.json.write_text(json.dumps(
+            [{k: v for k, v in r.items() if k != "_curve"} for r in results], indent=2))
 
 
 CONCLUSION_MARK = "<!-- conclusions are written by hand below this line -->"
