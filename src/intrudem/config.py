@@ -310,7 +310,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "fast": {"contact": {"kn": 3e6}, "time": {"dt_fraction": 0.1, "threads": 2}},
     # demonstration: 400 disks rained around the intruder, pulled through a ~4 cm bed
     "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
-              "time": {"dt_fraction": 0.1, "threads": 2},
+              "time": {"dt_fraction": 0.1},
               "preparation": {"method": "rain", "relax_time": 2.0},
               "recording": {"interval": 0.02, "frame_interval": 2e-3}},
 }
