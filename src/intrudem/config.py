@@ -207,9 +207,7 @@ class Config(_Section):
             return
         if p.velocity == 0:
             raise ValueError("pulloff.velocity must be non-zero")
-        stop = p.stop_height
-        if stop is None and p.velocity < 0:
-            stop = low + self.particles.d_min
+        stop = self.stop_height(bed_top=None)
         if stop is not None:
             if not low <= stop <= high:
                 raise ValueError(f"pulloff.stop_height = {stop} m is outside [{low:.4g}, "
@@ -218,6 +216,22 @@ class Config(_Section):
                 raise ValueError(f"pulloff.stop_height = {stop:.4g} m lies behind the "
                                  f"intruder's start H0 = {h0:.4g} m for velocity "
                                  f"{p.velocity} m/s")
+
+    def stop_height(self, bed_top: float | None) -> float | None:
+        """Where a constant-velocity run stops [m]: pulloff.stop_height, or by default a
+        pull-off ends with the intruder's bottom d_max above `bed_top` (it has left the
+        bed) and a penetration at H = D/2 + d_min. None for cyclic motion (or a pull-off
+        when bed_top is not known yet)."""
+        p = self.pulloff
+        if p.motion != "constant":
+            return None
+        if p.stop_height is not None:
+            return p.stop_height
+        if p.velocity < 0:
+            return 0.5 * self.intruder.thickness + self.particles.d_min
+        if bed_top is None:
+            return None
+        return bed_top + self.particles.d_max + 0.5 * self.intruder.thickness
 
     # ------------------------------------------------------------ derived values
     @property

@@ -8,6 +8,7 @@ process dies.
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -127,6 +128,7 @@ class RunWriter:
         timing: wall seconds spent so far in stepping, recording and writing, over all
         sessions of the run (attributes wall_time_*; with `updated`, the only part of the
         file that depends on the machine). error: why the run failed (attribute `error`)."""
+        t_start = time.perf_counter()
         exists = self.path.exists()
         with atomic_h5(self.path, append=exists) as f:
             if not exists:
@@ -160,7 +162,9 @@ class RunWriter:
             if error:
                 f.attrs["error"] = error
             for k, v in (timing or {}).items():
-                f.attrs[f"wall_time_{k}"] = v
+                # this flush counts too, up to here (the rename after is a few ms)
+                extra = time.perf_counter() - t_start if k == "writing" else 0.0
+                f.attrs[f"wall_time_{k}"] = v + extra
             f.attrs["updated"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         self.rows.clear()
         self.frames.clear()

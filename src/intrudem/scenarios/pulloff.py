@@ -116,13 +116,8 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
     every = max(int(round(frame_time / (n_ts * dt))), 1)
     start = [float(v) for v in sim.wall_position(INTRUDER)]
     p = cfg.pulloff
-    stop = p.stop_height
-    if stop is None and p.motion == "constant":
-        if p.velocity > 0:  # the intruder's bottom d_max above the highest disk of the bed
-            stop = bed_top + cfg.particles.d_max + 0.5 * cfg.intruder.thickness
-        else:
-            stop = 0.5 * cfg.intruder.thickness + cfg.particles.d_min
-    if p.motion == "constant" and stop is not None and (stop - start[1]) * p.velocity <= 0:
+    stop = cfg.stop_height(bed_top)
+    if stop is not None and (stop - start[1]) * p.velocity <= 0:
         raise IntrudemError(f"pulloff.stop_height = {stop} m lies behind the intruder's "
                             f"start H = {start[1]:.4g} m for velocity {p.velocity} m/s")
     end = None if p.duration is None else sim.time + p.duration
