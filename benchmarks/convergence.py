@@ -8,7 +8,7 @@ deviation of F - its 1 mm running mean), number of loading/rupture events (drag 
 prominence > 10 % of the mean drag), the initial peak, and the wall time; differences are
 relative to the paper's k_n. Results go to docs/validation.md (and --json).
 
-    .venv/bin/python benchmarks/convergence.py --distance 0.01            # ~1 h here
+    .venv/bin/python benchmarks/convergence.py --distance 0.005   # 45 min here (paper: 38)
     .venv/bin/python benchmarks/convergence.py --distance 0.002 --kn 3e6 1.2e7  # a smoke run
 """
 from __future__ import annotations

@@ -168,6 +168,10 @@ def test_info_and_refusals(small, reference, tmp_path):
     r = intrudem("run", str(cfg), "--out", str(reference.path.parent), "--bed", str(bed))
     assert r.returncode == 2 and "already holds a run" in r.stderr
     assert reference.path.read_bytes() == before
+    bed_bytes = bed.read_bytes()
+    r = intrudem("prepare", str(cfg), "--out", str(bed))
+    assert r.returncode == 2 and "never overwritten" in r.stderr
+    assert bed.read_bytes() == bed_bytes
     # a bed prepared with other particles is refused
     other = tmp_path / "other.toml"
     other.write_text(tomli_w.dumps(dict(SMALL, seed=4)))

@@ -110,6 +110,8 @@ def prepare_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
     cfg = _guard(lambda: _load(config))
     if out.is_dir():
         _fail(f"{out} is a folder; give a file name such as {out / 'bed.h5'}")
+    if out.exists():
+        _fail(f"{out} exists; choose another name (a bed is never overwritten)")
     _guard(lambda: out.parent.mkdir(parents=True, exist_ok=True))
     _guard(lambda: _prepare(cfg, out))
 

@@ -50,16 +50,14 @@ fault_point.seen = {}
 
 
 @contextlib.contextmanager
-def atomic_h5(path: Path, append: bool = False):
-    """Yield an h5py.File that replaces `path` atomically when the block ends without error
-    (append: start from a copy of the existing file)."""
+def replacing(path: Path):
+    """Yield a temporary path beside `path`; when the block ends without error the file
+    written there is flushed to disk and renamed over `path` (atomic on POSIX), otherwise
+    it is removed. Readers and killed processes see the old file or the new one."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    if append:
-        shutil.copyfile(path, tmp)
     try:
-        with h5py.File(tmp, "a" if append else "w") as f:
-            yield f
+        yield tmp
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -73,17 +71,21 @@ def atomic_h5(path: Path, append: bool = False):
             tmp.unlink()
 
 
+@contextlib.contextmanager
+def atomic_h5(path: Path, append: bool = False):
+    """Yield an h5py.File that replaces `path` atomically when the block ends without error
+    (append: start from a copy of the existing file)."""
+    with replacing(path) as tmp:
+        if append:
+            shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "a" if append else "w") as f:
+            yield f
+
+
 def copy_atomic(source: Path, target: Path):
     """Copy a file so that `target` is either absent or complete."""
-    tmp = Path(target).with_name(Path(target).name + ".tmp")
-    try:
+    with replacing(target) as tmp:
         shutil.copyfile(source, tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 class RunLock:

@@ -8,8 +8,6 @@ All lengths are in metres; z = 0 everywhere (the model is 2D).
 """
 from __future__ import annotations
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -17,6 +15,7 @@ import meshio
 import numpy as np
 
 from ..errors import IntrudemError
+from .files import replacing
 from .runfile import Frame, Run
 
 SERIES = ("disks", "contacts", "walls")
@@ -179,20 +178,11 @@ def _write_vtu(path: Path, mesh: meshio.Mesh):
 def _write_atomic(path: Path, write):
     """Call write(temporary path) and rename the result over `path`, so that a failed
     export never leaves a half-written file and never clobbers any other file."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
     try:
-        write(tmp)
-        # mkstemp makes the file private (0600); give it the mode a plain open() would
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
+        with replacing(path) as tmp:
+            write(str(tmp))
     except OSError as err:
         raise IntrudemError(f"{path}: cannot write ({err.strerror or err})") from None
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _pvd_tree(entries: list[tuple[float, str]]) -> ET.ElementTree:
