@@ -27,7 +27,7 @@ sys.path.insert(0, str(HERE))
 
 from intrudem import (ContactLaw, Particles, Simulation, SpheroLine, cell_walls,  # noqa: E402
                       intruder)
-from intrudem.scenarios.deposit import deposit, settle, stiffen  # noqa: E402
+from intrudem.scenarios.deposit import deposit, stiffen  # noqa: E402
 
 WIDTH = 0.1  # [m]
 DT = 1e-7  # [s]

@@ -1,5 +1,4 @@
 """The command line: config show/check, bad input, info on a finished run."""
-import json
 import subprocess
 import sys
 

@@ -1,12 +1,8 @@
 """Conservation laws: momentum in a free gas, energy drift O(dt^2), Newton's third law
 between disks and a driven intruder, and the weight of a bed at rest."""
-import math
-
 import numpy as np
-import pytest
 
-from intrudem import (ConstantVelocity, ContactLaw, Particles, Simulation, SpheroLine,
-                      cell_walls, intruder)
+from intrudem import ConstantVelocity, ContactLaw, Particles, Simulation, cell_walls, intruder
 from intrudem.scenarios.deposit import deposit, triangular_lattice
 
 
