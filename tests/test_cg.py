@@ -1,0 +1,80 @@
+"""Coarse graining against analytic results (MODEL.md 8)."""
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from intrudem.cg import CoarseGraining
+from intrudem.errors import IntrudemError
+
+D = 3e-3
+
+
+def test_truncated_kernel_integrates_to_one():
+    cg = CoarseGraining(D, (0, 0.1, 0, 0.1))
+    value, err = integrate.quad(lambda r: 2 * math.pi * r * cg.kernel(r), 0, cg.cutoff)
+    assert value == pytest.approx(1.0, abs=1e-10)
+    assert cg.kernel(cg.cutoff * 1.0001) == 0.0
+    # MODEL.md's normalisation for the default cut-off 4 w
+    assert cg.norm == pytest.approx(1 / (2 * math.pi * cg.w ** 2 * (1 - math.exp(-8))))
+
+
+def test_density_integrates_to_the_mass_away_from_the_edges():
+    rng = np.random.default_rng(1)
+    n = 60
+    pos = rng.uniform(0.035, 0.065, (n, 2))
+    d = rng.uniform(2e-3, 4e-3, n)
+    cg = CoarseGraining(D, (0, 0.1, 0, 0.1))
+    ds = cg.compute(pos, np.zeros((n, 2)), d, density=2500.0)
+    mass = (2500.0 * math.pi * d ** 2 / 4).sum()
+    total = float(ds.density.sum()) * cg.dx ** 2
+    assert total == pytest.approx(mass, rel=1e-3)
+    area = float(ds.solid_fraction.sum()) * cg.dx ** 2
+    assert area == pytest.approx((math.pi * d ** 2 / 4).sum(), rel=1e-3)
+    assert ds.density.attrs["units"] == "kg/m^2" and ds.x.attrs["units"] == "m"
+
+
+def test_rigid_translation_gives_its_velocity_wherever_there_is_matter():
+    rng = np.random.default_rng(2)
+    n = 40
+    pos = rng.uniform(0.01, 0.09, (n, 2))
+    v = np.tile([0.3, -0.1], (n, 1))
+    ds = CoarseGraining(D, (0, 0.1, 0, 0.1)).compute(pos, v, np.full(n, D), 2500.0)
+    matter = ds.density.values > 0
+    assert matter.sum() > 1000
+    np.testing.assert_allclose(ds.velocity_x.values[matter], 0.3, rtol=1e-12)
+    np.testing.assert_allclose(ds.velocity_y.values[matter], -0.1, rtol=1e-12)
+    assert np.all(np.isnan(ds.velocity_x.values[~matter]))
+    np.testing.assert_allclose(ds.speed.values[matter], math.hypot(0.3, 0.1), rtol=1e-12)
+
+
+def test_single_disk_gives_the_analytic_gaussian():
+    cg = CoarseGraining(D, (0, 0.05, 0, 0.04), w=2e-3, dx=5e-4)
+    r0 = np.array([[0.0213, 0.0171]])
+    ds = cg.compute(r0, np.array([[0.0, 0.002]]), np.array([D]), 2500.0)
+    m = 2500.0 * math.pi * D ** 2 / 4
+    xx, yy = np.meshgrid(cg.x, cg.y)
+    expected = m * cg.kernel(np.hypot(xx - r0[0, 0], yy - r0[0, 1]))
+    np.testing.assert_allclose(ds.density.values, expected, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(ds.momentum_y.values, 0.002 * expected, rtol=1e-12, atol=0)
+
+
+def test_intruder_frame_and_v_star():
+    pos = np.array([[0.05, 0.03]])
+    vel = np.array([[0.0, 2.4e-3]])
+    cg = CoarseGraining(D, (-0.02, 0.02, -0.02, 0.02), frame="intruder")
+    ds = cg.compute(pos, vel, np.array([D]), 2500.0, intruder=(0.05, 0.02, 0.0, 1.2e-3))
+    j, i = np.unravel_index(np.argmax(ds.density.values), ds.density.shape)
+    assert cg.x[i] == pytest.approx(0.0, abs=cg.dx) and cg.y[j] == pytest.approx(0.01, abs=cg.dx)
+    np.testing.assert_allclose(ds.velocity_y.values[j, i], 1.2e-3, rtol=1e-12)
+    assert float(ds.v_star.values[j, i]) == pytest.approx(1.0, rel=1e-12)
+    with pytest.raises(IntrudemError, match="needs the intruder"):
+        cg.compute(pos, vel, np.array([D]), 2500.0)
+
+
+def test_bad_parameters_are_refused():
+    with pytest.raises(IntrudemError, match="w must be > 0"):
+        CoarseGraining(D, (0, 1, 0, 1), w=-1.0)
+    with pytest.raises(IntrudemError, match="empty domain"):
+        CoarseGraining(D, (0, 0, 0, 1))
