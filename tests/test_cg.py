@@ -78,3 +78,68 @@ def test_bad_parameters_are_refused():
         CoarseGraining(D, (0, 1, 0, 1), w=-1.0)
     with pytest.raises(IntrudemError, match="empty domain"):
         CoarseGraining(D, (0, 0, 0, 1))
+
+
+def _pair():
+    """Two touching disks and a contact force on disk 0 (from disk 1)."""
+    pos = np.array([[0.0500, 0.0400], [0.0525, 0.0420]])
+    d = np.array([0.0032, 0.0032])
+    b = pos[0] - pos[1]
+    n = b / np.linalg.norm(b)
+    contacts = {"i": np.array([0]), "j": np.array([1]), "point": (pos[:1] + pos[1:]) / 2,
+                "normal": n[None], "normal_force": np.array([7.0]),
+                "tangential_force": np.array([-1.5])}
+    f = 7.0 * n + (-1.5) * np.array([-n[1], n[0]])
+    return pos, d, contacts, f, b
+
+
+def test_contact_stress_of_one_contact_is_f_outer_b_spread_along_the_branch():
+    pos, d, contacts, f, b = _pair()
+    cg = CoarseGraining(D, (0, 0.1, 0, 0.08))
+    ds = cg.compute(pos, np.zeros((2, 2)), d, 2500.0, contacts=contacts)
+    # integrated over the plane: f (x) b (the kernel integrates to one; 1e-5 is the grid
+    # sum of the truncated Gaussian)
+    for c, (a, bb) in zip(("xx", "xy", "yx", "yy"), ((0, 0), (0, 1), (1, 0), (1, 1))):
+        total = float(ds[f"stress_contact_{c}"].sum()) * cg.dx ** 2
+        assert total == pytest.approx(f[a] * b[bb], rel=1e-5)
+        # at rest the kinetic part vanishes and the total is the contact part
+        np.testing.assert_array_equal(ds[f"stress_{c}"].values, ds[f"stress_contact_{c}"].values)
+    # node values against adaptive quadrature of the line integral of G
+    peak = abs(f[1] * b[1]) * cg.norm
+    for x, y in [(0.051, 0.041), (0.055, 0.045), (0.06, 0.036), (0.045, 0.05)]:
+        i, j = np.argmin(abs(cg.x - x)), np.argmin(abs(cg.y - y))
+        r = np.array([cg.x[i], cg.y[j]])
+        line, _ = integrate.quad(lambda s: float(cg.kernel(np.linalg.norm(r - pos[0] + s * b))),
+                                 0, 1, epsabs=1e-12)
+        assert ds.stress_contact_yy.values[j, i] == pytest.approx(f[1] * b[1] * line,
+                                                                  abs=1e-4 * peak)
+
+
+def test_static_bed_stress_divergence_balances_the_weight():
+    """A bed at rest under gravity: div(sigma) = rho g away from the walls and the surface
+    (one cut-off away); tolerance 1 % of rho g on the mean, 1 % rms."""
+    from intrudem import ContactLaw
+    from intrudem.scenarios.deposit import deposit
+
+    law = ContactLaw.from_material(young=4e6 / 3e-3)
+    sim = deposit(600, 0.1, law, seed=2, max_time=3.0, rest_energy=1e-9)
+    c = sim.contacts()
+    table = {"i": c.i, "j": c.j, "point": c.point, "normal": c.normal,
+             "normal_force": c.normal_force, "tangential_force": c.tangential_force}
+    top = float((sim.position[:, 1] + sim.radius).max())
+    cg = CoarseGraining(D, (0, 0.1, 0, top))
+    ds = cg.compute(sim.position, sim.velocity, sim.diameter, 2500.0, contacts=table)
+    div_y = (np.gradient(ds.stress_yx.values, cg.dx, axis=1)
+             + np.gradient(ds.stress_yy.values, cg.dx, axis=0))
+    div_x = (np.gradient(ds.stress_xx.values, cg.dx, axis=1)
+             + np.gradient(ds.stress_xy.values, cg.dx, axis=0))
+    xx, yy = np.meshgrid(cg.x, cg.y)
+    m = cg.cutoff
+    inner = (xx > m) & (xx < 0.1 - m) & (yy > m) & (yy < top - m - D)
+    assert inner.sum() > 1000
+    weight = 9.81 * ds.density.values[inner]
+    assert (-div_y[inner]).mean() == pytest.approx(weight.mean(), rel=0.01)
+    assert np.sqrt(np.mean((div_y[inner] + weight) ** 2)) < 0.01 * weight.mean()
+    assert np.sqrt(np.mean(div_x[inner] ** 2)) < 0.01 * weight.mean()
+    # compression positive: the vertical stress grows with depth
+    assert np.all(ds.stress_yy.values[inner] > 0)

@@ -6,7 +6,8 @@
 Fields on the grid (dims y, x, coordinates in metres): density rho = sum m_i G [kg/m^2]
 (m_i = rho_s pi d_i^2 / 4, the mass of a disk of unit depth, MODEL.md 2), solid_fraction
 phi [-], momentum p [kg/(m s)], velocity V = p / rho [m/s] (NaN where rho is zero), speed
-|V| [m/s] and v_star = |V| / V_intruder. The stresses of MODEL.md 8 are not built yet.
+|V| [m/s], v_star = |V| / V_intruder, and with a contact table the kinetic, contact and
+total stress tensors [N/m] (compression positive; Weinhart et al. 2016).
 """
 from __future__ import annotations
 
@@ -15,11 +16,21 @@ import math
 import numpy as np
 
 from .errors import IntrudemError
-from .kernels.cg import gaussian_norm, point_fields
+from .kernels.cg import gaussian_norm, spread
 
 _UNITS = {"density": "kg/m^2", "solid_fraction": "1", "momentum_x": "kg/(m s)",
           "momentum_y": "kg/(m s)", "velocity_x": "m/s", "velocity_y": "m/s",
           "speed": "m/s", "v_star": "1"}
+COMPONENTS = ("xx", "xy", "yx", "yy")
+for _part in ("stress_kinetic", "stress_contact", "stress"):
+    for _c in COMPONENTS:
+        _UNITS[f"{_part}_{_c}"] = "N/m"
+
+# Gauss-Legendre points and weights on [0, 1] for the line integral of G along a branch
+# vector: branches (< 2 d_max) are shorter than the kernel width, and 3 points reproduce
+# the integral to better than 1e-4 of the peak (tested against adaptive quadrature)
+GL_S = np.array([0.5 - 0.5 * math.sqrt(0.6), 0.5, 0.5 + 0.5 * math.sqrt(0.6)])
+GL_W = np.array([5.0, 8.0, 5.0]) / 18.0
 
 
 class CoarseGraining:
@@ -65,14 +76,17 @@ class CoarseGraining:
         return np.where(r < self.cutoff, self.norm * np.exp(-r ** 2 / (2 * self.w ** 2)), 0.0)
 
     def compute(self, position: np.ndarray, velocity: np.ndarray, diameter: np.ndarray,
-                density: float, *, intruder: tuple[float, float, float, float] | None = None,
+                density: float, *, contacts: dict | None = None,
+                intruder: tuple[float, float, float, float] | None = None,
                 intruder_speed: float | None = None):
         """Fields of one frame as an xarray.Dataset (dims y, x).
 
         position, velocity: (N, 2) [m], [m/s]; diameter: (N,) [m]; density: of the grains
-        [kg/m^3] (disk mass rho pi d^2 / 4 per metre of depth); intruder: (x, y, vx, vy) [m, m/s] of its centre,
-        needed for frame='intruder'; intruder_speed [m/s] for v_star (default |v| of the
-        intruder, if given)."""
+        [kg/m^3] (disk mass rho pi d^2 / 4 per metre of depth); contacts: a contact table
+        (i, j, point, normal, normal_force, tangential_force as in the run file) for the
+        stresses, which are left out without it; intruder: (x, y, vx, vy) [m, m/s] of its
+        centre, needed for frame='intruder'; intruder_speed [m/s] for v_star (default |v|
+        of the intruder, if given)."""
         import xarray as xr
 
         pos = np.ascontiguousarray(position, dtype=float)
@@ -81,32 +95,74 @@ class CoarseGraining:
         if pos.ndim != 2 or pos.shape[1] != 2 or vel.shape != pos.shape or d.shape != (len(pos),):
             raise IntrudemError("coarse graining: position and velocity must be (N, 2) and "
                                 "diameter (N,)")
+        shift = np.zeros(2)
         if self.frame == "intruder":
             if intruder is None:
                 raise IntrudemError("coarse graining in the intruder frame needs the "
                                     "intruder's (x, y, vx, vy)")
-            pos = pos - np.array(intruder[:2])
+            shift = np.array(intruder[:2], dtype=float)
+            pos = pos - shift
             vel = vel - np.array(intruder[2:])
         area = 0.25 * math.pi * d ** 2
-        mass = density * area
+        m = density * area
+        vx, vy = vel[:, 0], vel[:, 1]
+        weights = np.column_stack([m, m * vx, m * vy, area, m * vx * vx, m * vx * vy,
+                                   m * vy * vy])
         shape = (len(self.y), len(self.x))
-        rho, px, py, phi = (np.zeros(shape) for _ in range(4))
-        point_fields(pos, vel, mass, area, self.x[0], self.y[0], self.dx, self.w, self.cutoff,
-                     rho, px, py, phi)
+        out = np.zeros((7, *shape))
+        spread(pos, weights, self.x[0], self.y[0], self.dx, self.w, self.cutoff, out)
+        rho, px, py, phi, mvxx, mvxy, mvyy = out
+        matter = rho > 0
         with np.errstate(invalid="ignore", divide="ignore"):
-            vx = np.where(rho > 0, px / rho, np.nan)
-            vy = np.where(rho > 0, py / rho, np.nan)
-        speed = np.hypot(vx, vy)
+            ux = np.where(matter, px / rho, np.nan)
+            uy = np.where(matter, py / rho, np.nan)
+        speed = np.hypot(ux, uy)
         ref = intruder_speed
         if ref is None and intruder is not None:
             ref = math.hypot(intruder[2], intruder[3])
         v_star = speed / ref if ref else np.full(shape, np.nan)
         data = {"density": rho, "solid_fraction": phi, "momentum_x": px, "momentum_y": py,
-                "velocity_x": vx, "velocity_y": vy, "speed": speed, "v_star": v_star}
+                "velocity_x": ux, "velocity_y": uy, "speed": speed, "v_star": v_star}
+        if contacts is not None:
+            # kinetic stress sum m v'v' G = sum m v v G - p p / rho (v' = v - V(r))
+            kin = {"xx": mvxx - np.where(matter, px * ux, 0.0),
+                   "xy": mvxy - np.where(matter, px * uy, 0.0),
+                   "yy": mvyy - np.where(matter, py * uy, 0.0)}
+            kin["yx"] = kin["xy"]
+            con = self._contact_stress(pos, contacts, shift, shape)
+            for c in COMPONENTS:
+                data[f"stress_kinetic_{c}"] = kin[c]
+                data[f"stress_contact_{c}"] = con[c]
+                data[f"stress_{c}"] = kin[c] + con[c]
         ds = xr.Dataset({k: (("y", "x"), v, {"units": _UNITS[k]}) for k, v in data.items()},
                         coords={"x": ("x", self.x, {"units": "m"}),
                                 "y": ("y", self.y, {"units": "m"})})
         ds.attrs.update({"kernel": "gaussian", "w": self.w, "cutoff": self.cutoff,
-                         "dx": self.dx, "frame": self.frame, "lengths_units": "m",
-                         "density_convention": "mass per metre of depth per m^2"})
+                         "dx": self.dx, "lengths_units": "m", "frame": self.frame,
+                         "stress_sign": "compression positive",
+                         "density_convention": "masses of disks of unit depth per m^2"})
         return ds
+
+    def _contact_stress(self, pos, contacts, shift, shape) -> dict[str, np.ndarray]:
+        """sum over contacts of f (x) b times the line integral of G along b [N/m]: f the
+        force on disk i, b = r_i - r_j, or r_i - contact point for a sphero-line."""
+        i = np.asarray(contacts["i"], dtype=np.int64)
+        j = np.asarray(contacts["j"], dtype=np.int64)
+        n = np.asarray(contacts["normal"], dtype=float).reshape(-1, 2)
+        t = np.column_stack([-n[:, 1], n[:, 0]])
+        f = (np.asarray(contacts["normal_force"], dtype=float)[:, None] * n
+             + np.asarray(contacts["tangential_force"], dtype=float)[:, None] * t)
+        start = pos[i]
+        partner = np.asarray(contacts["point"], dtype=float).reshape(-1, 2) - shift
+        disk = j >= 0
+        partner[disk] = pos[j[disk]]
+        b = start - partner
+        # quadrature points r_i - s b along the branch, weights gl_w f_a b_b
+        points = (start[:, None, :] - GL_S[None, :, None] * b[:, None, :]).reshape(-1, 2)
+        fb = np.column_stack([f[:, 0] * b[:, 0], f[:, 0] * b[:, 1], f[:, 1] * b[:, 0],
+                              f[:, 1] * b[:, 1]])
+        weights = (GL_W[None, :, None] * fb[:, None, :]).reshape(-1, 4)
+        out = np.zeros((4, *shape))
+        spread(np.ascontiguousarray(points), np.ascontiguousarray(weights), self.x[0],
+               self.y[0], self.dx, self.w, self.cutoff, out)
+        return dict(zip(COMPONENTS, out))
