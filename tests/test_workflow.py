@@ -266,3 +266,23 @@ def test_truncated_or_foreign_bed_files_are_refused(small, tmp_path):
     r = intrudem("run", str(small[0]), "--out", str(tmp_path / "r2"), "--bed",
                  str(tmp_path / "x.h5"))
     assert r.returncode == 2 and "no such bed file" in r.stderr
+
+
+def test_cg_command_writes_netcdf_with_units(reference, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "fields.nc"
+    # a domain one cut-off (18 mm) beyond the walls and the bed holds all the mass
+    r = intrudem("cg", str(reference.path.parent), "--out", str(out), "--frames", "0:3",
+                 "--domain=-0.02,0.06,-0.02,0.04")
+    assert r.returncode == 0, r.stderr
+    ds = xr.open_dataset(out)
+    assert dict(ds.sizes)["time"] == 3
+    assert ds.density.attrs["units"] == "kg/m^2" and ds.stress_yy.attrs["units"] == "N/m"
+    assert ds.x.attrs["units"] == "m" and ds.time.attrs["units"] == "s"
+    np.testing.assert_allclose(ds.time.values, reference.frame_time[:3])
+    mass = float(ds.density.isel(time=0).sum()) * float(ds.attrs["dx"]) ** 2
+    d = reference.diameter
+    assert mass == pytest.approx((2500 * np.pi * d ** 2 / 4).sum(), rel=1e-3)
+    r = intrudem("cg", str(reference.path.parent), "--out", str(out), "--frames", "a:b")
+    assert r.returncode == 2 and "--frames" in r.stderr

@@ -166,3 +166,60 @@ class CoarseGraining:
         spread(np.ascontiguousarray(points), np.ascontiguousarray(weights), self.x[0],
                self.y[0], self.dx, self.w, self.cutoff, out)
         return dict(zip(COMPONENTS, out))
+
+
+def intruder_state(run, frame) -> tuple[float, float, float, float]:
+    """(x, y, vx, vy) [m, m/s] of the intruder's centre in a recorded frame: its x from
+    the run's sphero-lines, y the frame's intruder height, velocity from the trajectory."""
+    from .scenarios.pulloff import trajectory
+
+    w = run.wall_names.index("intruder")
+    x = float(run.walls[w, 0])
+    d = run.driver
+    path = trajectory(run.config, tuple(d["start"]), d["t0"])
+    h = 1e-3 * max(run.config.recording.interval, 1e-6)
+    (xa, ya), (xb, yb) = path(frame.time - h), path(frame.time + h)
+    return x, frame.intruder_height, (xb - xa) / (2 * h), (yb - ya) / (2 * h)
+
+
+def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = True,
+                    average: bool = False, progress=None):
+    """Coarse-grain frames of a run (all by default) into one Dataset with dims
+    (time, y, x); average: the mean over the frames instead (one time, the mean time).
+    progress(done, total) is called after each frame."""
+    import xarray as xr
+
+    frames = list(range(run.n_frames) if frames is None else frames)
+    if not frames:
+        raise IntrudemError(f"{run.path}: no frames selected")
+    density = run.config.particles.density
+    speed = abs(run.config.pulloff.velocity) if run.config.pulloff.motion == "constant" else None
+    out = []
+    for n, k in enumerate(frames):
+        f = run.frame(k)
+        ds = cg.compute(f.position, f.velocity, run.diameter, density,
+                        contacts=f.contacts if stresses else None,
+                        intruder=intruder_state(run, f), intruder_speed=speed)
+        out.append(ds.expand_dims(time=[f.time]).assign_coords(
+            intruder_height=("time", [f.intruder_height], {"units": "m"})))
+        if progress:
+            progress(n + 1, len(frames))
+    ds = xr.concat(out, dim="time")
+    ds.time.attrs["units"] = "s"
+    if average:
+        mean_time = float(ds.time.mean())
+        ds = ds.mean("time", keep_attrs=True).expand_dims(time=[mean_time])
+        ds.time.attrs["units"] = "s"
+        ds.attrs["averaged_frames"] = len(frames)
+    ds.attrs["source"] = str(run.path)
+    ds.attrs["frames"] = np.asarray(frames, dtype=np.int64)
+    return ds
+
+
+def write_netcdf(ds, path) -> None:
+    """Write a field Dataset to NetCDF (scipy backend, no extra dependency), replacing
+    `path` atomically."""
+    from .io.files import replacing
+
+    with replacing(path) as tmp:
+        ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")

@@ -286,6 +286,70 @@ def export_vtk_cmd(run: Path = typer.Argument(..., help="a run folder or its run
     typer.echo(f"wrote {len(paths)} files to {target} (open the .pvd files in ParaView)")
 
 
+def _frames(spec: str | None, n: int) -> list[int]:
+    """'a:b:c' (a slice) or 'i,j,k' -> frame indices; None -> all."""
+    if spec is None:
+        return list(range(n))
+    try:
+        if ":" in spec:
+            parts = [int(p) if p else None for p in spec.split(":")]
+            return list(range(n))[slice(*parts)]
+        picked = [int(p) for p in spec.split(",")]
+    except ValueError:
+        _fail(f"--frames {spec!r}: give a slice such as 0:10:2 or a list such as 0,5,9")
+    bad = [k for k in picked if not -n <= k < n]
+    if bad:
+        _fail(f"--frames: frame {bad[0]} out of range (the run has {n})")
+    return [k % n for k in picked]
+
+
+@app.command("cg")
+def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+           out: Path = typer.Option(..., "--out", help="NetCDF file to write (.nc)"),
+           frames: Optional[str] = typer.Option(None, help="frames: 0:10:2 or 0,5,9; "
+                                                "default all"),
+           w: Optional[float] = typer.Option(None, help="kernel width [m]; default 1.5 d"),
+           dx: Optional[float] = typer.Option(None, help="grid spacing [m]; default d/8"),
+           frame: str = typer.Option("lab", help="lab or intruder"),
+           domain: Optional[str] = typer.Option(
+               None, help="x0,x1,y0,y1 [m]; default the cell up to the bed top (lab) or "
+               "-Lc/2,Lc/2,-4L,8L about the intruder"),
+           average: bool = typer.Option(False, help="one time-averaged field instead"),
+           stresses: bool = typer.Option(True, help="compute the stress tensors")):
+    """Coarse-grain frames of a run into continuum fields (xarray, NetCDF)."""
+    from .cg import CoarseGraining, fields_from_run, write_netcdf
+    from .io.runfile import open_run
+    from .progress import Reporter
+
+    r = _guard(lambda: open_run(run))
+    if out.is_dir():
+        _fail(f"{out} is a folder; give a file name such as {out / 'fields.nc'}")
+    picked = _frames(frames, r.n_frames)
+    cfg = r.config
+    if domain is None:
+        if frame == "intruder":
+            length = cfg.intruder.length
+            box = (-cfg.cell.width / 2, cfg.cell.width / 2, -4 * length, 8 * length)
+        else:
+            box = (0.0, cfg.cell.width, 0.0,
+                   float(r.attrs.get("bed_top", cfg.cell.height)) + cfg.particles.d_max)
+    else:
+        try:
+            box = tuple(float(v) for v in domain.split(","))
+            assert len(box) == 4
+        except (ValueError, AssertionError):
+            _fail(f"--domain {domain!r}: give four numbers x0,x1,y0,y1 in metres")
+    cg = _guard(lambda: CoarseGraining(cfg.particles.d_mean, box, w=w, dx=dx, frame=frame))
+    rep = Reporter(f"coarse graining {len(picked)} frames of {r.path} on "
+                   f"{len(cg.x)} x {len(cg.y)} nodes (w = {cg.w * 1e3:.2f} mm)")
+    ds = _guard(lambda: fields_from_run(
+        r, cg, picked, stresses=stresses, average=average,
+        progress=lambda done, total: rep.update(done, total, f"frame {done}/{total}")))
+    _guard(lambda: out.parent.mkdir(parents=True, exist_ok=True))
+    _guard(lambda: write_netcdf(ds, out))
+    rep.close(f"wrote {out}: {', '.join(ds.data_vars)[:80]}...")
+
+
 @app.command()
 def version():
     """Print the intrudem version."""
