@@ -106,12 +106,14 @@ class CoarseGraining:
         area = 0.25 * math.pi * d ** 2
         m = density * area
         vx, vy = vel[:, 0], vel[:, 1]
-        weights = np.column_stack([m, m * vx, m * vy, area, m * vx * vx, m * vx * vy,
-                                   m * vy * vy])
+        columns = [m, m * vx, m * vy, area]
+        if contacts is not None:  # the second moments, for the kinetic stress
+            columns += [m * vx * vx, m * vx * vy, m * vy * vy]
+        weights = np.column_stack(columns)
         shape = (len(self.y), len(self.x))
-        out = np.zeros((7, *shape))
+        out = np.zeros((len(columns), *shape))
         spread(pos, weights, self.x[0], self.y[0], self.dx, self.w, self.cutoff, out)
-        rho, px, py, phi, mvxx, mvxy, mvyy = out
+        rho, px, py, phi = out[:4]
         matter = rho > 0
         with np.errstate(invalid="ignore", divide="ignore"):
             ux = np.where(matter, px / rho, np.nan)
@@ -125,6 +127,7 @@ class CoarseGraining:
                 "velocity_x": ux, "velocity_y": uy, "speed": speed, "v_star": v_star}
         if contacts is not None:
             # kinetic stress sum m v'v' G = sum m v v G - p p / rho (v' = v - V(r))
+            mvxx, mvxy, mvyy = out[4:]
             kin = {"xx": mvxx - np.where(matter, px * ux, 0.0),
                    "xy": mvxy - np.where(matter, px * uy, 0.0),
                    "yy": mvyy - np.where(matter, py * uy, 0.0)}
@@ -183,10 +186,14 @@ def intruder_state(run, frame) -> tuple[float, float, float, float]:
 
 
 def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = True,
-                    average: bool = False, progress=None):
+                    average: bool = False, progress=None, workers: int | None = None):
     """Coarse-grain frames of a run (all by default) into one Dataset with dims
     (time, y, x); average: the mean over the frames instead (one time, the mean time).
-    progress(done, total) is called after each frame."""
+    Frames are done in parallel on `workers` threads (default: all cores; the kernel
+    releases the GIL). progress(done, total) is called after each frame."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
     import xarray as xr
 
     frames = list(range(run.n_frames) if frames is None else frames)
@@ -194,16 +201,21 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
         raise IntrudemError(f"{run.path}: no frames selected")
     density = run.config.particles.density
     speed = abs(run.config.pulloff.velocity) if run.config.pulloff.motion == "constant" else None
-    out = []
-    for n, k in enumerate(frames):
+
+    def one(k):
         f = run.frame(k)
         ds = cg.compute(f.position, f.velocity, run.diameter, density,
                         contacts=f.contacts if stresses else None,
                         intruder=intruder_state(run, f), intruder_speed=speed)
-        out.append(ds.expand_dims(time=[f.time]).assign_coords(
-            intruder_height=("time", [f.intruder_height], {"units": "m"})))
-        if progress:
-            progress(n + 1, len(frames))
+        return ds.expand_dims(time=[f.time]).assign_coords(
+            intruder_height=("time", [f.intruder_height], {"units": "m"}))
+
+    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        out = []
+        for n, ds in enumerate(pool.map(one, frames)):  # in order
+            out.append(ds)
+            if progress:
+                progress(n + 1, len(frames))
     ds = xr.concat(out, dim="time")
     ds.time.attrs["units"] = "s"
     if average:

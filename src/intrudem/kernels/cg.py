@@ -6,14 +6,14 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def gaussian_norm(w, cutoff):
     """1 / V_w with V_w = 2 pi w^2 (1 - exp(-cutoff^2 / (2 w^2))): the truncated kernel
     integrates to one over the disk of radius cutoff [1/m^2]."""
     return 1.0 / (2.0 * math.pi * w * w * (1.0 - math.exp(-cutoff * cutoff / (2.0 * w * w))))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def spread(points, weights, x0, y0, dx, w, cutoff, out):
     """out[k, j, i] += sum_p weights[p, k] G(r_ji - points[p]), with node (j, i) at
     (x0 + i dx, y0 + j dx) and G the truncated Gaussian [1/m^2].
