@@ -22,9 +22,8 @@ _UNITS = {"density": "kg/m^2", "solid_fraction": "1", "momentum_x": "kg/(m s)",
           "momentum_y": "kg/(m s)", "velocity_x": "m/s", "velocity_y": "m/s",
           "speed": "m/s", "v_star": "1"}
 COMPONENTS = ("xx", "xy", "yx", "yy")
-for _part in ("stress_kinetic", "stress_contact", "stress"):
-    for _c in COMPONENTS:
-        _UNITS[f"{_part}_{_c}"] = "N/m"
+_UNITS.update({f"{part}_{c}": "N/m" for part in ("stress_kinetic", "stress_contact", "stress")
+               for c in COMPONENTS})
 
 # Gauss-Legendre points and weights on [0, 1] for the line integral of G along a branch
 # vector: branches (< 2 d_max) are shorter than the kernel width, and 3 points reproduce
@@ -131,7 +130,7 @@ class CoarseGraining:
             kin = {"xx": mvxx - np.where(matter, px * ux, 0.0),
                    "xy": mvxy - np.where(matter, px * uy, 0.0),
                    "yy": mvyy - np.where(matter, py * uy, 0.0)}
-            kin["yx"] = kin["xy"]
+            kin["yx"] = kin["xy"].copy()  # symmetric, but its own array
             con = self._contact_stress(pos, contacts, shift, shape)
             for c in COMPONENTS:
                 data[f"stress_kinetic_{c}"] = kin[c]
