@@ -123,7 +123,7 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
     end = None if p.duration is None else sim.time + p.duration
     return {"start": start, "t0": sim.time, "step0": sim.step, "steps_per_record": n_ts,
             "frame_every": every, "stop_height": stop, "end_time": end, "records": 0,
-            "counts": {"timeseries": 0, "frames": 0}, "bed_top": bed_top, "done": False}
+            "done": False}
 
 
 def expected_records(driver: dict[str, Any], velocity: float, dt: float) -> int | None:
@@ -207,7 +207,6 @@ class PullOff:
             if rec.wants(index, final):
                 data = rec.record(self.sim)
                 self.writer.add(rec.group, data)
-                self.driver["counts"][rec.group] += 1
                 if rec.group == "timeseries":
                     self.last_row = data
 
