@@ -140,6 +140,7 @@ class CoarseGraining:
                         coords={"x": ("x", self.x, {"units": "m"}),
                                 "y": ("y", self.y, {"units": "m"})})
         ds.attrs.update({"kernel": "gaussian", "w": self.w, "cutoff": self.cutoff,
+                         "intruder_speed": float(ref) if ref else math.nan,
                          "dx": self.dx, "lengths_units": "m", "frame": self.frame,
                          "stress_sign": "compression positive",
                          "density_convention": "masses of disks of unit depth per m^2"})
@@ -203,11 +204,15 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
 
     def one(k):
         f = run.frame(k)
+        intruder = intruder_state(run, f)
         ds = cg.compute(f.position, f.velocity, run.diameter, density,
                         contacts=f.contacts if stresses else None,
-                        intruder=intruder_state(run, f), intruder_speed=speed)
+                        intruder=intruder, intruder_speed=speed)
+        # the intruder's motion, so that fields in its frame can be taken back to the lab
         return ds.expand_dims(time=[f.time]).assign_coords(
-            intruder_height=("time", [f.intruder_height], {"units": "m"}))
+            intruder_height=("time", [f.intruder_height], {"units": "m"}),
+            intruder_velocity_x=("time", [intruder[2]], {"units": "m/s"}),
+            intruder_velocity_y=("time", [intruder[3]], {"units": "m/s"}))
 
     with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
         out = []
@@ -218,8 +223,11 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     ds = xr.concat(out, dim="time")
     ds.time.attrs["units"] = "s"
     if average:
+        means = {name: ("time", [float(ds[name].mean())], ds[name].attrs)
+                 for name in ("intruder_height", "intruder_velocity_x", "intruder_velocity_y")}
         mean_time = float(ds.time.mean())
         ds = ds.mean("time", keep_attrs=True).expand_dims(time=[mean_time])
+        ds = ds.assign_coords(means)
         ds.time.attrs["units"] = "s"
         ds.attrs["averaged_frames"] = len(frames)
     ds.attrs["source"] = str(run.path)
@@ -234,3 +242,19 @@ def write_netcdf(ds, path) -> None:
 
     with replacing(path) as tmp:
         ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
+
+
+def read_netcdf(path):
+    """A field Dataset from a NetCDF file (coarse-grained or PIV), loaded into memory."""
+    from pathlib import Path
+
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise IntrudemError(f"{path}: no such file")
+    try:
+        with xr.open_dataset(path, engine="scipy") as ds:
+            return ds.load()
+    except (OSError, ValueError, TypeError) as err:
+        raise IntrudemError(f"{path}: not a NetCDF field file ({err})") from None

@@ -286,6 +286,20 @@ def export_vtk_cmd(run: Path = typer.Argument(..., help="a run folder or its run
     typer.echo(f"wrote {len(paths)} files to {target} (open the .pvd files in ParaView)")
 
 
+def _numbers(option: str, text: str | None, count: int | None, what: str, kind=float):
+    """'a,b,c' -> a tuple of `count` numbers (any number of them for None); None stays
+    None."""
+    if text is None:
+        return None
+    try:
+        values = tuple(kind(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or (count is not None and len(values) != count):
+        _fail(f"{option} {text!r}: give {count or 'comma-separated'} numbers {what}")
+    return values
+
+
 def _frames(spec: str | None, n: int) -> list[int]:
     """'a:b:c' (a slice) or 'i,j,k' -> frame indices; None -> all."""
     if spec is None:
@@ -334,11 +348,7 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
             box = (0.0, cfg.cell.width, 0.0,
                    float(r.attrs.get("bed_top", cfg.cell.height)) + cfg.particles.d_max)
     else:
-        try:
-            box = tuple(float(v) for v in domain.split(","))
-            assert len(box) == 4
-        except (ValueError, AssertionError):
-            _fail(f"--domain {domain!r}: give four numbers x0,x1,y0,y1 in metres")
+        box = _numbers("--domain", domain, 4, "x0,x1,y0,y1 in metres")
     cg = _guard(lambda: CoarseGraining(cfg.particles.d_mean, box, w=w, dx=dx, frame=frame))
     rep = Reporter(f"coarse graining {len(picked)} frames of {r.path} on "
                    f"{len(cg.x)} x {len(cg.y)} nodes (w = {cg.w * 1e3:.2f} mm)")
@@ -348,6 +358,166 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
     _guard(lambda: out.parent.mkdir(parents=True, exist_ok=True))
     _guard(lambda: write_netcdf(ds, out))
     rep.close(f"wrote {out}: {', '.join(ds.data_vars)[:80]}...")
+
+
+# ---------------------------------------------------------------- PIV
+@app.command("render")
+def render_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+               out: Path = typer.Option(..., "--out", help="new folder for the images"),
+               frames: Optional[str] = typer.Option(None, help="frames: 0:10:2 or 0,5,9; "
+                                                    "default all"),
+               px_per_d: float = typer.Option(35.0, help="pixels per mean bead diameter"),
+               size: str = typer.Option("1392,1024", help="image width,height [px]"),
+               anchor: float = typer.Option(0.25, help="height of the intruder's centre "
+                                            "above the image's bottom edge, as a fraction "
+                                            "of the image height"),
+               noise: float = typer.Option(0.02, help="pixel noise (0-1 brightness)"),
+               seed: int = typer.Option(0, help="seed of the highlights and the noise")):
+    """Draw a run's frames as the experiment's camera would see them (PNG + camera.json)."""
+    from .io.runfile import open_run
+    from .piv.camera import render_run
+    from .progress import Reporter
+
+    r = _guard(lambda: open_run(run))
+    picked = _frames(frames, r.n_frames)
+    width, height = _numbers("--size", size, 2, "width,height in pixels", int)
+    rep = Reporter(f"rendering {len(picked)} frames of {r.path} at {width} x {height} px")
+    meta = _guard(lambda: render_run(
+        r, out, frames=picked, px_per_d=px_per_d, size=(width, height), anchor=anchor,
+        noise=noise, seed=seed,
+        progress=lambda done, total: rep.update(done, total, f"image {done}/{total}")))
+    rep.close(f"wrote {len(picked)} images and camera.json to {out} (frame interval "
+              f"{meta['dt']:.4g} s, {meta['scale']:.1f} px/m)")
+
+
+@app.command("piv")
+def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP images"),
+            out: Path = typer.Option(..., "--out", help="NetCDF file to write (.nc)"),
+            dt: Optional[float] = typer.Option(None, help="time between images [s]; "
+                                               "default camera.json's or 0.05"),
+            scale: Optional[float] = typer.Option(None, help="calibration [px/m]; "
+                                                  "required without camera.json"),
+            camera_velocity: Optional[str] = typer.Option(
+                None, help="vx,vy of the camera [m/s]; default camera.json's or 0,0"),
+            roi: Optional[str] = typer.Option(None, help="x0,x1,y0,y1 [px] (columns, rows "
+                                              "from the top-left); default camera.json's "
+                                              "or the whole image"),
+            mask: Optional[str] = typer.Option(None, help="fixed mask: an image (non-zero "
+                                               "= masked) or a box x0,x1,y0,y1 [px]"),
+            moving_mask: Optional[str] = typer.Option(
+                None, help="box x0,x1,y0,y1 [px] in the first image that moves"),
+            mask_velocity: str = typer.Option("0,0", help="lab velocity vx,vy of the "
+                                              "moving mask [m/s]"),
+            windows: str = typer.Option("64,32", help="window size of each pass [px]"),
+            refinements: int = typer.Option(0, help="extra passes at the last window size"),
+            overlap: float = typer.Option(0.5, help="window overlap (fraction)"),
+            origin: Optional[str] = typer.Option(None, help="x,y [px] of the point that "
+                                                 "becomes (0, 0) m; default camera.json's "
+                                                 "or the bottom-left corner"),
+            frame: str = typer.Option("lab", help="lab or camera"),
+            intruder_speed: Optional[float] = typer.Option(
+                None, help="reference speed of v* [m/s]; default |camera velocity|"),
+            s2n: float = typer.Option(1.05, help="signal-to-noise threshold (peak/mean)"),
+            median: float = typer.Option(2.0, help="normalised median test threshold"),
+            workers: Optional[int] = typer.Option(None, help="processes; default all cores"),
+            use_camera_file: bool = typer.Option(True, "--camera-file/--no-camera-file",
+                                                 help="take defaults from camera.json")):
+    """Velocity fields of an image sequence by PIV (OpenPIV), one per image pair."""
+    import numpy as np
+
+    from .cg import write_netcdf
+    from .piv.camera import read_camera
+    from .piv.process import PIV, box_mask, image_files, read_image
+    from .progress import Reporter
+
+    files = _guard(lambda: image_files(images))
+    meta = _guard(lambda: read_camera(images)) if use_camera_file else None
+    if out.is_dir():
+        _fail(f"{out} is a folder; give a file name such as {out / 'piv.nc'}")
+    shape = _guard(lambda: read_image(files[0]).shape)
+    kw = {"dt": 0.05, "camera_velocity": (0.0, 0.0)}
+    heights = None
+    if meta:
+        names = [f["file"] for f in meta["frames"]]
+        if [p.name for p in files] != names:
+            _fail(f"{images}: the images do not match camera.json's list of "
+                  f"{len(names)} frames; use --no-camera-file")
+        cam = np.array([f["camera_velocity"] for f in meta["frames"]], dtype=float)
+        kw.update(dt=meta["dt"], scale=meta["scale"], origin=tuple(meta["origin"]),
+                  camera_velocity=0.5 * (cam[:-1] + cam[1:]),
+                  intruder_speed=meta.get("intruder_speed"),
+                  t0=meta["frames"][0]["time"])
+        if meta.get("roi"):
+            kw["roi"] = tuple(meta["roi"])
+        if meta.get("mask"):
+            kw["mask"] = box_mask(shape, [meta["mask"]])
+        heights = [f["intruder_height"] for f in meta["frames"]]
+    given = {"dt": dt, "scale": scale, "intruder_speed": intruder_speed,
+             "camera_velocity": _numbers("--camera-velocity", camera_velocity, 2,
+                                         "vx,vy in m/s"),
+             "roi": _numbers("--roi", roi, 4, "x0,x1,y0,y1 in pixels", int),
+             "origin": _numbers("--origin", origin, 2, "x,y in pixels")}
+    kw.update({k: v for k, v in given.items() if v is not None})
+    if mask is not None:
+        if "," in mask and not Path(mask).exists():
+            box = _numbers("--mask", mask, 4, "x0,x1,y0,y1 in pixels")
+            kw["mask"] = box_mask(shape, [box])
+        else:
+            kw["mask"] = _guard(lambda: read_image(mask)) != 0
+    if "scale" not in kw:
+        _fail("--scale (pixels per metre) is required when the folder has no camera.json")
+    piv = _guard(lambda: PIV(
+        windows=_numbers("--windows", windows, None, "in pixels", int),
+        refinements=refinements, overlap=overlap, frame=frame, s2n_threshold=s2n,
+        median_threshold=median,
+        moving_mask=_numbers("--moving-mask", moving_mask, 4, "x0,x1,y0,y1 in pixels"),
+        moving_mask_velocity=_numbers("--mask-velocity", mask_velocity, 2, "vx,vy in m/s"),
+        **kw))
+    rep = Reporter(f"PIV of {len(files) - 1} image pairs in {images} (windows "
+                   f"{'-'.join(map(str, piv.passes))} px, {piv.scale:.1f} px/m, "
+                   f"dt = {piv.dt:.4g} s)" + (", settings from camera.json" if meta else ""))
+    ds = _guard(lambda: piv.compute(
+        files, workers=workers, intruder_height=heights,
+        progress=lambda done, total: rep.update(done, total, f"pair {done}/{total}")))
+    ds.attrs["source"] = str(images)
+    _guard(lambda: out.parent.mkdir(parents=True, exist_ok=True))
+    _guard(lambda: write_netcdf(ds, out))
+    valid = float((ds.flag == 0).mean())
+    rep.close(f"wrote {out}: {ds.sizes['time']} fields of {ds.sizes['x']} x "
+              f"{ds.sizes['y']} vectors, {100 * valid:.1f} % valid")
+
+
+@app.command("compare")
+def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intrudem piv)"),
+                cg: Path = typer.Argument(..., help="coarse-grained fields (.nc from "
+                                          "intrudem cg)"),
+                out: Path = typer.Option(..., "--out", help="folder for the results"),
+                thresholds: str = typer.Option("0.25,0.75", help="v* zone limits"),
+                spacing: Optional[float] = typer.Option(
+                    None, help="common grid spacing [m]; default the coarser grid's")):
+    """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
+    from .cg import read_netcdf, write_netcdf
+    from .io.files import replacing
+    from .piv.compare import Comparison
+    from .plots.piv import plot_comparison
+
+    a, b = _guard(lambda: read_netcdf(piv)), _guard(lambda: read_netcdf(cg))
+    cmp = _guard(lambda: Comparison(_numbers("--thresholds", thresholds, 2, "low,high"),
+                                    spacing))
+    metrics, common = _guard(lambda: cmp.compute(a, b))
+    metrics["inputs"] = {"piv": str(piv), "cg": str(cg)}
+    _guard(lambda: out.mkdir(parents=True, exist_ok=True))
+    with replacing(out / "metrics.json") as tmp:
+        tmp.write_text(json.dumps(metrics, indent=2))
+    _guard(lambda: write_netcdf(common, out / "common_grid.nc"))
+    figures = plot_comparison(common, metrics, out / "speed_maps")
+    iou = metrics["zone_iou"]
+    typer.echo(f"RMS(v*) difference {metrics['rms_v_star_difference']:.3f}, correlation "
+               f"{metrics['correlation'] or float('nan'):.3f}, zone IoU "
+               + ", ".join(f"{z} {'-' if v is None else f'{v:.2f}'}" for z, v in iou.items())
+               + f" over {metrics['points']} points")
+    typer.echo(f"wrote {out / 'metrics.json'}, {out / 'common_grid.nc'}, "
+               f"{', '.join(str(p) for p in figures)}")
 
 
 @app.command()

@@ -1,0 +1,181 @@
+"""PIV against coarse graining: both fields on one grid, and how well they agree.
+
+    cmp = Comparison(thresholds=(0.25, 0.75))
+    metrics, common = cmp.compute(piv_ds, cg_ds)
+
+Both datasets are taken to lab-frame velocities on their own coordinates: a PIV dataset
+in the camera frame gets its camera velocity added back, a coarse-grained dataset in the
+intruder frame its intruder velocity. Their coordinates must then mean the same thing:
+for a camera that follows the intruder, PIV coordinates from the intruder's centre (the
+synthetic camera's origin) and coarse graining in the intruder frame; for a fixed camera,
+either. v* = |V| / V_intruder on both, with the coarse-grained dataset's V_intruder.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import IntrudemError
+
+ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
+
+
+def lab_velocity(ds, kind: str):
+    """(vx, vy) DataArrays [m/s] of a PIV ('piv') or coarse-grained ('cg') dataset in
+    the lab frame."""
+    frame = ds.attrs.get("frame")
+    vx, vy = ds["velocity_x"], ds["velocity_y"]
+    if frame == "lab":
+        return vx, vy
+    moving = {"piv": ("camera", "camera_velocity"), "cg": ("intruder", "intruder_velocity")}
+    expected, prefix = moving[kind]
+    if frame != expected or f"{prefix}_x" not in ds.coords:
+        raise IntrudemError(f"{kind.upper()} dataset: frame {frame!r} without the "
+                            f"{prefix}_x/_y coordinates needed to go back to the lab frame")
+    return vx + ds[f"{prefix}_x"], vy + ds[f"{prefix}_y"]
+
+
+def _moving_camera(piv) -> bool:
+    if "camera_velocity_x" not in piv.coords:
+        return False
+    return bool(np.any(np.hypot(piv.camera_velocity_x, piv.camera_velocity_y) > 0))
+
+
+class Comparison:
+    """Resamples a PIV and a coarse-grained dataset onto a common grid over their common
+    region and measures their agreement in v*.
+
+    thresholds (low, high): the v* zones < low, low-high and > high (MODEL.md 9);
+    spacing [m]: of the common grid (default the coarser of the two grids)."""
+
+    def __init__(self, thresholds: tuple[float, float] = (0.25, 0.75),
+                 spacing: float | None = None):
+        low, high = (float(v) for v in thresholds)
+        if not 0 < low < high:
+            raise IntrudemError(f"compare: thresholds must satisfy 0 < low < high, got "
+                                f"{thresholds}")
+        if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
+            raise IntrudemError(f"compare: spacing must be > 0 m, got {spacing}")
+        self.thresholds = (low, high)
+        self.spacing = spacing
+
+    def zones(self, v_star: np.ndarray) -> dict[str, np.ndarray]:
+        """Boolean maps of the three zones (NaN belongs to none)."""
+        low, high = self.thresholds
+        return {"slow": v_star < low, "intermediate": (v_star >= low) & (v_star <= high),
+                "fast": v_star > high}
+
+    def compute(self, piv, cg):
+        """(metrics, common): metrics a JSON-able dict (rms_v_star_difference,
+        correlation, zone IoU, the grid and times used); common an xarray.Dataset on the
+        common grid with speed_piv, speed_cg [m/s], v_star_piv, v_star_cg [1] and
+        difference = v_star_piv - v_star_cg, dims (time, y, x)."""
+        import xarray as xr
+
+        for name, ds in (("PIV", piv), ("CG", cg)):
+            missing = [v for v in ("velocity_x", "velocity_y") if v not in ds]
+            if missing or "x" not in ds.dims or "y" not in ds.dims:
+                raise IntrudemError(f"{name} dataset: needs velocity_x, velocity_y on (y, x)")
+        if cg.attrs.get("frame") == "lab" and _moving_camera(piv):
+            raise IntrudemError("the PIV camera moves but the coarse-grained fields are in "
+                                "the lab frame; coarse-grain in the intruder frame "
+                                "(intrudem cg RUN --frame intruder)")
+        ref = float(cg.attrs.get("intruder_speed", math.nan))
+        if not (math.isfinite(ref) and ref > 0):
+            ref = float(piv.attrs.get("intruder_speed", math.nan))
+        if not (math.isfinite(ref) and ref > 0):
+            raise IntrudemError("compare: neither dataset gives the intruder speed for v*")
+        speed = {"piv": np.hypot(*lab_velocity(piv, "piv")),
+                 "cg": np.hypot(*lab_velocity(cg, "cg"))}
+        for k, ds in (("piv", piv), ("cg", cg)):
+            speed[k] = speed[k].transpose(*[d for d in ("time", "y", "x") if d in ds.dims])
+            if "time" not in ds.dims:
+                speed[k] = speed[k].expand_dims(time=[0.0])
+        speed, times = self._align_times(speed["piv"], speed["cg"])
+
+        x0 = max(float(piv.x.min()), float(cg.x.min()))
+        x1 = min(float(piv.x.max()), float(cg.x.max()))
+        y0 = max(float(piv.y.min()), float(cg.y.min()))
+        y1 = min(float(piv.y.max()), float(cg.y.max()))
+        if not (x1 > x0 and y1 > y0):
+            raise IntrudemError(f"the PIV field (x {float(piv.x.min()):.4g} to "
+                                f"{float(piv.x.max()):.4g} m) and the coarse-grained one (x "
+                                f"{float(cg.x.min()):.4g} to {float(cg.x.max()):.4g} m) do "
+                                "not overlap; check the PIV origin and the CG frame")
+        h = self.spacing or max(_spacing(piv.x), _spacing(piv.y), _spacing(cg.x),
+                                _spacing(cg.y))
+        gx = x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1)
+        gy = y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1)
+        on = {k: s.interp(x=gx, y=gy).values for k, s in speed.items()}
+        v_star = {k: s / ref for k, s in on.items()}
+        both = np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])
+        if not both.any():
+            raise IntrudemError("compare: no grid point where both fields are defined")
+        a, b = v_star["piv"][both], v_star["cg"][both]
+        diff = a - b
+        corr = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else None
+        za, zb = self.zones(v_star["piv"]), self.zones(v_star["cg"])
+        iou = {}
+        for z in ZONES:
+            inter = int(np.sum(za[z] & zb[z] & both))
+            union = int(np.sum((za[z] | zb[z]) & both))
+            iou[z] = inter / union if union else None
+        per_time = [float(np.sqrt(np.nanmean(np.where(both[k], (v_star["piv"][k]
+                                                                 - v_star["cg"][k]) ** 2,
+                                                        np.nan))))
+                    if both[k].any() else None for k in range(len(times))]
+        metrics = {
+            "rms_v_star_difference": float(np.sqrt(np.mean(diff ** 2))),
+            "mean_v_star_difference": float(diff.mean()),
+            "correlation": corr,
+            "zone_iou": iou,
+            "zone_fraction_piv": {z: float(np.mean(za[z][both])) for z in ZONES},
+            "zone_fraction_cg": {z: float(np.mean(zb[z][both])) for z in ZONES},
+            "mean_v_star_piv": float(a.mean()), "mean_v_star_cg": float(b.mean()),
+            "rms_v_star_difference_per_time": per_time,
+            "thresholds": list(self.thresholds), "intruder_speed [m/s]": ref,
+            "points": int(both.sum()), "times [s]": [float(t) for t in times],
+            "grid": {"x0 [m]": x0, "x1 [m]": float(gx[-1]), "y0 [m]": y0,
+                     "y1 [m]": float(gy[-1]), "spacing [m]": h, "nx": len(gx),
+                     "ny": len(gy)},
+            "frames": {"piv": piv.attrs.get("frame"), "cg": cg.attrs.get("frame"),
+                       "velocities_compared_in": "lab"},
+        }
+        dims = ("time", "y", "x")
+        common = xr.Dataset(
+            {"speed_piv": (dims, on["piv"], {"units": "m/s"}),
+             "speed_cg": (dims, on["cg"], {"units": "m/s"}),
+             "v_star_piv": (dims, v_star["piv"], {"units": "1"}),
+             "v_star_cg": (dims, v_star["cg"], {"units": "1"}),
+             "difference": (dims, v_star["piv"] - v_star["cg"],
+                            {"units": "1", "long_name": "v*_PIV - v*_CG"})},
+            coords={"time": ("time", np.asarray(times), {"units": "s"}),
+                    "y": ("y", gy, {"units": "m"}), "x": ("x", gx, {"units": "m"})},
+            attrs={"intruder_speed": ref, "thresholds": np.array(self.thresholds),
+                   "velocity_frame": "lab", "lengths_units": "m"})
+        return metrics, common
+
+    @staticmethod
+    def _align_times(piv, cg):
+        """Both speed fields at common times: the coarse-grained one interpolated in time
+        to the PIV times inside its span (pair middles fall between frames); time means
+        of both when either has a single time."""
+        if len(piv.time) == 1 or len(cg.time) == 1:
+            t = float(piv.time.mean())
+            return {"piv": piv.mean("time").expand_dims(time=[t]),
+                    "cg": cg.mean("time").expand_dims(time=[t])}, [t]
+        t0, t1 = float(cg.time.min()), float(cg.time.max())
+        keep = (piv.time >= t0 - 1e-9) & (piv.time <= t1 + 1e-9)
+        if not bool(keep.any()):
+            raise IntrudemError(f"compare: the PIV times ({float(piv.time.min()):.4g} to "
+                                f"{float(piv.time.max()):.4g} s) fall outside the "
+                                f"coarse-grained ones ({t0:.4g} to {t1:.4g} s)")
+        piv = piv.sel(time=keep)
+        cg = cg.interp(time=piv.time.values)
+        return {"piv": piv, "cg": cg}, [float(t) for t in piv.time.values]
+
+
+def _spacing(coord) -> float:
+    v = np.asarray(coord, dtype=float)
+    return float(np.median(np.diff(v))) if len(v) > 1 else 0.0

@@ -1,0 +1,381 @@
+"""PIV of image sequences with OpenPIV (MODEL.md 7), to xarray Datasets named like the
+coarse-graining ones.
+
+    piv = PIV(scale=11667.0, dt=0.05, camera_velocity=(0.0, 1.2e-3))
+    ds = piv.compute(images)            # images: a list of paths or of 2D arrays
+
+Each image pair goes through OpenPIV's window-deformation pipeline (openpiv.windef):
+FFT cross-correlation, passes of shrinking windows (default 64 then 32 px, 50 %
+overlap), Gaussian sub-pixel peak fit, validation by displacement range, global
+standard deviation, local median and signal-to-noise ratio, and replacement of the
+rejected vectors by a local mean. intrudem handles the geometry itself, because
+OpenPIV's own conversion reverses the rows' y values, which is right only for a grid
+symmetric in the image: pixel coordinates are an image viewer's (x = column from the
+left edge, y = row from the top edge, [px]) and the fields have y pointing up, in metres
+from `origin`.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import IntrudemError
+
+IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp")
+# flag values of the `flag` variable (CF flag_values / flag_meanings)
+VALID, REPLACED, MASKED = 0, 1, 2
+
+_UNITS = {"velocity_x": "m/s", "velocity_y": "m/s", "speed": "m/s", "v_star": "1",
+          "displacement_x": "px", "displacement_y": "px"}
+
+
+def read_image(path) -> np.ndarray:
+    """A grayscale image as a float array (rows, columns); colour images are averaged
+    over their colour channels (an alpha channel is dropped)."""
+    import imageio.v3 as iio
+
+    try:
+        img = np.asarray(iio.imread(path))
+    except Exception as err:  # imageio raises many kinds for a bad file
+        raise IntrudemError(f"{path}: cannot read the image ({err})") from None
+    if img.ndim == 3 and img.shape[-1] in (3, 4):
+        img = img[..., :3].mean(axis=-1)
+    if img.ndim != 2:
+        raise IntrudemError(f"{path}: not a 2D grayscale or colour image (shape {img.shape})")
+    return img.astype(float)
+
+
+def image_files(folder) -> list[Path]:
+    """The PNG/TIFF/BMP files of a folder in natural order (frame_2 before frame_10)."""
+    from natsort import natsorted
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise IntrudemError(f"{folder}: no such folder of images")
+    files = [p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES]
+    files = natsorted(files, key=lambda p: p.name)
+    if len(files) < 2:
+        raise IntrudemError(f"{folder}: PIV needs at least two images (PNG, TIFF or BMP), "
+                            f"found {len(files)}")
+    return files
+
+
+def box_mask(shape, boxes) -> np.ndarray:
+    """Boolean (rows, columns) mask, True inside any box (x0, x1, y0, y1) [px] (a pixel
+    is inside when its centre is)."""
+    rows, cols = np.arange(shape[0]) + 0.5, np.arange(shape[1]) + 0.5
+    mask = np.zeros(shape, dtype=bool)
+    for x0, x1, y0, y1 in boxes:
+        mask |= np.outer((rows > y0) & (rows < y1), (cols > x0) & (cols < x1))
+    return mask
+
+
+@dataclasses.dataclass
+class PIV:
+    """PIV parameters; `compute` runs them on an image sequence.
+
+    scale [px/m]: the calibration; dt [s]: the time between images; windows [px]: the
+    window size of each pass, each a power of two, coarse to fine; refinements: further
+    passes with the last window size, each correcting the residual displacement left by
+    the one before (iterative window deformation, Scarano 2002: a single pass
+    underestimates displacements of large particle images by 10-30 %); overlap: fraction of
+    a window shared with its neighbour; roi (x0, x1, y0, y1) [px]: the region analysed
+    (default the whole image); mask: boolean (rows, columns) array fixed in the camera's
+    frame, True where there is no flow to measure (the intruder, for a camera that moves
+    with it); moving_mask (x0, x1, y0, y1) [px]: a box in the first image that moves with
+    lab velocity moving_mask_velocity [m/s]; camera_velocity [m/s]: (vx, vy) of the camera,
+    or one row per image pair, added back for frame='lab'; frame: 'lab' or 'camera';
+    origin (x, y) [px]: the point that becomes (0, 0) m (default the bottom-left corner);
+    intruder_speed [m/s]: the reference of v_star (default |camera velocity|);
+    s2n_threshold: vectors whose correlation peak is less than this many times the
+    correlation's mean are rejected; median_threshold: of the normalised median test
+    (Westerweel & Scarano 2005, with epsilon 0.2 px): a vector further from the median
+    of its 8 neighbours than this many times their median deviation is rejected;
+    t0 [s]: the time of the first image."""
+
+    scale: float
+    dt: float = 0.05
+    windows: tuple[int, ...] = (64, 32)
+    refinements: int = 1
+    overlap: float = 0.5
+    roi: tuple[int, int, int, int] | None = None
+    mask: np.ndarray | None = None
+    moving_mask: tuple[float, float, float, float] | None = None
+    moving_mask_velocity: tuple[float, float] = (0.0, 0.0)
+    camera_velocity: tuple[float, float] | np.ndarray = (0.0, 0.0)
+    frame: str = "lab"
+    origin: tuple[float, float] | None = None
+    intruder_speed: float | None = None
+    s2n_threshold: float = 1.05
+    median_threshold: float = 2.0
+    t0: float = 0.0
+
+    def __post_init__(self):
+        for name in ("scale", "dt"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise IntrudemError(f"PIV: {name} must be > 0, got {value}")
+        self.windows = tuple(int(w) for w in self.windows)
+        if not self.windows or any(w < 8 or w & (w - 1) for w in self.windows):
+            raise IntrudemError(f"PIV: windows must be powers of two of at least 8 px, "
+                                f"got {self.windows}")
+        if list(self.windows) != sorted(self.windows, reverse=True):
+            raise IntrudemError(f"PIV: windows must not grow from pass to pass, got "
+                                f"{self.windows}")
+        if not (isinstance(self.refinements, int) and 0 <= self.refinements <= 8):
+            raise IntrudemError(f"PIV: refinements must be an integer in 0-8, "
+                                f"got {self.refinements}")
+        if not 0 <= self.overlap < 1:
+            raise IntrudemError(f"PIV: overlap must be in [0, 1), got {self.overlap}")
+        if self.frame not in ("lab", "camera"):
+            raise IntrudemError(f"PIV: frame must be 'lab' or 'camera', got {self.frame!r}")
+        if self.intruder_speed is not None and not self.intruder_speed > 0:
+            raise IntrudemError(f"PIV: intruder_speed must be > 0, got {self.intruder_speed}")
+
+    # ------------------------------------------------------------- one pair
+    @property
+    def passes(self) -> tuple[int, ...]:
+        """The window size of every pass [px]."""
+        return self.windows + self.windows[-1:] * self.refinements
+
+    def settings(self, mask: np.ndarray | None):
+        """OpenPIV settings for one pair (mask: already cropped to the ROI)."""
+        from openpiv.settings import PIVSettings
+
+        overlaps = tuple(int(round(w * self.overlap)) for w in self.passes)
+        limit = self.windows[0] // 2  # a displacement beyond half a window is no peak
+        return PIVSettings(
+            windowsizes=self.passes, overlap=overlaps, num_iterations=len(self.passes),
+            correlation_method="circular", subpixel_method="gaussian",
+            deformation_method="symmetric", sig2noise_method="peak2mean",
+            sig2noise_validate=True, sig2noise_threshold=self.s2n_threshold,
+            validation_first_pass=True, min_max_u_disp=(-limit, limit),
+            min_max_v_disp=(-limit, limit), median_threshold=self.median_threshold,
+            median_normalized=True, median_size=1, replace_vectors=True, filter_method="localmean",
+            max_filter_iteration=4, filter_kernel_size=2, static_mask=mask, backend="auto")
+
+    def pair_mask(self, shape, k: int) -> np.ndarray | None:
+        """The full-image mask of pair k (k, k + 1): the fixed mask and the moving box at
+        both instants."""
+        masks = []
+        if self.mask is not None:
+            if self.mask.shape != tuple(shape):
+                raise IntrudemError(f"PIV: the mask is {self.mask.shape[1]} x "
+                                    f"{self.mask.shape[0]} px, the images "
+                                    f"{shape[1]} x {shape[0]} px")
+            masks.append(np.asarray(self.mask, dtype=bool))
+        if self.moving_mask is not None:
+            cam = np.asarray(self.camera_velocity, dtype=float).reshape(-1, 2)
+            c = cam[min(k, len(cam) - 1)]
+            # image motion [px/s]: the box's lab velocity minus the camera's, rows downwards
+            u = (self.moving_mask_velocity[0] - c[0]) * self.scale
+            v = -(self.moving_mask_velocity[1] - c[1]) * self.scale
+            x0, x1, y0, y1 = self.moving_mask
+            boxes = [(x0 + u * t, x1 + u * t, y0 + v * t, y1 + v * t)
+                     for t in (k * self.dt, (k + 1) * self.dt)]
+            masks.append(box_mask(shape, boxes))
+        if not masks:
+            return None
+        return np.logical_or.reduce(masks)
+
+    def check_roi(self, shape) -> tuple[int, int, int, int]:
+        """The ROI as (x0, x1, y0, y1) [px] inside an image of `shape` (rows, columns)."""
+        rows, cols = shape
+        if self.roi is None:
+            x0, x1, y0, y1 = 0, cols, 0, rows
+        else:
+            x0, x1, y0, y1 = (int(v) for v in self.roi)
+            if not (0 <= x0 < x1 <= cols and 0 <= y0 < y1 <= rows):
+                raise IntrudemError(f"PIV: the region of interest x {x0}-{x1}, y {y0}-{y1} "
+                                    f"px is not inside the {cols} x {rows} px image")
+        if min(x1 - x0, y1 - y0) < 2 * self.windows[0]:
+            raise IntrudemError(f"PIV: the region of interest ({x1 - x0} x {y1 - y0} px) "
+                                f"must be at least two first-pass windows "
+                                f"({2 * self.windows[0]} px) across")
+        return x0, x1, y0, y1
+
+    def displacement(self, frame_a: np.ndarray, frame_b: np.ndarray, k: int = 0):
+        """Displacements of pair k (k, k + 1) in pixels, on the final grid.
+
+        Returns col, row (n,) and (m,) [px, image coordinates of the window centres],
+        u, v (m, n) [px, v positive downwards] and flag (m, n) (VALID, REPLACED, MASKED)."""
+        from openpiv import windef
+        from openpiv.validation import typical_validation
+        from openpiv.filters import replace_outliers
+
+        if frame_a.shape != frame_b.shape:
+            raise IntrudemError(f"PIV: the images of pair {k} differ in size")
+        x0, x1, y0, y1 = self.check_roi(frame_a.shape)
+        full = self.pair_mask(frame_a.shape, k)
+        mask = None if full is None else full[y0:y1, x0:x1]
+        a = np.ascontiguousarray(frame_a[y0:y1, x0:x1], dtype=float)
+        b = np.ascontiguousarray(frame_b[y0:y1, x0:x1], dtype=float)
+        if mask is not None:  # as OpenPIV's own batch driver does: masked pixels go black
+            a[mask] = 0.0
+            b[mask] = 0.0
+        s = self.settings(mask)
+        # OpenPIV prints progress lines and array shapes; keep the user's terminal clean
+        with contextlib.redirect_stdout(io.StringIO()):
+            try:
+                x, y, u, v, s2n = windef.first_pass(a, b, s)
+                grid = self._grid_mask(mask, x, y)
+                u = np.ma.masked_array(u, mask=grid)
+                v = np.ma.masked_array(v, mask=grid)
+                flags = typical_validation(u, v, s2n, s)
+                u, v = replace_outliers(u, v, flags, method=s.filter_method,
+                                        max_iter=s.max_filter_iteration,
+                                        kernel_size=s.filter_kernel_size)
+                for i in range(1, len(self.passes)):
+                    x, y, u, v, _, flags = windef.multipass_img_deform(a, b, i, x, y, u, v, s)
+                    grid = self._grid_mask(mask, x, y)
+                    u = np.ma.masked_array(np.ma.filled(u, 0.0), mask=grid)
+                    v = np.ma.masked_array(np.ma.filled(v, 0.0), mask=grid)
+            except ValueError as err:
+                raise IntrudemError(f"PIV failed on pair {k}: {err} (do the images have "
+                                    "texture inside the region of interest?)") from None
+        flag = np.where(np.asarray(flags, dtype=bool), REPLACED, VALID)
+        flag[grid] = MASKED
+        col = x[0, :] + x0   # window centres, from the cropped frame to the full image
+        row = y[:, 0] + y0
+        return col, row, np.ma.filled(u, np.nan), np.ma.filled(v, np.nan), flag
+
+    @staticmethod
+    def _grid_mask(mask, x, y) -> np.ndarray:
+        """True at the grid nodes whose window centre lies in a masked pixel."""
+        if mask is None:
+            return np.zeros(x.shape, dtype=bool)
+        rows = np.clip(np.floor(y).astype(int), 0, mask.shape[0] - 1)
+        cols = np.clip(np.floor(x).astype(int), 0, mask.shape[1] - 1)
+        return mask[rows, cols]
+
+    # ------------------------------------------------------------- a sequence
+    def compute(self, images, *, progress=None, workers: int | None = None,
+                intruder_height=None):
+        """Velocity fields of an image sequence as an xarray.Dataset with dims
+        (time, y, x): one time per pair (k, k + 1), at the pair's middle
+        t0 + (k + 1/2) dt [s]; x, y [m] from `origin`, y up. Variables: velocity_x,
+        velocity_y [m/s] (in `frame`), speed [m/s], v_star [1], displacement_x,
+        displacement_y [px, camera frame, y up] and flag (0 valid, 1 replaced by
+        interpolation, 2 masked; velocities are NaN where masked).
+
+        images: paths or 2D arrays (at least two); pairs run in `workers` processes
+        (default all cores); progress(done, total) after each pair; intruder_height:
+        (n_images,) [m], stored per pair if given."""
+        import xarray as xr
+
+        images = list(images)
+        if len(images) < 2:
+            raise IntrudemError(f"PIV needs at least two images, got {len(images)}")
+        shape = _shape(images[0])
+        for item in images[1:]:
+            if _shape(item) != shape:
+                name = item if isinstance(item, (str, Path)) else "an image"
+                raise IntrudemError(f"{name}: {_shape(item)[1]} x {_shape(item)[0]} px, but "
+                                    f"the first image is {shape[1]} x {shape[0]} px")
+        self.check_roi(shape)
+        self.pair_mask(shape, 0)  # a mask of the wrong size fails here, not in a worker
+        n = len(images) - 1
+        cam = np.asarray(self.camera_velocity, dtype=float).reshape(-1, 2)
+        if len(cam) not in (1, n):
+            raise IntrudemError(f"PIV: camera_velocity has {len(cam)} rows for {n} pairs")
+        cam = np.broadcast_to(cam, (n, 2))
+        jobs = [(self, images[k], images[k + 1], k) for k in range(n)]
+        results = _map(_pair_job, jobs, workers, progress)
+
+        col, row = results[0][0], results[0][1]
+        ox, oy = self.origin if self.origin is not None else (0.0, float(shape[0]))
+        x = (col - ox) / self.scale
+        y = (oy - row) / self.scale
+        up = slice(None, None, -1)  # rows run downwards; the Dataset's y runs upwards
+        u_px = np.stack([r[2] for r in results])[:, up]
+        v_px = -np.stack([r[3] for r in results])[:, up]  # y up
+        flag = np.stack([r[4] for r in results])[:, up]
+        vx = u_px / (self.scale * self.dt)
+        vy = v_px / (self.scale * self.dt)
+        if self.frame == "lab":
+            vx = vx + cam[:, 0, None, None]
+            vy = vy + cam[:, 1, None, None]
+        speed = np.hypot(vx, vy)
+        ref = self.intruder_speed or float(np.hypot(*cam.mean(axis=0)))
+        v_star = speed / ref if ref > 0 else np.full_like(speed, np.nan)
+        dims = ("time", "y", "x")
+        data = {"velocity_x": vx, "velocity_y": vy, "speed": speed, "v_star": v_star,
+                "displacement_x": u_px, "displacement_y": v_px}
+        ds = xr.Dataset({k: (dims, v, {"units": _UNITS[k]}) for k, v in data.items()})
+        ds["flag"] = (dims, flag.astype(np.int8),
+                      {"flag_values": np.array([VALID, REPLACED, MASKED], dtype=np.int8),
+                       "flag_meanings": "valid replaced_by_interpolation masked"})
+        time = self.t0 + (np.arange(n) + 0.5) * self.dt
+        ds = ds.assign_coords(
+            time=("time", time, {"units": "s", "long_name": "middle of the image pair"}),
+            y=("y", y[up], {"units": "m"}), x=("x", x, {"units": "m"}),
+            camera_velocity_x=("time", cam[:, 0].copy(), {"units": "m/s"}),
+            camera_velocity_y=("time", cam[:, 1].copy(), {"units": "m/s"}))
+        if intruder_height is not None:
+            h = np.asarray(intruder_height, dtype=float)
+            ds = ds.assign_coords(intruder_height=(
+                "time", 0.5 * (h[:-1] + h[1:]), {"units": "m"}))
+        from openpiv import __version__ as openpiv_version
+
+        overlaps = [int(round(w * self.overlap)) for w in self.passes]
+        ds.attrs.update({
+            "method": f"OpenPIV {openpiv_version} window deformation (symmetric), FFT "
+                      "circular correlation, Gaussian sub-pixel fit",
+            "frame": self.frame, "lengths_units": "m", "scale": self.scale,
+            "scale_units": "px/m", "dt": self.dt, "dt_units": "s",
+            "windows_px": np.array(self.passes), "overlap_px": np.array(overlaps),
+            "roi_px": np.array(self.check_roi(shape)), "origin_px": np.array([ox, oy]),
+            "pixel_coordinates": "x = column from the left edge, y = row from the top edge",
+            "intruder_speed": ref, "intruder_speed_units": "m/s",
+            "s2n_threshold": self.s2n_threshold, "s2n_method": "peak2mean",
+            "median_threshold": self.median_threshold, "pairs": n})
+        return ds
+
+
+def _shape(item) -> tuple[int, int]:
+    """(rows, columns) of an image array or file (from the file's header)."""
+    if not isinstance(item, (str, Path)):
+        return np.shape(item)[:2]
+    import imageio.v3 as iio
+
+    try:
+        return tuple(iio.improps(item).shape[:2])
+    except Exception as err:  # imageio raises many kinds for a bad file
+        raise IntrudemError(f"{item}: cannot read the image ({err})") from None
+
+
+def _pair_job(job):
+    piv, a, b, k = job
+    if isinstance(a, (str, Path)):
+        a, b = read_image(a), read_image(b)
+    return piv.displacement(np.asarray(a, dtype=float), np.asarray(b, dtype=float), k)
+
+
+def _map(fn, jobs, workers, progress):
+    """fn over jobs in order, in worker processes when there is more than one job and
+    more than one worker (correlations and image interpolation hold the GIL)."""
+    workers = min(workers or os.cpu_count() or 1, len(jobs))
+    if workers <= 1:
+        out = []
+        for n, job in enumerate(jobs):
+            out.append(fn(job))
+            if progress:
+                progress(n + 1, len(jobs))
+        return out
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawn: a forked copy of a process that runs numba's thread pool can deadlock
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        out = []
+        for n, res in enumerate(pool.map(fn, jobs)):
+            out.append(res)
+            if progress:
+                progress(n + 1, len(jobs))
+        return out
