@@ -442,9 +442,11 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
         if [p.name for p in files] != names:
             _fail(f"{images}: the images do not match camera.json's list of "
                   f"{len(names)} frames; use --no-camera-file")
-        cam = np.array([f["camera_velocity"] for f in meta["frames"]], dtype=float)
+        # the camera's mean velocity over each pair: how far it moved between the images
+        corner = np.array([f["corner"] for f in meta["frames"]], dtype=float)
+        times = np.array([f["time"] for f in meta["frames"]], dtype=float)
         kw.update(dt=meta["dt"], scale=meta["scale"], origin=tuple(meta["origin"]),
-                  camera_velocity=0.5 * (cam[:-1] + cam[1:]),
+                  camera_velocity=np.diff(corner, axis=0) / np.diff(times)[:, None],
                   intruder_speed=meta.get("intruder_speed"),
                   t0=meta["frames"][0]["time"])
         if meta.get("roi"):
@@ -473,6 +475,7 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
         moving_mask=_numbers("--moving-mask", moving_mask, 4, "x0,x1,y0,y1 in pixels"),
         moving_mask_velocity=_numbers("--mask-velocity", mask_velocity, 2, "vx,vy in m/s"),
         **kw))
+    _guard(lambda: piv.check_images(files))
     rep = Reporter(f"PIV of {len(files) - 1} image pairs in {images} (windows "
                    f"{'-'.join(map(str, piv.passes))} px, {piv.scale:.1f} px/m, "
                    f"dt = {piv.dt:.4g} s)" + (", settings from camera.json" if meta else ""))

@@ -122,7 +122,7 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     times = np.array([run.frame_time[k] for k in frames])
     steps = np.diff(times)
     dt = float(np.mean(steps))
-    if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-3 * dt:
+    if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-2 * dt:  # frames fall on time steps
         raise IntrudemError(f"{run.path}: the chosen frames are not evenly spaced in time "
                             f"(intervals {steps.min():.4g} to {steps.max():.4g} s); record "
                             "frames by time (recording.frame_every = 'time') or pick evenly "
@@ -171,8 +171,8 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
             "d_mean": d_mean, "px_per_d": px_per_d, "noise": noise, "seed": seed,
             "origin": list(origin), "origin_is": "intruder centre",
             "intruder_speed": abs(cfg.pulloff.velocity),
-            "roi": [col0, col1, row0, row1] if col1 - col0 >= 64 and row1 - row0 >= 64
-            else None, "mask": mask, "frames": meta_frames}
+            "roi": [col0, col1, row0, row1] if col1 > col0 and row1 > row0 else None,
+            "mask": mask, "frames": meta_frames}
     with replacing(out_dir / CAMERA_FILE) as tmp:
         tmp.write_text(json.dumps(meta, indent=1))
     return meta

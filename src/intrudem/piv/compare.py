@@ -105,8 +105,9 @@ class Comparison:
                                 "not overlap; check the PIV origin and the CG frame")
         h = self.spacing or max(_spacing(piv.x), _spacing(piv.y), _spacing(cg.x),
                                 _spacing(cg.y))
-        gx = x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1)
-        gy = y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1)
+        # clipped: a node a rounding error beyond the common region would read NaN
+        gx = np.minimum(x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1), x1)
+        gy = np.minimum(y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1), y1)
         on = {k: s.interp(x=gx, y=gy).values for k, s in speed.items()}
         v_star = {k: s / ref for k, s in on.items()}
         both = np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])

@@ -43,7 +43,7 @@ def read_image(path) -> np.ndarray:
     try:
         img = np.asarray(iio.imread(path))
     except Exception as err:  # imageio raises many kinds for a bad file
-        raise IntrudemError(f"{path}: cannot read the image ({err})") from None
+        raise IntrudemError(f"{path}: cannot read the image ({_first_line(err)})") from None
     if img.ndim == 3 and img.shape[-1] in (3, 4):
         img = img[..., :3].mean(axis=-1)
     if img.ndim != 2:
@@ -84,7 +84,10 @@ class PIV:
     window size of each pass, each a power of two, coarse to fine; refinements: further
     passes with the last window size, each correcting the residual displacement left by
     the one before (iterative window deformation, Scarano 2002: a single pass
-    underestimates displacements of large particle images by 10-30 %); overlap: fraction of
+    underestimates displacements of large particle images by 10-30 %); high_pass [px]:
+    the width of the Gaussian background subtracted from each image first (0: none),
+    which leaves the beads' rims and highlights and removes the broad bead bodies whose
+    wide correlation peaks bias the displacements of 35 px beads towards zero; overlap: fraction of
     a window shared with its neighbour; roi (x0, x1, y0, y1) [px]: the region analysed
     (default the whole image); mask: boolean (rows, columns) array fixed in the camera's
     frame, True where there is no flow to measure (the intruder, for a camera that moves
@@ -102,8 +105,9 @@ class PIV:
     scale: float
     dt: float = 0.05
     windows: tuple[int, ...] = (64, 32)
-    refinements: int = 1
+    refinements: int = 0
     overlap: float = 0.5
+    high_pass: float = 3.0
     roi: tuple[int, int, int, int] | None = None
     mask: np.ndarray | None = None
     moving_mask: tuple[float, float, float, float] | None = None
@@ -131,6 +135,8 @@ class PIV:
         if not (isinstance(self.refinements, int) and 0 <= self.refinements <= 8):
             raise IntrudemError(f"PIV: refinements must be an integer in 0-8, "
                                 f"got {self.refinements}")
+        if not (math.isfinite(self.high_pass) and self.high_pass >= 0):
+            raise IntrudemError(f"PIV: high_pass must be >= 0 px, got {self.high_pass}")
         if not 0 <= self.overlap < 1:
             raise IntrudemError(f"PIV: overlap must be in [0, 1), got {self.overlap}")
         if self.frame not in ("lab", "camera"):
@@ -194,10 +200,13 @@ class PIV:
             if not (0 <= x0 < x1 <= cols and 0 <= y0 < y1 <= rows):
                 raise IntrudemError(f"PIV: the region of interest x {x0}-{x1}, y {y0}-{y1} "
                                     f"px is not inside the {cols} x {rows} px image")
-        if min(x1 - x0, y1 - y0) < 2 * self.windows[0]:
+        # the passes after the first interpolate it with cubic splines: 4 x 4 windows
+        w = self.windows[0]
+        least = w + 3 * (w - int(round(w * self.overlap))) if len(self.passes) > 1 else w
+        if min(x1 - x0, y1 - y0) < least:
             raise IntrudemError(f"PIV: the region of interest ({x1 - x0} x {y1 - y0} px) "
-                                f"must be at least two first-pass windows "
-                                f"({2 * self.windows[0]} px) across")
+                                f"must be at least {least} px across (4 x 4 first-pass "
+                                f"windows of {w} px)")
         return x0, x1, y0, y1
 
     def displacement(self, frame_a: np.ndarray, frame_b: np.ndarray, k: int = 0):
@@ -214,8 +223,12 @@ class PIV:
         x0, x1, y0, y1 = self.check_roi(frame_a.shape)
         full = self.pair_mask(frame_a.shape, k)
         mask = None if full is None else full[y0:y1, x0:x1]
-        a = np.ascontiguousarray(frame_a[y0:y1, x0:x1], dtype=float)
-        b = np.ascontiguousarray(frame_b[y0:y1, x0:x1], dtype=float)
+        a = np.array(frame_a[y0:y1, x0:x1], dtype=float)
+        b = np.array(frame_b[y0:y1, x0:x1], dtype=float)
+        if self.high_pass:
+            from openpiv.preprocess import high_pass
+
+            a, b = high_pass(a, self.high_pass), high_pass(b, self.high_pass)
         if mask is not None:  # as OpenPIV's own batch driver does: masked pixels go black
             a[mask] = 0.0
             b[mask] = 0.0
@@ -255,6 +268,22 @@ class PIV:
         return mask[rows, cols]
 
     # ------------------------------------------------------------- a sequence
+    def check_images(self, images) -> tuple[int, int]:
+        """The (rows, columns) shared by all images (paths or arrays), which must be at
+        least two, readable, of one size, and fit the ROI and the mask."""
+        if len(images) < 2:
+            raise IntrudemError(f"PIV needs at least two images, got {len(images)}")
+        shape = _shape(images[0])
+        for item in images[1:]:
+            other = _shape(item)
+            if other != shape:
+                name = item if isinstance(item, (str, Path)) else "an image"
+                raise IntrudemError(f"{name}: {other[1]} x {other[0]} px, but the first "
+                                    f"image is {shape[1]} x {shape[0]} px")
+        self.check_roi(shape)
+        self.pair_mask(shape, 0)  # a mask of the wrong size fails here, not in a worker
+        return shape
+
     def compute(self, images, *, progress=None, workers: int | None = None,
                 intruder_height=None):
         """Velocity fields of an image sequence as an xarray.Dataset with dims
@@ -270,16 +299,7 @@ class PIV:
         import xarray as xr
 
         images = list(images)
-        if len(images) < 2:
-            raise IntrudemError(f"PIV needs at least two images, got {len(images)}")
-        shape = _shape(images[0])
-        for item in images[1:]:
-            if _shape(item) != shape:
-                name = item if isinstance(item, (str, Path)) else "an image"
-                raise IntrudemError(f"{name}: {_shape(item)[1]} x {_shape(item)[0]} px, but "
-                                    f"the first image is {shape[1]} x {shape[0]} px")
-        self.check_roi(shape)
-        self.pair_mask(shape, 0)  # a mask of the wrong size fails here, not in a worker
+        shape = self.check_images(images)
         n = len(images) - 1
         cam = np.asarray(self.camera_velocity, dtype=float).reshape(-1, 2)
         if len(cam) not in (1, n):
@@ -333,7 +353,7 @@ class PIV:
             "roi_px": np.array(self.check_roi(shape)), "origin_px": np.array([ox, oy]),
             "pixel_coordinates": "x = column from the left edge, y = row from the top edge",
             "intruder_speed": ref, "intruder_speed_units": "m/s",
-            "s2n_threshold": self.s2n_threshold, "s2n_method": "peak2mean",
+            "high_pass_px": self.high_pass, "s2n_threshold": self.s2n_threshold, "s2n_method": "peak2mean",
             "median_threshold": self.median_threshold, "pairs": n})
         return ds
 
@@ -347,7 +367,11 @@ def _shape(item) -> tuple[int, int]:
     try:
         return tuple(iio.improps(item).shape[:2])
     except Exception as err:  # imageio raises many kinds for a bad file
-        raise IntrudemError(f"{item}: cannot read the image ({err})") from None
+        raise IntrudemError(f"{item}: cannot read the image ({_first_line(err)})") from None
+
+
+def _first_line(err) -> str:
+    return (str(err).strip().splitlines() or [type(err).__name__])[0].rstrip(".")
 
 
 def _pair_job(job):

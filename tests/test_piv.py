@@ -1,0 +1,316 @@
+"""PIV (OpenPIV through intrudem.piv), the synthetic camera and the comparison.
+
+Known displacement fields are imposed on synthetic particle images (the camera drawing
+small dots, 1 px per metre so that metres are pixels) and on rendered beds of beads; the
+recovered displacement must match to 0.1 px RMS away from the edges (one first-pass
+window) and from masks, the accuracy usually quoted for window-deformation PIV.
+"""
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import tomli_w
+import xarray as xr
+
+from intrudem.errors import IntrudemError
+from intrudem.piv import PIV, Camera
+from intrudem.piv.compare import Comparison, lab_velocity
+from intrudem.piv.process import MASKED
+
+TOL_PX = 0.1  # RMS displacement error [px]
+
+
+def intrudem(*args):
+    return subprocess.run([sys.executable, "-m", "intrudem.cli", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def dots(width, height, density=0.015, seed=1):
+    """Random dot centres [px] covering the image and a margin."""
+    rng = np.random.default_rng(seed)
+    n = int(density * (width + 40) * (height + 40))
+    return rng.uniform(-20, 1, (n, 2)) + rng.uniform(0, 1, (n, 2)) * [width + 20, height + 20]
+
+
+def pair(points, displacement, diameter, cam, corner=(0.0, 0.0)):
+    """Images before and after: each particle moves by displacement(midpoint), split
+    half before and half after its midpoint, so the truth at a point is the field there."""
+    u = displacement(points)
+    d = np.full(len(points), diameter) if np.isscalar(diameter) else diameter
+    return (cam.image(points - u / 2, d, corner, index=0),
+            cam.image(points + u / 2, d, corner, index=1))
+
+
+def rms_error(ds, truth, keep):
+    """RMS of |measured - true| displacement [px] at the nodes where keep(X, Y)."""
+    X, Y = np.meshgrid(ds.x.values, ds.y.values)
+    t = truth(np.column_stack([X.ravel(), Y.ravel()])).reshape(*X.shape, 2)
+    e2 = (ds.displacement_x[0].values - t[..., 0]) ** 2 \
+        + (ds.displacement_y[0].values - t[..., 1]) ** 2
+    inside = keep(X, Y)
+    assert inside.sum() > 50
+    return float(np.sqrt(np.mean(e2[inside])))
+
+
+W, H = 448, 384
+C = np.array([W / 2, H / 2])
+FIELDS = {
+    "uniform shift": lambda p: np.broadcast_to([2.3, -1.4], p.shape),
+    # solid rotation at 0.02 rad per frame, counter-clockwise (y up): u = omega x r
+    "solid rotation": lambda p: 0.02 * np.column_stack([-(p[:, 1] - C[1]), p[:, 0] - C[0]]),
+    "simple shear": lambda p: np.column_stack([0.02 * (p[:, 1] - C[1]), 0 * p[:, 0]]),
+}
+
+
+@pytest.mark.parametrize("name", FIELDS)
+def test_known_displacement_fields_are_recovered(name):
+    cam = Camera(1.0, (W, H), noise=0.02)  # 1 px per m: lab coordinates are pixels
+    a, b = pair(dots(W, H), FIELDS[name], 4.0, cam)
+    ds = PIV(scale=1.0, dt=1.0).compute([a, b], workers=1)
+    away = lambda X, Y: (X > 64) & (X < W - 64) & (Y > 64) & (Y < H - 64)  # noqa: E731
+    assert rms_error(ds, FIELDS[name], away) < TOL_PX
+    assert float((ds.flag == 0).mean()) > 0.95
+
+
+def test_coordinates_roi_origin_and_y_up():
+    """Only the particles above lab y = 150 px move (+2 px in x). With a crop (ROI), an
+    origin and an image height that is not a multiple of the grid step (where OpenPIV's
+    own y reversal would misplace the rows), the moving band must sit at y > 150 px in
+    the output's coordinates."""
+    width, height = 400, 330
+    cam = Camera(1.0, (width, height), noise=0.01)
+    p = dots(width, height)
+    step = 150.0
+    move = lambda q: np.column_stack([2.0 * (q[:, 1] > step), 0 * q[:, 0]])  # noqa: E731
+    a, b = pair(p, move, 4.0, cam)
+    scale, origin = 1000.0, (100.0, 300.0)  # 1000 px/m; (0, 0) m at column 100, row 300
+    roi = (40, 360, 20, 310)
+    ds = PIV(scale=scale, dt=0.5, roi=roi, origin=origin, frame="camera").compute(
+        [a, b], workers=1)
+    # lab y [px] of a node = image height - its row; row = origin row - y_out * scale
+    y_lab = height - (origin[1] - ds.y.values * scale)
+    x_col = origin[0] + ds.x.values * scale
+    assert ds.y.values[0] < ds.y.values[-1]  # y up
+    assert x_col.min() >= roi[0] and x_col.max() <= roi[1]
+    assert (height - y_lab).min() >= roi[2] and (height - y_lab).max() <= roi[3]
+    u = ds.displacement_x[0].values.mean(axis=1)
+    assert np.all(np.abs(u[y_lab > step + 20] - 2.0) < 0.1)
+    assert np.all(np.abs(u[y_lab < step - 20]) < 0.1)
+    # velocity: 2 px / (1000 px/m * 0.5 s) = 4 mm/s where the band moves
+    vx = ds.velocity_x[0].values.mean(axis=1)
+    assert np.allclose(vx[y_lab > step + 20], 4e-3, rtol=0.05)
+
+
+def packed_bed(width, height, seed=2):
+    """Disks of 2-4 mm placed at random without overlap (random sequential addition),
+    largest first, over a region of width x height [m]: a bed's texture without voids."""
+    rng = np.random.default_rng(seed)
+    d = np.sort(rng.uniform(2e-3, 4e-3, 4000))[::-1]
+    pos, diam = [], []
+    for di in d:
+        for _ in range(60):
+            p = rng.uniform([-4e-3, -4e-3], [width + 4e-3, height + 4e-3])
+            if not pos or np.all(np.hypot(*(np.array(pos) - p).T)
+                                 >= 0.5 * (np.array(diam) + di)):
+                pos.append(p)
+                diam.append(di)
+                break
+    return np.array(pos), np.array(diam)
+
+
+def test_rendered_rigid_translation_of_a_bed():
+    scale = 35 / 3e-3  # 35 px per 3 mm bead
+    cam = Camera(scale, (512, 448))
+    pos, d = packed_bed(512 / scale, 448 / scale)
+    shift = np.array([1.3, -0.6])  # [px]
+    a, b = pair(pos, lambda p: np.broadcast_to(shift / scale, p.shape), d, cam)
+    ds = PIV(scale=scale, dt=1.0).compute([a, b], workers=1)
+    margin = 64 / scale
+    away = lambda X, Y: ((X > margin) & (X < 512 / scale - margin)  # noqa: E731
+                         & (Y > margin) & (Y < 448 / scale - margin))
+    assert rms_error(ds, lambda p: np.broadcast_to(shift, p.shape), away) < TOL_PX
+
+
+def test_camera_and_lab_frames_and_a_moving_mask():
+    """A still bed filmed by a camera rising at 1.2 mm/s: in the camera frame the beads
+    go down at 1.2 mm/s, in the lab frame they rest. A box moving with the camera is
+    masked (NaN, flag 2) where it is, in both images of each pair."""
+    scale, dt, vc = 35 / 3e-3, 0.05, 1.2e-3
+    cam = Camera(scale, (448, 448))
+    pos, d = packed_bed(448 / scale, 600 / scale)
+    images = [cam.image(pos, d, (0.0, k * vc * dt), index=k) for k in range(3)]
+    box = (180.0, 260.0, 200.0, 240.0)
+    common = dict(scale=scale, dt=dt, camera_velocity=(0.0, vc), moving_mask=box,
+                  moving_mask_velocity=(0.0, vc))
+    lab = PIV(frame="lab", **common).compute(images, workers=2)
+    camera = PIV(frame="camera", **common).compute(images, workers=1)
+    assert lab.sizes["time"] == 2
+    assert np.allclose(lab.time, [0.025, 0.075])
+    ok = lab.flag.values == 0
+    assert abs(np.median(camera.velocity_y.values[ok]) + vc) < 0.05 * vc
+    assert abs(np.median(lab.velocity_y.values[ok])) < 0.05 * vc
+    assert np.allclose(lab.velocity_y.values[ok], camera.velocity_y.values[ok] + vc)
+    # v* is |v| over the camera's speed; the beads rest, so v* is the noise of PIV:
+    # 0.1 px of 0.7 px per frame is 0.15
+    assert np.allclose(lab.v_star, lab.speed / vc, equal_nan=True)
+    assert float(lab.v_star.median()) < 0.15
+    masked = lab.flag.values == MASKED
+    assert masked.any() and np.isnan(lab.velocity_x.values[masked]).all()
+    # the masked nodes are those whose centre lies in the (fixed, here) box
+    col = lab.x.values * scale
+    row = 448 - lab.y.values * scale
+    inside = np.outer((row > box[2]) & (row < box[3]), (col > box[0]) & (col < box[1]))
+    assert np.array_equal(masked[0], inside)
+    # and the comparison module takes a camera-frame field back to the lab
+    vx, vy = lab_velocity(camera, "piv")
+    assert np.allclose(vy.values[ok], lab.velocity_y.values[ok])
+
+
+def test_invalid_parameters_are_refused():
+    for bad in (dict(scale=0.0), dict(scale=1.0, windows=(48, 32)),
+                dict(scale=1.0, windows=(32, 64)), dict(scale=1.0, overlap=1.0),
+                dict(scale=1.0, frame="moon"), dict(scale=1.0, dt=-1.0)):
+        with pytest.raises(IntrudemError):
+            PIV(**bad)
+    img = np.zeros((100, 100))
+    with pytest.raises(IntrudemError, match="region of interest"):
+        PIV(scale=1.0, roi=(0, 200, 0, 100)).compute([img, img], workers=1)
+    with pytest.raises(IntrudemError, match="at least two"):
+        PIV(scale=1.0).compute([img], workers=1)
+
+
+def field(v_star, x, y, frame="lab", speed=1e-3, t=(0.0,)):
+    """A dataset like the coarse-graining ones: v* along x, velocity along y."""
+    vy = np.broadcast_to(v_star * speed, (len(t), len(y), len(x)))
+    dims = ("time", "y", "x")
+    ds = xr.Dataset({"velocity_x": (dims, np.zeros_like(vy)), "velocity_y": (dims, vy)},
+                    coords={"time": list(t), "y": y, "x": x})
+    ds.attrs.update(frame=frame, intruder_speed=speed)
+    return ds
+
+
+def test_comparison_metrics_on_known_fields():
+    x1, y1 = np.linspace(0, 0.04, 41), np.linspace(0, 0.03, 31)  # 1 mm
+    x2, y2 = np.linspace(-0.01, 0.045, 221), np.linspace(0.005, 0.04, 141)  # 0.25 mm
+    ramp = lambda x: np.clip(x / 0.045, 0, 1)  # noqa: E731  v* rising along x
+    cmp = Comparison()
+    same, common = cmp.compute(field(ramp(x1), x1, y1), field(ramp(x2), x2, y2))
+    assert same["rms_v_star_difference"] < 1e-9 and same["correlation"] > 0.999999
+    assert all(v == 1.0 for v in same["zone_iou"].values())
+    g = same["grid"]  # the common region and the coarser spacing
+    assert math.isclose(g["x0 [m]"], 0.0) and math.isclose(g["y0 [m]"], 0.005)
+    assert math.isclose(g["x1 [m]"], 0.04) and math.isclose(g["spacing [m]"], 1e-3)
+    assert g["nx"] == 41 and g["ny"] == 26
+    # a constant offset of 0.1 in v*: RMS 0.1, perfect correlation, zones that move
+    off, _ = cmp.compute(field(ramp(x1) + 0.1, x1, y1), field(ramp(x2), x2, y2))
+    assert math.isclose(off["rms_v_star_difference"], 0.1, rel_tol=1e-6)
+    assert off["correlation"] > 0.999999
+    # on the 1 mm grid from x = 0 to 40 mm: v* < 0.25 at x <= 6 mm with the offset
+    # (7 nodes) and x <= 11 mm without (12); v* > 0.75 at x >= 30 mm and x >= 34 mm
+    assert math.isclose(off["zone_iou"]["slow"], 7 / 12, rel_tol=1e-9)
+    assert math.isclose(off["zone_iou"]["fast"], 7 / 11, rel_tol=1e-9)
+    # a camera-frame PIV field against an intruder-frame CG field: both back to the lab
+    cam = field(ramp(x1) - 1.0, x1, y1, frame="camera")
+    cam = cam.assign_coords(camera_velocity_x=("time", [0.0]),
+                            camera_velocity_y=("time", [1e-3]))
+    cg = field(ramp(x2) - 1.0, x2, y2, frame="intruder")
+    cg = cg.assign_coords(intruder_velocity_x=("time", [0.0]),
+                          intruder_velocity_y=("time", [1e-3]))
+    moved, _ = cmp.compute(cam, cg)
+    assert moved["rms_v_star_difference"] < 1e-9
+    assert math.isclose(moved["mean_v_star_cg"], same["mean_v_star_cg"])
+    with pytest.raises(IntrudemError, match="intruder frame"):
+        cmp.compute(cam, field(ramp(x2), x2, y2))
+    with pytest.raises(IntrudemError, match="do not overlap"):
+        cmp.compute(field(ramp(x1), x1 + 1.0, y1), field(ramp(x2), x2, y2))
+
+
+# ------------------------------------------------------------------ command line
+SMALL = {
+    "seed": 3,
+    "cell": {"width": 0.04, "height": 0.1},
+    "particles": {"count": 150},
+    "contact": {"kn": 1e6},
+    "time": {"dt_fraction": 0.1},
+    "preparation": {"method": "rain", "relax_time": 0.4, "top": 0.2},
+    "pulloff": {"velocity": 0.01, "duration": 0.06},
+    "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
+                  "contacts": False},
+}
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("pivrun")
+    cfg = root / "small.toml"
+    cfg.write_text(tomli_w.dumps(SMALL))
+    r = intrudem("run", str(cfg), "--out", str(root / "run"))
+    assert r.returncode == 0, r.stderr
+    return root
+
+
+def test_render_piv_compare_chain(small_run):
+    root = small_run
+    img, piv, cg, out = root / "img", root / "piv.nc", root / "cg.nc", root / "cmp"
+    r = intrudem("render", str(root / "run"), "--out", str(img), "--size", "448,448")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((img / "camera.json").read_text())
+    n = len(meta["frames"])
+    assert n >= 5 and math.isclose(meta["dt"], 0.01, rel_tol=1e-2)
+    assert len(list(img.glob("frame_*.png"))) == n
+    r = intrudem("render", str(root / "run"), "--out", str(img))
+    assert r.returncode == 2 and "not empty" in r.stderr  # nothing overwritten
+    r = intrudem("piv", str(img), "--out", str(piv))
+    assert r.returncode == 0, r.stderr
+    ds = xr.open_dataset(piv, engine="scipy")
+    assert ds.sizes["time"] == n - 1
+    for name in ("velocity_x", "velocity_y", "speed", "v_star"):
+        assert ds[name].dims == ("time", "y", "x") and ds[name].attrs["units"]
+    assert ds.x.attrs["units"] == "m" and ds.attrs["frame"] == "lab"
+    assert np.allclose(ds.camera_velocity_y, 0.01, rtol=1e-6)
+    r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--no-stresses",
+                 "--out", str(cg))
+    assert r.returncode == 0, r.stderr
+    r = intrudem("compare", str(piv), str(cg), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("rms_v_star_difference", "correlation", "zone_iou", "grid", "points"):
+        assert key in m
+    assert 0 <= m["rms_v_star_difference"] < 1.0 and m["points"] > 100
+    assert (out / "speed_maps.png").stat().st_size > 10_000 and (out / "speed_maps.svg").exists()
+
+
+def test_piv_command_errors(tmp_path):
+    good = np.zeros((200, 240), dtype=np.uint8)
+    import imageio.v3 as iio
+
+    def folder(name, *images):
+        f = tmp_path / name
+        f.mkdir()
+        for k, im in enumerate(images):
+            if isinstance(im, bytes):
+                (f / f"im_{k}.png").write_bytes(im)
+            else:
+                iio.imwrite(f / f"im_{k}.png", im)
+        return f
+
+    cases = [
+        (folder("one", good), ["--scale", "1"], "at least two images"),
+        (folder("bad", good, b"not an image"), ["--scale", "1"], "cannot read"),
+        (folder("sizes", good, np.zeros((100, 240), np.uint8)), ["--scale", "1"],
+         "first image"),
+        (folder("roi", good, good), ["--scale", "1", "--roi", "0,500,0,100"],
+         "region of interest"),
+        (tmp_path / "roi", [], "--scale"),
+        (tmp_path / "roi", ["--scale", "1", "--roi", "0,1"], "--roi"),
+        (tmp_path / "missing", ["--scale", "1"], "no such folder"),
+    ]
+    for path, extra, message in cases:
+        r = intrudem("piv", str(path), "--out", str(tmp_path / "x.nc"), *extra)
+        assert r.returncode == 2, (message, r.stderr)
+        assert message in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "x.nc").exists()
