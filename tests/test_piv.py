@@ -17,6 +17,7 @@ import xarray as xr
 
 from intrudem.errors import IntrudemError
 from intrudem.piv import PIV, Camera
+from intrudem.piv.camera import random_packing
 from intrudem.piv.compare import Comparison, lab_velocity
 from intrudem.piv.process import MASKED
 
@@ -104,27 +105,10 @@ def test_coordinates_roi_origin_and_y_up():
     assert np.allclose(vx[y_lab > step + 20], 4e-3, rtol=0.05)
 
 
-def packed_bed(width, height, seed=2):
-    """Disks of 2-4 mm placed at random without overlap (random sequential addition),
-    largest first, over a region of width x height [m]: a bed's texture without voids."""
-    rng = np.random.default_rng(seed)
-    d = np.sort(rng.uniform(2e-3, 4e-3, 4000))[::-1]
-    pos, diam = [], []
-    for di in d:
-        for _ in range(60):
-            p = rng.uniform([-4e-3, -4e-3], [width + 4e-3, height + 4e-3])
-            if not pos or np.all(np.hypot(*(np.array(pos) - p).T)
-                                 >= 0.5 * (np.array(diam) + di)):
-                pos.append(p)
-                diam.append(di)
-                break
-    return np.array(pos), np.array(diam)
-
-
 def test_rendered_rigid_translation_of_a_bed():
     scale = 35 / 3e-3  # 35 px per 3 mm bead
     cam = Camera(scale, (512, 448))
-    pos, d = packed_bed(512 / scale, 448 / scale)
+    pos, d = random_packing(512 / scale, 448 / scale)
     shift = np.array([1.3, -0.6])  # [px]
     a, b = pair(pos, lambda p: np.broadcast_to(shift / scale, p.shape), d, cam)
     ds = PIV(scale=scale, dt=1.0).compute([a, b], workers=1)
@@ -140,7 +124,7 @@ def test_camera_and_lab_frames_and_a_moving_mask():
     masked (NaN, flag 2) where it is, in both images of each pair."""
     scale, dt, vc = 35 / 3e-3, 0.05, 1.2e-3
     cam = Camera(scale, (448, 448))
-    pos, d = packed_bed(448 / scale, 600 / scale)
+    pos, d = random_packing(448 / scale, 600 / scale)
     images = [cam.image(pos, d, (0.0, k * vc * dt), index=k) for k in range(3)]
     box = (180.0, 260.0, 200.0, 240.0)
     common = dict(scale=scale, dt=dt, camera_velocity=(0.0, vc), moving_mask=box,

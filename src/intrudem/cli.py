@@ -514,11 +514,12 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
         tmp.write_text(json.dumps(metrics, indent=2))
     _guard(lambda: write_netcdf(common, out / "common_grid.nc"))
     figures = plot_comparison(common, metrics, out / "speed_maps")
-    iou = metrics["zone_iou"]
-    typer.echo(f"RMS(v*) difference {metrics['rms_v_star_difference']:.3f}, correlation "
-               f"{metrics['correlation'] or float('nan'):.3f}, zone IoU "
-               + ", ".join(f"{z} {'-' if v is None else f'{v:.2f}'}" for z, v in iou.items())
-               + f" over {metrics['points']} points")
+    for label, m in (("all points", metrics), ("time means", metrics["time_mean"])):
+        typer.echo(f"{label}: RMS(v*) difference {m['rms_v_star_difference']:.3f}, "
+                   f"correlation {m['correlation'] or float('nan'):.3f}, zone IoU "
+                   + ", ".join(f"{z} {'-' if v is None else f'{v:.2f}'}"
+                               for z, v in m["zone_iou"].items())
+                   + f" over {m['points']} points")
     typer.echo(f"wrote {out / 'metrics.json'}, {out / 'common_grid.nc'}, "
                f"{', '.join(str(p) for p in figures)}")
 

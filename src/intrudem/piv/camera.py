@@ -93,6 +93,27 @@ class Camera:
         return np.round(np.clip(img, 0.0, 1.0) * 255).astype(np.uint8)
 
 
+def random_packing(width: float, height: float, *, d_min: float = 2e-3,
+                   d_max: float = 4e-3, seed: int = 0, tries: int = 60):
+    """A test pattern with a bed's texture and no voids: disks with diameters uniform in
+    [d_min, d_max] placed at random without overlap (random sequential addition, largest
+    first, `tries` attempts each) over [0, width] x [0, height] [m] and a margin of d_max.
+    Returns position (N, 2) [m] and diameter (N,) [m]; covers about 70 % of the area."""
+    rng = np.random.default_rng(seed)
+    area = (width + 2 * d_max) * (height + 2 * d_max)
+    count = int(1.5 * area / (0.25 * np.pi * (0.5 * (d_min + d_max)) ** 2))
+    d = np.sort(rng.uniform(d_min, d_max, count))[::-1]
+    pos, diam = np.empty((len(d), 2)), np.empty(len(d))
+    n = 0
+    for di in d:
+        for p in rng.uniform([-d_max, -d_max], [width + d_max, height + d_max], (tries, 2)):
+            if np.all(np.hypot(*(pos[:n] - p).T) >= 0.5 * (diam[:n] + di)):
+                pos[n], diam[n] = p, di
+                n += 1
+                break
+    return pos[:n], diam[:n]
+
+
 def _coverage(a: float, b: float, n: int) -> np.ndarray:
     """Fraction of each of n unit pixels [k, k + 1] inside the interval [a, b]."""
     k = np.arange(n)

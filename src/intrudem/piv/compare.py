@@ -13,6 +13,7 @@ either. v* = |V| / V_intruder on both, with the coarse-grained dataset's V_intru
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -67,8 +68,9 @@ class Comparison:
                 "fast": v_star > high}
 
     def compute(self, piv, cg):
-        """(metrics, common): metrics a JSON-able dict (rms_v_star_difference,
-        correlation, zone IoU, the grid and times used); common an xarray.Dataset on the
+        """(metrics, common): metrics a JSON-able dict: `agreement` over every (time, y,
+        x) point, the same for the time-mean maps under time_mean, the RMS per time, the
+        grid and times used; common an xarray.Dataset on the
         common grid with speed_piv, speed_cg [m/s], v_star_piv, v_star_cg [1] and
         difference = v_star_piv - v_star_cg, dims (time, y, x)."""
         import xarray as xr
@@ -113,30 +115,17 @@ class Comparison:
         both = np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])
         if not both.any():
             raise IntrudemError("compare: no grid point where both fields are defined")
-        a, b = v_star["piv"][both], v_star["cg"][both]
-        diff = a - b
-        corr = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else None
-        za, zb = self.zones(v_star["piv"]), self.zones(v_star["cg"])
-        iou = {}
-        for z in ZONES:
-            inter = int(np.sum(za[z] & zb[z] & both))
-            union = int(np.sum((za[z] | zb[z]) & both))
-            iou[z] = inter / union if union else None
-        per_time = [float(np.sqrt(np.nanmean(np.where(both[k], (v_star["piv"][k]
-                                                                 - v_star["cg"][k]) ** 2,
-                                                        np.nan))))
+        per_time = [self.agreement(v_star["piv"][k], v_star["cg"][k])["rms_v_star_difference"]
                     if both[k].any() else None for k in range(len(times))]
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
+            mean = {k: np.nanmean(v, axis=0) for k, v in v_star.items()}
         metrics = {
-            "rms_v_star_difference": float(np.sqrt(np.mean(diff ** 2))),
-            "mean_v_star_difference": float(diff.mean()),
-            "correlation": corr,
-            "zone_iou": iou,
-            "zone_fraction_piv": {z: float(np.mean(za[z][both])) for z in ZONES},
-            "zone_fraction_cg": {z: float(np.mean(zb[z][both])) for z in ZONES},
-            "mean_v_star_piv": float(a.mean()), "mean_v_star_cg": float(b.mean()),
+            **self.agreement(v_star["piv"], v_star["cg"]),
+            "time_mean": self.agreement(mean["piv"], mean["cg"]),
             "rms_v_star_difference_per_time": per_time,
             "thresholds": list(self.thresholds), "intruder_speed [m/s]": ref,
-            "points": int(both.sum()), "times [s]": [float(t) for t in times],
+            "times [s]": [float(t) for t in times],
             "grid": {"x0 [m]": x0, "x1 [m]": float(gx[-1]), "y0 [m]": y0,
                      "y1 [m]": float(gy[-1]), "spacing [m]": h, "nx": len(gx),
                      "ny": len(gy)},
@@ -156,6 +145,29 @@ class Comparison:
             attrs={"intruder_speed": ref, "thresholds": np.array(self.thresholds),
                    "velocity_frame": "lab", "lengths_units": "m"})
         return metrics, common
+
+    def agreement(self, a: np.ndarray, b: np.ndarray) -> dict:
+        """Agreement of two v* arrays of one shape over the points where both are
+        finite: RMS and mean of a - b, Pearson correlation, and per zone the
+        intersection over union of the two zone maps and the area fraction of each."""
+        both = np.isfinite(a) & np.isfinite(b)
+        x, y = a[both], b[both]
+        diff = x - y
+        za, zb = self.zones(a), self.zones(b)
+        iou = {}
+        for z in ZONES:
+            union = int(np.sum((za[z] | zb[z]) & both))
+            iou[z] = int(np.sum(za[z] & zb[z] & both)) / union if union else None
+        return {
+            "rms_v_star_difference": float(np.sqrt(np.mean(diff ** 2))),
+            "mean_v_star_difference": float(diff.mean()),
+            "correlation": float(np.corrcoef(x, y)[0, 1]) if x.std() > 0 and y.std() > 0
+            else None,
+            "zone_iou": iou,
+            "zone_fraction_piv": {z: float(np.mean(za[z][both])) for z in ZONES},
+            "zone_fraction_cg": {z: float(np.mean(zb[z][both])) for z in ZONES},
+            "mean_v_star_piv": float(x.mean()), "mean_v_star_cg": float(y.mean()),
+            "points": int(both.sum())}
 
     @staticmethod
     def _align_times(piv, cg):

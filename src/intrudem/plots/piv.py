@@ -31,16 +31,18 @@ def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
         im = ax.pcolormesh(x, y, s, cmap="viridis", vmin=0, vmax=top, shading="nearest")
         ax.contour(x, y, s, levels=levels, colors="white", linewidths=0.8,
                    linestyles=["--", "-"])
-        ax.set_title(f"{title}: speed |v|")
+        ax.set_title(f"{title}: speed |v|, mean of {common.sizes['time']}")
     fig.colorbar(im, ax=axes[:2], label="speed [mm/s]  (contours: v* = "
                  + ", ".join(f"{t:g}" for t in common.attrs["thresholds"]) + ")",
                  shrink=0.9)
     im = axes[2].pcolormesh(x, y, diff, cmap="RdBu_r", vmin=-span, vmax=span,
                             shading="nearest")
-    fig.colorbar(im, ax=axes[2], label="v*$_{PIV}$ - v*$_{CG}$", shrink=0.9)
-    iou = metrics["zone_iou"]
-    axes[2].set_title(f"difference: RMS {metrics['rms_v_star_difference']:.3f}, "
-                      f"r = {metrics['correlation'] or float('nan'):.2f}\nIoU "
+    fig.colorbar(im, ax=axes[2], label="v*$_{PIV}$ - v*$_{CG}$ (zones slow / "
+                 "intermediate / fast)", shrink=0.9)
+    m = metrics["time_mean"]  # the maps are time means: so are these numbers
+    iou = m["zone_iou"]
+    axes[2].set_title(f"difference: RMS {m['rms_v_star_difference']:.3f}, "
+                      f"r = {m['correlation'] or float('nan'):.2f}\nIoU "
                       + " / ".join("-" if iou[z] is None else f"{iou[z]:.2f}"
                                    for z in ("slow", "intermediate", "fast")))
     for ax in axes:
