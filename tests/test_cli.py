@@ -1,13 +1,8 @@
 """The command line: config show/check, bad input, info on a finished run."""
-import subprocess
-import sys
 
 import pytest
 
-
-def intrudem(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "intrudem.cli", *args], capture_output=True,
-                          text=True, timeout=600, **kw)
+from conftest import intrudem
 
 
 def one_line_error(r, code=2):

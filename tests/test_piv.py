@@ -7,8 +7,6 @@ window) and from masks, the accuracy usually quoted for window-deformation PIV.
 """
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -21,12 +19,9 @@ from intrudem.piv.camera import random_packing
 from intrudem.piv.compare import Comparison, lab_velocity
 from intrudem.piv.process import MASKED
 
+from conftest import SMALL, intrudem
+
 TOL_PX = 0.1  # RMS displacement error [px]
-
-
-def intrudem(*args):
-    return subprocess.run([sys.executable, "-m", "intrudem.cli", *args], capture_output=True,
-                          text=True, timeout=600)
 
 
 def dots(width, height, density=0.015, seed=1):
@@ -213,17 +208,12 @@ def test_comparison_metrics_on_known_fields():
 
 
 # ------------------------------------------------------------------ command line
-SMALL = {
-    "seed": 3,
-    "cell": {"width": 0.04, "height": 0.1},
-    "particles": {"count": 150},
-    "contact": {"kn": 1e6},
-    "time": {"dt_fraction": 0.1},
-    "preparation": {"method": "rain", "relax_time": 0.4, "top": 0.2},
-    "pulloff": {"velocity": 0.01, "duration": 0.06},
-    "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
-                  "contacts": False},
-}
+# the workflow tests' small bed, deeper, pulled slowly and filmed every 0.01 s
+SMALL = {**SMALL, "particles": {"count": 150},
+         "pulloff": {"velocity": 0.01, "duration": 0.06},
+         "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
+                       "contacts": False},
+         "checkpoint": {"interval": 120.0}}
 
 
 @pytest.fixture(scope="module")
@@ -258,6 +248,8 @@ def test_render_piv_compare_chain(small_run):
     r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--no-stresses",
                  "--out", str(cg))
     assert r.returncode == 0, r.stderr
+    fields = xr.open_dataset(cg, engine="scipy")
+    assert np.allclose(fields.intruder_velocity_y, 0.01) and fields.attrs["frame"] == "intruder"
     r = intrudem("compare", str(piv), str(cg), "--out", str(out))
     assert r.returncode == 0, r.stderr
     m = json.loads((out / "metrics.json").read_text())

@@ -8,8 +8,6 @@ duplicated, and its run file must stay readable at every point.
 import math
 import os
 import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -20,22 +18,7 @@ from intrudem.io.bed import Bed
 from intrudem.io.runfile import open_run
 from intrudem.scenarios.fill import prepare, walls_for
 
-SMALL = {
-    "seed": 3,
-    "cell": {"width": 0.04, "height": 0.1},
-    "particles": {"count": 60},
-    "contact": {"kn": 1e6},
-    "time": {"dt_fraction": 0.1},
-    "preparation": {"method": "rain", "relax_time": 0.4, "top": 0.2},
-    "pulloff": {"velocity": 0.02, "stop_height": 0.012},
-    "recording": {"interval": 0.004, "frame_interval": 0.001},
-    "checkpoint": {"interval": 1e-6},  # a checkpoint after every sample
-}
-
-
-def intrudem(*args, env=None):
-    return subprocess.run([sys.executable, "-m", "intrudem.cli", *args], capture_output=True,
-                          text=True, timeout=600, env=env)
+from conftest import SMALL, intrudem
 
 
 @pytest.fixture(scope="module")

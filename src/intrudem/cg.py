@@ -180,9 +180,11 @@ def intruder_state(run, frame) -> tuple[float, float, float, float]:
     x = float(run.walls[w, 0])
     d = run.driver
     path = trajectory(run.config, tuple(d["start"]), d["t0"])
+    # forward difference: the velocity it moves with from this instant on (a central one
+    # would give half of V at the start of a pull-off, where the velocity jumps)
     h = 1e-3 * max(run.config.recording.interval, 1e-6)
-    (xa, ya), (xb, yb) = path(frame.time - h), path(frame.time + h)
-    return x, frame.intruder_height, (xb - xa) / (2 * h), (yb - ya) / (2 * h)
+    (xa, ya), (xb, yb) = path(frame.time), path(frame.time + h)
+    return x, frame.intruder_height, (xb - xa) / h, (yb - ya) / h
 
 
 def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = True,
