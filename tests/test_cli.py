@@ -69,3 +69,10 @@ def test_a_run_folder_in_use_is_refused(tmp_path):
     with RunLock(tmp_path):
         err = one_line_error(intrudem("resume", str(tmp_path)))
     assert "another intrudem process is working on this run" in err
+
+
+def test_help_shows_units():
+    # rich markup would swallow [m] and [px/m] as style tags
+    assert "kernel width [m]" in intrudem("cg", "--help").stdout
+    text = " ".join(intrudem("piv", "--help").stdout.split())
+    assert "calibration [px/m]" in text and "vx,vy of the camera [m/s]" in text

@@ -154,6 +154,9 @@ def test_invalid_parameters_are_refused():
                 dict(scale=1.0, frame="moon"), dict(scale=1.0, dt=-1.0)):
         with pytest.raises(IntrudemError):
             PIV(**bad)
+    for bad in (dict(thresholds=(0.7, 0.2)), dict(thresholds=(0.0, 0.5)), dict(spacing=-1.0)):
+        with pytest.raises(IntrudemError):
+            Comparison(**bad)
     img = np.zeros((100, 100))
     with pytest.raises(IntrudemError, match="region of interest"):
         PIV(scale=1.0, roi=(0, 200, 0, 100)).compute([img, img], workers=1)
@@ -290,3 +293,17 @@ def test_piv_command_errors(tmp_path):
         assert message in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not (tmp_path / "x.nc").exists()
+
+
+def test_compare_and_render_command_errors(tmp_path):
+    junk = tmp_path / "junk.nc"
+    junk.write_text("not NetCDF")
+    for args, message in ((["compare", junk, junk], "not a NetCDF field file"),
+                          (["compare", tmp_path / "none.nc", junk], "no such file"),
+                          (["render", tmp_path / "none", "--out", tmp_path / "img"],
+                           "none")):
+        r = intrudem(*args, "--out", tmp_path / "cmp") if args[0] == "compare" \
+            else intrudem(*args)
+        assert r.returncode == 2 and message in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "cmp").exists() and not (tmp_path / "img").exists()

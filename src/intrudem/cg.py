@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .errors import IntrudemError
+from .errors import IntrudemError, first_line
 from .kernels.cg import gaussian_norm, spread
 
 _UNITS = {"density": "kg/m^2", "solid_fraction": "1", "momentum_x": "kg/(m s)",
@@ -259,4 +259,4 @@ def read_netcdf(path):
         with xr.open_dataset(path, engine="scipy") as ds:
             return ds.load()
     except (OSError, ValueError, TypeError) as err:
-        raise IntrudemError(f"{path}: not a NetCDF field file ({err})") from None
+        raise IntrudemError(f"{path}: not a NetCDF field file ({first_line(err)})") from None

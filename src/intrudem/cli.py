@@ -16,6 +16,7 @@ import typer
 from .errors import IntrudemError, SimulationError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None,  # help texts hold units such as [m/s]
                   help="2D DEM of an intruder pulled through a granular bed.")
 config_app = typer.Typer(no_args_is_help=True, help="Presets and configuration files.")
 export_app = typer.Typer(no_args_is_help=True, help="Export a run for other tools.")
@@ -411,6 +412,10 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
             windows: str = typer.Option("64,32", help="window size of each pass [px]"),
             refinements: int = typer.Option(0, help="extra passes at the last window size"),
             overlap: float = typer.Option(0.5, help="window overlap (fraction)"),
+            high_pass: float = typer.Option(3.0, help="width of the Gaussian background "
+                                            "subtracted first [px]; 0: none"),
+            t0: Optional[float] = typer.Option(None, help="time of the first image [s]; "
+                                               "default camera.json's or 0"),
             origin: Optional[str] = typer.Option(None, help="x,y [px] of the point that "
                                                  "becomes (0, 0) m; default camera.json's "
                                                  "or the bottom-left corner"),
@@ -454,7 +459,7 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
         if meta.get("mask"):
             kw["mask"] = box_mask(shape, [meta["mask"]])
         heights = [f["intruder_height"] for f in meta["frames"]]
-    given = {"dt": dt, "scale": scale, "intruder_speed": intruder_speed,
+    given = {"dt": dt, "scale": scale, "intruder_speed": intruder_speed, "t0": t0,
              "camera_velocity": _numbers("--camera-velocity", camera_velocity, 2,
                                          "vx,vy in m/s"),
              "roi": _numbers("--roi", roi, 4, "x0,x1,y0,y1 in pixels", int),
@@ -470,7 +475,8 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
         _fail("--scale (pixels per metre) is required when the folder has no camera.json")
     piv = _guard(lambda: PIV(
         windows=_numbers("--windows", windows, None, "in pixels", int),
-        refinements=refinements, overlap=overlap, frame=frame, s2n_threshold=s2n,
+        refinements=refinements, overlap=overlap, high_pass=high_pass, frame=frame,
+        s2n_threshold=s2n,
         median_threshold=median,
         moving_mask=_numbers("--moving-mask", moving_mask, 4, "x0,x1,y0,y1 in pixels"),
         moving_mask_velocity=_numbers("--mask-velocity", mask_velocity, 2, "vx,vy in m/s"),
@@ -509,11 +515,15 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                                     spacing))
     metrics, common = _guard(lambda: cmp.compute(a, b))
     metrics["inputs"] = {"piv": str(piv), "cg": str(cg)}
-    _guard(lambda: out.mkdir(parents=True, exist_ok=True))
-    with replacing(out / "metrics.json") as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2))
-    _guard(lambda: write_netcdf(common, out / "common_grid.nc"))
-    figures = plot_comparison(common, metrics, out / "speed_maps")
+
+    def write():
+        out.mkdir(parents=True, exist_ok=True)
+        with replacing(out / "metrics.json") as tmp:
+            tmp.write_text(json.dumps(metrics, indent=2))
+        write_netcdf(common, out / "common_grid.nc")
+        return plot_comparison(common, metrics, out / "speed_maps")
+
+    figures = _guard(write)
     for label, m in (("all points", metrics), ("time means", metrics["time_mean"])):
         typer.echo(f"{label}: RMS(v*) difference {m['rms_v_star_difference']:.3f}, "
                    f"correlation {m['correlation'] or float('nan'):.3f}, zone IoU "

@@ -7,3 +7,9 @@ class IntrudemError(ValueError):
 
 class SimulationError(RuntimeError):
     """A run that became unphysical (non-finite values, excessive overlap)."""
+
+
+def first_line(err: BaseException) -> str:
+    """The first line of a library's error message (some span a paragraph), for the one
+    line a user sees."""
+    return (str(err).strip().splitlines() or [type(err).__name__])[0].rstrip(".")

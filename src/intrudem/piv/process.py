@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import IntrudemError
+from ..errors import IntrudemError, first_line
 
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp")
 # flag values of the `flag` variable (CF flag_values / flag_meanings)
@@ -43,7 +43,7 @@ def read_image(path) -> np.ndarray:
     try:
         img = np.asarray(iio.imread(path))
     except Exception as err:  # imageio raises many kinds for a bad file
-        raise IntrudemError(f"{path}: cannot read the image ({_first_line(err)})") from None
+        raise IntrudemError(f"{path}: cannot read the image ({first_line(err)})") from None
     if img.ndim == 3 and img.shape[-1] in (3, 4):
         img = img[..., :3].mean(axis=-1)
     if img.ndim != 2:
@@ -80,27 +80,32 @@ def box_mask(shape, boxes) -> np.ndarray:
 class PIV:
     """PIV parameters; `compute` runs them on an image sequence.
 
-    scale [px/m]: the calibration; dt [s]: the time between images; windows [px]: the
-    window size of each pass, each a power of two, coarse to fine; refinements: further
-    passes with the last window size, each correcting the residual displacement left by
-    the one before (iterative window deformation, Scarano 2002: a single pass
-    underestimates displacements of large particle images by 10-30 %); high_pass [px]:
-    the width of the Gaussian background subtracted from each image first (0: none),
-    which leaves the beads' rims and highlights and removes the broad bead bodies whose
-    wide correlation peaks bias the displacements of 35 px beads towards zero; overlap: fraction of
-    a window shared with its neighbour; roi (x0, x1, y0, y1) [px]: the region analysed
-    (default the whole image); mask: boolean (rows, columns) array fixed in the camera's
-    frame, True where there is no flow to measure (the intruder, for a camera that moves
-    with it); moving_mask (x0, x1, y0, y1) [px]: a box in the first image that moves with
-    lab velocity moving_mask_velocity [m/s]; camera_velocity [m/s]: (vx, vy) of the camera,
-    or one row per image pair, added back for frame='lab'; frame: 'lab' or 'camera';
-    origin (x, y) [px]: the point that becomes (0, 0) m (default the bottom-left corner);
-    intruder_speed [m/s]: the reference of v_star (default |camera velocity|);
-    s2n_threshold: vectors whose correlation peak is less than this many times the
-    correlation's mean are rejected; median_threshold: of the normalised median test
-    (Westerweel & Scarano 2005, with epsilon 0.2 px): a vector further from the median
-    of its 8 neighbours than this many times their median deviation is rejected;
-    t0 [s]: the time of the first image."""
+    - scale [px/m]: the calibration; dt [s]: the time between images; t0 [s]: the time of
+      the first image.
+    - windows [px]: the window size of each pass, powers of two, coarse to fine;
+      refinements: further passes at the last size, each correcting the residual left by
+      the one before (iterative window deformation, Scarano 2002); overlap: the fraction
+      of a window shared with its neighbour.
+    - high_pass [px]: the width of the Gaussian background subtracted from each image
+      first (0: none). It keeps the beads' rims and highlights and removes their broad
+      bodies, whose wide correlation peaks bias the displacements of 35 px beads towards
+      zero (docs/piv.md).
+    - roi (x0, x1, y0, y1) [px]: the region analysed (default the whole image).
+    - mask: boolean (rows, columns) array fixed in the camera's frame, True where there
+      is no flow to measure (the intruder, for a camera that moves with it);
+      moving_mask (x0, x1, y0, y1) [px]: a box in the first image that moves with lab
+      velocity moving_mask_velocity [m/s].
+    - camera_velocity [m/s]: (vx, vy), or one row per image pair, added back for
+      frame='lab' ('camera' keeps the measured velocities).
+    - origin (x, y) [px]: the point that becomes (0, 0) m (default the bottom-left
+      corner); intruder_speed [m/s]: the reference of v_star (default |camera velocity|).
+    - s2n_threshold: vectors whose correlation peak is less than this many times the
+      correlation's mean are rejected; median_threshold: of the normalised median test
+      (Westerweel & Scarano 2005, epsilon 0.2 px): a vector further from the median of its
+      8 neighbours than this many times their median deviation is rejected.
+
+    Pixel coordinates are an image viewer's: x = column from the left edge, y = row from
+    the top edge."""
 
     scale: float
     dt: float = 0.05
@@ -367,11 +372,7 @@ def _shape(item) -> tuple[int, int]:
     try:
         return tuple(iio.improps(item).shape[:2])
     except Exception as err:  # imageio raises many kinds for a bad file
-        raise IntrudemError(f"{item}: cannot read the image ({_first_line(err)})") from None
-
-
-def _first_line(err) -> str:
-    return (str(err).strip().splitlines() or [type(err).__name__])[0].rstrip(".")
+        raise IntrudemError(f"{item}: cannot read the image ({first_line(err)})") from None
 
 
 def _pair_job(job):
