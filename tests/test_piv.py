@@ -307,3 +307,20 @@ def test_compare_and_render_command_errors(tmp_path):
         assert r.returncode == 2 and message in r.stderr, r.stderr
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert not (tmp_path / "cmp").exists() and not (tmp_path / "img").exists()
+
+
+@pytest.mark.parametrize("suffix", [".png", ".tif", ".bmp"])
+def test_image_formats_read_alike(tmp_path, suffix):
+    import imageio.v3 as iio
+
+    from intrudem.piv import image_files, read_image
+
+    img = Camera(1.0, (96, 64)).image(dots(96, 64), np.full(len(dots(96, 64)), 4.0), (0, 0))
+    for k in (10, 2, 1):  # natural order: im_1, im_2, im_10
+        iio.imwrite(tmp_path / f"im_{k}{suffix}", img)
+    rgb = np.repeat(img[..., None], 3, axis=2)  # a colour image is averaged to gray
+    iio.imwrite(tmp_path / f"colour{suffix}", rgb)
+    files = image_files(tmp_path)
+    assert [p.stem for p in files] == ["colour", "im_1", "im_2", "im_10"]
+    for p in files:
+        assert np.array_equal(read_image(p), img.astype(float))
