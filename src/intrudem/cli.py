@@ -534,6 +534,49 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                f"{', '.join(str(p) for p in figures)}")
 
 
+# ---------------------------------------------------------------- report
+@app.command("report")
+def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+               out: Optional[Path] = typer.Option(None, help="folder for the report; "
+                                                  "default RUN_DIR/report"),
+               prominence: Optional[float] = typer.Option(
+                   None, help="least rise and drop of a loading/rupture event [N/m]; "
+                   "default 0.15 x the mean drag force"),
+               separation: float = typer.Option(1e-3, help="least height between two "
+                                                "events [m]"),
+               smoothing: float = typer.Option(0.2e-3, help="moving average of the drag "
+                                               "force over this much H [m]"),
+               sliding: float = typer.Option(0.99, help="|mu*| above which a contact "
+                                             "slides"),
+               thresholds: str = typer.Option("0.25,0.75", help="v* zone limits"),
+               snapshot_height: Optional[float] = typer.Option(
+                   None, help="H of the single-frame figures [m]; default mid-depth"),
+               animation_frames: int = typer.Option(40, help="frames of the movie; 0: none")):
+    """Every analysis of the study on a run: figures, summary.json, report.html."""
+    from .analysis import DragEvents, Friction, MobilityZones
+    from .io.runfile import open_run, run_file
+    from .progress import Reporter
+    from .report import Report
+
+    r = _guard(lambda: open_run(run))
+    target = out if out is not None else run_file(run).parent / "report"
+    rep = _guard(lambda: Report(
+        drag=DragEvents(prominence=prominence, min_separation=separation,
+                        smoothing=smoothing),
+        friction=Friction(sliding),
+        zones=MobilityZones(_numbers("--thresholds", thresholds, 2, "low,high")),
+        snapshot_height=snapshot_height, animation_frames=animation_frames))
+    bar = Reporter(f"report on {r.path}: {r.n_frames} frames, {len(r.diameter)} disks")
+    summary = _guard(lambda: rep.compute(
+        r, target, progress=lambda stage, done, total: bar.update(
+            done, total, f"{stage} {done}/{total}")))
+    d, c = summary["drag"], summary["cone"]
+    bar.close(f"wrote {target}/report.html, summary.json and {len(summary['figures'])} "
+              f"figures: {d['events']} events, spacing "
+              f"{(d['event_spacing'] or float('nan')) * 1e3:.2f} mm, beta "
+              f"{c['beta_deg'] or float('nan'):.1f} deg")
+
+
 @app.command()
 def version():
     """Print the intrudem version."""

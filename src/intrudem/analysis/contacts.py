@@ -1,0 +1,105 @@
+"""The force network and friction mobilisation of one frame's contacts (MODEL.md 9).
+
+A contact table is the run file's (docs/file-format.md): i, j (a disk, or -1-w for
+sphero-line w), point, normal, normal_force F_n [N/m], tangential_force F_t [N/m],
+mu_star = F_t / (mu F_n). Only contacts that carry a load (F_n > 0) are counted.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import IntrudemError
+
+
+def loaded(contacts: dict) -> dict:
+    """The rows of a contact table with F_n > 0."""
+    keep = np.asarray(contacts["normal_force"]) > 0
+    return {k: np.asarray(v)[keep] for k, v in contacts.items()}
+
+
+def segments(contacts: dict, position: np.ndarray):
+    """Force-network segments (C, 2, 2) [m]: from disk i's centre to disk j's centre, or
+    to the contact point for a wall or the intruder; and the normal force (C,) [N/m]."""
+    c = loaded(contacts)
+    i, j = c["i"].astype(int), c["j"].astype(int)
+    a = position[i]
+    b = np.where((j >= 0)[:, None], position[np.maximum(j, 0)], c["point"])
+    return np.stack([a, b], axis=1), c["normal_force"]
+
+
+def kinds(contacts: dict, wall_names) -> np.ndarray:
+    """'bulk' (disk-disk), 'intruder' or 'wall' for each row."""
+    j = np.asarray(contacts["j"]).astype(int)
+    names = np.array(list(wall_names) + ["bulk"])
+    out = np.where(j >= 0, "bulk", names[np.clip(-1 - j, 0, len(names) - 1)]).astype(object)
+    out[(out != "bulk") & (out != "intruder")] = "wall"
+    return out
+
+
+class ForceNetwork:
+    """Statistics of the contact network.
+
+    strong: a contact is strong when F_n > strong <F_n> (the mean over disk-disk
+    contacts; Radjai et al. 1998 use 1); bins: edges of the histogram of F_n / <F_n>."""
+
+    def __init__(self, strong: float = 1.0, bins=None):
+        if not (math.isfinite(strong) and strong > 0):
+            raise IntrudemError(f"force network: strong must be > 0, got {strong}")
+        self.strong = float(strong)
+        self.bins = np.linspace(0.0, 6.0, 61) if bins is None else np.asarray(bins)
+
+    def compute(self, contacts: dict, n_particles: int) -> dict:
+        """mean_normal_force [N/m] (disk-disk), strong_fraction (share of disk-disk
+        contacts that are strong), strong_force_share (their share of sum F_n),
+        coordination (2 C_disk-disk + C_wall) / N, fabric_anisotropy a = 2 (l1 - l2) of
+        the fabric tensor sum n n / C over disk-disk contacts (0 isotropic), fabric_angle
+        [deg] of its major axis from the horizontal, and the histogram of F_n / <F_n>."""
+        c = loaded(contacts)
+        bulk = np.asarray(c["j"]) >= 0
+        fn = c["normal_force"][bulk]
+        n = c["normal"][bulk]
+        out = {"contacts_bulk": int(bulk.sum()), "contacts_boundary": int((~bulk).sum()),
+               "coordination": (2 * int(bulk.sum()) + int((~bulk).sum())) / max(n_particles, 1)}
+        if not len(fn):
+            return {**out, "mean_normal_force": math.nan, "strong_fraction": math.nan,
+                    "strong_force_share": math.nan, "fabric_anisotropy": math.nan,
+                    "fabric_angle": math.nan, "histogram": np.zeros(len(self.bins) - 1)}
+        mean = float(fn.mean())
+        strong = fn > self.strong * mean
+        fabric = np.einsum("ca,cb->ab", n, n) / len(n)
+        w, v = np.linalg.eigh(fabric)  # ascending
+        angle = math.degrees(math.atan2(v[1, 1], v[0, 1])) % 180.0
+        hist, _ = np.histogram(fn / mean, bins=self.bins, density=True)
+        return {**out, "mean_normal_force": mean, "strong_fraction": float(strong.mean()),
+                "strong_force_share": float(fn[strong].sum() / fn.sum()),
+                "fabric_anisotropy": float(2 * (w[1] - w[0])), "fabric_angle": angle,
+                "histogram": hist}
+
+
+class Friction:
+    """Friction mobilisation: a contact slides when |mu_star| >= sliding (default 0.99;
+    mu_star = F_t / (mu F_n) is 1 on the Coulomb cone)."""
+
+    def __init__(self, sliding: float = 0.99):
+        if not 0 < sliding <= 1:
+            raise IntrudemError(f"friction: sliding must be in (0, 1], got {sliding}")
+        self.sliding = float(sliding)
+
+    def compute(self, contacts: dict, wall_names) -> dict:
+        """sliding_fraction over all loaded contacts, and per kind (bulk: disk-disk,
+        walls: the cell's walls, intruder) the mean |mu_star|, the sliding fraction and
+        the count."""
+        c = loaded(contacts)
+        mu = np.abs(c["mu_star"])
+        kind = kinds(c, wall_names)
+        out = {"sliding_fraction": float(np.mean(mu >= self.sliding)) if len(mu) else math.nan,
+               "contacts": int(len(mu))}
+        for k, label in (("bulk", "bulk"), ("wall", "walls"), ("intruder", "intruder")):
+            sel = kind == k
+            out[f"mean_abs_mu_star_{label}"] = float(mu[sel].mean()) if sel.any() else math.nan
+            out[f"sliding_fraction_{label}"] = (float(np.mean(mu[sel] >= self.sliding))
+                                                if sel.any() else math.nan)
+            out[f"contacts_{label}"] = int(sel.sum())
+        return out

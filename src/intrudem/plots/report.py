@@ -1,0 +1,349 @@
+"""The figures of the report (intrudem report, docs/analysis.md). Each function draws one
+figure from arrays and saves it as PNG and SVG; lengths are shown in mm."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+ZONE_COLOURS = ("#2c3e73", "#3aa0a0", "#f2c14e")  # slow, intermediate, fast
+MM = 1e3
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save(fig, path: Path) -> list[Path]:
+    """PNG (150 dpi) and SVG of a figure; returns both paths."""
+    plt = _plt()
+    path = Path(path).with_suffix("")
+    out = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    fig.savefig(out[0], dpi=150)
+    fig.savefig(out[1])
+    plt.close(fig)
+    return out
+
+
+def draw_disks(ax, position, diameter, colour=None, *, cmap="viridis", vmin=None,
+               vmax=None, alpha=1.0, face="0.75"):
+    """Disks as circles of their true size; colour: (N,) values or None (grey)."""
+    from matplotlib.collections import EllipseCollection
+
+    d = np.asarray(diameter) * MM
+    coll = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=position * MM,
+                             offset_transform=ax.transData, alpha=alpha,
+                             edgecolors="0.35", linewidths=0.2, rasterized=True)
+    if colour is None:
+        coll.set_facecolor(face)
+    else:
+        coll.set_array(np.asarray(colour))
+        coll.set_cmap(cmap)
+        coll.set_clim(vmin, vmax)
+    ax.add_collection(coll)
+    return coll
+
+
+def draw_walls(ax, walls, names, intruder_y=None):
+    """Walls as lines, the intruder as its rectangle (a sphero-line: its axis plus the
+    radius all round), at height intruder_y [m] when given. walls: (W, 8) rows of centre
+    x, y, axis x, y, half length, radius (run file). Returns the artists."""
+    from matplotlib.patches import Rectangle
+
+    out = []
+    for row, name in zip(np.asarray(walls), names):
+        cx, cy, ax_x, ax_y, half, radius = row[:6]
+        if name == "intruder":
+            cy = cy if intruder_y is None else intruder_y
+            out.append(ax.add_patch(Rectangle(((cx - half - radius) * MM, (cy - radius) * MM),
+                                              2 * (half + radius) * MM, 2 * radius * MM,
+                                              color="#b03a2e", zorder=3)))
+            continue
+        if abs(cx) > 10 or abs(cy) > 10:  # parked out of the way (the opened gate)
+            continue
+        xs = np.array([cx - half * ax_x, cx + half * ax_x]) * MM
+        ys = np.array([cy - half * ax_y, cy + half * ax_y]) * MM
+        out += ax.plot(xs, ys, color="0.2", lw=1.5)
+    return out
+
+
+def _frame_axes(ax, cell, top, title):
+    ax.set_xlim(-2, cell[1] * MM + 2)
+    ax.set_ylim(-2, top * MM)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(title)
+
+
+def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
+    """snapshots: list of (title, position, diameter, intruder_y, top [m], walls or None)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(snapshots), figsize=(4.2 * len(snapshots), 6.5),
+                             constrained_layout=True)
+    for ax, (title, pos, d, iy, top, own_walls) in zip(np.atleast_1d(axes), snapshots):
+        draw_disks(ax, pos, d)
+        w, n = own_walls if own_walls is not None else (walls, names)
+        draw_walls(ax, w, n, iy)
+        _frame_axes(ax, cell, top, title)
+    return save(fig, path)
+
+
+def drag_force(path, height, force, smoothed, events, fit, surface=None,
+               last_event=None) -> list[Path]:
+    """F_drag against H with the events marked; inset: event drop against H and its fit."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    ax.plot(height * MM, force, color="0.7", lw=0.6, label="recorded")
+    ax.plot(height * MM, smoothed, color="#1f4e79", lw=1.0, label="smoothed")
+    ax.plot(events["height"] * MM, events["peak_force"], "v", color="#c0392b", ms=4,
+            label=f"{len(events['height'])} loading/rupture events")
+    if last_event is not None and surface is not None:
+        ax.axvspan(last_event * MM, surface * MM, color="#f2c14e", alpha=0.25,
+                   label="top layer: no events")
+    if surface is not None:
+        ax.axvline(surface * MM, color="0.3", ls="--", lw=0.8, label="free surface")
+    ax.set_xlabel("intruder height H [mm]")
+    ax.set_ylabel("drag force F [N/m]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    if len(events["height"]) >= 2:
+        inset = ax.inset_axes([0.42, 0.52, 0.28, 0.4])
+        inset.plot(events["height"] * MM, events["drop"], "o", ms=2.5, color="#c0392b")
+        if fit:
+            hh = np.array([events["height"].min(), events["height"].max()])
+            inset.plot(hh * MM, fit["slope"] * hh + fit["intercept"], color="k", lw=0.8)
+        inset.set_xlabel("H [mm]", fontsize=7)
+        inset.set_ylabel("drop [N/m]", fontsize=7)
+        inset.tick_params(labelsize=6)
+    return save(fig, path)
+
+
+def _network(ax, segs, fn, cmap="inferno_r", vmax=None):
+    from matplotlib.collections import LineCollection
+
+    mean = float(fn.mean()) if len(fn) else 1.0
+    vmax = vmax or float(np.percentile(fn, 99)) if len(fn) else 1.0
+    lc = LineCollection(segs * MM, linewidths=0.3 + 2.2 * np.clip(fn / (3 * mean), 0, 1),
+                        cmap=cmap, array=fn, capstyle="round", rasterized=True)
+    lc.set_clim(0, vmax)
+    ax.add_collection(lc)
+    return lc
+
+
+def force_network(path, frames, cell, walls, names, top) -> list[Path]:
+    """frames: list of (title, segments (C, 2, 2) [m], F_n (C,) [N/m], intruder_y)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(frames), figsize=(4.2 * len(frames) + 0.8, 6.5),
+                             constrained_layout=True)
+    vmax = max(float(np.percentile(f[2], 99)) for f in frames if len(f[2]))
+    for ax, (title, segs, fn, iy) in zip(np.atleast_1d(axes), frames):
+        lc = _network(ax, segs, fn, vmax=vmax)
+        draw_walls(ax, walls, names, iy)
+        _frame_axes(ax, cell, top, title)
+    fig.colorbar(lc, ax=axes, label="normal force F$_n$ [N/m] (width: F$_n$ / 3<F$_n$>)",
+                 shrink=0.7)
+    return save(fig, path)
+
+
+def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
+    """maps: list of (title, v* (ny, nx)); three discrete zones."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Rectangle
+
+    plt = _plt()
+    cmap = ListedColormap(ZONE_COLOURS)
+    cmap.set_over(ZONE_COLOURS[-1])
+    top = 2 * thresholds[1]  # the colour bar's fast band; larger v* take its colour
+    norm = BoundaryNorm([0, thresholds[0], thresholds[1], top], 3)
+    fig, axes = plt.subplots(1, len(maps), figsize=(3.2 * len(maps) + 1, 5.5), sharey=True,
+                             constrained_layout=True)
+    for ax, (title, vs), box in zip(np.atleast_1d(axes), maps, intruder_boxes):
+        im = ax.pcolormesh(x * MM, y * MM, np.ma.masked_invalid(vs), cmap=cmap, norm=norm,
+                           shading="nearest", rasterized=True)
+        x0, x1, y0, y1 = (v * MM for v in box)
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#b03a2e"))
+        ax.set_aspect("equal")
+        ax.set_xlim(cell[0] * MM, cell[1] * MM)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x [mm]")
+    np.atleast_1d(axes)[0].set_ylabel("y [mm]")
+    cb = fig.colorbar(im, ax=axes, shrink=0.7, ticks=[thresholds[0] / 2,
+                                                        sum(thresholds) / 2,
+                                                        0.5 * (thresholds[1] + top)])
+    cb.ax.set_yticklabels([f"v* < {thresholds[0]:g}",
+                           f"{thresholds[0]:g}-{thresholds[1]:g}", f"v* > {thresholds[1]:g}"])
+    return save(fig, path)
+
+
+def space_time(path, heights, y, vy_star, surface) -> list[Path]:
+    """Vertical velocity on the centre line, v_y / V, against H (x axis) and y."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    # +-1.5 V: beads moving with the intruder (v_y = V) stand out; the fast fall of beads
+    # into the cavity during a rupture saturates the colour rather than hiding the rest
+    im = ax.pcolormesh(heights * MM, y * MM, vy_star.T, cmap="RdBu_r", vmin=-1.5, vmax=1.5,
+                       shading="nearest", rasterized=True)
+    ax.plot(heights * MM, heights * MM, color="k", lw=0.8, label="intruder (y = H)")
+    ax.axhline(surface * MM, color="0.3", ls="--", lw=0.8, label="free surface at the start")
+    ax.set_xlabel("intruder height H [mm]")
+    ax.set_ylabel("y on the centre line [mm]")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.colorbar(im, ax=ax, label="v$_y$ / V", extend="both")
+    return save(fig, path)
+
+
+def intruder_flow(path, x, y, vx, vy, speed_star, length, thickness, title) -> list[Path]:
+    """Velocity relative to the intruder near it: speed (colour) and streamlines."""
+    from matplotlib.patches import Rectangle
+
+    plt = _plt()
+    rows = np.isfinite(speed_star).any(axis=1)  # crop to where there are beads
+    cols = np.isfinite(speed_star).any(axis=0)
+    x, y = x[cols], y[rows]
+    vx, vy, speed_star = (a[np.ix_(rows, cols)] for a in (vx, vy, speed_star))
+    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    im = ax.pcolormesh(x * MM, y * MM, speed_star, cmap="magma", shading="nearest",
+                       vmin=0, vmax=float(np.nanpercentile(speed_star, 99)))
+    ax.streamplot(x * MM, y * MM, np.nan_to_num(vx), np.nan_to_num(vy), color="w",
+                  linewidth=0.6, density=1.4, arrowsize=0.7)
+    ax.add_patch(Rectangle((-length / 2 * MM, -thickness / 2 * MM), length * MM,
+                           thickness * MM, color="#b03a2e"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x - x$_{intruder}$ [mm]")
+    ax.set_ylabel("y - H [mm]")
+    ax.set_title(title)
+    fig.colorbar(im, ax=ax, label="|v - V$_{intruder}$| / V")
+    return save(fig, path)
+
+
+def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell, top,
+                       title) -> list[Path]:
+    """The force network over the coarse-grained speed, log colour scale."""
+    from matplotlib.colors import LogNorm
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 7), constrained_layout=True)
+    vs = np.ma.masked_invalid(np.where(speed_star > 0, speed_star, np.nan))
+    im = ax.pcolormesh(x * MM, y * MM, vs, cmap="Greys", shading="nearest",
+                       norm=LogNorm(vmin=1e-3, vmax=max(float(np.nanmax(vs)), 2e-3)))
+    lc = _network(ax, segs, fn, cmap="autumn_r")
+    draw_walls(ax, walls, names, iy)
+    _frame_axes(ax, cell, top, title)
+    fig.colorbar(im, ax=ax, label="coarse-grained v* (log)", shrink=0.6)
+    fig.colorbar(lc, ax=ax, label="F$_n$ [N/m]", shrink=0.6)
+    return save(fig, path)
+
+
+def friction(path, points, mu_star, fn, ft, mu, walls, names, iy, cell, top,
+             title) -> list[Path]:
+    """Left: mu* at each contact point; right: the Coulomb cone, F_t against F_n."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 6), constrained_layout=True)
+    sc = a.scatter(points[:, 0] * MM, points[:, 1] * MM, c=mu_star, s=3, cmap="coolwarm",
+                   vmin=-1, vmax=1, rasterized=True)
+    draw_walls(a, walls, names, iy)
+    _frame_axes(a, cell, top, title)
+    fig.colorbar(sc, ax=a, label="mobilised friction $\\mu^*$ = F$_t$ / ($\\mu$ F$_n$)",
+                 shrink=0.7)
+    sliding = np.abs(mu_star) >= 0.99
+    b.plot(fn[~sliding], ft[~sliding], ".", ms=2, color="#1f4e79", label="sticking")
+    b.plot(fn[sliding], ft[sliding], ".", ms=2, color="#c0392b", label="sliding")
+    f = np.array([0, fn.max() if len(fn) else 1.0])
+    b.plot(f, mu * f, "k-", lw=0.8, label=f"Coulomb cone |F$_t$| = {mu:g} F$_n$")
+    b.plot(f, -mu * f, "k-", lw=0.8)
+    b.set_xlabel("F$_n$ [N/m]")
+    b.set_ylabel("F$_t$ [N/m]")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
+    return save(fig, path)
+
+
+def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
+    """panels: list of (title, v* map (ny, nx) in the intruder's frame, edge points
+    (y', s) [m], result dict): the map, its v* = threshold contour, the edges found and
+    the fitted sides s = y' / tan(beta) + s0."""
+    from matplotlib.patches import Rectangle
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.3 * len(panels) + 1, 5.5),
+                             sharey=True, constrained_layout=True)
+    for ax, (title, vs, (ys, ss), res) in zip(np.atleast_1d(axes), panels):
+        im = ax.pcolormesh(x * MM, y * MM, vs, cmap="viridis", vmin=0, vmax=1.2,
+                           shading="nearest", rasterized=True)
+        ax.contour(x * MM, y * MM, vs, [threshold], colors="w", linewidths=0.8)
+        top = thickness / 2
+        ax.plot((0.5 * length + ss) * MM, (top + ys) * MM, ".", color="#c0392b", ms=1.5)
+        ax.plot(-(0.5 * length + ss) * MM, (top + ys) * MM, ".", color="#c0392b", ms=1.5)
+        beta = res.get("beta_deg")
+        if beta is not None and np.isfinite(beta):
+            yy = np.array([0.0, ys.max() if len(ys) else 0.0])
+            s = res["offset"] + yy / np.tan(np.radians(beta))
+            for sign in (-1, 1):
+                ax.plot(sign * (0.5 * length + s) * MM, (top + yy) * MM, "k-", lw=1.2)
+            title += f"\nbeta = {beta:.1f} +- {res['beta_error_deg']:.1f} deg"
+        ax.add_patch(Rectangle((-length / 2 * MM, -thickness / 2 * MM), length * MM,
+                               thickness * MM, color="#b03a2e"))
+        ax.set_aspect("equal")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x - x$_{intruder}$ [mm]")
+    np.atleast_1d(axes)[0].set_ylabel("y - H [mm]")
+    fig.colorbar(im, ax=axes, label="v* (lab-frame speed / V), mean over the frames",
+                 shrink=0.7)
+    return save(fig, path)
+
+
+def series(path, height, curves, ylabel, title="") -> list[Path]:
+    """Quantities against H: curves is a list of (label, values)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    for label, values in curves:
+        ax.plot(height * MM, values, lw=1.0, marker=".", ms=3, label=label)
+    ax.set_xlabel("intruder height H [mm]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    if len(curves) > 1:
+        ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def animation(path, frames, diameter, walls, names, cell, top, velocity) -> Path:
+    """The pull-off as MP4 when ffmpeg is available, otherwise GIF: disks coloured by
+    speed / V. frames: list of (time, H, position, velocity)."""
+    from matplotlib import animation as anim
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(4, 6), constrained_layout=True)
+    t, h, pos, vel = frames[0]
+    coll = draw_disks(ax, pos, diameter, np.hypot(*vel.T) / velocity, cmap="viridis",
+                      vmin=0, vmax=1.2)
+    fig.colorbar(coll, ax=ax, label="|v| / V", shrink=0.6)
+    walls_artists = []
+
+    def show(k):
+        t, h, pos, vel = frames[k]
+        coll.set_offsets(pos * MM)
+        coll.set_array(np.hypot(*vel.T) / velocity)
+        for art in walls_artists:
+            art.remove()
+        walls_artists[:] = draw_walls(ax, walls, names, h)
+        _frame_axes(ax, cell, top, f"t = {t:.1f} s, H = {h * MM:.1f} mm")
+        return [coll]
+
+    show(0)
+    movie = anim.FuncAnimation(fig, show, frames=len(frames), interval=150, blit=False)
+    path = Path(path).with_suffix("")
+    if anim.writers.is_available("ffmpeg"):
+        out = path.with_suffix(".mp4")
+        movie.save(out, writer=anim.FFMpegWriter(fps=8))
+    else:
+        out = path.with_suffix(".gif")
+        movie.save(out, writer=anim.PillowWriter(fps=8), dpi=70)
+    plt.close(fig)
+    return out
