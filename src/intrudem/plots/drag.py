@@ -8,11 +8,9 @@ import numpy as np
 
 def plot_drag(height, drag_force, path: str | Path, title: str = "") -> Path:
     """Save F_drag [N/m] against H [mm] as a PNG; returns the path."""
-    import matplotlib
+    from .common import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(np.asarray(height) * 1e3, drag_force, lw=1.2)
     ax.set_xlabel("intruder height H [mm]")

@@ -10,11 +10,9 @@ def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
     """Time-mean speed of PIV and of coarse graining [mm/s] on the common grid, with the
     v* zone boundaries, and v*_PIV - v*_CG; saved as PNG and SVG beside each other
     (path without suffix or with .png). Returns the paths."""
-    import matplotlib
+    from .common import pyplot, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     mean = common.mean("time")
     x, y = common.x.values * 1e3, common.y.values * 1e3
     speeds = [mean.speed_piv.values * 1e3, mean.speed_cg.values * 1e3]
@@ -50,9 +48,4 @@ def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
         ax.set_xlabel("x [mm]")
         ax.set_facecolor("0.85")  # masked or empty cells
     axes[0].set_ylabel("y [mm]")
-    path = Path(path).with_suffix("")
-    out = [path.with_suffix(".png"), path.with_suffix(".svg")]
-    fig.savefig(out[0], dpi=130)
-    fig.savefig(out[1])
-    plt.close(fig)
-    return out
+    return save(fig, path)

@@ -6,28 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .common import pyplot, save
+
 ZONE_COLOURS = ("#2c3e73", "#3aa0a0", "#f2c14e")  # slow, intermediate, fast
 MM = 1e3
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save(fig, path: Path) -> list[Path]:
-    """PNG (150 dpi) and SVG of a figure; returns both paths."""
-    plt = _plt()
-    path = Path(path).with_suffix("")
-    out = [path.with_suffix(".png"), path.with_suffix(".svg")]
-    fig.savefig(out[0], dpi=150)
-    fig.savefig(out[1])
-    plt.close(fig)
-    return out
 
 
 def draw_disks(ax, position, diameter, colour=None, *, cmap="viridis", vmin=None,
@@ -83,7 +65,7 @@ def _frame_axes(ax, cell, top, title):
 
 def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
     """snapshots: list of (title, position, diameter, intruder_y, top [m], walls or None)."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(snapshots), figsize=(4.2 * len(snapshots), 6.5),
                              constrained_layout=True)
     for ax, (title, pos, d, iy, top, own_walls) in zip(np.atleast_1d(axes), snapshots):
@@ -97,7 +79,7 @@ def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
 def drag_force(path, height, force, smoothed, events, fit, surface=None,
                last_event=None) -> list[Path]:
     """F_drag against H with the events marked; inset: event drop against H and its fit."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     ax.plot(height * MM, force, color="0.7", lw=0.6, label="recorded")
     ax.plot(height * MM, smoothed, color="#1f4e79", lw=1.0, label="smoothed")
@@ -138,7 +120,7 @@ def _network(ax, segs, fn, cmap="inferno_r", vmax=None):
 
 def force_network(path, frames, cell, walls, names, top) -> list[Path]:
     """frames: list of (title, segments (C, 2, 2) [m], F_n (C,) [N/m], intruder_y)."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(frames), figsize=(4.2 * len(frames) + 0.8, 6.5),
                              constrained_layout=True)
     vmax = max(float(np.percentile(f[2], 99)) for f in frames if len(f[2]))
@@ -156,7 +138,7 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Rectangle
 
-    plt = _plt()
+    plt = pyplot()
     cmap = ListedColormap(ZONE_COLOURS)
     cmap.set_over(ZONE_COLOURS[-1])
     top = 2 * thresholds[1]  # the colour bar's fast band; larger v* take its colour
@@ -183,7 +165,7 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
 
 def space_time(path, heights, y, vy_star, surface) -> list[Path]:
     """Vertical velocity on the centre line, v_y / V, against H (x axis) and y."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     # +-1.5 V: beads moving with the intruder (v_y = V) stand out; the fast fall of beads
     # into the cavity during a rupture saturates the colour rather than hiding the rest
@@ -202,7 +184,7 @@ def intruder_flow(path, x, y, vx, vy, speed_star, length, thickness, title) -> l
     """Velocity relative to the intruder near it: speed (colour) and streamlines."""
     from matplotlib.patches import Rectangle
 
-    plt = _plt()
+    plt = pyplot()
     rows = np.isfinite(speed_star).any(axis=1)  # crop to where there are beads
     cols = np.isfinite(speed_star).any(axis=0)
     x, y = x[cols], y[rows]
@@ -227,7 +209,7 @@ def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell,
     """The force network over the coarse-grained speed, log colour scale."""
     from matplotlib.colors import LogNorm
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 7), constrained_layout=True)
     vs = np.ma.masked_invalid(np.where(speed_star > 0, speed_star, np.nan))
     im = ax.pcolormesh(x * MM, y * MM, vs, cmap="Greys", shading="nearest",
@@ -243,7 +225,7 @@ def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell,
 def friction(path, points, mu_star, fn, ft, mu, walls, names, iy, cell, top,
              title) -> list[Path]:
     """Left: mu* at each contact point; right: the Coulomb cone, F_t against F_n."""
-    plt = _plt()
+    plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 6), constrained_layout=True)
     sc = a.scatter(points[:, 0] * MM, points[:, 1] * MM, c=mu_star, s=3, cmap="coolwarm",
                    vmin=-1, vmax=1, rasterized=True)
@@ -270,7 +252,7 @@ def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
     the fitted sides s = y' / tan(beta) + s0."""
     from matplotlib.patches import Rectangle
 
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(3.3 * len(panels) + 1, 5.5),
                              sharey=True, constrained_layout=True)
     for ax, (title, vs, (ys, ss), res) in zip(np.atleast_1d(axes), panels):
@@ -300,7 +282,7 @@ def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
 
 def series(path, height, curves, ylabel, title="") -> list[Path]:
     """Quantities against H: curves is a list of (label, values)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
     for label, values in curves:
         ax.plot(height * MM, values, lw=1.0, marker=".", ms=3, label=label)
@@ -318,7 +300,7 @@ def animation(path, frames, diameter, walls, names, cell, top, velocity) -> Path
     speed / V. frames: list of (time, H, position, velocity)."""
     from matplotlib import animation as anim
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(4, 6), constrained_layout=True)
     t, h, pos, vel = frames[0]
     coll = draw_disks(ax, pos, diameter, np.hypot(*vel.T) / velocity, cmap="viridis",
