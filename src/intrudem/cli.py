@@ -546,6 +546,9 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
                                                 "events [m]"),
                smoothing: float = typer.Option(0.2e-3, help="moving average of the drag "
                                                "force over this much H [m]"),
+               fit_range: Optional[str] = typer.Option(
+                   None, help="H0,H1 [m] where the event drops are fitted against H; "
+                   "default first to last event"),
                sliding: float = typer.Option(0.99, help="|mu*| above which a contact "
                                              "slides"),
                thresholds: str = typer.Option("0.25,0.75", help="v* zone limits"),
@@ -562,7 +565,8 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     target = out if out is not None else run_file(run).parent / "report"
     rep = _guard(lambda: Report(
         drag=DragEvents(prominence=prominence, min_separation=separation,
-                        smoothing=smoothing),
+                        smoothing=smoothing,
+                        fit_range=_numbers("--fit-range", fit_range, 2, "H0,H1 in metres")),
         friction=Friction(sliding),
         zones=MobilityZones(_numbers("--thresholds", thresholds, 2, "low,high")),
         snapshot_height=snapshot_height, animation_frames=animation_frames))
