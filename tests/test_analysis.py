@@ -109,6 +109,21 @@ def test_cone_angle_of_a_synthetic_wedge(beta):
                         rel_tol=1e-9)
 
 
+def test_cone_fit_ignores_nodes_without_beads_and_keeps_closing_cones():
+    v, x, y = wedge(70.0)
+    X, Y = np.meshgrid(x, y)
+    v[(Y > 0.03) & (np.abs(X) > 0.035)] = np.nan  # a hole in the bed beyond the edges
+    res = ConeAngle().compute(v, x, y, x_c=0.0, y_top=0.001, length=0.01,
+                              cell=(-0.05, 0.05), surface=0.11)
+    assert abs(res["beta_deg"] - 70.0) < 0.5
+    # sides closing upwards (beta > 90 deg): kept, with no wall truncation height
+    reach = np.clip(0.02 - 0.1 * np.clip(Y - 0.001, 0, None), 0.006, None)
+    closing = np.where((np.abs(X) < reach) & (Y > 0.001), 1.0, 0.0)
+    res = ConeAngle().compute(closing, x, y, x_c=0.0, y_top=0.001, length=0.01,
+                              cell=(-0.05, 0.05), surface=0.11)
+    assert res["beta_deg"] > 90.0 and math.isnan(res["H_beta"])
+
+
 def test_cone_angle_without_a_cone_is_nan():
     x, y = np.linspace(-0.05, 0.05, 101), np.linspace(0, 0.1, 101)
     res = ConeAngle().compute(np.zeros((101, 101)), x, y, x_c=0.0, y_top=0.001,

@@ -206,6 +206,16 @@ def test_comparison_metrics_on_known_fields():
     assert math.isclose(moved["mean_v_star_cg"], same["mean_v_star_cg"])
     with pytest.raises(IntrudemError, match="intruder frame"):
         cmp.compute(cam, field(ramp(x2), x2, y2))
+    still = cam.assign_coords(camera_velocity_y=("time", [0.0]))  # a fixed camera
+    with pytest.raises(IntrudemError, match="does not move with the intruder"):
+        cmp.compute(still, cg)
+    # velocities are averaged, not speeds: beads going up then down at 1 mm/s rest on
+    # average, as a PIV displacement over both instants says
+    rest = field(0 * x1, x1, y1)
+    swing = field(np.ones_like(x2), x2, y2, t=(0.0, 1.0))
+    swing["velocity_y"] = swing.velocity_y * xr.DataArray([1.0, -1.0], dims="time")
+    m, _ = cmp.compute(rest, swing)
+    assert m["rms_v_star_difference"] < 1e-12
     with pytest.raises(IntrudemError, match="do not overlap"):
         cmp.compute(field(ramp(x1), x1 + 1.0, y1), field(ramp(x2), x2, y2))
 
@@ -262,6 +272,18 @@ def test_render_piv_compare_chain(small_run):
     assert (out / "speed_maps.png").stat().st_size > 10_000 and (out / "speed_maps.svg").exists()
 
 
+def test_report_on_a_run_without_contact_tables(small_run, tmp_path):
+    r = intrudem("report", small_run / "run", "--out", tmp_path / "rep",
+                 "--animation-frames", "0")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
+    assert summary["network"]["coordination"] is None
+    assert summary["friction"]["sliding_fraction"] is None
+    assert "no contact tables" in summary["notes"]["contacts"]
+    assert (tmp_path / "rep" / "zones.png").exists()
+    assert not (tmp_path / "rep" / "force_network.png").exists()
+
+
 def test_piv_command_errors(tmp_path):
     good = np.zeros((200, 240), dtype=np.uint8)
     import imageio.v3 as iio
@@ -285,6 +307,7 @@ def test_piv_command_errors(tmp_path):
          "region of interest"),
         (tmp_path / "roi", [], "--scale"),
         (tmp_path / "roi", ["--scale", "1", "--roi", "0,1"], "--roi"),
+        (tmp_path / "roi", ["--scale", "1", "--overlap", "0.99"], "overlap"),
         (tmp_path / "missing", ["--scale", "1"], "no such folder"),
     ]
     for path, extra, message in cases:
@@ -324,3 +347,14 @@ def test_image_formats_read_alike(tmp_path, suffix):
     assert [p.stem for p in files] == ["colour", "im_1", "im_2", "im_10"]
     for p in files:
         assert np.array_equal(read_image(p), img.astype(float))
+
+
+def test_moving_mask_follows_its_image_motion_pair_by_pair():
+    """A box rising at 10 mm/s seen by a camera that rises at 0, then 5 mm/s: in the
+    image it climbs 10 px over pair 0 and 5 px over pair 1 (20 000 px/m, 0.05 s)."""
+    piv = PIV(scale=2e4, dt=0.05, camera_velocity=np.array([[0.0, 0.0], [0.0, 5e-3]]),
+              moving_mask=(10.0, 20.0, 60.0, 70.0), moving_mask_velocity=(0.0, 1e-2))
+    mask = piv.pair_mask((100, 40), 1)  # images 1 and 2: rows 50-60 and 45-55
+    rows = np.nonzero(mask.any(axis=1))[0]
+    assert rows.min() == 45 and rows.max() == 59
+    assert np.array_equal(np.nonzero(mask.any(axis=0))[0], np.arange(10, 20))

@@ -493,7 +493,9 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
     _guard(lambda: write_netcdf(ds, out))
     valid = float((ds.flag == 0).mean())
     rep.close(f"wrote {out}: {ds.sizes['time']} fields of {ds.sizes['x']} x "
-              f"{ds.sizes['y']} vectors, {100 * valid:.1f} % valid")
+              f"{ds.sizes['y']} vectors, {100 * valid:.1f} % valid"
+              + ("" if ds.attrs["intruder_speed"] > 0 else "; v_star is NaN: the camera "
+                 "does not move, give --intruder-speed"))
 
 
 @app.command("compare")

@@ -76,6 +76,13 @@ class Report:
         self.friction = friction or Friction()
         self.zones = zones or MobilityZones()
         self.cone = cone or ConeAngle()
+        for name, value, least in (("heights", heights, 1), ("cone_bins", cone_bins, 1),
+                                   ("animation_frames", animation_frames, 0)):
+            if int(value) != value or value < least:
+                raise IntrudemError(f"report: {name} must be an integer >= {least}, "
+                                    f"got {value}")
+        if dx is not None and not (math.isfinite(dx) and dx > 0):
+            raise IntrudemError(f"report: dx must be > 0 m, got {dx}")
         self.dx, self.snapshot_height = dx, snapshot_height
         self.heights, self.cone_bins = int(heights), int(cone_bins)
         self.animation_frames = int(animation_frames)
@@ -125,14 +132,17 @@ class Report:
                                "mean_abs_mu_star_bulk", "mean_abs_mu_star_walls",
                                "mean_abs_mu_star_intruder")}
         histograms = []
+        contacts = bool(cfg.recording.contacts)  # without tables: no network, no friction
         for k in range(n):
             f = run.frame(k)
             b = bed_state(f.position, run.diameter, cell, d, length * thick, f.intruder_height)
-            net = self.network.compute(f.contacts, len(run.diameter))
-            fr = self.friction.compute(f.contacts, run.wall_names)
+            values = dict(b)
+            if contacts:
+                net = self.network.compute(f.contacts, len(run.diameter))
+                values.update(net, **self.friction.compute(f.contacts, run.wall_names))
+                histograms.append(net["histogram"])
             for key in per:
-                per[key].append({**b, **net, **fr}[key])
-            histograms.append(net["histogram"])
+                per[key].append(values.get(key, math.nan))
             say("frames", k + 1, n)
         per = {k: np.array(v, dtype=float) for k, v in per.items()}
         surface = float(per["free_surface"][0])
@@ -152,7 +162,7 @@ class Report:
             0.5 * (heights[0] + max(deepest, heights[0]))
         snap = int(np.argmin(np.abs(heights - snap_h)))
         zone_rows, centre, maps = [], [], {}
-        jc = int(np.argmin(np.abs(lab.x - 0.5 * cfg.cell.width)))
+        jc = int(np.argmin(np.abs(lab.x - x_i)))  # the vertical line through the intruder
         for start in range(0, n, 16):
             batch = list(range(start, min(start + 16, n)))
             ds = fields_from_run(run, lab, batch, stresses=False)
@@ -220,12 +230,13 @@ class Report:
                      "event_peak_forces [N/m]": dres.events["peak_force"],
                      "event_drops [N/m]": dres.events["drop"]},
             "network": {"snapshot_height [m]": float(frame_snap.intruder_height),
-                        **{k: float(np.nanmean(per[k])) for k in
+                        **{k: _mean(per[k]) for k in
                            ("coordination", "strong_fraction", "strong_force_share",
                             "fabric_anisotropy", "mean_normal_force")},
                         "fn_histogram_bins [F_n/<F_n>]": self.network.bins,
-                        "fn_histogram [pdf]": np.nanmean(np.array(histograms), axis=0)},
-            "friction": {k: float(np.nanmean(per[k])) for k in
+                        "fn_histogram [pdf]": (np.nanmean(np.array(histograms), axis=0)
+                                               if histograms else None)},
+            "friction": {k: _mean(per[k]) for k in
                          ("sliding_fraction", "mean_abs_mu_star_bulk",
                           "mean_abs_mu_star_walls", "mean_abs_mu_star_intruder")},
             "zones": {k: float(np.nanmean(v)) for k, v in zone_series.items()},
@@ -245,6 +256,9 @@ class Report:
             "figures": [p.name for p in figures],
             "notes": {"averages": "network, friction and zones: means over all frames; "
                                   "their values per frame are under series",
+                      "contacts": "recorded" if contacts else
+                      "the run has no contact tables (recording.contacts = false): no "
+                      "force network and no friction analysis",
                       "dilatancy": "phi_start / phi_end - 1: relative growth of the bed's "
                                    "volume below its free surface"},
         }
@@ -272,6 +286,9 @@ class Report:
                         if len(b) > 1 else 0.0))
         t = math.tan(math.radians(beta))
         half = 0.5 * (width - length)
+        if beta >= 90.0:  # sides vertical or closing: the walls never truncate the cone
+            return {"beta_deg": beta, "beta_error_deg": err, "H_beta": math.nan,
+                    "H_beta_error": math.nan, "bins": len(ok)}
         return {"beta_deg": beta, "beta_error_deg": err, "H_beta": half * t,
                 "H_beta_error": half * math.radians(err) * (1 + t * t), "bins": len(ok)}
 
@@ -306,15 +323,17 @@ class Report:
         paths += fig.drag_force(out / "drag_force", ts["intruder_height"], ts["drag_force"],
                                 dres.smoothed, dres.events, dres.summary["amplitude_fit"],
                                 surface, dres.summary.get("last_event_height"))
+        contacts = bool(cfg.recording.contacts)
         segs, fn = segments(fs.contacts, fs.position)
-        paths += fig.force_network(out / "force_network",
-                                   [(f"H = {fs.intruder_height * 1e3:.1f} mm", segs, fn,
-                                     fs.intruder_height)], cell, walls, names, view)
+        if contacts:
+            paths += fig.force_network(out / "force_network",
+                                       [(f"H = {fs.intruder_height * 1e3:.1f} mm", segs,
+                                         fn, fs.intruder_height)], cell, walls, names, view)
         say("figures", 3, 12)
 
         # a loading/rupture event: before its peak, at it, after the drop
         ev = dres.events
-        if len(ev["height"]):
+        if len(ev["height"]) and contacts:
             e = int(np.argmax(ev["drop"]))
             k2 = int(np.argmin(np.abs(heights - ev["height"][e])))
             k1 = max(k2 - 1, 0)
@@ -347,26 +366,29 @@ class Report:
             paths += fig.intruder_flow(out / "intruder_flow", x[xs], y[near], vx[sub], vy[sub],
                                        np.hypot(vx[sub], vy[sub]) / speed, length, thick,
                                        f"intruder's frame, frames about H = {h * 1e3:.0f} mm")
-        paths += fig.network_over_speed(out / "network_speed", lab.x, lab.y, maps[snap],
-                                        segs, fn, walls, names, fs.intruder_height, cell,
-                                        view, f"H = {fs.intruder_height * 1e3:.1f} mm")
-        c = fs.contacts
-        loaded = c["normal_force"] > 0
-        paths += fig.friction(out / "friction", c["point"][loaded], c["mu_star"][loaded],
-                              c["normal_force"][loaded], c["tangential_force"][loaded], mu,
-                              walls, names, fs.intruder_height, cell, view,
-                              f"H = {fs.intruder_height * 1e3:.1f} mm")
+        if contacts:
+            paths += fig.network_over_speed(
+                out / "network_speed", lab.x, lab.y, maps[snap], segs, fn, walls, names,
+                fs.intruder_height, cell, view, f"H = {fs.intruder_height * 1e3:.1f} mm")
+            c = fs.contacts
+            loaded = c["normal_force"] > 0
+            paths += fig.friction(out / "friction", c["point"][loaded], c["mu_star"][loaded],
+                                  c["normal_force"][loaded], c["tangential_force"][loaded],
+                                  mu, walls, names, fs.intruder_height, cell, view,
+                                  f"H = {fs.intruder_height * 1e3:.1f} mm",
+                                  sliding=self.friction.sliding)
+            paths += fig.series(out / "mu_star", heights,
+                                [("bulk (disk-disk)", per["mean_abs_mu_star_bulk"]),
+                                 ("walls", per["mean_abs_mu_star_walls"]),
+                                 ("sliding fraction, all", per["sliding_fraction"])],
+                                "mean |mu*|, sliding fraction")
+            paths += fig.series(out / "network_stats", heights,
+                                [("coordination number Z", per["coordination"]),
+                                 ("strong contacts (share)", per["strong_fraction"]),
+                                 ("force carried by strong contacts",
+                                  per["strong_force_share"]),
+                                 ("fabric anisotropy a", per["fabric_anisotropy"])], "")
         say("figures", 9, 12)
-        paths += fig.series(out / "mu_star", heights,
-                            [("bulk (disk-disk)", per["mean_abs_mu_star_bulk"]),
-                             ("walls", per["mean_abs_mu_star_walls"]),
-                             ("sliding fraction, all", per["sliding_fraction"])],
-                            "mean |mu*|, sliding fraction")
-        paths += fig.series(out / "network_stats", heights,
-                            [("coordination number Z", per["coordination"]),
-                             ("strong contacts (share)", per["strong_fraction"]),
-                             ("force carried by strong contacts", per["strong_force_share"]),
-                             ("fabric anisotropy a", per["fabric_anisotropy"])], "")
         paths += fig.series(out / "zone_areas", heights,
                             [(f"{z} ({lim})", zone_series[f"{z}_fraction"]) for z, lim in
                              zip(("slow", "intermediate", "fast"),
@@ -466,6 +488,13 @@ class Report:
                  "1px solid #ccc;padding:2px 8px;font-size:90%}figure{margin:1em 0}")
         return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>intrudem report"
                 f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>")
+
+
+def _mean(values) -> float:
+    """Mean over the finite values (NaN when there are none, without a warning)."""
+    values = np.asarray(values, dtype=float)
+    ok = np.isfinite(values)
+    return float(values[ok].mean()) if ok.any() else math.nan
 
 
 def _fmt(v) -> str:

@@ -59,8 +59,9 @@ class ConeAngle:
     `margin` [m] from a side wall. The edges' horizontal distance beyond the intruder's
     tips, s = abs(x - x_c) - L/2, is fitted as s = (y - y_top) / tan(beta) + s0 (least
     squares, both sides together): beta is the angle of the cone's sides from the
-    horizontal, its error from the slope's standard error, and the walls truncate the
-    cone above H_beta = (Lc - L) tan(beta) / 2 (MODEL.md 9)."""
+    horizontal (above 90 deg when they close upwards), its error from the slope's
+    standard error, and the walls truncate the cone above H_beta = (Lc - L) tan(beta) / 2
+    (MODEL.md 9; undefined for beta >= 90 deg)."""
 
     def __init__(self, threshold: float = 0.25, start: float = 3e-3,
                  height: float | None = None, margin: float = 3e-3):
@@ -70,8 +71,8 @@ class ConeAngle:
     def edges(self, v_star: np.ndarray, x: np.ndarray, y: np.ndarray, x_c: float,
               y_top: float, length: float, cell: tuple[float, float],
               surface: float | None = None):
-        """(y', s) points [m]: height above the top face and distance beyond the tips of
-        each kept edge."""
+        """(y', s, side): per kept edge its height above the top face [m], its distance
+        beyond the intruder's tip [m] and its side (-1 left, +1 right)."""
         x0, x1 = cell
         height = self.height if self.height is not None else \
             0.5 * (x1 - x0 - length) * math.tan(math.radians(60.0))
@@ -79,7 +80,7 @@ class ConeAngle:
         if surface is not None:
             top = min(top, surface - 2 * self.margin)
         jc = int(np.argmin(np.abs(x - x_c)))
-        ys, ss = [], []
+        ys, ss, sides = [], [], []
         for r in np.nonzero((y >= y_top + self.start) & (y <= top))[0]:
             row = v_star[r]
             if not row[jc] > self.threshold:
@@ -89,15 +90,16 @@ class ConeAngle:
                 k = jc
                 while 0 <= k + step < len(x) and above[k + step]:
                     k += step
-                if not 0 <= k + step < len(x):
-                    continue  # the region reaches the grid's edge
+                if not 0 <= k + step < len(x) or not np.isfinite(row[k + step]):
+                    continue  # the region reaches the grid's edge or a node without beads
                 a, b = row[k], row[k + step]  # a above threshold, b below
                 xe = x[k] + (x[k + step] - x[k]) * (a - self.threshold) / (a - b)
                 if xe - x0 < self.margin or x1 - xe < self.margin:
                     continue
                 ys.append(y[r] - y_top)
                 ss.append(abs(xe - x_c) - 0.5 * length)
-        return np.array(ys), np.array(ss)
+                sides.append(step)
+        return np.array(ys), np.array(ss), np.array(sides)
 
     def compute(self, v_star, x, y, *, x_c: float, y_top: float, length: float,
                 cell: tuple[float, float], surface: float | None = None) -> dict:
@@ -106,19 +108,22 @@ class ConeAngle:
         side walls; surface [m]: the free surface. Returns beta_deg, beta_error_deg,
         H_beta [m], H_beta_error [m], offset s0 [m] and the number of edge points (NaN
         when fewer than 4 edges were found)."""
-        ys, ss = self.edges(np.asarray(v_star), np.asarray(x), np.asarray(y), x_c, y_top,
-                            length, cell, surface)
+        ys, ss, _ = self.edges(np.asarray(v_star), np.asarray(x), np.asarray(y), x_c,
+                               y_top, length, cell, surface)
         fit = linear_fit(ys, ss)
-        nan = {"beta_deg": math.nan, "beta_error_deg": math.nan, "H_beta": math.nan,
-               "H_beta_error": math.nan, "offset": math.nan, "points": int(len(ys))}
-        if fit is None or len(ys) < 4 or fit["slope"] <= 0:
-            return nan
+        if fit is None or len(ys) < 4:
+            return {"beta_deg": math.nan, "beta_error_deg": math.nan, "H_beta": math.nan,
+                    "H_beta_error": math.nan, "offset": math.nan, "points": int(len(ys))}
         m, dm = fit["slope"], fit["slope_error"]  # m = 1 / tan(beta)
+        # beta >= 90 deg (m <= 0: sides vertical or closing upwards) is kept, so that a
+        # near-vertical cone is not biased low by dropping its noisy side; the walls then
+        # never truncate it and H_beta is undefined
         beta = math.atan2(1.0, m)
         d_beta = dm / (1.0 + m * m)
         half = 0.5 * (cell[1] - cell[0] - length)
+        h_beta, h_err = (half / m, half * dm / (m * m)) if m > 0 else (math.nan, math.nan)
         return {"beta_deg": math.degrees(beta), "beta_error_deg": math.degrees(d_beta),
-                "H_beta": half / m, "H_beta_error": half * dm / (m * m),
+                "H_beta": h_beta, "H_beta_error": h_err,
                 "offset": fit["intercept"], "points": int(len(ys))}
 
 

@@ -206,7 +206,10 @@ def read_camera(folder) -> dict | None:
         return None
     try:
         meta = json.loads(path.read_text())
-        meta["scale"], meta["dt"], meta["frames"]  # the keys PIV relies on
+        for key in ("scale", "dt", "origin", "frames"):  # the keys PIV relies on
+            meta[key]
+        for f in meta["frames"]:
+            f["file"], f["time"], f["corner"], f["intruder_height"]
     except (json.JSONDecodeError, KeyError, TypeError) as err:
         raise IntrudemError(f"{path}: not a camera file written by intrudem render "
                             f"({err})") from None

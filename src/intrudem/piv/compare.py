@@ -7,8 +7,9 @@ Both datasets are taken to lab-frame velocities on their own coordinates: a PIV 
 in the camera frame gets its camera velocity added back, a coarse-grained dataset in the
 intruder frame its intruder velocity. Their coordinates must then mean the same thing:
 for a camera that follows the intruder, PIV coordinates from the intruder's centre (the
-synthetic camera's origin) and coarse graining in the intruder frame; for a fixed camera,
-either. v* = |V| / V_intruder on both, with the coarse-grained dataset's V_intruder.
+synthetic camera's origin) and coarse graining in the intruder frame (checked: the
+camera's velocity must be the intruder's); for a fixed camera, coarse graining in the lab
+frame, with the PIV origin at the lab origin (refused the other way round). v* = |V| / V_intruder on both, with the coarse-grained dataset's V_intruder.
 """
 from __future__ import annotations
 
@@ -88,14 +89,17 @@ class Comparison:
             ref = float(piv.attrs.get("intruder_speed", math.nan))
         if not (math.isfinite(ref) and ref > 0):
             raise IntrudemError("compare: neither dataset gives the intruder speed for v*")
-        speed = {"piv": np.hypot(*lab_velocity(piv, "piv")),
-                 "cg": np.hypot(*lab_velocity(cg, "cg"))}
+        # velocities, not speeds, are interpolated and averaged: a PIV vector is a mean
+        # displacement over its pair, and |mean v| is not the mean of |v|
+        vel = {}
         for k, ds in (("piv", piv), ("cg", cg)):
-            speed[k] = speed[k].transpose(*[d for d in ("time", "y", "x") if d in ds.dims])
-            if "time" not in ds.dims:
-                speed[k] = speed[k].expand_dims(time=[0.0])
-        speed, times = self._align_times(speed["piv"], speed["cg"])
-
+            vx, vy = lab_velocity(ds, k)
+            v = xr.Dataset({"vx": vx, "vy": vy})
+            v = v.transpose(*[d for d in ("time", "y", "x") if d in ds.dims])
+            vel[k] = v if "time" in ds.dims else v.expand_dims(time=[0.0])
+        if cg.attrs.get("frame") == "intruder":
+            self._check_camera_follows(piv, cg, ref)
+        vel, times = self._align_times(vel["piv"], vel["cg"])
         x0 = max(float(piv.x.min()), float(cg.x.min()))
         x1 = min(float(piv.x.max()), float(cg.x.max()))
         y0 = max(float(piv.y.min()), float(cg.y.min()))
@@ -110,7 +114,8 @@ class Comparison:
         # clipped: a node a rounding error beyond the common region would read NaN
         gx = np.minimum(x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1), x1)
         gy = np.minimum(y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1), y1)
-        on = {k: s.interp(x=gx, y=gy).values for k, s in speed.items()}
+        grid = {k: v.interp(x=gx, y=gy) for k, v in vel.items()}
+        on = {k: np.hypot(v.vx.values, v.vy.values) for k, v in grid.items()}
         v_star = {k: s / ref for k, s in on.items()}
         both = np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])
         if not both.any():
@@ -119,7 +124,9 @@ class Comparison:
                     if both[k].any() else None for k in range(len(times))]
         with np.errstate(invalid="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
-            mean = {k: np.nanmean(v, axis=0) for k, v in v_star.items()}
+            mean = {k: np.hypot(np.nanmean(v.vx.values, axis=0),
+                                np.nanmean(v.vy.values, axis=0)) / ref
+                    for k, v in grid.items()}
         metrics = {
             **self.agreement(v_star["piv"], v_star["cg"]),
             "time_mean": self.agreement(mean["piv"], mean["cg"]),
@@ -170,10 +177,34 @@ class Comparison:
             "points": int(both.sum())}
 
     @staticmethod
+    def _check_camera_follows(piv, cg, ref):
+        """Intruder-frame coordinates suit PIV only from a camera that moves with the
+        intruder: at each PIV time its velocity must match the intruder's (interpolated
+        between the coarse-grained times) to 5 % of V."""
+        if "camera_velocity_x" not in piv.coords or "intruder_velocity_x" not in cg.coords:
+            raise IntrudemError("compare: the coarse-grained fields are in the intruder's "
+                                "frame, but the datasets do not say how the camera and the "
+                                "intruder moved (camera_velocity_x/_y, "
+                                "intruder_velocity_x/_y)")
+        t_cg = np.atleast_1d(np.asarray(cg.time, dtype=float))
+        t_piv = np.atleast_1d(np.asarray(piv.time, dtype=float))
+        off = 0.0
+        for axis in ("x", "y"):
+            intr = np.atleast_1d(np.asarray(cg[f"intruder_velocity_{axis}"], dtype=float))
+            cam = np.atleast_1d(np.asarray(piv[f"camera_velocity_{axis}"], dtype=float))
+            off = np.hypot(off, cam - np.interp(t_piv, t_cg, intr))
+        if np.max(off) > 0.05 * ref:
+            raise IntrudemError(f"compare: the PIV camera does not move with the intruder "
+                                f"(velocities differ by up to {np.max(off):.3g} m/s), so its "
+                                "positions are not the intruder-frame coordinates of the "
+                                "coarse graining; coarse-grain in the lab frame for a fixed "
+                                "camera")
+
+    @staticmethod
     def _align_times(piv, cg):
-        """Both speed fields at common times: the coarse-grained one interpolated in time
-        to the PIV times inside its span (pair middles fall between frames); time means
-        of both when either has a single time."""
+        """Both velocity fields at common times: the coarse-grained one interpolated in
+        time to the PIV times inside its span (pair middles fall between frames); time
+        means of both when either has a single time."""
         if len(piv.time) == 1 or len(cg.time) == 1:
             t = float(piv.time.mean())
             return {"piv": piv.mean("time").expand_dims(time=[t]),

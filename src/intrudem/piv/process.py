@@ -98,7 +98,8 @@ class PIV:
     - camera_velocity [m/s]: (vx, vy), or one row per image pair, added back for
       frame='lab' ('camera' keeps the measured velocities).
     - origin (x, y) [px]: the point that becomes (0, 0) m (default the bottom-left
-      corner); intruder_speed [m/s]: the reference of v_star (default |camera velocity|).
+      corner); intruder_speed [m/s]: the reference of v_star (default |camera velocity|,
+      else |moving_mask_velocity|; v_star is NaN when all are zero).
     - s2n_threshold: vectors whose correlation peak is less than this many times the
       correlation's mean are rejected; median_threshold: of the normalised median test
       (Westerweel & Scarano 2005, epsilon 0.2 px): a vector further from the median of its
@@ -142,8 +143,10 @@ class PIV:
                                 f"got {self.refinements}")
         if not (math.isfinite(self.high_pass) and self.high_pass >= 0):
             raise IntrudemError(f"PIV: high_pass must be >= 0 px, got {self.high_pass}")
-        if not 0 <= self.overlap < 1:
-            raise IntrudemError(f"PIV: overlap must be in [0, 1), got {self.overlap}")
+        if not 0 <= self.overlap < 1 or any(int(round(w * self.overlap)) >= w
+                                            for w in self.windows):
+            raise IntrudemError(f"PIV: overlap must be in [0, 1) and leave a step of at "
+                                f"least 1 px between windows, got {self.overlap}")
         if self.frame not in ("lab", "camera"):
             raise IntrudemError(f"PIV: frame must be 'lab' or 'camera', got {self.frame!r}")
         if self.intruder_speed is not None and not self.intruder_speed > 0:
@@ -183,13 +186,14 @@ class PIV:
             masks.append(np.asarray(self.mask, dtype=bool))
         if self.moving_mask is not None:
             cam = np.asarray(self.camera_velocity, dtype=float).reshape(-1, 2)
-            c = cam[min(k, len(cam) - 1)]
-            # image motion [px/s]: the box's lab velocity minus the camera's, rows downwards
-            u = (self.moving_mask_velocity[0] - c[0]) * self.scale
-            v = -(self.moving_mask_velocity[1] - c[1]) * self.scale
+            cam = np.broadcast_to(cam, (max(k + 1, len(cam)), 2))
+            # image motion over each pair [px]: the box's lab velocity minus the camera's,
+            # rows downwards; summed over the pairs before image k and k + 1
+            step = (np.asarray(self.moving_mask_velocity, dtype=float) - cam[:k + 1]) \
+                * self.scale * self.dt * np.array([1.0, -1.0])
+            shift = np.vstack([np.zeros(2), np.cumsum(step, axis=0)])[k:k + 2]
             x0, x1, y0, y1 = self.moving_mask
-            boxes = [(x0 + u * t, x1 + u * t, y0 + v * t, y1 + v * t)
-                     for t in (k * self.dt, (k + 1) * self.dt)]
+            boxes = [(x0 + du, x1 + du, y0 + dv, y1 + dv) for du, dv in shift]
             masks.append(box_mask(shape, boxes))
         if not masks:
             return None
@@ -327,7 +331,10 @@ class PIV:
             vx = vx + cam[:, 0, None, None]
             vy = vy + cam[:, 1, None, None]
         speed = np.hypot(vx, vy)
-        ref = self.intruder_speed or float(np.hypot(*cam.mean(axis=0)))
+        # the reference of v*: given, or the camera's speed (a camera following the
+        # intruder), or that of the moving mask (the intruder seen by a fixed camera)
+        ref = self.intruder_speed or float(np.hypot(*cam.mean(axis=0))) or (
+            float(np.hypot(*self.moving_mask_velocity)) if self.moving_mask else 0.0)
         v_star = speed / ref if ref > 0 else np.full_like(speed, np.nan)
         dims = ("time", "y", "x")
         data = {"velocity_x": vx, "velocity_y": vy, "speed": speed, "v_star": v_star,

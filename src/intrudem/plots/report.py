@@ -123,7 +123,7 @@ def force_network(path, frames, cell, walls, names, top) -> list[Path]:
     plt = pyplot()
     fig, axes = plt.subplots(1, len(frames), figsize=(4.2 * len(frames) + 0.8, 6.5),
                              constrained_layout=True)
-    vmax = max(float(np.percentile(f[2], 99)) for f in frames if len(f[2]))
+    vmax = max([float(np.percentile(f[2], 99)) for f in frames if len(f[2])] or [1.0])
     for ax, (title, segs, fn, iy) in zip(np.atleast_1d(axes), frames):
         lc = _network(ax, segs, fn, vmax=vmax)
         draw_walls(ax, walls, names, iy)
@@ -223,8 +223,9 @@ def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell,
 
 
 def friction(path, points, mu_star, fn, ft, mu, walls, names, iy, cell, top,
-             title) -> list[Path]:
-    """Left: mu* at each contact point; right: the Coulomb cone, F_t against F_n."""
+             title, sliding: float = 0.99) -> list[Path]:
+    """Left: mu* at each contact point; right: the Coulomb cone, F_t against F_n, the
+    contacts with |mu*| >= sliding in red."""
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 6), constrained_layout=True)
     sc = a.scatter(points[:, 0] * MM, points[:, 1] * MM, c=mu_star, s=3, cmap="coolwarm",
@@ -233,9 +234,10 @@ def friction(path, points, mu_star, fn, ft, mu, walls, names, iy, cell, top,
     _frame_axes(a, cell, top, title)
     fig.colorbar(sc, ax=a, label="mobilised friction $\\mu^*$ = F$_t$ / ($\\mu$ F$_n$)",
                  shrink=0.7)
-    sliding = np.abs(mu_star) >= 0.99
-    b.plot(fn[~sliding], ft[~sliding], ".", ms=2, color="#1f4e79", label="sticking")
-    b.plot(fn[sliding], ft[sliding], ".", ms=2, color="#c0392b", label="sliding")
+    slides = np.abs(mu_star) >= sliding
+    b.plot(fn[~slides], ft[~slides], ".", ms=2, color="#1f4e79", label="sticking")
+    b.plot(fn[slides], ft[slides], ".", ms=2, color="#c0392b",
+           label=f"sliding (|mu*| >= {sliding:g})")
     f = np.array([0, fn.max() if len(fn) else 1.0])
     b.plot(f, mu * f, "k-", lw=0.8, label=f"Coulomb cone |F$_t$| = {mu:g} F$_n$")
     b.plot(f, -mu * f, "k-", lw=0.8)
@@ -255,13 +257,13 @@ def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
     plt = pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(3.3 * len(panels) + 1, 5.5),
                              sharey=True, constrained_layout=True)
-    for ax, (title, vs, (ys, ss), res) in zip(np.atleast_1d(axes), panels):
+    for ax, (title, vs, (ys, ss, side), res) in zip(np.atleast_1d(axes), panels):
         im = ax.pcolormesh(x * MM, y * MM, vs, cmap="viridis", vmin=0, vmax=1.2,
                            shading="nearest", rasterized=True)
         ax.contour(x * MM, y * MM, vs, [threshold], colors="w", linewidths=0.8)
         top = thickness / 2
-        ax.plot((0.5 * length + ss) * MM, (top + ys) * MM, ".", color="#c0392b", ms=1.5)
-        ax.plot(-(0.5 * length + ss) * MM, (top + ys) * MM, ".", color="#c0392b", ms=1.5)
+        ax.plot(side * (0.5 * length + ss) * MM, (top + ys) * MM, ".", color="#c0392b",
+                ms=1.5)
         beta = res.get("beta_deg")
         if beta is not None and np.isfinite(beta):
             yy = np.array([0.0, ys.max() if len(ys) else 0.0])
