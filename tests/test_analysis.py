@@ -227,7 +227,8 @@ def test_report_writes_every_file_and_key(tmp_path):
         assert key in summary["units"], key
     assert summary["parameters"]["drag"]["prominence [N/m]"] == 2.0
     figures = ("setup", "drag_force", "force_network", "zones", "centre_line",
-               "intruder_flow", "network_speed", "friction", "mu_star")
+               "intruder_flow", "network_speed", "friction", "mu_star", "fn_distribution",
+               "cone", "zone_areas", "solid_fraction", "network_stats")
     for name in figures:
         for suffix in (".png", ".svg"):
             assert (out / f"{name}{suffix}").stat().st_size > 1000, name

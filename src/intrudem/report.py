@@ -212,6 +212,11 @@ class Report:
         figures = self._figures(run, out, cfg, per, dres, surface, heights, times, lab, maps,
                                 map_frames, snap, centre, flow, cone_rows, zone_series,
                                 speed, mu, cell, top, say)
+        if histograms:
+            from .plots.report import force_distribution
+
+            figures += force_distribution(out / "fn_distribution", self.network.bins,
+                                          np.nanmean(np.array(histograms), axis=0))
         if cone_maps:
             from .plots.report import cone as cone_figure
 
@@ -459,7 +464,7 @@ class Report:
             ("Drag force", ["drag_force.png"], "drag", "Drag force against H with the "
              "loading/rupture events; inset: their drop against H and its linear fit."),
             ("Force network", ["force_network.png", "event.png", "network_speed.png",
-                               "network_stats.png"], "network",
+                               "fn_distribution.png", "network_stats.png"], "network",
              "Contacts as segments (width and colour by F_n); the largest event before its "
              "peak, at it and after the drop; the network over the coarse-grained speed."),
             ("Friction mobilisation", ["friction.png", "mu_star.png"], "friction",

@@ -282,6 +282,23 @@ def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
     return save(fig, path)
 
 
+def force_distribution(path, bins, pdf) -> list[Path]:
+    """The pdf of F_n / <F_n> (disk-disk contacts, mean over the frames), log scale, with
+    the exponential exp(-f) for reference."""
+    plt = pyplot()
+    centres = 0.5 * (bins[:-1] + bins[1:])
+    fig, ax = plt.subplots(figsize=(5.5, 4), constrained_layout=True)
+    ax.semilogy(centres, np.where(pdf > 0, pdf, np.nan), "o-", ms=3, lw=0.8,
+                label="contacts")
+    ax.semilogy(centres, np.exp(-centres), "k--", lw=0.8, label="exp(-F$_n$/<F$_n$>)")
+    ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("F$_n$ / <F$_n$>")
+    ax.set_ylabel("probability density")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    return save(fig, path)
+
+
 def series(path, height, curves, ylabel, title="") -> list[Path]:
     """Quantities against H: curves is a list of (label, values)."""
     plt = pyplot()
