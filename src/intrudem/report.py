@@ -104,6 +104,7 @@ class Report:
         """Run everything on `run` (an open run file), write figures, summary.json and
         report.html into out_dir; returns the summary. progress(stage, done, total)."""
         from .cg import CoarseGraining, fields_from_run
+        from .piv.compare import lab_velocity
 
         say = progress or (lambda stage, done, total: None)
         out = Path(out_dir)
@@ -190,8 +191,7 @@ class Report:
             if not ks:
                 continue
             ds = fields_from_run(run, rel, ks, stresses=False)
-            vx = ds.velocity_x + ds.intruder_velocity_x
-            vy = ds.velocity_y + ds.intruder_velocity_y
+            vx, vy = lab_velocity(ds, "cg")
             bed = ds.solid_fraction > self.zones.phi_min
             v_lab = (np.hypot(vx, vy) / speed).where(bed).mean("time").values
             h_mean = float(heights[ks].mean())
