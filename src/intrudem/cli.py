@@ -432,14 +432,14 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
 
     from .cg import write_netcdf
     from .piv.camera import read_camera
-    from .piv.process import PIV, box_mask, image_files, read_image
+    from .piv.process import PIV, box_mask, image_files, image_shape, read_image
     from .progress import Reporter
 
     files = _guard(lambda: image_files(images))
     meta = _guard(lambda: read_camera(images)) if use_camera_file else None
     if out.is_dir():
         _fail(f"{out} is a folder; give a file name such as {out / 'piv.nc'}")
-    shape = _guard(lambda: read_image(files[0]).shape)
+    shape = _guard(lambda: image_shape(files[0]))  # from the header
     kw = {"dt": 0.05, "camera_velocity": (0.0, 0.0)}
     heights = None
     if meta:

@@ -87,7 +87,8 @@ class Report:
         self.heights, self.cone_bins = int(heights), int(cone_bins)
         self.animation_frames = int(animation_frames)
 
-    def parameters(self) -> dict:
+    def parameters(self, dx: float | None = None) -> dict:
+        """The parameters of every analysis; dx [m]: the grid used (default self.dx)."""
         return {"drag": self.drag.parameters(),
                 "network": {"strong [<F_n>]": self.network.strong},
                 "friction": {"sliding [|mu*|]": self.friction.sliding},
@@ -96,7 +97,7 @@ class Report:
                 "cone": {"threshold [v*]": self.cone.threshold, "start [m]": self.cone.start,
                          "height [m]": self.cone.height, "margin [m]": self.cone.margin,
                          "bins": self.cone_bins},
-                "coarse_graining": {"dx [m]": self.dx, "w": "1.5 d_mean"},
+                "coarse_graining": {"dx [m]": dx or self.dx, "w": "1.5 d_mean"},
                 "snapshot_height [m]": self.snapshot_height, "heights": self.heights}
 
     # ----------------------------------------------------------------- the pipeline
@@ -124,7 +125,6 @@ class Report:
         heights = np.asarray(run.frame_height, dtype=float)
         times = np.asarray(run.frame_time, dtype=float)
         dx = self.dx or d / 4
-        self.dx = dx
 
         # -- per frame: bed, network, friction
         per = {k: [] for k in ("free_surface", "solid_fraction", "coordination",
@@ -209,14 +209,14 @@ class Report:
         cone = self._cone_summary(cone_rows, length, cfg.cell.width)
 
         # -- figures
-        figures = self._figures(run, out, cfg, per, dres, surface, heights, times, lab, maps,
+        figures = self._figures(run, out, cfg, per, dres, surface, heights, lab, maps,
                                 map_frames, snap, centre, flow, cone_rows, zone_series,
                                 speed, mu, cell, top, say)
-        if histograms:
+        fn_pdf = np.nanmean(np.array(histograms), axis=0) if histograms else None
+        if fn_pdf is not None:
             from .plots.report import force_distribution
 
-            figures += force_distribution(out / "fn_distribution", self.network.bins,
-                                          np.nanmean(np.array(histograms), axis=0))
+            figures += force_distribution(out / "fn_distribution", self.network.bins, fn_pdf)
         if cone_maps:
             from .plots.report import cone as cone_figure
 
@@ -229,7 +229,7 @@ class Report:
                     len(run.diameter), "frames": n, "samples": len(ts["time"]),
                     "d_mean [m]": d, "velocity [m/s]": cfg.pulloff.velocity,
                     "intrudem_version": run.attrs.get("intrudem_version")},
-            "parameters": self.parameters(),
+            "parameters": self.parameters(dx),
             "drag": {**{k: v for k, v in dres.summary.items()},
                      "event_heights [m]": dres.events["height"],
                      "event_peak_forces [N/m]": dres.events["peak_force"],
@@ -239,8 +239,7 @@ class Report:
                            ("coordination", "strong_fraction", "strong_force_share",
                             "fabric_anisotropy", "mean_normal_force")},
                         "fn_histogram_bins [F_n/<F_n>]": self.network.bins,
-                        "fn_histogram [pdf]": (np.nanmean(np.array(histograms), axis=0)
-                                               if histograms else None)},
+                        "fn_histogram [pdf]": fn_pdf},
             "friction": {k: _mean(per[k]) for k in
                          ("sliding_fraction", "mean_abs_mu_star_bulk",
                           "mean_abs_mu_star_walls", "mean_abs_mu_star_intruder")},
@@ -298,7 +297,7 @@ class Report:
                 "H_beta_error": half * math.radians(err) * (1 + t * t), "bins": len(ok)}
 
     # ----------------------------------------------------------------- figures
-    def _figures(self, run, out, cfg, per, dres, surface, heights, times, lab, maps,
+    def _figures(self, run, out, cfg, per, dres, surface, heights, lab, maps,
                  map_frames, snap, centre, flow, cone_rows, zone_series, speed, mu, cell,
                  top, say):
         from .plots import report as fig
@@ -314,9 +313,10 @@ class Report:
         # setup: the lattice the preparation starts from, the filled bed, the pull-off
         start_walls = walls_for(cfg)
         rows = np.array([w.row() for w in start_walls])
-        lattice_top = float(lattice_sites(cfg)[:, 1].max()) + cfg.particles.d_max
+        sites = lattice_sites(cfg)
+        lattice_top = float(sites[:, 1].max()) + cfg.particles.d_max
         snapshots = [("preparation: " + cfg.preparation.method + " (start)",
-                      lattice_sites(cfg), run.diameter, heights[0], lattice_top,
+                      sites, run.diameter, heights[0], lattice_top,
                       (rows, [w.name for w in start_walls])),
                      ("filled bed", f0.position, run.diameter, heights[0], view, None),
                      (f"pull-off, H = {fs.intruder_height * 1e3:.1f} mm", fs.position,

@@ -282,9 +282,9 @@ class PIV:
         least two, readable, of one size, and fit the ROI and the mask."""
         if len(images) < 2:
             raise IntrudemError(f"PIV needs at least two images, got {len(images)}")
-        shape = _shape(images[0])
+        shape = image_shape(images[0])
         for item in images[1:]:
-            other = _shape(item)
+            other = image_shape(item)
             if other != shape:
                 name = item if isinstance(item, (str, Path)) else "an image"
                 raise IntrudemError(f"{name}: {other[1]} x {other[0]} px, but the first "
@@ -370,7 +370,7 @@ class PIV:
         return ds
 
 
-def _shape(item) -> tuple[int, int]:
+def image_shape(item) -> tuple[int, int]:
     """(rows, columns) of an image array or file (from the file's header)."""
     if not isinstance(item, (str, Path)):
         return np.shape(item)[:2]
