@@ -38,6 +38,8 @@ def test_config_show_round_trips_through_check(tmp_path, name):
      "leaves the cell"),
     ("[pulloff]\nvelocity = -0.001\n", "lies behind the intruder's start"),
     ("[pulloff]\nstop_height = 2.0\n", "pulloff.stop_height = 2.0 m is outside"),
+    ("[material]\ndamping = 'exact'\nrestitution = 0.05\n", "least a clamped linear"),
+    ("[preparation]\nfill_kn = 1e12\n", "stiffer than the contact law"),
     ("[preparation]\noutlet = 0.003\n", "not wider than d_max"),
     # micrometre disks: checked row by row (no memory blow-up), then refused for their dt
     ("[particles]\nd_max = 4e-6\nd_min = 2e-6\n", "unstable time step"),
@@ -76,3 +78,15 @@ def test_help_shows_units():
     assert "kernel width [m]" in intrudem("cg", "--help").stdout
     text = " ".join(intrudem("piv", "--help").stdout.split())
     assert "calibration [px/m]" in text and "vx,vy of the camera [m/s]" in text
+
+
+def test_config_show_and_check_print_the_effective_restitution(tmp_path):
+    """Nominal damping: e = 0.9 rebounds at 0.902 (docs/model.md); exact: at 0.9."""
+    r = intrudem("config", "show", "paper")
+    assert r.stdout.splitlines()[0].endswith("rebounds with e = 0.9020"), r.stdout
+    path = tmp_path / "exact.toml"
+    assert 'damping = "nominal"' in r.stdout
+    path.write_text(r.stdout.replace('damping = "nominal"', 'damping = "exact"'))
+    r = intrudem("config", "check", str(path))
+    assert r.returncode == 0, r.stderr
+    assert "exact damping" in r.stdout and "rebounds with e = 0.9000" in r.stdout

@@ -101,6 +101,18 @@ def test_bit_identical_when_split_into_several_runs():
         assert np.array_equal(x, y)
 
 
+def test_state_round_trip_keeps_exact_damping():
+    """A checkpoint of a law with exact restitution resumes with the same zeta (a lost
+    flag would silently fall back to the nominal damping)."""
+    law = ContactLaw(kn=1e6, kt=5e5, restitution=0.5, mu=0.5, kr=0.0, mu_roll=0.0,
+                     exact_restitution=True)
+    a = Simulation(Particles([[0.01, 0.01]], [3e-3]), cell_walls(0.04, 0.1), law,
+                   dt_fraction=0.1)
+    b = Simulation.from_state(a.state())
+    assert b.law == a.law and b.law.exact_restitution
+    assert np.array_equal(a.cn_wall, b.cn_wall)
+
+
 def test_histories_survive_rebuilds():
     """A tiny skin (a rebuild almost every step) and a wide one give the same trajectory bit
     for bit: histories are carried over and no contact is missed."""

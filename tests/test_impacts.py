@@ -88,6 +88,44 @@ def test_clamp_raises_restitution_slightly_above_nominal():
     assert 0.9 < sim.velocity[0, 1] / v0 < 0.91
 
 
+@pytest.mark.parametrize("e", [0.3, 0.5, 0.9])
+def test_exact_damping_rebounds_with_the_requested_restitution(e):
+    """material.damping = 'exact': the clamped dashpot's zeta is solved so that a binary
+    impact, wall or disk-disk, rebounds with e itself (tolerance 0.2 %, the time
+    integration's error at dt = 0.002 dt_c)."""
+    exact = ContactLaw(kn=KN, kt=KN / 2, restitution=e, mu=0.5, kr=0.0, mu_roll=0.0,
+                       exact_restitution=True)
+    assert exact.effective_restitution == pytest.approx(e, abs=1e-12)
+    assert exact.zeta > damping_ratio(e)  # more damping than the nominal formula's
+    v0 = 0.2
+    sim = Simulation(Particles([[0.0, R + 1e-6]], [D], RHO, velocity=[[0.0, -v0]]), floor(),
+                     exact, dt_fraction=0.002, gravity=(0, 0))
+    track_contact(sim, lambda s: s.wall_load("floor")[1])
+    assert sim.velocity[0, 1] / v0 == pytest.approx(e, rel=2e-3)
+    pos = [[0.0, 0.0], [D + 2e-6, 0.0]]
+    sim = Simulation(Particles(pos, [D, D], RHO, velocity=[[v0 / 2, 0], [-v0 / 2, 0]]), [],
+                     exact, dt_fraction=0.002, gravity=(0, 0))
+    track_contact(sim, lambda s: s.force[0, 0])
+    assert (sim.velocity[1, 0] - sim.velocity[0, 0]) / v0 == pytest.approx(e, rel=2e-3)
+
+
+def test_nominal_damping_effective_restitution_matches_the_closed_form():
+    """ContactLaw.effective_restitution (printed by `config show` and `info`) is the
+    rebound of the nominal law, as measured above against the closed form."""
+    for e in (0.5, 0.9):
+        _, e_ref = clamped_dashpot(e, MASS, KN)
+        assert law(e).effective_restitution == pytest.approx(e_ref, rel=1e-12)
+    assert law(0.9).effective_restitution == pytest.approx(0.902, abs=5e-4)
+
+
+def test_exact_damping_below_the_clamped_minimum_is_refused():
+    from intrudem.errors import IntrudemError
+
+    with pytest.raises(IntrudemError, match="least a clamped linear dashpot"):
+        ContactLaw(kn=KN, kt=KN / 2, restitution=0.05, mu=0.5, kr=0.0, mu_roll=0.0,
+                   exact_restitution=True)
+
+
 def oblique(vx, vn, mu, e):
     sim = Simulation(Particles([[0.0, R + 1e-6]], [D], RHO, velocity=[[vx, -vn]]), floor(),
                      law(e, mu), dt_fraction=0.002, gravity=(0, 0))

@@ -66,7 +66,16 @@ def config_show(preset: str = typer.Argument(..., help="paper, fast or quick")):
     """Print a preset as TOML, to start one's own file from."""
     from . import config as cfgmod
 
-    typer.echo(_guard(lambda: cfgmod.preset(preset)).to_toml(), nl=False)
+    cfg = _guard(lambda: cfgmod.preset(preset))
+    typer.echo(f"# {preset}: {restitution_line(cfg.law)}\n" + cfg.to_toml(), nl=False)
+
+
+def restitution_line(law) -> str:
+    """The nominal and the effective normal restitution of a contact law, in words."""
+    mode = "exact" if law.exact_restitution else "nominal"
+    return (f"normal restitution e = {law.restitution:g} ({mode} damping, zeta = "
+            f"{law.zeta:.4f}): a binary impact rebounds with e = "
+            f"{law.effective_restitution:.4f}")
 
 
 @config_app.command("check")
@@ -76,6 +85,7 @@ def config_check(config: str = typer.Argument(..., help=CONFIG_HELP)):
     typer.echo(f"{config}: valid ({cfg.particles.count} disks, k_n = {cfg.law.kn:.3g} N/m, "
                f"dt = {cfg.time_step:.3g} s = {cfg.time_step / cfg.dt_critical:.3g} dt_c, "
                f"{cfg.preparation.method} filling)")
+    typer.echo(restitution_line(cfg.law))
 
 
 # ---------------------------------------------------------------- preparation
@@ -245,6 +255,9 @@ def run_summary(path: Path) -> dict:
            "intrudem_version": r.attrs.get(
         "intrudem_version"), "particles": len(r.diameter), "kn [N/m]": r.attrs.get("kn"),
         "dt [s]": r.attrs.get("dt"), "velocity [m/s]": cfg.pulloff.velocity,
+        "restitution [-]": cfg.law.restitution,
+        "damping": cfg.material.damping, "zeta [-]": cfg.law.zeta,
+        "effective_restitution [-]": cfg.law.effective_restitution,
         "bed_height [m]": r.attrs.get("bed_height"), "bed_clogs": r.attrs.get("bed_clogs"),
         "samples": n, "frames": r.n_frames,
         "wall_time [s]": {k: r.attrs.get(f"wall_time_{k}") for k in

@@ -60,6 +60,9 @@ class ParticlesConfig(_Section):
 class Material(_Section):
     young: float = Field(64e9, gt=0, description="E [Pa]; k_n = E d_mean unless contact.kn")
     restitution: float = Field(0.9, gt=0, le=1, description="normal restitution e [-]")
+    damping: Literal["nominal", "exact"] = Field(
+        "nominal", description="zeta from e by the paper's formula ('nominal': the clamped "
+        "dashpot then rebounds slightly above e) or solved to rebound with exactly e")
     mu: float = Field(0.5, ge=0, description="Coulomb friction, all contacts [-]")
 
 
@@ -101,6 +104,9 @@ class Preparation(_Section):
     max_time: float = Field(120.0, gt=0, description="longest discharge [s]")
     relax_time: float = Field(5.0, gt=0, description="longest final relaxation [s]")
     max_overlap: float = Field(0.3, gt=0, description="overlap limit while filling / d [-]")
+    fill_kn: Optional[float] = Field(
+        None, gt=0, description="fill with this k_n [N/m] (dt = dt_c/10 of it), then "
+        "stiffen to contact.kn by factors of 2; default: fill at contact.kn")
 
 
 class Intruder(_Section):
@@ -184,6 +190,9 @@ class Config(_Section):
             lattice_sites(self)
         except IntrudemError as err:
             raise ValueError(str(err)) from None
+        if prep.fill_kn is not None and prep.fill_kn > self.law.kn:
+            raise ValueError(f"preparation.fill_kn = {prep.fill_kn:g} N/m is stiffer than "
+                             f"the contact law's k_n = {self.law.kn:g} N/m")
         dt, dt_c = self.time_step, self.dt_critical
         if dt > 0.2 * dt_c and not self.time.force_dt:
             raise ValueError(f"unstable time step: dt = {dt:.3g} s is {dt / dt_c:.3g} dt_c "
@@ -261,8 +270,16 @@ class Config(_Section):
         kn = self.material.young * d if c.kn is None else c.kn
         return ContactLaw(kn=kn, kt=c.kt_ratio * kn, restitution=self.material.restitution,
                           mu=self.material.mu,
+                          exact_restitution=self.material.damping == "exact",
                           kr=c.kr_factor * d ** 2 * kn if c.rolling else 0.0,
                           mu_roll=c.mu_roll_factor * self.material.mu * d if c.rolling else 0.0)
+
+    @property
+    def fill_law(self) -> ContactLaw:
+        """The contact law of the filling: `law`, or the same law with k_n =
+        preparation.fill_kn (k_t and k_r in proportion) when a soft filling is asked."""
+        kn = self.preparation.fill_kn
+        return self.law if kn is None else self.law.with_kn(kn)
 
     @property
     def dt_critical(self) -> float:

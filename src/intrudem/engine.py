@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import IntrudemError, SimulationError
 from .kernels import neighbours, step as kstep
-from .kernels.contact import spheroline_contact
+from .kernels.contact import wall_geometry
 from .state import ContactLaw, Contacts, Particles, SpheroLine
 
 Trajectory = Callable[[float], tuple[float, float]]
@@ -328,7 +328,8 @@ class Simulation:
         for k in self._SCALARS:
             out[k] = np.array(getattr(self, k))
         law = self.law
-        out["law"] = np.array([law.kn, law.kt, law.restitution, law.mu, law.kr, law.mu_roll])
+        out["law"] = np.array([law.kn, law.kt, law.restitution, law.mu, law.kr, law.mu_roll,
+                               float(law.exact_restitution)])
         out["density"] = np.array(self.particles.density)
         out["wall_names"] = np.array(self.wall_names, dtype=np.bytes_)
         return out
@@ -345,7 +346,8 @@ class Simulation:
             for (cx, cy, ux, uy, half, r, _, _), nm in zip(state["walls"], names):
                 walls.append(SpheroLine((cx - half * ux, cy - half * uy),
                                         (cx + half * ux, cy + half * uy), 2.0 * r, nm))
-            law = ContactLaw(*(float(v) for v in state["law"]))
+            values = [float(v) for v in state["law"]]  # a 7th entry since exact e
+            law = ContactLaw(*values[:6], exact_restitution=len(values) > 6 and values[6] > 0)
             particles = Particles(state["position"], state["diameter"],
                                   float(state["density"]), state["velocity"], state["spin"])
             # motions are attached after the state is in place: the constructor would
@@ -407,6 +409,13 @@ class Simulation:
         return float(0.5 * np.sum(self.mass * v2)
                      + 0.5 * np.sum(self.spin ** 2 / self.inv_inertia))
 
+    @property
+    def potential_energy(self) -> float:
+        """Gravitational potential energy of the disks, -sum m g.r [J/m] (zero at the
+        origin)."""
+        gx, gy = self.gravity
+        return float(-np.sum(self.mass * (gx * self.position[:, 0] + gy * self.position[:, 1])))
+
     def contacts(self) -> Contacts:
         """All touching pairs (disk-disk and disk-sphero-line) at the current state."""
         npairs = int(self.counters[0])
@@ -425,12 +434,8 @@ class Simulation:
         nwc = int(self.counters[1])
         wp, ww = self.wc_p[:nwc], self.wc_w[:nwc]
         wn = np.zeros((nwc, 2))
-        wd = np.zeros(nwc)
-        for c in range(nwc):  # geometry from the same kernel function the stepping uses
-            w = self.walls[ww[c]]
-            wd[c], wn[c, 0], wn[c, 1] = spheroline_contact(
-                self.position[wp[c], 0], self.position[wp[c], 1], w[0], w[1], w[2], w[3], w[4])
-        wov = wd - self.radius[wp] - self.walls[ww, 5]
+        wov = np.zeros(nwc)
+        wall_geometry(self.position, self.radius, self.walls, wp, ww, wov, wn)
         wt = wov < 0
         wp, ww, wn, wov = wp[wt], ww[wt], wn[wt], wov[wt]
         wpoint = self.position[wp] - (self.radius[wp] + 0.5 * wov)[:, None] * wn
@@ -449,9 +454,10 @@ class Simulation:
             rolling_moment=np.concatenate([mr, self.wall_mr[wp, ww]]), mu_star=mu_star,
             wall_names=list(self.wall_names))
 
-    def elastic_energy(self) -> float:
-        """Energy stored in the normal, tangential and rolling springs [J/m]."""
-        c = self.contacts()
+    def elastic_energy(self, contacts: Contacts | None = None) -> float:
+        """Energy stored in the normal, tangential and rolling springs [J/m] (of
+        `contacts`, by default those of the current state)."""
+        c = self.contacts() if contacts is None else contacts
         e = 0.5 * self.law.kn * np.sum(c.overlap ** 2)
         if self.law.kt > 0:
             e += 0.5 * np.sum(c.tangential_force ** 2) / self.law.kt

@@ -1,6 +1,7 @@
 """What a system is made of: disks, sphero-lines, the contact law (MODEL.md sections 2-4)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -18,6 +19,37 @@ def damping_ratio(restitution: float) -> float:
     return 1.0 / math.sqrt(1.0 + (math.pi / math.log(restitution)) ** 2)
 
 
+def clamped_restitution(zeta: float) -> float:
+    """Effective normal restitution [-] of the linear dashpot with damping ratio zeta in
+    [0, 1) when the force is clamped at zero (never attractive): the contact ends when the
+    total force vanishes, before the overlap does (Schwager & Poeschel, Phys. Rev. E 75,
+    051304, 2007)."""
+    if zeta == 0.0:
+        return 1.0
+    s = math.sqrt(1.0 - zeta * zeta)
+    phi = math.atan2(2.0 * zeta * s, 1.0 - 2.0 * zeta * zeta)
+    return math.exp(-zeta * (math.pi - phi) / s) * (math.cos(phi) + zeta / s * math.sin(phi))
+
+
+# the clamped dashpot's restitution falls from 1 at zeta = 0 to this at zeta -> 1
+_ZETA_MAX = 0.999
+
+
+def exact_damping_ratio(restitution: float) -> float:
+    """zeta [-] for which the clamped dashpot rebounds with exactly `restitution`."""
+    from scipy.optimize import brentq
+
+    damping_ratio(restitution)  # the same range check
+    if restitution == 1.0:
+        return 0.0
+    lowest = clamped_restitution(_ZETA_MAX)
+    if restitution <= lowest:
+        raise IntrudemError(f"restitution {restitution} is below {lowest:.3f}, the least a "
+                            "clamped linear dashpot gives (zeta < 1)")
+    return float(brentq(lambda z: clamped_restitution(z) - restitution, 0.0, _ZETA_MAX,
+                        xtol=1e-14))
+
+
 @dataclass(frozen=True)
 class ContactLaw:
     """Linear spring-dashpot with Coulomb friction and rolling resistance (MODEL.md 3).
@@ -25,6 +57,9 @@ class ContactLaw:
     kn [N/m] normal stiffness, kt [N/m] tangential stiffness, restitution [-] (sets the
     damping ratio), mu [-] Coulomb friction, kr [N m/rad] rolling stiffness, mu_roll [m]
     rolling-resistance length (|M_r| <= mu_roll * F_n). Forces are per metre of depth.
+    exact_restitution: False takes zeta from e by the paper's formula (the clamp then
+    makes the rebound slightly more elastic than e); True solves for the zeta whose
+    clamped dashpot rebounds with exactly e.
     """
 
     kn: float
@@ -33,6 +68,7 @@ class ContactLaw:
     mu: float
     kr: float
     mu_roll: float
+    exact_restitution: bool = False
 
     def __post_init__(self):
         for name in ("kn", "kt", "kr", "mu", "mu_roll"):
@@ -41,12 +77,24 @@ class ContactLaw:
                 raise IntrudemError(f"contact law: {name} must be finite and >= 0, got {value}")
         if self.kn <= 0.0:
             raise IntrudemError(f"contact law: kn must be > 0, got {self.kn}")
-        damping_ratio(self.restitution)
+        self.zeta  # noqa: B018 (range checks of the restitution)
+
+    def with_kn(self, kn: float) -> "ContactLaw":
+        """The same law with normal stiffness kn [N/m]; k_t and k_r scale with it."""
+        scale = kn / self.kn
+        return dataclasses.replace(self, kn=kn, kt=self.kt * scale, kr=self.kr * scale)
 
     @property
     def zeta(self) -> float:
         """Damping ratio [-]; c_n = 2 zeta sqrt(m_eff k_n)."""
+        if self.exact_restitution:
+            return exact_damping_ratio(self.restitution)
         return damping_ratio(self.restitution)
+
+    @property
+    def effective_restitution(self) -> float:
+        """The normal restitution [-] a binary impact actually gives with this law."""
+        return clamped_restitution(self.zeta)
 
     @classmethod
     def from_material(cls, young: float = 64e9, d_mean: float = 3e-3, restitution: float = 0.9,
@@ -189,6 +237,14 @@ class Contacts:
         """(M, 2) [N/m] contact force on i."""
         t = np.stack([-self.normal[:, 1], self.normal[:, 0]], axis=1)
         return self.normal_force[:, None] * self.normal + self.tangential_force[:, None] * t
+
+    def relative_overlap(self, diameter: np.ndarray) -> np.ndarray:
+        """(M,) [-] overlap depth over the smaller diameter of the pair (the disk's own
+        against a sphero-line), >= 0; diameter (N,) [m] of the disks."""
+        d = diameter[self.i]
+        disk = self.j >= 0
+        d[disk] = np.minimum(d[disk], diameter[self.j[disk]])
+        return -self.overlap / d
 
     def with_wall(self, name: str) -> np.ndarray:
         """Boolean mask of the contacts with the sphero-line called `name`."""

@@ -33,6 +33,12 @@ TIMESERIES = {  # name: (units, description)
     "torque": ("N", "torque of the disks on the intruder about its centre (counter-"
                "clockwise positive), N m per metre of depth, mean over the interval"),
     "kinetic_energy": ("J/m", "kinetic energy of the disks at the end of the interval"),
+    "potential_energy": ("J/m", "gravitational potential energy of the disks, -sum m g.r, "
+                         "at the end of the interval"),
+    "elastic_energy": ("J/m", "energy in the normal, tangential and rolling springs of "
+                       "every contact at the end of the interval"),
+    "max_overlap": ("1", "largest overlap over the smaller diameter of its pair, at the "
+                    "end of the interval"),
     "intruder_contacts": ("1", "number of disks touching the intruder at the end of the "
                           "interval"),
 }
@@ -135,7 +141,8 @@ class RunWriter:
                 self._create(f, *self._layout)
             ts = f["timeseries"]
             for name in TIMESERIES:
-                _append(ts[name], np.array([r[name] for r in self.rows]))
+                if name in ts:  # a run begun by an older version lacks later columns
+                    _append(ts[name], np.array([r[name] for r in self.rows]))
             fr = f["frames"]
             start = int(fr["contacts/i"].shape[0])
             for k, frame in enumerate(self.frames):

@@ -55,3 +55,17 @@ def spheroline_contact(px, py, cx, cy, ux, uy, half_length):
     if h >= 0.0:
         return h, -uy, ux
     return -h, uy, -ux
+
+
+@njit(cache=True)
+def wall_geometry(pos, radius, walls, wc_p, wc_w, overlap, normal):
+    """Overlap (C,) [m] (< 0 when touching) and unit normal (C, 2) of each disk-sphero-line
+    candidate c = (wc_p[c], wc_w[c]), by the geometry the stepping uses."""
+    for c in range(wc_p.shape[0]):
+        p = wc_p[c]
+        w = wc_w[c]
+        dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, 0], walls[w, 1],
+                                          walls[w, 2], walls[w, 3], walls[w, 4])
+        overlap[c] = dist - (radius[p] + walls[w, 5])
+        normal[c, 0] = nx
+        normal[c, 1] = ny

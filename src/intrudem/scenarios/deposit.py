@@ -107,10 +107,7 @@ def stiffen(sim: Simulation, law: ContactLaw, *, dt: float | None = None,
     stages = []
     while kn * factor < law.kn:
         kn *= factor
-        scale = kn / law.kn
-        stages.append((ContactLaw(kn=kn, kt=law.kt * scale, restitution=law.restitution,
-                                  mu=law.mu, kr=law.kr * scale, mu_roll=law.mu_roll),
-                       None, 0.1))
+        stages.append((law.with_kn(kn), None, 0.1))
     stages.append((law, dt, dt_fraction))
     for stage, stage_dt, stage_fraction in stages:
         sim.set_contact_law(stage, dt=stage_dt, dt_fraction=stage_fraction)

@@ -21,7 +21,7 @@ from ..config import Config
 from ..engine import Simulation
 from ..errors import IntrudemError
 from ..state import Particles, SpheroLine, intruder
-from .deposit import diameters, lattice_row, settle
+from .deposit import diameters, lattice_row, settle, stiffen
 
 # progress callback: (phase, the Simulation, disks left in the hopper or -1)
 Progress = Callable[[str, Simulation, int], None]
@@ -125,9 +125,11 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     pc = cfg.particles
     d = diameters(pc.count, pc.d_min, pc.d_max, rng, pc.distribution)
     sites = lattice_sites(cfg)
-    sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.law,
-                     dt=cfg.time_step, force_dt=cfg.time.force_dt, threads=cfg.threads,
-                     max_overlap=p.max_overlap)
+    soft = p.fill_kn is not None
+    timing = ({"dt_fraction": 0.1} if soft else
+              {"dt": cfg.time_step, "force_dt": cfg.time.force_dt})
+    sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.fill_law,
+                     threads=cfg.threads, max_overlap=p.max_overlap, **timing)
     report = progress or (lambda phase, sim, left: None)
     clogs = 0
     if p.method == "hopper":
@@ -137,6 +139,11 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
                                 report)
     sim.velocity[:] = 0.0
     sim.spin[:] = 0.0
+    if soft:  # contact histories kept; see deposit.stiffen
+        report("stiffening", sim, -1)
+        stiffen(sim, cfg.law, dt=cfg.time_step, rest_energy=p.rest_energy)
+        sim.velocity[:] = 0.0
+        sim.spin[:] = 0.0
     height, top = surface(sim, cfg.cell.width)
     return sim, FillReport(p.method, clogs, sim.time, time.perf_counter() - t_wall, height,
                            top, at_rest)

@@ -62,7 +62,8 @@ class Recorder(Protocol):
 
 
 class TimeSeriesRecorder:
-    """One row per interval: the intruder load averaged over it, H, energy, contacts."""
+    """One row per interval: the intruder load averaged over it, H, the energies, the
+    largest overlap, the intruder's contacts."""
 
     group = "timeseries"
 
@@ -72,10 +73,14 @@ class TimeSeriesRecorder:
     def record(self, sim: Simulation) -> dict:
         fx, fy, torque = sim.mean_wall_force(INTRUDER)
         w = sim.wall_index(INTRUDER)
+        c = sim.contacts()
         return {"time": sim.time, "step": sim.step,
                 "intruder_height": float(sim.walls[w, 1]), "drag_force": -float(fy),
                 "horizontal_force": float(fx), "torque": float(torque),
                 "kinetic_energy": sim.kinetic_energy,
+                "potential_energy": sim.potential_energy,
+                "elastic_energy": sim.elastic_energy(c),
+                "max_overlap": float(c.relative_overlap(sim.diameter).max(initial=0.0)),
                 "intruder_contacts": int(np.count_nonzero(sim.wall_fn[:, w] > 0.0))}
 
 
