@@ -1,12 +1,15 @@
 """Engine speed on a settled bed with the paper's parameters, and LAMMPS on the same bed.
 
-    python benchmarks/bench_engine.py --steps 20000 --json [--particles N] [--threads T]
+    python benchmarks/bench_engine.py --steps 20000 --json [--particles N] [--threads 1 2]
+    python benchmarks/bench_engine.py --busy --no-lammps   # the other core loaded meanwhile
 
 The 1600-disk bed (0.1 m cell, 2-4 mm disks, intruder at rest on the bottom) is deposited
 with a soft k_n, stiffened to k_n = 1.92e8 N/m, and cached in benchmarks/_cache/. With
 --particles N the cached bed is tiled side by side and upward into a wider, taller cell.
 When `lmp` is on PATH (Debian package `lammps`; `apt-get install lammps`), the same bed is
-run in LAMMPS in the same invocation and the ratio is reported.
+run in LAMMPS in the same invocation and the ratio is reported. Each code runs --repeat
+times, alternating (1 thread, 2 threads, LAMMPS, 1 thread, ...), and the medians are
+compared, so that a busy moment of this shared machine touches every code alike.
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import json
 import math
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -69,52 +73,94 @@ def tiled(position, diameter, n_target):
     return np.concatenate(pos), np.concatenate(d), nx * WIDTH, ny * height, walls
 
 
+def busy_core(steps: int) -> subprocess.Popen:
+    """Another one-thread simulation of the same bed, in its own process, to load the
+    other core while the engine is timed (ends when the caller terminates it)."""
+    code = ("import sys; sys.argv = ['bench_engine', '--threads', '1', '--steps', "
+            f"'{steps}', '--repeat', '1000000', '--no-lammps', '--quiet']; "
+            "import bench_engine; bench_engine.main(sys.argv[1:])")
+    env = os.environ | {"NUMBA_NUM_THREADS": "1", "PYTHONPATH": str(HERE)}
+    return subprocess.Popen([sys.executable, "-c", code], env=env, cwd=HERE)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000, help="steps to time")
     ap.add_argument("--particles", type=int, default=1600, help="disks (tiles the bed)")
-    ap.add_argument("--threads", type=int, default=1, help="numba threads")
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2],
+                    help="numba thread counts to time, side by side")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
-    ap.add_argument("--repeat", type=int, default=3,
-                    help="time each engine this many times and keep the fastest")
+    ap.add_argument("--repeat", type=int, default=5,
+                    help="alternating runs of each engine and of LAMMPS; the median is kept")
     ap.add_argument("--no-lammps", action="store_true", help="skip LAMMPS even if present")
+    ap.add_argument("--busy", action="store_true",
+                    help="load the other core with a one-thread simulation meanwhile")
+    ap.add_argument("--quiet", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if min(args.steps, args.particles, args.threads, args.repeat) < 1:
+    if min(args.steps, args.particles, *args.threads, args.repeat) < 1:
         ap.error("--steps, --particles, --threads and --repeat must be >= 1")
 
     position, diameter = base_bed(HERE / "_cache" / "bed1600.npz")
     position, diameter, width, height, seams = tiled(position, diameter, args.particles)
     cell_height = 3.0 * height + 0.1
     walls = cell_walls(width, cell_height) + [intruder(WIDTH / 2, 0.0015)] + seams
-    sim = Simulation(Particles(position, diameter), walls, PAPER, dt=DT, threads=args.threads)
-    sim.run(500)  # compile (cached after the first time)
-    seconds = math.inf
-    for _ in range(args.repeat):  # the fastest of several: this machine is shared and noisy
-        t0 = time.perf_counter()
-        sim.run(args.steps)
-        seconds = min(seconds, time.perf_counter() - t0)
+    sims = {t: Simulation(Particles(position, diameter), walls, PAPER, dt=DT, threads=t)
+            for t in args.threads}
+    for sim in sims.values():
+        sim.run(500)  # compile (cached after the first time)
+    lmp = None if args.no_lammps else shutil.which("lmp")
+    busy = busy_core(args.steps) if args.busy else None
+    if busy:
+        time.sleep(15.0)  # its start-up and compilation first
     n = len(diameter)
-    out = {"particles": n, "steps": args.steps, "seconds": round(seconds, 4),
-           "particle_steps_per_s": n * args.steps / seconds, "threads": args.threads,
-           "repeat": args.repeat,
+    times = {t: [] for t in args.threads}
+    peers = []
+    try:
+        for _ in range(args.repeat):  # alternating: each code sees the same machine
+            for t, sim in sims.items():
+                t0 = time.perf_counter()
+                sim.run(args.steps)
+                times[t].append(time.perf_counter() - t0)
+            if lmp:
+                from lammps_peer import run_lammps
+
+                sim = next(iter(sims.values()))
+                m_eff = 0.5 * float(sim.mass.mean())
+                gamma_n = 2.0 * PAPER.zeta * math.sqrt(PAPER.kn / m_eff)  # F = m_eff g v
+                with tempfile.TemporaryDirectory() as work:
+                    peers.append(run_lammps(position, diameter, 2500.0, width, cell_height,
+                                            PAPER.kn, PAPER.kt, gamma_n, PAPER.mu, DT,
+                                            args.steps, work, lmp=lmp))
+    finally:
+        if busy:
+            busy.terminate()
+            busy.wait()
+    if args.quiet:
+        return
+    sim = next(iter(sims.values()))
+    out = {"particles": n, "steps": args.steps, "repeat": args.repeat, "busy": args.busy,
            "contacts": len(sim.contacts()), "pairs_in_list": int(sim.counters[0]),
-           "rebuilds": int(sim.counters[3]), "k_n": PAPER.kn, "dt": DT}
-
-    lmp = shutil.which("lmp")
-    if lmp and not args.no_lammps:
-        from lammps_peer import run_lammps
-
-        m_eff = 0.5 * float(sim.mass.mean())
-        gamma_n = 2.0 * PAPER.zeta * math.sqrt(PAPER.kn / m_eff)  # LAMMPS: F = m_eff g_n v_n
-        peer = None
-        for _ in range(args.repeat):
-            with tempfile.TemporaryDirectory() as work:
-                run = run_lammps(position, diameter, 2500.0, width, cell_height, PAPER.kn,
-                                 PAPER.kt, gamma_n, PAPER.mu, DT, args.steps, work, lmp=lmp)
-            if peer is None or run["lammps_seconds"] < peer["lammps_seconds"]:
-                peer = run
-        out.update(peer)
-        out["ratio_vs_lammps"] = out["particle_steps_per_s"] / peer["lammps_particle_steps_per_s"]
+           "k_n": PAPER.kn, "dt": DT}
+    rate = {}
+    for t in args.threads:
+        median = float(np.median(times[t]))
+        rate[t] = n * args.steps / median
+        out[f"threads_{t}"] = {"seconds_median": round(median, 4),
+                               "seconds": [round(x, 4) for x in times[t]],
+                               "particle_steps_per_s": rate[t]}
+    first = args.threads[0]
+    for t in args.threads[1:]:
+        out[f"speedup_{t}_vs_{first}_threads"] = rate[t] / rate[first]
+    if peers:
+        median = float(np.median([p["lammps_seconds"] for p in peers]))
+        lammps_rate = peers[0]["lammps_particles"] * args.steps / median
+        out["lammps"] = {"seconds_median": round(median, 4),
+                         "seconds": [round(p["lammps_seconds"], 4) for p in peers],
+                         "particle_steps_per_s": lammps_rate,
+                         "version": peers[0].get("lammps_version"),
+                         "atoms_lost": peers[0].get("lammps_atoms_lost")}
+        if 1 in rate:
+            out["ratio_1_thread_vs_lammps"] = rate[1] / lammps_rate
     if args.json:
         print(json.dumps(out))
     else:

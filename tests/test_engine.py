@@ -182,3 +182,34 @@ def test_bad_contact_law_is_refused():
         ContactLaw(kn=1.0, kt=0.5, restitution=0.0, mu=0.5, kr=0, mu_roll=0)
     with pytest.raises(IntrudemError, match="kn"):
         ContactLaw(kn=-1.0, kt=0.5, restitution=0.5, mu=0.5, kr=0, mu_roll=0)
+
+
+# ------------------------------------------------------------------ thread choice
+class _TimedSim:
+    """A stand-in for Simulation whose speed depends on the thread count."""
+
+    def __init__(self, seconds_per_step):
+        self.seconds_per_step, self.threads, self.calls = seconds_per_step, 0, []
+
+    def run(self, n):
+        import time
+        self.calls.append(self.threads)
+        time.sleep(n * self.seconds_per_step[self.threads])
+        return self
+
+
+@pytest.mark.parametrize("two_faster", [True, False])
+def test_thread_chooser_keeps_the_faster_count(two_faster):
+    """With the other core busy a team of two can be slower than one thread: the chooser
+    measures both (after an untimed first call each) and runs on the faster."""
+    from intrudem.engine import ThreadChooser
+
+    speed = {1: 2e-4, 2: 1e-4} if two_faster else {1: 1e-4, 2: 5e-4}
+    sim = _TimedSim(speed)
+    chooser = ThreadChooser(sim, 2, every=3600.0)
+    for _ in range(8):
+        chooser.run(20)
+    expected = 2 if two_faster else 1
+    assert chooser.current == expected and sim.calls[-3:] == [expected] * 3
+    assert set(sim.calls) == {1, 2}  # both were tried
+    assert ("slower" in chooser.note) == (not two_faster)

@@ -141,7 +141,8 @@ def _pull(run, run_dir: Path):
     def show(sim, driver, row):
         rep.update(driver["records"], total,
                    f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * 1e3:.2f} mm"
-                   f"  drag = {row.get('drag_force', 0):.3g} N/m", step=sim.step)
+                   f"  drag = {row.get('drag_force', 0):.3g} N/m  {run.stepper.note}",
+                   step=sim.step)
 
     def stop(signum, frame):
         run.stop_requested = True

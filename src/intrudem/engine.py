@@ -7,6 +7,7 @@ several calls is bit-identical to one call. Each call of the kernel is one jitte
 from __future__ import annotations
 
 import math
+import time as _time
 from typing import Callable, Mapping
 
 import numba
@@ -115,6 +116,7 @@ class Simulation:
         self.counters[2] = 1  # lists must be built before the first step
         self.flags = np.zeros(4, np.int64)
         self.status = np.zeros(4, np.int64)
+        self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
         pair_cap, wall_cap = neighbours.initial_capacity(n)
         self._alloc_pairs(pair_cap)
         self._alloc_wall_candidates(wall_cap)
@@ -190,7 +192,6 @@ class Simulation:
         self.pair_mr = g("pair_mr", cap)
         self.pair_fn = g("pair_fn", cap)
         self.pair_buf = np.zeros((cap, 4))
-        self.pair_active = np.zeros(cap, np.uint8)
         self.jpairs = np.zeros(cap, np.int64)
         self.old_j = np.zeros(cap, np.int64)
         self.old_ft = np.zeros(cap)
@@ -207,7 +208,7 @@ class Simulation:
         return (self.position, self.velocity, self.spin, self.force, self.torque, self.radius,
                 self.mass, self.inv_mass, self.inv_inertia, self.cn_wall, self.walls,
                 self.pos_build, self.wall_build, self.pair_i, self.pair_j, self.pair_cn,
-                self.pair_ft, self.pair_mr, self.pair_fn, self.pair_buf, self.pair_active,
+                self.pair_ft, self.pair_mr, self.pair_fn, self.pair_buf,
                 self.istart, self.jstart, self.jpairs, self.old_j, self.old_ft, self.old_mr,
                 self.old_fn, self.old_istart, self.cell_head, self.cell_next, self.wc_p,
                 self.wc_w, self.wstart, self.wc_buf, self.wall_ft, self.wall_mr, self.wall_fn,
@@ -216,11 +217,13 @@ class Simulation:
 
     def _advance(self, n_steps: int):
         """One or more kernel calls for n_steps, regrowing the lists when they overflow."""
-        numba.set_num_threads(self.threads)
-        gathered = self.threads > 1
         remaining = n_steps
         while True:
-            kstep.run_steps(remaining, gathered, *self._kernel_args())
+            if self.threads > 1:
+                numba.set_num_threads(self.threads)
+                kstep.run_steps_team(remaining, self.threads, self._sync, *self._kernel_args())
+            else:
+                kstep.run_steps(remaining, *self._kernel_args())
             code, done = int(self.status[0]), int(self.status[1])
             self.step += done
             self._steps_in_mean += done
@@ -240,6 +243,10 @@ class Simulation:
         p, other = int(self.status[2]), int(self.status[3])
         where = f"step {self.step} (t = {self.time:.6g} s)"
         limit = 100 * self.params[kstep.P_MAX_OVERLAP]
+        if code == kstep.TEAM_FAILED:
+            raise SimulationError(f"{where}: the {self.threads} threads did not all start "
+                                  "(numba gave the parallel region fewer threads); use "
+                                  "threads = 1")
         if code == kstep.NOT_FINITE:
             raise SimulationError(f"{where}: disk {p} has a non-finite position or velocity; "
                                   f"{_CAUSE}")
@@ -324,7 +331,8 @@ class Simulation:
         """Everything needed to continue this run bit for bit: every array the kernels
         read or write (lists, contact histories, accumulators) and the clock, as copies.
         Trajectories are not included: pass them again to `from_state`."""
-        out = {k: v.copy() for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+        out = {k: v.copy() for k, v in vars(self).items()
+               if isinstance(v, np.ndarray) and not k.startswith("_")}  # _: scratch
         for k in self._SCALARS:
             out[k] = np.array(getattr(self, k))
         law = self.law
@@ -464,3 +472,53 @@ class Simulation:
         if self.law.kr > 0:
             e += 0.5 * np.sum(c.rolling_moment ** 2) / self.law.kr
         return float(e)
+
+
+class ThreadChooser:
+    """Runs a Simulation on `threads` threads or on one, whichever is faster right now.
+
+    Results are bit-identical for any thread count, so the choice costs nothing but time.
+    A team of threads only pays when it has the cores to itself: with another job on the
+    machine it can be several times slower than one thread. So every `every` seconds of
+    wall time one call runs on the other count, and the count with the higher latest rate
+    [steps/s] is kept. Each count's first call (numba loading or compiling) is not timed.
+    `note` says what runs, for progress lines."""
+
+    def __init__(self, sim: Simulation, threads: int, every: float = 60.0):
+        self.sim, self.threads, self.every = sim, max(int(threads), 1), float(every)
+        self.rate: dict[int, float] = {}
+        self.current = self.threads
+        self._seen: set[int] = set()
+        self._next_probe = 0.0
+
+    def run(self, n_steps: int) -> Simulation:
+        sim = self.sim
+        if self.threads == 1:
+            sim.threads = 1
+            return sim.run(n_steps)
+        other = 1 if self.current == self.threads else self.threads
+        now = _time.monotonic()
+        probe = self.current in self.rate and (other not in self.rate or
+                                                now >= self._next_probe)
+        count = other if probe else self.current
+        sim.threads = count
+        t0 = _time.perf_counter()
+        sim.run(n_steps)
+        elapsed = _time.perf_counter() - t0
+        if count not in self._seen:
+            self._seen.add(count)
+        elif elapsed > 0:
+            self.rate[count] = n_steps / elapsed
+        if probe and count in self.rate:
+            self._next_probe = _time.monotonic() + self.every
+            self.current = max(self.rate, key=self.rate.get)
+        return sim
+
+    @property
+    def note(self) -> str:
+        if self.threads == 1:
+            return "1 thread"
+        if self.current == 1 and self.threads in self.rate and 1 in self.rate:
+            return (f"1 thread: {self.threads} threads ran at {self.rate[self.threads]:,.0f}"
+                    " steps/s, slower (another job on the cores?)")
+        return f"{self.current} threads" if self.current > 1 else "1 thread"

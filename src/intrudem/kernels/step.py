@@ -6,17 +6,22 @@ sphero-lines, error checks, and a rebuild of the lists when the positions of the
 force evaluation would be more than skin/2 from those of the last build (the prediction
 uses the exact arithmetic of the next drift, so the criterion is never late).
 
-With `gathered=False` (one thread) pair forces are accumulated directly; with
-`gathered=True` (several threads) they are stored per pair and gathered per particle in
-increasing pair order, which is the serial order, so results are bit-identical for any
-thread count.
+`run_steps` is the one-thread loop: pair forces are accumulated in increasing pair
+order. `run_steps_team` is the threaded one: one parallel region for all n steps, one
+`prange` iteration per thread, the phases of a step separated by a spin-then-yield barrier
+(kernels/sync.py). Each thread owns a range of disk indices and computes the pairs whose
+second member it owns, summing every disk's forces in the serial order (`_pairs_domain`),
+so results are bit-identical for any thread count. Both loops are made of the same phase
+functions.
 """
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from .contact import FMA, contact_law, spheroline_contact
 from .neighbours import OK, rebuild
+from .sync import SYNC_SIZE, TIMED_OUT, barrier
 
 # rows of `params`
 P_DT, P_GX, P_GY, P_KN, P_KT, P_MU, P_KR, P_MU_ROLL, P_ZETA, P_SKIN, P_MAX_OVERLAP = range(11)
@@ -25,6 +30,12 @@ N_PARAMS = 11
 NOT_FINITE = 3
 PAIR_OVERLAP = 4
 WALL_OVERLAP = 5
+TEAM_FAILED = 6  # a thread of the team never reached a barrier
+STOP = TIMED_OUT + 4  # row of the sync array: the team leaves the loop
+# indices in the hot loops are made unsigned: numba then skips the wraparound of negative
+# indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
+U = np.uint64
+ONE = np.uint64(1)
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
@@ -32,8 +43,8 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
                 kn, kt, mu, kr, mu_roll, dt, max_overlap):
     """Force on i from j for pair k: (active, fx, fy, torque_i, torque_j, fn, ft, mr,
     excessive), excessive when the overlap exceeds max_overlap times the smaller diameter."""
-    i = pair_i[k]
-    j = pair_j[k]
+    i = U(pair_i[k])  # unsigned: no negative-index wraparound on each access (11 %)
+    j = U(pair_j[k])
     dx = pos[i, 0] - pos[j, 0]
     dy = pos[i, 1] - pos[j, 1]
     ri = radius[i]
@@ -62,259 +73,467 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, fn, ft, mr, excessive
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
-def run_steps(n_steps, gathered, pos, vel, omega, force, torque, radius, mass, inv_mass,
-         inv_inertia, cn_wall, walls, pos_build, wall_build,
-         pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, pair_active,
-         istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-         cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
-         wall_force, wall_force_sum, params, counters, flags, status):
-    """Advance n_steps (see the module docstring for the order of a step).
 
-    gathered=False: direct accumulation, for one thread; True: per-pair store and gather,
-    for several threads. Both sum each particle's forces in the same order.
-    status on return: [code, steps done, particle, partner]."""
-    dt = params[P_DT]
+# the phases are compiled once and called by both loops (not inlined): the same machine
+# code, hence the same rounding, for one thread and for a team
+KW = dict(cache=True, error_model="numpy", fastmath=FMA)
+
+
+@njit(**KW)
+def _kick_drift(p0, p1, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt):
+    """First half kick and drift of disks p0..p1-1."""
     half = 0.5 * dt
-    gx = params[P_GX]
-    gy = params[P_GY]
-    kn = params[P_KN]
-    kt = params[P_KT]
-    mu = params[P_MU]
-    kr = params[P_KR]
-    mu_roll = params[P_MU_ROLL]
-    zeta = params[P_ZETA]
-    skin = params[P_SKIN]
-    max_overlap = params[P_MAX_OVERLAP]
-    lim2 = 0.25 * skin * skin
-    n = pos.shape[0]
-    nw = walls.shape[0]
-    status[0] = OK
-    status[1] = 0
+    for p in range(U(p0), U(p1)):
+        vel[p, 0] += half * force[p, 0] * inv_mass[p]
+        vel[p, 1] += half * force[p, 1] * inv_mass[p]
+        omega[p] += half * torque[p] * inv_inertia[p]
+        pos[p, 0] += dt * vel[p, 0]
+        pos[p, 1] += dt * vel[p, 1]
 
-    # the caller may have moved things or changed wall velocities since the last call
-    stale = counters[2] != 0
-    if not stale:
-        for p in range(n):
-            qx = pos[p, 0] + dt * (vel[p, 0] + half * force[p, 0] * inv_mass[p]) - pos_build[p, 0]
-            qy = pos[p, 1] + dt * (vel[p, 1] + half * force[p, 1] * inv_mass[p]) - pos_build[p, 1]
-            if qx * qx + qy * qy > lim2:
-                stale = True
-                break
-        for w in range(nw):
-            qx = walls[w, 0] + dt * walls[w, 6] - wall_build[w, 0]
-            qy = walls[w, 1] + dt * walls[w, 7] - wall_build[w, 1]
-            if qx * qx + qy * qy > lim2:
-                stale = True
-    if stale:
-        code = rebuild(pos, radius, mass, walls, skin, zeta, kn, pair_i, pair_j, pair_cn,
-                       pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j, old_ft,
-                       old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w, wstart,
-                       pos_build, wall_build, counters)
-        if code != OK:
-            status[0] = code
-            return
 
-    for s in range(n_steps):
-        for p in prange(n):
-            vel[p, 0] += half * force[p, 0] * inv_mass[p]
-            vel[p, 1] += half * force[p, 1] * inv_mass[p]
-            omega[p] += half * torque[p] * inv_inertia[p]
-            pos[p, 0] += dt * vel[p, 0]
-            pos[p, 1] += dt * vel[p, 1]
-        for w in range(nw):
-            walls[w, 0] += dt * walls[w, 6]
-            walls[w, 1] += dt * walls[w, 7]
-        for f in range(4):
-            flags[f] = 0
-        npairs = counters[0]
+@njit(**KW)
+def _drift_walls(walls, dt):
+    for w in range(walls.shape[0]):
+        walls[w, 0] += dt * walls[w, 6]
+        walls[w, 1] += dt * walls[w, 7]
 
-        if not gathered:
-            for p in range(n):
-                force[p, 0] = 0.0
-                force[p, 1] = 0.0
-                torque[p] = 0.0
-            for k in range(npairs):
-                active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
-                    k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                    kn, kt, mu, kr, mu_roll, dt, max_overlap)
-                pair_ft[k] = ft
-                pair_mr[k] = mr
-                pair_fn[k] = fn
-                if active:
-                    i = pair_i[k]
-                    j = pair_j[k]
-                    force[i, 0] += fx
-                    force[i, 1] += fy
-                    torque[i] += ti
-                    force[j, 0] -= fx
-                    force[j, 1] -= fy
-                    torque[j] += tj
-                    if ov:
-                        flags[0] = 1
+
+@njit(**KW)
+def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
+                  pair_ft, pair_mr, pair_fn, params, flags):
+    """Disk-disk forces of every pair, accumulated straight into force and torque in
+    increasing pair order (one thread)."""
+    kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
+    kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
+        params[P_MAX_OVERLAP]
+    for p in range(pos.shape[0]):
+        force[p, 0] = 0.0
+        force[p, 1] = 0.0
+        torque[p] = 0.0
+    for k in range(npairs):
+        active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        pair_ft[k] = ft
+        pair_mr[k] = mr
+        pair_fn[k] = fn
+        if active:
+            i = U(pair_i[k])
+            j = U(pair_j[k])
+            force[i, 0] += fx
+            force[i, 1] += fy
+            torque[i] += ti
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            torque[j] += tj
+            if ov:
+                flags[0] = 1
+
+
+@njit(**KW)
+def _split(d, team, offsets):
+    """Start of part d of `team` parts of the disks: the first m with offsets[m] + m >=
+    d/team of offsets[n] + n, so that each part weighs the same counting each disk once
+    and each entry of the CSR offsets (pairs by second member: jstart; sphero-line
+    candidates: wstart) once. _split(team) is n."""
+    n = offsets.shape[0] - 1
+    target = d * (offsets[n] + n) // team
+    lo = 0
+    hi = n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if offsets[mid] + mid < target:
+            lo = mid + 1
         else:
-            for k in prange(npairs):
-                active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
-                    k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                    kn, kt, mu, kr, mu_roll, dt, max_overlap)
-                pair_ft[k] = ft
-                pair_mr[k] = mr
-                pair_fn[k] = fn
-                pair_active[k] = active
-                pair_buf[k, 0] = fx
-                pair_buf[k, 1] = fy
-                pair_buf[k, 2] = ti
-                pair_buf[k, 3] = tj
+            hi = mid
+    return lo
+
+
+@njit(**KW)
+def _pairs_domain(lo, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
+                  pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart, jpairs, params,
+                  flags):
+    """Disk-disk forces on the disks [lo, hi) of one thread, summed in the serial order.
+
+    A disk's pairs, in increasing pair index, are those with lower disks (i, q), i < q,
+    then its own row (q, j). So the thread first computes the pairs coming from lower
+    domains (i < lo), adding their j side and storing their i side in pair_buf, then
+    its own pairs in order with both sides added; after a barrier, `_cross_add` adds to
+    each of its disks the stored pairs with higher domains, which end its row."""
+    kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
+    kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
+        params[P_MAX_OVERLAP]
+    for q in range(lo, hi):
+        force[q, 0] = 0.0
+        force[q, 1] = 0.0
+        torque[q] = 0.0
+    for q in range(U(lo if lo > 0 else hi), U(hi)):  # nothing below the first domain
+        for b in range(U(jstart[q]), U(jstart[q + ONE])):
+            k = U(jpairs[b])
+            if pair_i[k] >= lo:  # increasing i: the rest are this thread's own
+                break
+            active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                kn, kt, mu, kr, mu_roll, dt, max_overlap)
+            pair_ft[k] = ft
+            pair_mr[k] = mr
+            pair_fn[k] = fn
+            pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
+            pair_buf[k, 1] = fy
+            pair_buf[k, 2] = ti
+            if active:
+                force[q, 0] -= fx
+                force[q, 1] -= fy
+                torque[q] += tj
+                if ov:
+                    flags[0] = 1
+    for k in range(U(istart[lo]), U(istart[hi])):  # the rows of [lo, hi), one flat range
+        j = U(pair_j[k])
+        if j >= hi:  # a pair with a higher domain: its thread computes it
+            continue
+        if True:
+            active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                kn, kt, mu, kr, mu_roll, dt, max_overlap)
+            pair_ft[k] = ft
+            pair_mr[k] = mr
+            pair_fn[k] = fn
+            if active:
+                i = U(pair_i[k])
+                force[i, 0] += fx
+                force[i, 1] += fy
+                torque[i] += ti
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                torque[j] += tj
                 if ov:
                     flags[0] = 1
 
-        for p in prange(n):
-            if gathered:  # same summation order as the serial loop: increasing pair index
-                fx = 0.0
-                fy = 0.0
-                tq = 0.0
-                a = istart[p]
-                a1 = istart[p + 1]
-                b = jstart[p]
-                b1 = jstart[p + 1]
-                while a < a1 or b < b1:
-                    if b >= b1 or (a < a1 and a < jpairs[b]):
-                        if pair_active[a]:
-                            fx += pair_buf[a, 0]
-                            fy += pair_buf[a, 1]
-                            tq += pair_buf[a, 2]
-                        a += 1
-                    else:
-                        k = jpairs[b]
-                        if pair_active[k]:
-                            fx -= pair_buf[k, 0]
-                            fy -= pair_buf[k, 1]
-                            tq += pair_buf[k, 3]
-                        b += 1
-            else:
-                fx = force[p, 0]
-                fy = force[p, 1]
-                tq = torque[p]
-            px = pos[p, 0]
-            py = pos[p, 1]
-            vx = vel[p, 0]
-            vy = vel[p, 1]
-            om = omega[p]
-            ri = radius[p]
-            for c in range(wstart[p], wstart[p + 1]):
-                w = wc_w[c]
-                dist, nx, ny = spheroline_contact(px, py, walls[w, 0], walls[w, 1],
-                                                  walls[w, 2], walls[w, 3], walls[w, 4])
-                overlap = dist - (ri + walls[w, 5])
-                if overlap >= 0.0:
-                    wall_ft[p, w] = 0.0
-                    wall_mr[p, w] = 0.0
-                    wall_fn[p, w] = 0.0
-                    wc_buf[c, 0] = 0.0
-                    wc_buf[c, 1] = 0.0
-                    wc_buf[c, 2] = 0.0
-                    continue
-                arm = ri + 0.5 * overlap
-                dvx = vx - walls[w, 6]
-                dvy = vy - walls[w, 7]
-                vn = dvx * nx + dvy * ny
-                vt = dvy * nx - dvx * ny - arm * om
-                fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
-                                         kn, cn_wall[p], kt, mu, kr, mu_roll, dt)
-                wall_ft[p, w] = ft
-                wall_mr[p, w] = mr
-                wall_fn[p, w] = fn
-                cfx = fn * nx - ft * ny
-                cfy = fn * ny + ft * nx
-                fx += cfx
-                fy += cfy
-                tq += mr - arm * ft
-                # reaction on the sphero-line; its torque is about the line's centre
-                lx = px - arm * nx - walls[w, 0]
-                ly = py - arm * ny - walls[w, 1]
-                wc_buf[c, 0] = -cfx
-                wc_buf[c, 1] = -cfy
-                wc_buf[c, 2] = -(lx * cfy - ly * cfx) - mr
-                if -overlap > max_overlap * 2.0 * ri:
-                    flags[1] = 1
-            m = mass[p]
-            fx += m * gx
-            fy += m * gy
-            force[p, 0] = fx
-            force[p, 1] = fy
-            torque[p] = tq
-            vx += half * fx * inv_mass[p]
-            vy += half * fy * inv_mass[p]
-            vel[p, 0] = vx
-            vel[p, 1] = vy
-            omega[p] = om + half * tq * inv_inertia[p]
-            if not math.isfinite(vx + vy + px + py):  # a NaN or inf anywhere spoils the sum
-                flags[2] = 1
-            qx = px + dt * (vx + half * fx * inv_mass[p]) - pos_build[p, 0]
-            qy = py + dt * (vy + half * fy * inv_mass[p]) - pos_build[p, 1]
-            if qx * qx + qy * qy > lim2:
-                flags[3] = 1
 
-        for w in range(nw):
-            wall_force[w, 0] = 0.0
-            wall_force[w, 1] = 0.0
-            wall_force[w, 2] = 0.0
+@njit(**KW)
+def _cross_add(p0, p1, team, force, torque, pair_j, pair_buf, istart, jstart):
+    """Add to disks p0..p1-1 their stored pairs with higher pair domains (the end of each
+    row), in increasing pair index. An open pair stored zeros, and s + 0.0 is s exactly
+    (a sum begun at +0.0 is never -0.0), so this matches the serial loop bit for bit."""
+    d = 1
+    hi = _split(d, team, jstart)
+    for p in range(U(p0), U(p1)):
+        while p >= hi and d < team:  # the upper end of p's pair domain
+            d += 1
+            hi = _split(d, team, jstart)
+        a = istart[p + ONE]
+        while a > istart[p] and pair_j[a - 1] >= hi:
+            a -= 1
+        for k in range(U(a), U(istart[p + ONE])):
+            force[p, 0] += pair_buf[k, 0]
+            force[p, 1] += pair_buf[k, 1]
+            torque[p] += pair_buf[k, 2]
+
+
+@njit(**KW)
+def _particles(p0, p1, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
+               cn_wall, walls, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
+               params, flags):
+    """Disks p0..p1-1, their pair forces summed: the sphero-line contacts and their
+    reactions, gravity, the second half kick, and the checks for non-finite values and
+    list rebuilds."""
+    dt = params[P_DT]
+    half = 0.5 * dt
+    gx, gy = params[P_GX], params[P_GY]
+    kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
+    kr, mu_roll, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_MAX_OVERLAP]
+    lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
+    for p in range(U(p0), U(p1)):
+        fx = force[p, 0]
+        fy = force[p, 1]
+        tq = torque[p]
+        px = pos[p, 0]
+        py = pos[p, 1]
+        vx = vel[p, 0]
+        vy = vel[p, 1]
+        om = omega[p]
+        ri = radius[p]
+        for c in range(U(wstart[p]), U(wstart[p + ONE])):
+            w = U(wc_w[c])
+            dist, nx, ny = spheroline_contact(px, py, walls[w, 0], walls[w, 1],
+                                              walls[w, 2], walls[w, 3], walls[w, 4])
+            overlap = dist - (ri + walls[w, 5])
+            if overlap >= 0.0:
+                wall_ft[p, w] = 0.0
+                wall_mr[p, w] = 0.0
+                wall_fn[p, w] = 0.0
+                wc_buf[c, 0] = 0.0
+                wc_buf[c, 1] = 0.0
+                wc_buf[c, 2] = 0.0
+                continue
+            arm = ri + 0.5 * overlap
+            dvx = vx - walls[w, 6]
+            dvy = vy - walls[w, 7]
+            vn = dvx * nx + dvy * ny
+            vt = dvy * nx - dvx * ny - arm * om
+            fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
+                                     kn, cn_wall[p], kt, mu, kr, mu_roll, dt)
+            wall_ft[p, w] = ft
+            wall_mr[p, w] = mr
+            wall_fn[p, w] = fn
+            cfx = fn * nx - ft * ny
+            cfy = fn * ny + ft * nx
+            fx += cfx
+            fy += cfy
+            tq += mr - arm * ft
+            # reaction on the sphero-line; its torque is about the line's centre
+            lx = px - arm * nx - walls[w, 0]
+            ly = py - arm * ny - walls[w, 1]
+            wc_buf[c, 0] = -cfx
+            wc_buf[c, 1] = -cfy
+            wc_buf[c, 2] = -(lx * cfy - ly * cfx) - mr
+            if -overlap > max_overlap * 2.0 * ri:
+                flags[1] = 1
+        m = mass[p]
+        fx += m * gx
+        fy += m * gy
+        force[p, 0] = fx
+        force[p, 1] = fy
+        torque[p] = tq
+        vx += half * fx * inv_mass[p]
+        vy += half * fy * inv_mass[p]
+        vel[p, 0] = vx
+        vel[p, 1] = vy
+        omega[p] = om + half * tq * inv_inertia[p]
+        if not math.isfinite(vx + vy + px + py):  # a NaN or inf anywhere spoils the sum
+            flags[2] = 1
+        qx = px + dt * (vx + half * fx * inv_mass[p]) - pos_build[p, 0]
+        qy = py + dt * (vy + half * fy * inv_mass[p]) - pos_build[p, 1]
+        if qx * qx + qy * qy > lim2:
+            flags[3] = 1
+
+
+@njit(**KW)
+def _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params, counters):
+    """Must the lists be rebuilt before the first step of a call? (The caller may have
+    moved things or changed wall velocities since the last call.)"""
+    if counters[2] != 0:
+        return True
+    dt = params[P_DT]
+    half = 0.5 * dt
+    lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
+    for p in range(pos.shape[0]):
+        qx = pos[p, 0] + dt * (vel[p, 0] + half * force[p, 0] * inv_mass[p]) - pos_build[p, 0]
+        qy = pos[p, 1] + dt * (vel[p, 1] + half * force[p, 1] * inv_mass[p]) - pos_build[p, 1]
+        if qx * qx + qy * qy > lim2:
+            return True
+    return _walls_moved(walls, wall_build, params)
+
+
+@njit(**KW)
+def _walls_moved(walls, wall_build, params):
+    """Will a sphero-line be more than skin/2 from its build position after the next
+    drift?"""
+    dt = params[P_DT]
+    lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
+    moved = False
+    for w in range(walls.shape[0]):
+        qx = walls[w, 0] + dt * walls[w, 6] - wall_build[w, 0]
+        qy = walls[w, 1] + dt * walls[w, 7] - wall_build[w, 1]
+        if qx * qx + qy * qy > lim2:
+            moved = True
+    return moved
+
+
+@njit(**KW)
+def _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters, status):
+    """The reactions of step s summed per sphero-line, in candidate order."""
+    nw = walls.shape[0]
+    for w in range(nw):
+        wall_force[w, 0] = 0.0
+        wall_force[w, 1] = 0.0
+        wall_force[w, 2] = 0.0
+    for c in range(counters[1]):
+        w = wc_w[c]
+        wall_force[w, 0] += wc_buf[c, 0]
+        wall_force[w, 1] += wc_buf[c, 1]
+        wall_force[w, 2] += wc_buf[c, 2]
+    for w in range(nw):
+        wall_force_sum[w, 0] += wall_force[w, 0]
+        wall_force_sum[w, 1] += wall_force[w, 1]
+        wall_force_sum[w, 2] += wall_force[w, 2]
+    status[1] = s + 1
+
+
+@njit(**KW)
+def _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build, pair_i, pair_j,
+                        pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j,
+                        old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w,
+                        wstart, params, counters, flags, status):
+    """What a raised flag asks at the end of a step: find the disk behind an error, or
+    rebuild the lists (the caller clears the flags). Returns OK or the code that ends
+    the call (status then names the disks)."""
+    max_overlap = params[P_MAX_OVERLAP]
+    if flags[2]:  # report the lowest index, whatever the thread count
+        for p in range(pos.shape[0]):
+            if not (math.isfinite(vel[p, 0]) and math.isfinite(vel[p, 1])
+                    and math.isfinite(pos[p, 0]) and math.isfinite(pos[p, 1])):
+                status[2] = p
+                status[3] = -1
+                return NOT_FINITE
+    if flags[0]:
+        for k in range(counters[0]):
+            i = pair_i[k]
+            j = pair_j[k]
+            dx = pos[i, 0] - pos[j, 0]
+            dy = pos[i, 1] - pos[j, 1]
+            ov = (radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy)) / (
+                2.0 * min(radius[i], radius[j]))
+            if ov > max_overlap:
+                status[2] = i
+                status[3] = j
+                return PAIR_OVERLAP
+    if flags[1]:
         for c in range(counters[1]):
+            p = wc_p[c]
             w = wc_w[c]
-            wall_force[w, 0] += wc_buf[c, 0]
-            wall_force[w, 1] += wc_buf[c, 1]
-            wall_force[w, 2] += wc_buf[c, 2]
-        for w in range(nw):
-            wall_force_sum[w, 0] += wall_force[w, 0]
-            wall_force_sum[w, 1] += wall_force[w, 1]
-            wall_force_sum[w, 2] += wall_force[w, 2]
-        status[1] = s + 1
+            dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, 0],
+                                              walls[w, 1], walls[w, 2], walls[w, 3],
+                                              walls[w, 4])
+            if radius[p] + walls[w, 5] - dist > max_overlap * 2.0 * radius[p]:
+                status[2] = p
+                status[3] = w
+                return WALL_OVERLAP
+    if flags[3]:
+        return rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
+                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
+                       counters)
+    return OK
 
-        if flags[2]:  # report the lowest index, whatever the thread count
-            for p in range(n):
-                if not (math.isfinite(vel[p, 0]) and math.isfinite(vel[p, 1])
-                        and math.isfinite(pos[p, 0]) and math.isfinite(pos[p, 1])):
-                    status[0] = NOT_FINITE
-                    status[2] = p
-                    status[3] = -1
-                    return
-        if flags[0]:
-            for k in range(npairs):
-                i = pair_i[k]
-                j = pair_j[k]
-                dx = pos[i, 0] - pos[j, 0]
-                dy = pos[i, 1] - pos[j, 1]
-                ov = (radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy)) / (
-                    2.0 * min(radius[i], radius[j]))
-                if ov > max_overlap:
-                    status[0] = PAIR_OVERLAP
-                    status[2] = i
-                    status[3] = j
-                    return
-        if flags[1]:
-            for c in range(counters[1]):
-                p = wc_p[c]
-                w = wc_w[c]
-                dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, 0],
-                                                  walls[w, 1], walls[w, 2], walls[w, 3],
-                                                  walls[w, 4])
-                if radius[p] + walls[w, 5] - dist > max_overlap * 2.0 * radius[p]:
-                    status[0] = WALL_OVERLAP
-                    status[2] = p
-                    status[3] = w
-                    return
 
-        moved = flags[3] != 0
-        for w in range(nw):
-            qx = walls[w, 0] + dt * walls[w, 6] - wall_build[w, 0]
-            qy = walls[w, 1] + dt * walls[w, 7] - wall_build[w, 1]
-            if qx * qx + qy * qy > lim2:
-                moved = True
-        if moved:
-            code = rebuild(pos, radius, mass, walls, skin, zeta, kn, pair_i, pair_j, pair_cn,
-                           pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j, old_ft,
-                           old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w,
-                           wstart, pos_build, wall_build, counters)
+@njit(cache=True, error_model="numpy", fastmath=FMA)
+def run_steps(n_steps, pos, vel, omega, force, torque, radius, mass, inv_mass,
+              inv_inertia, cn_wall, walls, pos_build, wall_build,
+              pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
+              istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+              cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
+              wall_force, wall_force_sum, params, counters, flags, status):
+    """Advance n_steps on one thread (see the module docstring for the order of a step).
+    status on return: [code, steps done, particle, partner]."""
+    n = pos.shape[0]
+    dt = params[P_DT]
+    status[0] = OK
+    status[1] = 0
+    if _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params,
+                   counters):
+        code = rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
+                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
+                       counters)
+        if code != OK:
+            status[0] = code
+            return
+    for f in range(4):
+        flags[f] = 0
+    for s in range(n_steps):
+        _kick_drift(0, n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt)
+        _drift_walls(walls, dt)
+        _pairs_direct(counters[0], pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                      pair_cn, pair_ft, pair_mr, pair_fn, params, flags)
+        _particles(0, n, pos, vel, omega, force, torque, radius, mass, inv_mass,
+                   inv_inertia, cn_wall, walls, pos_build, wc_w, wstart, wc_buf, wall_ft,
+                   wall_mr, wall_fn, params, flags)
+        if _walls_moved(walls, wall_build, params):
+            flags[3] = 1
+        _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters, status)
+        if flags[0] | flags[1] | flags[2] | flags[3]:
+            code = _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build,
+                                       pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+                                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
+                                       old_istart, cell_head, cell_next, wc_p, wc_w, wstart,
+                                       params, counters, flags, status)
+            for f in range(4):
+                flags[f] = 0
             if code != OK:
                 status[0] = code
                 return
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
+def run_steps_team(n_steps, team, sync, pos, vel, omega, force, torque, radius, mass,
+                   inv_mass, inv_inertia, cn_wall, walls, pos_build, wall_build,
+                   pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
+                   istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
+                   old_istart, cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft,
+                   wall_mr, wall_fn, wall_force, wall_force_sum, params, counters, flags,
+                   status):
+    """Advance n_steps with `team` threads in one parallel region (numba must run with
+    `team` threads); sync: int64 (SYNC_SIZE,) scratch for the barrier. Same results, bit
+    for bit, as run_steps. status on return: [code, steps done, particle, partner]."""
+    n = pos.shape[0]
+    dt = params[P_DT]
+    status[0] = OK
+    status[1] = 0
+    for r in range(SYNC_SIZE):
+        sync[r] = 0
+    if _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params,
+                   counters):
+        code = rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
+                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
+                       counters)
+        if code != OK:
+            status[0] = code
+            return
+    for f in range(4):
+        flags[f] = 0
+    for t in prange(team):  # one iteration per thread: the team
+        for s in range(n_steps):
+            # each thread: the pairs whose second member is in [lo, hi), the disks in
+            # [p0, p1); both balanced anew each step (the lists may have been rebuilt)
+            lo = _split(t, team, jstart)
+            hi = _split(t + 1, team, jstart)
+            p0 = _split(t, team, wstart)
+            p1 = _split(t + 1, team, wstart)
+            _kick_drift(p0, p1, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt)
+            if t == 0:
+                _drift_walls(walls, dt)
+            if not barrier(sync, team):
+                break
+            _pairs_domain(lo, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                          pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
+                          jpairs, params, flags)
+            if not barrier(sync, team):
+                break
+            _cross_add(p0, p1, team, force, torque, pair_j, pair_buf, istart, jstart)
+            _particles(p0, p1, pos, vel, omega, force, torque, radius, mass, inv_mass,
+                       inv_inertia, cn_wall, walls, pos_build, wc_w, wstart, wc_buf,
+                       wall_ft, wall_mr, wall_fn, params, flags)
+            if t == 0 and _walls_moved(walls, wall_build, params):
+                flags[3] = 1
+            if not barrier(sync, team):
+                break
+            # flags are written only before the barrier above and cleared only after the
+            # one below, so every thread reads the same and takes the same path
+            slow = (flags[0] | flags[1] | flags[2] | flags[3]) != 0
+            if t == 0:  # meanwhile the others go on with the next step's drift
+                _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters,
+                           status)
+            if slow:
+                if t == 0:
+                    end = _checks_and_rebuild(
+                        pos, vel, radius, mass, walls, pos_build, wall_build, pair_i, pair_j,
+                        pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j,
+                        old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w,
+                        wstart, params, counters, flags, status)
+                    if end != OK:
+                        status[0] = end
+                        sync[STOP] = 1
+                if not barrier(sync, team):
+                    break
+                if sync[STOP] != 0:
+                    break
+                if t == 0:  # everyone has read them; nobody writes them before the next
+                    for f in range(4):  # step's first barrier
+                        flags[f] = 0
+    if sync[TIMED_OUT] != 0:
+        status[0] = TEAM_FAILED
