@@ -124,6 +124,24 @@ def test_histories_survive_rebuilds():
         assert np.array_equal(x, y)
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_list_overflow_mid_run_changes_nothing(threads):
+    """Lists too small for the next rebuild: the kernel returns mid-step (the next drift
+    already done), the engine regrows them and goes on; the trajectory is that of a run
+    with room enough, bit for bit."""
+    a, b = bed(1), bed(threads)
+    a.run(1)
+    b.run(1)
+    npairs = int(b.counters[0])
+    b._alloc_pairs(npairs, keep=npairs)  # full: the next rebuild with more pairs overflows
+    b.counters[2] = 1  # rebuilt at once (same positions: it fits), as after any regrowth
+    for sim in (a, b):
+        sim.run(3000)
+    assert b.pair_i.shape[0] > npairs  # it grew, at a rebuild after the first step
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
+
+
 def test_memory_grows_linearly():
     def nbytes(n):
         sim = bed(1, n=n)
@@ -213,3 +231,27 @@ def test_thread_chooser_keeps_the_faster_count(two_faster):
     assert chooser.current == expected and sim.calls[-3:] == [expected] * 3
     assert set(sim.calls) == {1, 2}  # both were tried
     assert ("slower" in chooser.note) == (not two_faster)
+
+
+def test_bit_identical_for_three_and_four_threads():
+    """Middle domains both receive and send pairs across their bounds: with 3 and 4
+    threads (more than the cores here, so in a subprocess with NUMBA_NUM_THREADS=4) the
+    trajectory is still the one-thread one, bit for bit."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np; sys.path.insert(0, %r)\n"
+        "from test_engine import bed, state\n"
+        "ref = None\n"
+        "for t in (1, 3, 4):\n"
+        "    sim = bed(t); sim.run(1500)\n"
+        "    s = state(sim)\n"
+        "    if ref is None: ref = s\n"
+        "    assert all(np.array_equal(x, y) for x, y in zip(ref, s)), t\n"
+        "print('ok')\n" % os.path.dirname(__file__))
+    env = os.environ | {"NUMBA_NUM_THREADS": "4"}
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]

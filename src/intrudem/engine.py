@@ -114,7 +114,7 @@ class Simulation:
         self.wall_force_sum = np.zeros((nw, 3))
         self.counters = np.zeros(5, np.int64)
         self.counters[2] = 1  # lists must be built before the first step
-        self.flags = np.zeros(4, np.int64)
+        self.flags = np.zeros(8, np.int64)  # four per step parity (the team)
         self.status = np.zeros(4, np.int64)
         self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
         pair_cap, wall_cap = neighbours.initial_capacity(n)
@@ -197,6 +197,7 @@ class Simulation:
         self.old_ft = np.zeros(cap)
         self.old_mr = np.zeros(cap)
         self.old_fn = np.zeros(cap)
+        self._cross = np.zeros(2 * cap, np.int64)  # the team's pairs across domains
 
     def _alloc_wall_candidates(self, cap: int):
         self.wc_p = np.zeros(cap, np.int64)
@@ -218,12 +219,16 @@ class Simulation:
     def _advance(self, n_steps: int):
         """One or more kernel calls for n_steps, regrowing the lists when they overflow."""
         remaining = n_steps
+        drifted = False  # a call ended by a list overflow had begun the next step
         while True:
             if self.threads > 1:
                 numba.set_num_threads(self.threads)
-                kstep.run_steps_team(remaining, self.threads, self._sync, *self._kernel_args())
+                bounds = np.zeros((4, self.threads + 1), np.int64)  # the team's plan
+                kstep.run_steps_team(remaining, drifted, self.threads, self._sync,
+                                     self._cross, bounds, *self._kernel_args())
             else:
-                kstep.run_steps(remaining, *self._kernel_args())
+                kstep.run_steps(remaining, drifted, *self._kernel_args())
+            drifted = bool(self.status[3])
             code, done = int(self.status[0]), int(self.status[1])
             self.step += done
             self._steps_in_mean += done
@@ -364,6 +369,8 @@ class Simulation:
                       threads=threads,
                       max_overlap=float(state["params"][kstep.P_MAX_OVERLAP]))
             for k, v in state.items():
+                if k in ("flags", "status"):  # scratch, whose size may have changed
+                    continue
                 if k in cls._SCALARS:
                     setattr(sim, k, type(getattr(sim, k))(v[()]))
                 elif isinstance(getattr(sim, k, None), np.ndarray):

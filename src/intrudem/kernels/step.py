@@ -131,18 +131,19 @@ def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j
 
 
 @njit(**KW)
-def _split(d, team, offsets):
-    """Start of part d of `team` parts of the disks: the first m with offsets[m] + m >=
-    d/team of offsets[n] + n, so that each part weighs the same counting each disk once
-    and each entry of the CSR offsets (pairs by second member: jstart; sphero-line
-    candidates: wstart) once. _split(team) is n."""
+def _split(d, team, offsets, disk_weight):
+    """Start of part d of `team` parts of the disks, so that each part weighs the same:
+    each entry of the CSR offsets (pairs by second member: jstart; sphero-line
+    candidates: wstart) weighs 1, each disk `disk_weight`. _split(team) is n."""
     n = offsets.shape[0] - 1
-    target = d * (offsets[n] + n) // team
+    if d >= team:
+        return n
+    target = d * (offsets[n] + disk_weight * n) // team
     lo = 0
     hi = n
-    while lo < hi:
+    while lo < hi:  # the first m whose weight below it reaches the target
         mid = (lo + hi) // 2
-        if offsets[mid] + mid < target:
+        if offsets[mid] + disk_weight * mid < target:
             lo = mid + 1
         else:
             hi = mid
@@ -150,16 +151,62 @@ def _split(d, team, offsets):
 
 
 @njit(**KW)
-def _pairs_domain(lo, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
-                  pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart, jpairs, params,
-                  flags):
+def _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds):
+    """The work of each thread until the lists change; bounds (4, team+1).
+
+    Row 0: the pair domains (thread d computes the pairs whose second member is in
+    [b[d], b[d+1]), balanced by pair count). Row 1: the disk ranges of the per-disk
+    phase (balanced by disks and sphero-line candidates). cross[:C] holds, domain after
+    domain, the pairs each receives from lower ones (i below it) by increasing j then i,
+    from row 2's offsets; cross[C:2C] the same pairs by increasing pair index, for the
+    per-disk phase, from row 3's offsets (one per disk range)."""
+    for d in range(team + 1):
+        bounds[0, d] = _split(d, team, jstart, 0)
+        bounds[1, d] = _split(d, team, wstart, 1)
+    c = 0
+    for d in range(team):
+        bounds[2, d] = c
+        lo = bounds[0, d]
+        if lo == 0:
+            continue
+        for q in range(U(lo), U(bounds[0, d + 1])):
+            for b in range(U(jstart[q]), U(jstart[q + ONE])):
+                k = jpairs[b]
+                if pair_i[k] >= lo:  # increasing i: the rest are the domain's own
+                    break
+                cross[c] = k
+                c += 1
+    bounds[2, team] = c
+    u = c
+    r = 0
+    for d in range(team):  # rows in increasing order: the list comes sorted by k
+        hi = bounds[0, d + 1]
+        for p in range(U(bounds[0, d]), U(hi)):
+            while r <= team and bounds[1, r] <= p:  # disk ranges starting here
+                bounds[3, r] = u
+                r += 1
+            a = istart[p + ONE]
+            while a > istart[p] and pair_j[a - 1] >= hi:
+                a -= 1
+            for k in range(a, istart[p + ONE]):
+                cross[u] = k
+                u += 1
+    while r <= team:
+        bounds[3, r] = u
+        r += 1
+
+
+@njit(**KW)
+def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                  pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, cross, params, flags):
     """Disk-disk forces on the disks [lo, hi) of one thread, summed in the serial order.
 
     A disk's pairs, in increasing pair index, are those with lower disks (i, q), i < q,
     then its own row (q, j). So the thread first computes the pairs coming from lower
-    domains (i < lo), adding their j side and storing their i side in pair_buf, then
-    its own pairs in order with both sides added; after a barrier, `_cross_add` adds to
-    each of its disks the stored pairs with higher domains, which end its row."""
+    domains (cross[c0:c1], i < lo), adding their j side and storing their i side in
+    pair_buf, then its own pairs in order with both sides added; after a barrier,
+    `_particles` adds to each disk the stored pairs with higher domains, which end its
+    row."""
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
@@ -167,26 +214,24 @@ def _pairs_domain(lo, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j
         force[q, 0] = 0.0
         force[q, 1] = 0.0
         torque[q] = 0.0
-    for q in range(U(lo if lo > 0 else hi), U(hi)):  # nothing below the first domain
-        for b in range(U(jstart[q]), U(jstart[q + ONE])):
-            k = U(jpairs[b])
-            if pair_i[k] >= lo:  # increasing i: the rest are this thread's own
-                break
-            active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
-                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                kn, kt, mu, kr, mu_roll, dt, max_overlap)
-            pair_ft[k] = ft
-            pair_mr[k] = mr
-            pair_fn[k] = fn
-            pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
-            pair_buf[k, 1] = fy
-            pair_buf[k, 2] = ti
-            if active:
-                force[q, 0] -= fx
-                force[q, 1] -= fy
-                torque[q] += tj
-                if ov:
-                    flags[0] = 1
+    for c in range(U(c0), U(c1)):
+        k = U(cross[c])
+        active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        pair_ft[k] = ft
+        pair_mr[k] = mr
+        pair_fn[k] = fn
+        pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
+        pair_buf[k, 1] = fy
+        pair_buf[k, 2] = ti
+        if active:
+            q = U(pair_j[k])
+            force[q, 0] -= fx
+            force[q, 1] -= fy
+            torque[q] += tj
+            if ov:
+                flags[0] = 1
     for k in range(U(istart[lo]), U(istart[hi])):  # the rows of [lo, hi), one flat range
         j = U(pair_j[k])
         if j >= hi:  # a pair with a higher domain: its thread computes it
@@ -211,42 +256,34 @@ def _pairs_domain(lo, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j
 
 
 @njit(**KW)
-def _cross_add(p0, p1, team, force, torque, pair_j, pair_buf, istart, jstart):
-    """Add to disks p0..p1-1 their stored pairs with higher pair domains (the end of each
-    row), in increasing pair index. An open pair stored zeros, and s + 0.0 is s exactly
-    (a sum begun at +0.0 is never -0.0), so this matches the serial loop bit for bit."""
-    d = 1
-    hi = _split(d, team, jstart)
-    for p in range(U(p0), U(p1)):
-        while p >= hi and d < team:  # the upper end of p's pair domain
-            d += 1
-            hi = _split(d, team, jstart)
-        a = istart[p + ONE]
-        while a > istart[p] and pair_j[a - 1] >= hi:
-            a -= 1
-        for k in range(U(a), U(istart[p + ONE])):
-            force[p, 0] += pair_buf[k, 0]
-            force[p, 1] += pair_buf[k, 1]
-            torque[p] += pair_buf[k, 2]
+def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, force,
+               torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build, wc_w,
+               wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, flags):
+    """Disks p0..p1-1: the stored pairs cross[u0:u1] with higher pair domains added to
+    their pair forces (a team; they end each disk's row, in increasing pair index), the
+    sphero-line contacts and their reactions, gravity, the second half kick, and the
+    checks for non-finite values and list rebuilds; with `fuse`, also the next step's
+    first half kick and drift (the same arithmetic as _kick_drift, one pass less).
 
-
-@njit(**KW)
-def _particles(p0, p1, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
-               cn_wall, walls, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
-               params, flags):
-    """Disks p0..p1-1, their pair forces summed: the sphero-line contacts and their
-    reactions, gravity, the second half kick, and the checks for non-finite values and
-    list rebuilds."""
+    An open pair stored zeros, and s + 0.0 is s exactly (a sum begun at +0.0 is never
+    -0.0), so the team's sums match the serial loop's bit for bit."""
     dt = params[P_DT]
     half = 0.5 * dt
     gx, gy = params[P_GX], params[P_GY]
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_MAX_OVERLAP]
     lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
+    u = u0
     for p in range(U(p0), U(p1)):
         fx = force[p, 0]
         fy = force[p, 1]
         tq = torque[p]
+        while u < u1 and pair_i[cross[u]] == p:
+            k = U(cross[u])
+            fx += pair_buf[k, 0]
+            fy += pair_buf[k, 1]
+            tq += pair_buf[k, 2]
+            u += 1
         px = pos[p, 0]
         py = pos[p, 1]
         vx = vel[p, 0]
@@ -306,6 +343,14 @@ def _particles(p0, p1, pos, vel, omega, force, torque, radius, mass, inv_mass, i
         qy = py + dt * (vy + half * fy * inv_mass[p]) - pos_build[p, 1]
         if qx * qx + qy * qy > lim2:
             flags[3] = 1
+        if fuse:
+            vx = vel[p, 0] + half * force[p, 0] * inv_mass[p]
+            vy = vel[p, 1] + half * force[p, 1] * inv_mass[p]
+            vel[p, 0] = vx
+            vel[p, 1] = vy
+            omega[p] += half * torque[p] * inv_inertia[p]
+            pos[p, 0] = px + dt * vx
+            pos[p, 1] = py + dt * vy
 
 
 @njit(**KW)
@@ -408,132 +453,159 @@ def _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build, pa
     return OK
 
 
-@njit(cache=True, error_model="numpy", fastmath=FMA)
-def run_steps(n_steps, pos, vel, omega, force, torque, radius, mass, inv_mass,
+@njit(**KW)
+def _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
+           walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+           istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head,
+           cell_next, wc_p, wc_w, wstart, params, counters, flags, status):
+    """Before the first step of a call: the lists rebuilt when stale, the flags cleared,
+    and the first half kick and drift (unless `drifted`: a call cut short by a list
+    overflow had done them). Returns OK or the rebuild's error code."""
+    status[0] = OK
+    status[1] = 0
+    status[3] = 0
+    for f in range(flags.shape[0]):
+        flags[f] = 0
+    if drifted:
+        stale = counters[2] != 0
+    else:
+        stale = _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build,
+                            params, counters)
+    if stale:
+        code = rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
+                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
+                       counters)
+        if code != OK:
+            status[0] = code
+            status[3] = 1 if drifted else 0
+            return code
+    if not drifted:
+        _kick_drift(0, pos.shape[0], pos, vel, omega, force, torque, inv_mass,
+                    inv_inertia, params[P_DT])
+        _drift_walls(walls, params[P_DT])
+    return OK
+
+
+@njit(**KW)
+def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
               inv_inertia, cn_wall, walls, pos_build, wall_build,
               pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
               istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
               cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
               wall_force, wall_force_sum, params, counters, flags, status):
     """Advance n_steps on one thread (see the module docstring for the order of a step).
-    status on return: [code, steps done, particle, partner]."""
+    drifted: the previous call ended on a list overflow after the next drift.
+    status on return: [code, steps done, particle, partner]; status[3] = 1 with an
+    overflow code: the positions were already drifted into the next step."""
     n = pos.shape[0]
     dt = params[P_DT]
-    status[0] = OK
-    status[1] = 0
-    if _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params,
-                   counters):
-        code = rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
-                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
-                       counters)
-        if code != OK:
-            status[0] = code
-            return
-    for f in range(4):
-        flags[f] = 0
+    if _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
+              walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+              pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+              cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
+              status) != OK:
+        return
+    fl = flags[:4]
     for s in range(n_steps):
-        _kick_drift(0, n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt)
-        _drift_walls(walls, dt)
+        fuse = s + 1 < n_steps
         _pairs_direct(counters[0], pos, vel, omega, force, torque, radius, pair_i, pair_j,
-                      pair_cn, pair_ft, pair_mr, pair_fn, params, flags)
-        _particles(0, n, pos, vel, omega, force, torque, radius, mass, inv_mass,
-                   inv_inertia, cn_wall, walls, pos_build, wc_w, wstart, wc_buf, wall_ft,
-                   wall_mr, wall_fn, params, flags)
+                      pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
+        _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
+                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
+                   wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
         if _walls_moved(walls, wall_build, params):
-            flags[3] = 1
+            fl[3] = 1
         _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters, status)
-        if flags[0] | flags[1] | flags[2] | flags[3]:
+        if fuse:
+            _drift_walls(walls, dt)
+        if fl[0] | fl[1] | fl[2] | fl[3]:
             code = _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build,
                                        pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
                                        istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
                                        old_istart, cell_head, cell_next, wc_p, wc_w, wstart,
-                                       params, counters, flags, status)
+                                       params, counters, fl, status)
             for f in range(4):
-                flags[f] = 0
+                fl[f] = 0
             if code != OK:
                 status[0] = code
+                status[3] = 1 if fuse else 0
                 return
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
-def run_steps_team(n_steps, team, sync, pos, vel, omega, force, torque, radius, mass,
-                   inv_mass, inv_inertia, cn_wall, walls, pos_build, wall_build,
-                   pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
+def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega, force,
+                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
+                   wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
                    istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
                    old_istart, cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft,
                    wall_mr, wall_fn, wall_force, wall_force_sum, params, counters, flags,
                    status):
     """Advance n_steps with `team` threads in one parallel region (numba must run with
-    `team` threads); sync: int64 (SYNC_SIZE,) scratch for the barrier. Same results, bit
-    for bit, as run_steps. status on return: [code, steps done, particle, partner]."""
-    n = pos.shape[0]
+    `team` threads). Scratch: sync int64 (SYNC_SIZE,) for the barrier, cross int64 (pair
+    capacity x 2,) and bounds int64 (4, team + 1) for _plan_team; flags has two sets of four,
+    one per step parity. Same results, bit for bit, as run_steps; drifted and status
+    as there."""
     dt = params[P_DT]
-    status[0] = OK
-    status[1] = 0
     for r in range(SYNC_SIZE):
         sync[r] = 0
-    if _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params,
-                   counters):
-        code = rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
-                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
-                       counters)
-        if code != OK:
-            status[0] = code
-            return
-    for f in range(4):
-        flags[f] = 0
+    if _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
+              walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+              pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
+              cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
+              status) != OK:
+        return
+    _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds)
     for t in prange(team):  # one iteration per thread: the team
         for s in range(n_steps):
-            # each thread: the pairs whose second member is in [lo, hi), the disks in
-            # [p0, p1); both balanced anew each step (the lists may have been rebuilt)
-            lo = _split(t, team, jstart)
-            hi = _split(t + 1, team, jstart)
-            p0 = _split(t, team, wstart)
-            p1 = _split(t + 1, team, wstart)
-            _kick_drift(p0, p1, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt)
-            if t == 0:
-                _drift_walls(walls, dt)
+            fuse = s + 1 < n_steps
+            # the flags of step s: a thread may raise the next step's while another
+            # still reads these
+            fl = flags[4 * (s % 2):4 * (s % 2) + 4]
+            # each thread: the pairs whose second member is in [lo, hi) of row 0, the
+            # disks of row 1; planned anew after each rebuild
+            _pairs_domain(bounds[0, t], bounds[0, t + 1], bounds[2, t], bounds[2, t + 1],
+                          pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
+                          pair_ft, pair_mr, pair_fn, pair_buf, istart, cross, params, fl)
             if not barrier(sync, team):
                 break
-            _pairs_domain(lo, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j,
-                          pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
-                          jpairs, params, flags)
-            if not barrier(sync, team):
-                break
-            _cross_add(p0, p1, team, force, torque, pair_j, pair_buf, istart, jstart)
-            _particles(p0, p1, pos, vel, omega, force, torque, radius, mass, inv_mass,
-                       inv_inertia, cn_wall, walls, pos_build, wc_w, wstart, wc_buf,
-                       wall_ft, wall_mr, wall_fn, params, flags)
+            _particles(bounds[1, t], bounds[1, t + 1], fuse, bounds[3, t], bounds[3, t + 1],
+                       cross, pair_i, pair_buf, pos, vel, omega, force, torque, radius, mass,
+                       inv_mass, inv_inertia, cn_wall, walls, pos_build, wc_w, wstart,
+                       wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
             if t == 0 and _walls_moved(walls, wall_build, params):
-                flags[3] = 1
+                fl[3] = 1
             if not barrier(sync, team):
                 break
-            # flags are written only before the barrier above and cleared only after the
-            # one below, so every thread reads the same and takes the same path
-            slow = (flags[0] | flags[1] | flags[2] | flags[3]) != 0
-            if t == 0:  # meanwhile the others go on with the next step's drift
+            # these flags are written only before the barrier above and cleared only
+            # after the one below: every thread reads the same and takes the same path
+            slow = (fl[0] | fl[1] | fl[2] | fl[3]) != 0
+            if t == 0:  # meanwhile the others go on with the next step's pairs
                 _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters,
                            status)
+                if fuse:
+                    _drift_walls(walls, dt)
             if slow:
                 if t == 0:
                     end = _checks_and_rebuild(
                         pos, vel, radius, mass, walls, pos_build, wall_build, pair_i, pair_j,
                         pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j,
                         old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w,
-                        wstart, params, counters, flags, status)
+                        wstart, params, counters, fl, status)
                     if end != OK:
                         status[0] = end
+                        status[3] = 1 if fuse else 0
                         sync[STOP] = 1
+                    elif fl[3]:
+                        _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart,
+                                   cross, bounds)
                 if not barrier(sync, team):
                     break
                 if sync[STOP] != 0:
                     break
-                if t == 0:  # everyone has read them; nobody writes them before the next
-                    for f in range(4):  # step's first barrier
-                        flags[f] = 0
+                if t == 0:  # everyone has read them
+                    for f in range(4):
+                        fl[f] = 0
     if sync[TIMED_OUT] != 0:
         status[0] = TEAM_FAILED
