@@ -209,9 +209,9 @@ class _TimedSim:
     def __init__(self, seconds_per_step):
         self.seconds_per_step, self.threads, self.calls = seconds_per_step, 0, []
 
-    def run(self, n):
+    def run(self, n, keep_mean=False):
         import time
-        self.calls.append(self.threads)
+        self.calls.append((self.threads, n))
         time.sleep(n * self.seconds_per_step[self.threads])
         return self
 
@@ -224,13 +224,32 @@ def test_thread_chooser_keeps_the_faster_count(two_faster):
 
     speed = {1: 2e-4, 2: 1e-4} if two_faster else {1: 1e-4, 2: 5e-4}
     sim = _TimedSim(speed)
-    chooser = ThreadChooser(sim, 2, every=3600.0)
+    chooser = ThreadChooser(sim, 2, every=3600.0, probe=2e-3)
     for _ in range(8):
-        chooser.run(20)
+        chooser.run(40)
     expected = 2 if two_faster else 1
-    assert chooser.current == expected and sim.calls[-3:] == [expected] * 3
-    assert set(sim.calls) == {1, 2}  # both were tried
+    assert chooser.current == expected
+    assert [t for t, n in sim.calls[-3:]] == [expected] * 3
+    assert {t for t, n in sim.calls} == {1, 2}  # both were tried
+    # a probe is a few steps of a call, not a whole one: the rest runs on the current
+    assert min(n for t, n in sim.calls) < 40 and sum(n for t, n in sim.calls) == 8 * 40
     assert ("slower" in chooser.note) == (not two_faster)
+
+
+def test_thread_chooser_run_is_a_plain_run():
+    """Probes split a call in two; the state and the mean forces over the call are those
+    of one sim.run, bit for bit."""
+    from intrudem.engine import ThreadChooser
+
+    a, b = bed(1), bed(2)
+    chooser = ThreadChooser(b, 2, every=0.0, probe=1e-3)  # a probe in every call
+    for _ in range(6):
+        a.run(400)
+        chooser.run(400)
+        assert np.array_equal(a.mean_wall_force("intruder"), b.mean_wall_force("intruder"))
+    assert 1 in chooser._seen and 2 in chooser._seen
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
 
 
 def test_bit_identical_for_three_and_four_threads():

@@ -291,13 +291,15 @@ class Simulation:
             self.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
             self.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
 
-    def run(self, n_steps: int) -> "Simulation":
+    def run(self, n_steps: int, keep_mean: bool = False) -> "Simulation":
         """Advance n_steps time steps. Mean sphero-line forces over this call are then in
-        `mean_wall_force`."""
+        `mean_wall_force` (keep_mean: over this call and the previous ones since the last
+        call without it)."""
         if n_steps < 0:
             raise IntrudemError(f"n_steps must be >= 0, got {n_steps}")
-        self.wall_force_sum[:] = 0.0
-        self._steps_in_mean = 0
+        if not keep_mean:
+            self.wall_force_sum[:] = 0.0
+            self._steps_in_mean = 0
         remaining = int(n_steps)
         while remaining > 0:
             self._set_motion_velocities()
@@ -486,40 +488,50 @@ class ThreadChooser:
 
     Results are bit-identical for any thread count, so the choice costs nothing but time.
     A team of threads only pays when it has the cores to itself: with another job on the
-    machine it can be several times slower than one thread. So every `every` seconds of
-    wall time one call runs on the other count, and the count with the higher latest rate
-    [steps/s] is kept. Each count's first call (numba loading or compiling) is not timed.
-    `note` says what runs, for progress lines."""
+    machine it can be many times slower than one thread (each barrier waits for a
+    thread the system has put aside). So every `every` seconds of wall time the first
+    steps of a call, `probe` seconds' worth at the current rate, run on the other count,
+    and the count with the higher latest rate [steps/s] is kept. The probe is short
+    because the other count may be a hundred times slower (then it costs about a second
+    a minute). A count's first probe (numba loading its code) is not timed. `note` says
+    what runs, for progress lines."""
 
-    def __init__(self, sim: Simulation, threads: int, every: float = 60.0):
-        self.sim, self.threads, self.every = sim, max(int(threads), 1), float(every)
+    def __init__(self, sim: Simulation, threads: int, every: float = 60.0,
+                 probe: float = 0.005):
+        self.sim, self.threads = sim, max(int(threads), 1)
+        self.every, self.probe = float(every), float(probe)
         self.rate: dict[int, float] = {}
         self.current = self.threads
         self._seen: set[int] = set()
         self._next_probe = 0.0
 
-    def run(self, n_steps: int) -> Simulation:
-        sim = self.sim
-        if self.threads == 1:
-            sim.threads = 1
-            return sim.run(n_steps)
-        other = 1 if self.current == self.threads else self.threads
-        now = _time.monotonic()
-        probe = self.current in self.rate and (other not in self.rate or
-                                                now >= self._next_probe)
-        count = other if probe else self.current
-        sim.threads = count
+    def _timed(self, count: int, n_steps: int, keep_mean: bool):
+        self.sim.threads = count
         t0 = _time.perf_counter()
-        sim.run(n_steps)
+        self.sim.run(n_steps, keep_mean=keep_mean)
         elapsed = _time.perf_counter() - t0
         if count not in self._seen:
-            self._seen.add(count)
-        elif elapsed > 0:
+            self._seen.add(count)  # loading or compiling: not a rate
+        elif elapsed > 0 and n_steps > 0:
             self.rate[count] = n_steps / elapsed
-        if probe and count in self.rate:
-            self._next_probe = _time.monotonic() + self.every
-            self.current = max(self.rate, key=self.rate.get)
-        return sim
+
+    def run(self, n_steps: int) -> Simulation:
+        """sim.run(n_steps), the mean wall forces over all of them."""
+        if self.threads == 1:
+            self.sim.threads = 1
+            return self.sim.run(n_steps)
+        other = 1 if self.current == self.threads else self.threads
+        known = self.current in self.rate
+        if known and (other not in self.rate or _time.monotonic() >= self._next_probe):
+            probe = max(min(int(self.probe * self.rate[self.current]), n_steps), 1)
+            self._timed(other, probe, keep_mean=False)
+            if other in self.rate:
+                self._next_probe = _time.monotonic() + self.every
+                self.current = max(self.rate, key=self.rate.get)
+            self._timed(self.current, n_steps - probe, keep_mean=True)
+        else:
+            self._timed(self.current, n_steps, keep_mean=False)
+        return self.sim
 
     @property
     def note(self) -> str:
