@@ -78,9 +78,12 @@ def bed(threads, skin=None, n=300):
                                                                        (0.0, 0.05))})
 
 
-def state(sim):
-    return (sim.position.copy(), sim.velocity.copy(), sim.spin.copy(),
-            sim.wall_load("intruder"))
+def state(sim, mean=True):
+    """What must agree bit for bit: the disks, and the intruder's load at the last step
+    and (mean) averaged over the last call (the drag force of a time series)."""
+    out = (sim.position.copy(), sim.velocity.copy(), sim.spin.copy(),
+           sim.wall_load("intruder"))
+    return out + (sim.mean_wall_force("intruder"),) if mean else out
 
 
 def test_bit_identical_for_one_and_two_threads():
@@ -97,7 +100,7 @@ def test_bit_identical_when_split_into_several_runs():
     a.run(2500)
     for n in (1, 499, 1000, 1000):  # splits off the motion-chunk boundaries
         b.run(n)
-    for x, y in zip(state(a), state(b)):
+    for x, y in zip(state(a, mean=False), state(b, mean=False)):
         assert np.array_equal(x, y)
 
 

@@ -31,7 +31,7 @@ NOT_FINITE = 3
 PAIR_OVERLAP = 4
 WALL_OVERLAP = 5
 TEAM_FAILED = 6  # a thread of the team never reached a barrier
-STOP = TIMED_OUT + 4  # row of the sync array: the team leaves the loop
+STOP = 48  # row of the sync array: the team leaves the loop
 # indices in the hot loops are made unsigned: numba then skips the wraparound of negative
 # indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
 U = np.uint64
@@ -131,19 +131,20 @@ def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j
 
 
 @njit(**KW)
-def _split(d, team, offsets, disk_weight):
+def _split(d, team, offsets, entry_weight, disk_weight):
     """Start of part d of `team` parts of the disks, so that each part weighs the same:
     each entry of the CSR offsets (pairs by second member: jstart; sphero-line
-    candidates: wstart) weighs 1, each disk `disk_weight`. _split(team) is n."""
+    candidates: wstart) weighs `entry_weight`, each disk `disk_weight`. _split(team) is
+    n."""
     n = offsets.shape[0] - 1
     if d >= team:
         return n
-    target = d * (offsets[n] + disk_weight * n) // team
+    target = d * (entry_weight * offsets[n] + disk_weight * n) // team
     lo = 0
     hi = n
     while lo < hi:  # the first m whose weight below it reaches the target
         mid = (lo + hi) // 2
-        if offsets[mid] + disk_weight * mid < target:
+        if entry_weight * offsets[mid] + disk_weight * mid < target:
             lo = mid + 1
         else:
             hi = mid
@@ -161,8 +162,9 @@ def _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, boun
     from row 2's offsets; cross[C:2C] the same pairs by increasing pair index, for the
     per-disk phase, from row 3's offsets (one per disk range)."""
     for d in range(team + 1):
-        bounds[0, d] = _split(d, team, jstart, 0)
-        bounds[1, d] = _split(d, team, wstart, 1)
+        bounds[0, d] = _split(d, team, jstart, 1, 0)
+        # measured: a sphero-line candidate costs about four times a disk's own work
+        bounds[1, d] = _split(d, team, wstart, 4, 1)
     c = 0
     for d in range(team):
         bounds[2, d] = c
@@ -386,19 +388,38 @@ def _walls_moved(walls, wall_build, params):
 
 
 @njit(**KW)
-def _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters, status):
-    """The reactions of step s summed per sphero-line, in candidate order."""
-    nw = walls.shape[0]
-    for w in range(nw):
-        wall_force[w, 0] = 0.0
-        wall_force[w, 1] = 0.0
-        wall_force[w, 2] = 0.0
-    for c in range(counters[1]):
-        w = wc_w[c]
+def _wall_sum_part(part, wc_w, wc_buf, wall_force, wstart, bounds, counters):
+    """The reactions summed per sphero-line in candidate order, in two parts for a team:
+    part 0 (zeroes the sums first) the candidates of thread 0's disks, part 1 the rest.
+    The bounds are read here, not by the caller: numba hoists reads that do not depend
+    on the loop index out of a parallel loop's body, and would miss the rebuilds."""
+    split = wstart[bounds[1, 1]]
+    if part == 0:
+        _wall_sum_range(0, split, True, wc_w, wc_buf, wall_force)
+    else:
+        _wall_sum_range(split, counters[1], False, wc_w, wc_buf, wall_force)
+
+
+@njit(**KW)
+def _wall_sum_range(c0, c1, reset, wc_w, wc_buf, wall_force):
+    """Add the reactions of candidates c0..c1-1 to the per-sphero-line sums (zeroed
+    first with `reset`)."""
+    if reset:
+        for w in range(wall_force.shape[0]):
+            wall_force[w, 0] = 0.0
+            wall_force[w, 1] = 0.0
+            wall_force[w, 2] = 0.0
+    for c in range(U(c0), U(c1)):
+        w = U(wc_w[c])
         wall_force[w, 0] += wc_buf[c, 0]
         wall_force[w, 1] += wc_buf[c, 1]
         wall_force[w, 2] += wc_buf[c, 2]
-    for w in range(nw):
+
+
+@njit(**KW)
+def _wall_sums_close(s, wall_force, wall_force_sum, status):
+    """Step s done: its reactions go into the running sums for the mean."""
+    for w in range(wall_force.shape[0]):
         wall_force_sum[w, 0] += wall_force[w, 0]
         wall_force_sum[w, 1] += wall_force[w, 1]
         wall_force_sum[w, 2] += wall_force[w, 2]
@@ -517,7 +538,8 @@ def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, in
                    wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
         if _walls_moved(walls, wall_build, params):
             fl[3] = 1
-        _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters, status)
+        _wall_sum_range(0, counters[1], True, wc_w, wc_buf, wall_force)
+        _wall_sums_close(s, wall_force, wall_force_sum, status)
         if fuse:
             _drift_walls(walls, dt)
         if fl[0] | fl[1] | fl[2] | fl[3]:
@@ -534,6 +556,13 @@ def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, in
                 return
 
 
+@njit(**KW)
+def _stopped(sync):
+    """Has the team been told to leave the loop? (A function, so that numba cannot hoist
+    the read out of the parallel loop.)"""
+    return sync[STOP] != 0
+
+
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
 def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega, force,
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
@@ -546,7 +575,12 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
     `team` threads). Scratch: sync int64 (SYNC_SIZE,) for the barrier, cross int64 (pair
     capacity x 2,) and bounds int64 (4, team + 1) for _plan_team; flags has two sets of four,
     one per step parity. Same results, bit for bit, as run_steps; drifted and status
-    as there."""
+    as there.
+
+    Inside the parallel loop, every read of an array that a called function may change
+    (the lists, the plan) goes through a function or depends on the thread index: numba
+    hoists loop-invariant reads out of a parallel loop's body without seeing the writes
+    made inside calls."""
     dt = params[P_DT]
     for r in range(SYNC_SIZE):
         sync[r] = 0
@@ -574,20 +608,24 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
                        cross, pair_i, pair_buf, pos, vel, omega, force, torque, radius, mass,
                        inv_mass, inv_inertia, cn_wall, walls, pos_build, wc_w, wstart,
                        wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
-            if t == 0 and _walls_moved(walls, wall_build, params):
-                fl[3] = 1
+            last = t == team - 1  # does the serial work: its data are at hand
+            if t == 0:
+                if _walls_moved(walls, wall_build, params):
+                    fl[3] = 1
+                _wall_sum_part(0, wc_w, wc_buf, wall_force, wstart, bounds, counters)
             if not barrier(sync, team):
                 break
             # these flags are written only before the barrier above and cleared only
             # after the one below: every thread reads the same and takes the same path
             slow = (fl[0] | fl[1] | fl[2] | fl[3]) != 0
-            if t == 0:  # meanwhile the others go on with the next step's pairs
-                _wall_sums(s, walls, wc_w, wc_buf, wall_force, wall_force_sum, counters,
-                           status)
+            if last:  # meanwhile the others go on with the next step's pairs
+                if team > 1:
+                    _wall_sum_part(1, wc_w, wc_buf, wall_force, wstart, bounds, counters)
+                _wall_sums_close(s, wall_force, wall_force_sum, status)
                 if fuse:
                     _drift_walls(walls, dt)
             if slow:
-                if t == 0:
+                if last:
                     end = _checks_and_rebuild(
                         pos, vel, radius, mass, walls, pos_build, wall_build, pair_i, pair_j,
                         pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j,
@@ -602,9 +640,9 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
                                    cross, bounds)
                 if not barrier(sync, team):
                     break
-                if sync[STOP] != 0:
+                if _stopped(sync):
                     break
-                if t == 0:  # everyone has read them
+                if last:  # everyone has read them
                     for f in range(4):
                         fl[f] = 0
     if sync[TIMED_OUT] != 0:

@@ -14,12 +14,12 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-# rows of a sync array (int64, SYNC_SIZE): arrival count and generation on separate
-# cache lines, so that waiting threads poll a line nobody writes until the release
+# rows of a sync array (int64, SYNC_SIZE): the barrier's words share one cache line, so
+# that the last thread to arrive pays one transfer of it between cores, not three
 ARRIVED = 0
-GENERATION = 8
-TIMED_OUT = 16
-SYNC_SIZE = 24
+GENERATION = 1
+TIMED_OUT = 2
+SYNC_SIZE = 64  # rows from 48 on are the caller's, on other lines
 SPINS = 2000  # polls before each sched_yield (about 1-4 us)
 MAX_YIELDS = 20_000_000  # about a minute of waiting: a team that never met
 
@@ -89,8 +89,9 @@ def barrier(sync, team):
     """Wait until all `team` threads have arrived; False when the wait timed out (a
     thread that never came: the region did not give each member its own thread)."""
     generation = atomic_load(sync, GENERATION)
-    if atomic_add(sync, ARRIVED, 1) == team - 1:
-        atomic_store(sync, ARRIVED, 0)
+    # arrivals only ever grow: the one completing a multiple of `team` is the last, and
+    # no reset (one more write to a contended line) is needed
+    if (atomic_add(sync, ARRIVED, 1) + 1) % team == 0:
         atomic_add(sync, GENERATION, 1)  # releases the others
         return atomic_load(sync, TIMED_OUT) == 0
     polls = 0
