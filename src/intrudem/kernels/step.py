@@ -334,25 +334,32 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
         force[p, 0] = fx
         force[p, 1] = fy
         torque[p] = tq
+        # each half kick is written out whole: contracted into one fused multiply-add
+        # it rounds as in _kick_drift (a kick computed once and added twice would not)
         vx += half * fx * inv_mass[p]
         vy += half * fy * inv_mass[p]
+        om += half * tq * inv_inertia[p]
         vel[p, 0] = vx
         vel[p, 1] = vy
-        omega[p] = om + half * tq * inv_inertia[p]
+        omega[p] = om
         if not math.isfinite(vx + vy + px + py):  # a NaN or inf anywhere spoils the sum
             flags[2] = 1
-        qx = px + dt * (vx + half * fx * inv_mass[p]) - pos_build[p, 0]
-        qy = py + dt * (vy + half * fy * inv_mass[p]) - pos_build[p, 1]
-        if qx * qx + qy * qy > lim2:
+        # the next step's half kick and drift, predicted for the rebuild test and, with
+        # `fuse`, done: the arithmetic of _kick_drift on the values just stored
+        nvx = vx + half * fx * inv_mass[p]
+        nvy = vy + half * fy * inv_mass[p]
+        qx = px + dt * nvx
+        qy = py + dt * nvy
+        dqx = qx - pos_build[p, 0]
+        dqy = qy - pos_build[p, 1]
+        if dqx * dqx + dqy * dqy > lim2:
             flags[3] = 1
         if fuse:
-            vx = vel[p, 0] + half * force[p, 0] * inv_mass[p]
-            vy = vel[p, 1] + half * force[p, 1] * inv_mass[p]
-            vel[p, 0] = vx
-            vel[p, 1] = vy
-            omega[p] += half * torque[p] * inv_inertia[p]
-            pos[p, 0] = px + dt * vx
-            pos[p, 1] = py + dt * vy
+            vel[p, 0] = nvx
+            vel[p, 1] = nvy
+            omega[p] = om + half * tq * inv_inertia[p]
+            pos[p, 0] = qx
+            pos[p, 1] = qy
 
 
 @njit(**KW)

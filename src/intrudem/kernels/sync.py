@@ -9,10 +9,21 @@ taken by another process gets it back instead of being starved by its partner's 
 The atomics are LLVM instructions (sequentially consistent), made available to numba
 through `numba.extending.intrinsic`; only arrays and scalars cross this module.
 """
+import os
+
+import numba
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+# the team needs each prange iteration on its own thread at the same time: OpenMP's and
+# the workqueue's static split give that, TBB's work stealing may not (a thread could
+# run two members in turn and wait at the barrier for itself), so TBB goes last unless
+# the user chose a layer
+if "NUMBA_THREADING_LAYER" not in os.environ and \
+        "NUMBA_THREADING_LAYER_PRIORITY" not in os.environ:
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
 
 # rows of a sync array (int64, SYNC_SIZE): the barrier's words share one cache line, so
 # that the last thread to arrive pays one transfer of it between cores, not three
