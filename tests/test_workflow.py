@@ -207,6 +207,29 @@ def test_hopper_filling_discharges_into_the_cell_and_comes_to_rest():
     assert 0 < report.bed_height <= report.bed_top
 
 
+def test_soft_filling_then_stiffening_reaches_the_stiff_bed_at_rest():
+    """preparation.fill_kn: the hopper fills at k_n = 1e6 N/m, then the bed is stiffened
+    to contact.kn = 1.6e7 N/m. It ends with the stiff law and the run's dt, at rest,
+    carrying its weight (within 1 %), and with overlaps 16 times smaller than the soft
+    bed's (in 2D the overlap under the same forces goes as 1/k_n; within 30 %)."""
+    base = {"seed": 1, "cell": {"width": 0.04, "height": 0.1}, "particles": {"count": 120},
+            "time": {"dt_fraction": 0.1},
+            "preparation": {"outlet_height": 0.08, "top": 0.2, "settle_time": 0.5,
+                            "relax_time": 1.0}}
+    soft_cfg = config.from_dict(base | {"contact": {"kn": 1e6}})
+    stiff_cfg = config.from_dict(base | {"contact": {"kn": 1.6e7}, "preparation": dict(
+        base["preparation"], fill_kn=1e6)})
+    soft, _ = prepare(soft_cfg)
+    stiff, report = prepare(stiff_cfg)
+    assert stiff.law == stiff_cfg.law and stiff.dt == pytest.approx(stiff_cfg.time_step)
+    assert report.at_rest
+    load = sum(stiff.wall_load(w.name)[1] for w in walls_for(stiff_cfg))
+    weight = stiff.mass.sum() * 9.81
+    assert abs(-load - weight) < 0.01 * weight
+    ratio = np.mean(-stiff.contacts().overlap) / np.mean(-soft.contacts().overlap)
+    assert ratio == pytest.approx(1 / 16, rel=0.3)
+
+
 def _pull(bed_path, run_dir, **pulloff):
     from intrudem.scenarios.pulloff import PullOff
 

@@ -142,6 +142,8 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     if soft:  # contact histories kept; see deposit.stiffen
         report("stiffening", sim, -1)
         stiffen(sim, cfg.law, dt=cfg.time_step, rest_energy=p.rest_energy)
+        at_rest = _settle_reporting(sim, p.rest_energy, p.relax_time,
+                                    "relaxing the stiffened bed", report)
         sim.velocity[:] = 0.0
         sim.spin[:] = 0.0
     height, top = surface(sim, cfg.cell.width)
