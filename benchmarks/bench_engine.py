@@ -108,6 +108,8 @@ def main(argv=None):
             for t in args.threads}
     for sim in sims.values():
         sim.run(500)  # compile (cached after the first time)
+        for _ in range(20):  # the team's load balance adapts at each call, as in a run
+            sim.run(500)
     lmp = None if args.no_lammps else shutil.which("lmp")
     busy = busy_core(args.steps) if args.busy else None
     if busy:

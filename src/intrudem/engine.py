@@ -117,6 +117,7 @@ class Simulation:
         self.flags = np.zeros(8, np.int64)  # four per step parity (the team)
         self.status = np.zeros(4, np.int64)
         self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
+        self._shares: dict = {}  # the team's load balance, by team size
         pair_cap, wall_cap = neighbours.initial_capacity(n)
         self._alloc_pairs(pair_cap)
         self._alloc_wall_candidates(wall_cap)
@@ -224,8 +225,10 @@ class Simulation:
             if self.threads > 1:
                 numba.set_num_threads(self.threads)
                 bounds = np.zeros((4, self.threads + 1), np.int64)  # the team's plan
+                share, clock = self._balance(self.threads)
                 kstep.run_steps_team(remaining, drifted, self.threads, self._sync,
-                                     self._cross, bounds, *self._kernel_args())
+                                     self._cross, bounds, share, clock,
+                                     *self._kernel_args())
             else:
                 kstep.run_steps(remaining, drifted, *self._kernel_args())
             drifted = bool(self.status[3])
@@ -243,6 +246,14 @@ class Simulation:
                 self.counters[2] = 1
             else:
                 self._raise_blowup(code)
+
+    def _balance(self, team: int):
+        """The team's load-balance state for `team` threads, kept across calls: the
+        cumulative shares of the work (2, team+1) and the cycles spent (2, team)."""
+        if team not in self._shares:
+            share = np.tile(np.linspace(0.0, 1.0, team + 1), (2, 1))
+            self._shares[team] = (share, np.zeros((2, team), np.int64))
+        return self._shares[team]
 
     def _raise_blowup(self, code: int):
         p, other = int(self.status[2]), int(self.status[3])

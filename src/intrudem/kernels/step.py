@@ -21,7 +21,7 @@ from numba import njit, prange
 
 from .contact import FMA, contact_law, spheroline_contact
 from .neighbours import OK, rebuild
-from .sync import SYNC_SIZE, TIMED_OUT, barrier
+from .sync import SYNC_SIZE, TIMED_OUT, barrier, cycles
 
 # rows of `params`
 P_DT, P_GX, P_GY, P_KN, P_KT, P_MU, P_KR, P_MU_ROLL, P_ZETA, P_SKIN, P_MAX_OVERLAP = range(11)
@@ -131,15 +131,14 @@ def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j
 
 
 @njit(**KW)
-def _split(d, team, offsets, entry_weight, disk_weight):
-    """Start of part d of `team` parts of the disks, so that each part weighs the same:
-    each entry of the CSR offsets (pairs by second member: jstart; sphero-line
-    candidates: wstart) weighs `entry_weight`, each disk `disk_weight`. _split(team) is
-    n."""
+def _split(fraction, offsets, entry_weight, disk_weight):
+    """The first disk m below which `fraction` of the disks' weight lies: each entry of
+    the CSR offsets (pairs by second member: jstart; sphero-line candidates: wstart)
+    weighs `entry_weight`, each disk `disk_weight`. A fraction of 1 gives n."""
     n = offsets.shape[0] - 1
-    if d >= team:
+    if fraction >= 1.0:
         return n
-    target = d * (entry_weight * offsets[n] + disk_weight * n) // team
+    target = fraction * (entry_weight * offsets[n] + disk_weight * n)
     lo = 0
     hi = n
     while lo < hi:  # the first m whose weight below it reaches the target
@@ -152,19 +151,47 @@ def _split(d, team, offsets, entry_weight, disk_weight):
 
 
 @njit(**KW)
-def _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds):
+def _balance(team, share, clock):
+    """Move the cumulative shares (2, team+1) of the two phases (row 0 pairs, row 1
+    disks) towards equal times, from the cycles (2, team) each thread spent in each
+    phase since the last plan: a part's new width goes as its width over its time,
+    halfway from the old (no oscillation). Clocks are then cleared; without a cycle
+    counter (all zero) the shares stay."""
+    for r in range(2):
+        total = 0.0
+        ok = True
+        for d in range(team):
+            if clock[r, d] <= 0:
+                ok = False
+        if ok:
+            for d in range(team):
+                total += (share[r, d + 1] - share[r, d]) / clock[r, d]
+            acc = 0.0
+            widths = share[r, 1:] - share[r, :-1]  # before any change
+            for d in range(team - 1):
+                acc += widths[d] / clock[r, d] / total
+                share[r, d + 1] = 0.5 * share[r, d + 1] + 0.5 * acc
+        for d in range(team):
+            clock[r, d] = 0
+
+
+@njit(**KW)
+def _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds, share,
+               clock):
     """The work of each thread until the lists change; bounds (4, team+1).
 
     Row 0: the pair domains (thread d computes the pairs whose second member is in
-    [b[d], b[d+1]), balanced by pair count). Row 1: the disk ranges of the per-disk
-    phase (balanced by disks and sphero-line candidates). cross[:C] holds, domain after
-    domain, the pairs each receives from lower ones (i below it) by increasing j then i,
-    from row 2's offsets; cross[C:2C] the same pairs by increasing pair index, for the
-    per-disk phase, from row 3's offsets (one per disk range)."""
+    [b[d], b[d+1]), by pair count). Row 1: the disk ranges of the per-disk phase (by
+    disks and sphero-line candidates). Both follow the shares, which _balance adapts to
+    the measured times. cross[:C] holds, domain after domain, the pairs each receives
+    from lower ones (i below it) by increasing j then i, from row 2's offsets; cross[C:2C]
+    the same pairs by increasing pair index, for the per-disk phase, from row 3's offsets
+    (one per disk range)."""
+    _balance(team, share, clock)
     for d in range(team + 1):
-        bounds[0, d] = _split(d, team, jstart, 1, 0)
-        # measured: a sphero-line candidate costs about four times a disk's own work
-        bounds[1, d] = _split(d, team, wstart, 4, 1)
+        bounds[0, d] = _split(share[0, d], jstart, 1, 0)
+        # a sphero-line candidate costs about four times a disk's own work
+        bounds[1, d] = _split(share[1, d], wstart, 4, 1)
     c = 0
     for d in range(team):
         bounds[2, d] = c
@@ -571,7 +598,8 @@ def _stopped(sync):
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
-def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega, force,
+def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, pos, vel,
+                   omega, force,
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
                    wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
                    istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
@@ -580,7 +608,8 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
                    status):
     """Advance n_steps with `team` threads in one parallel region (numba must run with
     `team` threads). Scratch: sync int64 (SYNC_SIZE,) for the barrier, cross int64 (pair
-    capacity x 2,) and bounds int64 (4, team + 1) for _plan_team; flags has two sets of four,
+    capacity x 2,) and bounds int64 (4, team + 1) for _plan_team, share float64 (2,
+    team + 1) and clock int64 (2, team) for _balance (kept across calls); flags has two sets of four,
     one per step parity. Same results, bit for bit, as run_steps; drifted and status
     as there.
 
@@ -597,7 +626,8 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
               cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
               status) != OK:
         return
-    _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds)
+    _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds, share,
+               clock)
     for t in prange(team):  # one iteration per thread: the team
         for s in range(n_steps):
             fuse = s + 1 < n_steps
@@ -606,15 +636,21 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
             fl = flags[4 * (s % 2):4 * (s % 2) + 4]
             # each thread: the pairs whose second member is in [lo, hi) of row 0, the
             # disks of row 1; planned anew after each rebuild
+            c0 = cycles()
             _pairs_domain(bounds[0, t], bounds[0, t + 1], bounds[2, t], bounds[2, t + 1],
                           pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
                           pair_ft, pair_mr, pair_fn, pair_buf, istart, cross, params, fl)
+            c1 = cycles()
+            clock[0, t] += c1 - c0
             if not barrier(sync, team):
                 break
+            c0 = cycles()
             _particles(bounds[1, t], bounds[1, t + 1], fuse, bounds[3, t], bounds[3, t + 1],
                        cross, pair_i, pair_buf, pos, vel, omega, force, torque, radius, mass,
                        inv_mass, inv_inertia, cn_wall, walls, pos_build, wc_w, wstart,
                        wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
+            c1 = cycles()
+            clock[1, t] += c1 - c0
             last = t == team - 1  # does the serial work: its data are at hand
             if t == 0:
                 if _walls_moved(walls, wall_build, params):
@@ -644,7 +680,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, pos, vel, omega,
                         sync[STOP] = 1
                     elif fl[3]:
                         _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart,
-                                   cross, bounds)
+                                   cross, bounds, share, clock)
                 if not barrier(sync, team):
                     break
                 if _stopped(sync):

@@ -95,6 +95,18 @@ def sched_yield(typingctx):
     return types.none(), codegen
 
 
+@intrinsic
+def cycles(typingctx):
+    """The processor's cycle counter (llvm.readcyclecounter; 0 where there is none), for
+    the team's load balance."""
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(64), [])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.readcyclecounter")
+        return builder.call(fn, [])
+
+    return types.int64(), codegen
+
+
 @njit(cache=True, inline="always")
 def barrier(sync, team):
     """Wait until all `team` threads have arrived; False when the wait timed out (a
