@@ -212,7 +212,7 @@ class _TimedSim:
     def __init__(self, seconds_per_step):
         self.seconds_per_step, self.threads, self.calls = seconds_per_step, 0, []
 
-    def run(self, n, keep_mean=False):
+    def _run(self, n, keep_mean=False):
         import time
         self.calls.append((self.threads, n))
         time.sleep(n * self.seconds_per_step[self.threads])
@@ -242,13 +242,12 @@ def test_thread_chooser_keeps_the_faster_count(two_faster):
 def test_thread_chooser_run_is_a_plain_run():
     """Probes split a call in two; the state and the mean forces over the call are those
     of one sim.run, bit for bit."""
-    from intrudem.engine import ThreadChooser
-
     a, b = bed(1), bed(2)
-    chooser = ThreadChooser(b, 2, every=0.0, probe=1e-3)  # a probe in every call
+    b.adapt_threads(every=0.0, probe=1e-3)  # a probe in every call
+    chooser = b._chooser
     for _ in range(6):
         a.run(400)
-        chooser.run(400)
+        b.run(400)
         assert np.array_equal(a.mean_wall_force("intruder"), b.mean_wall_force("intruder"))
     assert 1 in chooser._seen and 2 in chooser._seen
     for x, y in zip(state(a), state(b)):

@@ -99,7 +99,8 @@ def _prepare(cfg, out: Path):
     try:
         sim, report = prepare(cfg, lambda phase, sim, left: rep.update(
             0, None, f"{phase}: t = {sim.time:.3f} s"
-            + (f", {left} disks in the hopper" if left >= 0 else ""), step=sim.step))
+            + (f", {left} disks in the hopper" if left >= 0 else "")
+            + f"  {sim.thread_note}", step=sim.step))
     except KeyboardInterrupt:
         rep.close()
         _fail("interrupted during the preparation; no bed was written", 130)
@@ -141,7 +142,7 @@ def _pull(run, run_dir: Path):
     def show(sim, driver, row):
         rep.update(driver["records"], total,
                    f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * 1e3:.2f} mm"
-                   f"  drag = {row.get('drag_force', 0):.3g} N/m  {run.stepper.note}",
+                   f"  drag = {row.get('drag_force', 0):.3g} N/m  {sim.thread_note}",
                    step=sim.step)
 
     def stop(signum, frame):

@@ -118,6 +118,7 @@ class Simulation:
         self.status = np.zeros(4, np.int64)
         self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
         self._shares: dict = {}  # the team's load balance, by team size
+        self._chooser = None  # adapt_threads
         pair_cap, wall_cap = neighbours.initial_capacity(n)
         self._alloc_pairs(pair_cap)
         self._alloc_wall_candidates(wall_cap)
@@ -302,12 +303,33 @@ class Simulation:
             self.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
             self.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
 
+    def adapt_threads(self, every: float = 60.0, probe: float = 0.005) -> "Simulation":
+        """From now on run on `threads` threads or on one, whichever is faster at the
+        time (see ThreadChooser; results do not depend on it). `thread_note` then says
+        which, for progress lines."""
+        self._chooser = ThreadChooser(self, self.threads, every=every, probe=probe)
+        return self
+
+    @property
+    def thread_note(self) -> str:
+        """How many threads run, and why (with adapt_threads)."""
+        if self._chooser is not None:
+            return self._chooser.note
+        return f"{self.threads} thread" + ("s" if self.threads > 1 else "")
+
     def run(self, n_steps: int, keep_mean: bool = False) -> "Simulation":
         """Advance n_steps time steps. Mean sphero-line forces over this call are then in
         `mean_wall_force` (keep_mean: over this call and the previous ones since the last
         call without it)."""
         if n_steps < 0:
             raise IntrudemError(f"n_steps must be >= 0, got {n_steps}")
+        if self._chooser is not None and not keep_mean:
+            self._chooser.run(n_steps)
+            return self
+        return self._run(n_steps, keep_mean)
+
+    def _run(self, n_steps: int, keep_mean: bool = False) -> "Simulation":
+        """run() on the current thread count."""
         if not keep_mean:
             self.wall_force_sum[:] = 0.0
             self._steps_in_mean = 0
@@ -519,7 +541,7 @@ class ThreadChooser:
     def _timed(self, count: int, n_steps: int, keep_mean: bool):
         self.sim.threads = count
         t0 = _time.perf_counter()
-        self.sim.run(n_steps, keep_mean=keep_mean)
+        self.sim._run(n_steps, keep_mean=keep_mean)
         elapsed = _time.perf_counter() - t0
         if count not in self._seen:
             self._seen.add(count)  # loading or compiling: not a rate
@@ -530,7 +552,7 @@ class ThreadChooser:
         """sim.run(n_steps), the mean wall forces over all of them."""
         if self.threads == 1:
             self.sim.threads = 1
-            return self.sim.run(n_steps)
+            return self.sim._run(n_steps)
         other = 1 if self.current == self.threads else self.threads
         known = self.current in self.rate
         if known and (other not in self.rate or _time.monotonic() >= self._next_probe):

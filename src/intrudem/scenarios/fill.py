@@ -130,6 +130,7 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
               {"dt": cfg.time_step, "force_dt": cfg.time.force_dt})
     sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.fill_law,
                      threads=cfg.threads, max_overlap=p.max_overlap, **timing)
+    sim.adapt_threads()  # the faster of cfg.threads and one: results do not change
     report = progress or (lambda phase, sim, left: None)
     clogs = 0
     if p.method == "hopper":

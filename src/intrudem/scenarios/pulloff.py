@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..config import Config
-from ..engine import Simulation, ThreadChooser, Trajectory
+from ..engine import Simulation, Trajectory
 from ..errors import IntrudemError, SimulationError
 from ..io.bed import Bed
 from ..io.files import fault_point
@@ -155,7 +155,7 @@ class PullOff:
         self.cfg, self.sim, self.writer, self.driver = cfg, sim, writer, driver
         self.recorders: list[Recorder] = [
             TimeSeriesRecorder(), FrameRecorder(driver["frame_every"], cfg.recording.contacts)]
-        self.stepper = ThreadChooser(sim, cfg.threads)  # results do not depend on it
+        sim.adapt_threads()  # the faster of cfg.threads and one: results do not change
         self.stop_requested = False
         self.last_row: dict = {}
         self.warnings: list[str] = []
@@ -236,7 +236,7 @@ class PullOff:
         while not d["done"]:
             t0 = time.perf_counter()
             try:
-                self.stepper.run(d["steps_per_record"])
+                sim.run(d["steps_per_record"])
             except SimulationError as err:  # keep what was recorded; resume will refuse
                 self.writer.flush(sim.state(), d, "failed", clock, error=str(err))
                 raise
