@@ -95,10 +95,14 @@ def main(argv=None):
     ap.add_argument("--no-lammps", action="store_true", help="skip LAMMPS even if present")
     ap.add_argument("--busy", action="store_true",
                     help="load the other core with a one-thread simulation meanwhile")
+    ap.add_argument("--chunk", type=int, default=1000,
+                    help="steps per engine call (a pull-off calls every 1000 steps)")
+    ap.add_argument("--adaptive", action="store_true",
+                    help="also time the most threads with adapt_threads (runs do)")
     ap.add_argument("--quiet", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if min(args.steps, args.particles, *args.threads, args.repeat) < 1:
-        ap.error("--steps, --particles, --threads and --repeat must be >= 1")
+    if min(args.steps, args.particles, *args.threads, args.repeat, args.chunk) < 1:
+        ap.error("--steps, --particles, --threads, --repeat and --chunk must be >= 1")
 
     position, diameter = base_bed(HERE / "_cache" / "bed1600.npz")
     position, diameter, width, height, seams = tiled(position, diameter, args.particles)
@@ -106,6 +110,10 @@ def main(argv=None):
     walls = cell_walls(width, cell_height) + [intruder(WIDTH / 2, 0.0015)] + seams
     sims = {t: Simulation(Particles(position, diameter), walls, PAPER, dt=DT, threads=t)
             for t in args.threads}
+    top = max(args.threads)
+    if args.adaptive and top > 1:  # the faster of `top` threads and one, as runs do
+        sims[f"{top}_adaptive"] = Simulation(Particles(position, diameter), walls, PAPER,
+                                             dt=DT, threads=top).adapt_threads(every=5.0)
     for sim in sims.values():
         sim.run(500)  # compile (cached after the first time)
         for _ in range(20):  # the team's load balance adapts at each call, as in a run
@@ -115,13 +123,14 @@ def main(argv=None):
     if busy:
         time.sleep(15.0)  # its start-up and compilation first
     n = len(diameter)
-    times = {t: [] for t in args.threads}
+    times = {t: [] for t in sims}
     peers = []
     try:
         for _ in range(args.repeat):  # alternating: each code sees the same machine
             for t, sim in sims.items():
                 t0 = time.perf_counter()
-                sim.run(args.steps)
+                for k in range(0, args.steps, args.chunk):  # calls as a run makes them
+                    sim.run(min(args.chunk, args.steps - k))
                 times[t].append(time.perf_counter() - t0)
             if lmp:
                 from lammps_peer import run_lammps
@@ -144,14 +153,16 @@ def main(argv=None):
            "contacts": len(sim.contacts()), "pairs_in_list": int(sim.counters[0]),
            "k_n": PAPER.kn, "dt": DT}
     rate = {}
-    for t in args.threads:
+    for t in sims:
         median = float(np.median(times[t]))
         rate[t] = n * args.steps / median
         out[f"threads_{t}"] = {"seconds_median": round(median, 4),
                                "seconds": [round(x, 4) for x in times[t]],
                                "particle_steps_per_s": rate[t]}
+        if isinstance(t, str):
+            out[f"threads_{t}"]["note"] = sims[t].thread_note
     first = args.threads[0]
-    for t in args.threads[1:]:
+    for t in list(sims)[1:]:
         out[f"speedup_{t}_vs_{first}_threads"] = rate[t] / rate[first]
     if peers:
         median = float(np.median([p["lammps_seconds"] for p in peers]))
