@@ -11,7 +11,9 @@ replicas' standard deviation of the dt = 1e-7 s value.
 
 Figures of each run (the whole pull): mean drag force, fluctuation amplitude (standard
 deviation of F minus its 1 mm running mean), the drag events of analysis.DragEvents with
-its defaults (count, mean spacing, mean drop), mean kinetic energy, largest overlap, and
+its default prominence (count, mean spacing, mean drop; the initial peak sought within
+2 mm of the start) and the count at a prominence of 5 N/m, mean kinetic energy, largest
+overlap, and
 the energy dissipated, W - dE with W = int F V dt the work of the intruder on the bed and
 E = kinetic + gravitational + elastic energy of the disks.
 
@@ -50,10 +52,12 @@ from intrudem.scenarios.pulloff import PullOff  # noqa: E402
 
 PAPER_KN = 1.92e8
 PAPER_DT = 1e-7
+INITIAL_WINDOW = 2e-3  # [m] where DragEvents seeks the initial peak
 FIGURES = [  # key, label, unit
     ("mean_drag", "mean drag", "N/m"), ("fluctuation", "fluctuation", "N/m"),
     ("events", "events", "1"), ("event_spacing_mm", "spacing", "mm"),
-    ("mean_drop", "mean drop", "N/m"), ("kinetic_energy", "mean KE", "J/m"),
+    ("mean_drop", "mean drop", "N/m"), ("events_5", "events > 5 N/m", "1"),
+    ("kinetic_energy", "mean KE", "J/m"),
     ("max_overlap", "largest overlap", "d"), ("dissipated", "dissipated", "J/m")]
 
 
@@ -140,7 +144,12 @@ def figures(run_dir: Path, velocity: float, d_mean: float) -> dict:
     r = open_run(run_dir)
     ts = r.timeseries
     h, f = ts["intruder_height"], ts["drag_force"]
-    ev = DragEvents().compute(h, f, d_mean=d_mean, velocity=velocity).summary
+    # the initial peak lies within 1.5 mm of the start; a 2 mm window keeps a later,
+    # higher event from being taken for it in a 10 mm pull
+    ev = DragEvents(initial_window=INITIAL_WINDOW).compute(
+        h, f, d_mean=d_mean, velocity=velocity).summary
+    ev5 = DragEvents(prominence=5.0, initial_window=INITIAL_WINDOW).compute(
+        h, f, d_mean=d_mean, velocity=velocity).summary
     fluct = f - smooth(h, f, 1e-3)
     t = ts["time"]
     t_start = t[0] - (t[1] - t[0])  # the first row closes the first interval
@@ -152,6 +161,7 @@ def figures(run_dir: Path, velocity: float, d_mean: float) -> dict:
     return {"dt": float(r.attrs["dt"]), "mean_drag": float(f.mean()),
             "fluctuation": float(np.std(fluct)), "events": ev["events"],
             "event_spacing_mm": ev["event_spacing"] * 1e3, "mean_drop": ev["mean_drop"],
+            "events_5": ev5["events"],
             "initial_peak": ev["initial_peak_force"],
             "kinetic_energy": float(ts["kinetic_energy"].mean()),
             "max_overlap": float(ts["max_overlap"].max()),
@@ -177,8 +187,10 @@ def table(args, runs: list[dict]) -> str:
     ref = rows.get("dt_1e-07")
     cheapest = min(args.fractions)
     reps = [r for r in rows.values() if r["fraction"] == cheapest]
-    scatter = {k: float(np.std([r[k] for r in reps], ddof=1)) if len(reps) > 1 else math.nan
-               for k, _, _ in FIGURES}
+    scatter = {}
+    for k, _, _ in FIGURES:  # sample standard deviation over the replicas that have it
+        values = [r[k] for r in reps if not math.isnan(r[k])]
+        scatter[k] = float(np.std(values, ddof=1)) if len(values) > 1 else math.nan
     lines = ["| run | dt [s] | dt_c/dt | " + " | ".join(f"{lab} [{u}]" for _, lab, u in FIGURES)
              + " | wall time [s] | faithful |",
              "|---" * (len(FIGURES) + 5) + "|"]
@@ -190,8 +202,10 @@ def table(args, runs: list[dict]) -> str:
             continue
         cells, ok = [], True
         for k, _, _ in FIGURES:
-            cells.append(f"{r[k]:.4g}")
-            if ref is not None and not math.isnan(scatter[k]) and r is not ref:
+            cells.append("n/a" if math.isnan(r[k]) else f"{r[k]:.4g}")
+            comparable = ref is not None and r is not ref and not (
+                math.isnan(scatter[k]) or math.isnan(r[k]) or math.isnan(ref[k]))
+            if comparable:  # a figure without events (NaN) cannot be compared
                 inside = abs(r[k] - ref[k]) <= 2.0 * scatter[k]
                 ok &= bool(inside)
                 if not inside:
@@ -204,7 +218,8 @@ def table(args, runs: list[dict]) -> str:
         lines.append(f"| {spec['name']} | {r['dt']:.3g} | {ratio:.1f} | " + " | ".join(cells)
                      + f" | {r['wall_time_s']:.0f} | {verdict if spec['replica'] == 0 else 'replica'} |")
     lines.append("| replicas: 2 sd | | | " + " | ".join(
-        f"{2 * scatter[k]:.3g}" for k, _, _ in FIGURES) + " | | |")
+        "n/a" if math.isnan(scatter[k]) else f"{2 * scatter[k]:.3g}" for k, _, _ in FIGURES)
+        + " | | |")
     if args.json:
         args.json.write_text(json.dumps({"runs": list(rows.values()), "scatter_sd": scatter,
                                          "verdicts": verdicts}, indent=2, default=str))
