@@ -276,3 +276,26 @@ def test_bit_identical_for_three_and_four_threads():
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                        text=True, timeout=600)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]
+
+
+def test_sort_spatially_keeps_every_contact_and_history():
+    """Renumbering the disks by height moves each disk's data with it: the same contacts
+    with the same forces and histories (F_t kept, M_r turned for swapped pairs), and the
+    next steps follow the same physics (positions within 1e-9 of a diameter after 200
+    steps: only the order of the sums changed)."""
+    a, b = bed(1), bed(1)
+    a.run(2500)
+    b.run(2500)
+    ca = a.contacts()
+    order = b.sort_spatially()
+    assert np.all(np.diff(b.position[:, 1]) >= 0)
+    assert np.array_equal(b.position, a.position[order])
+    cb = b.contacts()
+    assert len(ca) == len(cb)
+    for name in ("normal_force", "tangential_force", "overlap"):
+        assert np.array_equal(np.sort(getattr(ca, name)), np.sort(getattr(cb, name))), name
+    assert np.array_equal(np.sort(np.abs(ca.rolling_moment)),
+                          np.sort(np.abs(cb.rolling_moment)))
+    a.run(200)
+    b.run(200)
+    assert np.max(np.abs(b.position - a.position[order])) < 1e-9 * 3e-3

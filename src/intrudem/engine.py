@@ -353,6 +353,42 @@ class Simulation:
         self.walls[w, 6:8] = 0.0
         self.counters[2] = 1
 
+    def sort_spatially(self) -> np.ndarray:
+        """Renumber the disks by height, then x, keeping every contact and its history.
+
+        Neighbours then have close indices: the pair list walks memory in order, and the
+        index ranges of a thread team are horizontal bands with few pairs across them
+        (a hopper-filled bed otherwise mixes its indices: 13 % of the pairs crossed the
+        middle of the 1600-disk bed, 1.4 % once sorted). Results stay those of the same
+        physics, not the same bits (sums run in another order). Returns the order: new
+        disk k is old disk order[k]."""
+        n = len(self.mass)
+        order = np.lexsort((self.position[:, 0], self.position[:, 1]))
+        new_index = np.empty(n, np.int64)
+        new_index[order] = np.arange(n)
+        for name in ("position", "velocity", "spin", "diameter", "radius", "mass",
+                     "inv_mass", "inv_inertia", "cn_wall", "force", "torque", "pos_build",
+                     "wall_ft", "wall_mr", "wall_fn"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        self.particles = Particles(self.position, self.diameter, self.particles.density,
+                                   self.velocity, self.spin)
+        # the pair list, renumbered and sorted again by (i, j) with i < j; swapping a
+        # pair turns its normal and tangent around: F_t keeps its value, M_r (on i)
+        # changes sign
+        k = int(self.counters[0])
+        i, j = new_index[self.pair_i[:k]], new_index[self.pair_j[:k]]
+        ft, mr, fn = self.pair_ft[:k].copy(), self.pair_mr[:k].copy(), self.pair_fn[:k].copy()
+        swap = i > j
+        i, j = np.where(swap, j, i), np.where(swap, i, j)
+        mr = np.where(swap, -mr, mr)
+        rows = np.lexsort((j, i))
+        self.pair_i[:k], self.pair_j[:k] = i[rows], j[rows]
+        self.pair_ft[:k], self.pair_mr[:k], self.pair_fn[:k] = ft[rows], mr[rows], fn[rows]
+        self.istart[:] = np.searchsorted(self.pair_i[:k], np.arange(n + 1))
+        self.counters[2] = 1
+        self._advance(0)  # lists rebuilt at once, histories carried over by (i, j)
+        return order
+
     @property
     def max_overlap(self) -> float:
         """Overlap above which a run stops, as a fraction of a diameter [-]."""

@@ -509,13 +509,15 @@ def _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build, pa
 
 
 @njit(**KW)
-def _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
-           walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-           istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head,
-           cell_next, wc_p, wc_w, wstart, params, counters, flags, status):
+def _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
+           inv_inertia, walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft,
+           pair_mr, pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
+           old_istart, cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
+           status):
     """Before the first step of a call: the lists rebuilt when stale, the flags cleared,
     and the first half kick and drift (unless `drifted`: a call cut short by a list
-    overflow had done them). Returns OK or the rebuild's error code."""
+    overflow had done them; none for a call of no steps, which only builds the lists).
+    Returns OK or the rebuild's error code."""
     status[0] = OK
     status[1] = 0
     status[3] = 0
@@ -536,7 +538,7 @@ def _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_
             status[0] = code
             status[3] = 1 if drifted else 0
             return code
-    if not drifted:
+    if not drifted and n_steps > 0:
         _kick_drift(0, pos.shape[0], pos, vel, omega, force, torque, inv_mass,
                     inv_inertia, params[P_DT])
         _drift_walls(walls, params[P_DT])
@@ -556,8 +558,8 @@ def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, in
     overflow code: the positions were already drifted into the next step."""
     n = pos.shape[0]
     dt = params[P_DT]
-    if _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
-              walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+    if _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
+              inv_inertia, walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
               pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
               cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
               status) != OK:
@@ -620,8 +622,8 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, po
     dt = params[P_DT]
     for r in range(SYNC_SIZE):
         sync[r] = 0
-    if _start(drifted, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia,
-              walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+    if _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
+              inv_inertia, walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
               pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
               cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
               status) != OK:

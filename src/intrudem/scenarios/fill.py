@@ -147,6 +147,9 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
                                     "relaxing the stiffened bed", report)
         sim.velocity[:] = 0.0
         sim.spin[:] = 0.0
+    # neighbours at close indices: the pair lists walk memory in order and a thread
+    # team's index ranges become horizontal bands (Simulation.sort_spatially)
+    sim.sort_spatially()
     height, top = surface(sim, cfg.cell.width)
     return sim, FillReport(p.method, clogs, sim.time, time.perf_counter() - t_wall, height,
                            top, at_rest)
