@@ -359,7 +359,7 @@ class Simulation:
         Neighbours then have close indices: the pair list walks memory in order, and the
         index ranges of a thread team are horizontal bands with few pairs across them
         (a hopper-filled bed otherwise mixes its indices: 13 % of the pairs crossed the
-        middle of the 1600-disk bed, 1.4 % once sorted). Results stay those of the same
+        middle of the 1600-disk bed, 1.5 % once sorted). Results stay those of the same
         physics, not the same bits (sums run in another order). Returns the order: new
         disk k is old disk order[k]."""
         n = len(self.mass)
