@@ -99,18 +99,18 @@ def _drift_walls(walls, dt):
 
 
 @njit(**KW)
-def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
-                  pair_ft, pair_mr, pair_fn, params, flags):
-    """Disk-disk forces of every pair, accumulated straight into force and torque in
-    increasing pair order (one thread)."""
+def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
+                pair_ft, pair_mr, pair_fn, params, flags):
+    """Disk-disk forces of pairs k0..k1-1 whose second member is below `hi`, both sides
+    added straight into force and torque in increasing pair order (the serial loop:
+    every pair, hi = n; a team member: its own rows)."""
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
-    for p in range(pos.shape[0]):
-        force[p, 0] = 0.0
-        force[p, 1] = 0.0
-        torque[p] = 0.0
-    for k in range(npairs):
+    for k in range(U(k0), U(k1)):
+        j = U(pair_j[k])
+        if j >= hi:  # a pair with a higher domain: its thread computes it
+            continue
         active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
             k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
             kn, kt, mu, kr, mu_roll, dt, max_overlap)
@@ -119,7 +119,6 @@ def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j
         pair_fn[k] = fn
         if active:
             i = U(pair_i[k])
-            j = U(pair_j[k])
             force[i, 0] += fx
             force[i, 1] += fy
             torque[i] += ti
@@ -128,6 +127,14 @@ def _pairs_direct(npairs, pos, vel, omega, force, torque, radius, pair_i, pair_j
             torque[j] += tj
             if ov:
                 flags[0] = 1
+
+
+@njit(**KW)
+def _zero_forces(p0, p1, force, torque):
+    for p in range(U(p0), U(p1)):
+        force[p, 0] = 0.0
+        force[p, 1] = 0.0
+        torque[p] = 0.0
 
 
 @njit(**KW)
@@ -239,10 +246,7 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
-    for q in range(lo, hi):
-        force[q, 0] = 0.0
-        force[q, 1] = 0.0
-        torque[q] = 0.0
+    _zero_forces(lo, hi, force, torque)
     for c in range(U(c0), U(c1)):
         k = U(cross[c])
         active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
@@ -261,27 +265,8 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
             torque[q] += tj
             if ov:
                 flags[0] = 1
-    for k in range(U(istart[lo]), U(istart[hi])):  # the rows of [lo, hi), one flat range
-        j = U(pair_j[k])
-        if j >= hi:  # a pair with a higher domain: its thread computes it
-            continue
-        if True:
-            active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
-                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                kn, kt, mu, kr, mu_roll, dt, max_overlap)
-            pair_ft[k] = ft
-            pair_mr[k] = mr
-            pair_fn[k] = fn
-            if active:
-                i = U(pair_i[k])
-                force[i, 0] += fx
-                force[i, 1] += fy
-                torque[i] += ti
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                torque[j] += tj
-                if ov:
-                    flags[0] = 1
+    _pairs_rows(istart[lo], istart[hi], hi, pos, vel, omega, force, torque, radius, pair_i,
+                pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, flags)
 
 
 @njit(**KW)
@@ -567,8 +552,9 @@ def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, in
     fl = flags[:4]
     for s in range(n_steps):
         fuse = s + 1 < n_steps
-        _pairs_direct(counters[0], pos, vel, omega, force, torque, radius, pair_i, pair_j,
-                      pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
+        _zero_forces(0, n, force, torque)
+        _pairs_rows(0, counters[0], n, pos, vel, omega, force, torque, radius, pair_i,
+                    pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
         _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
                    wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
