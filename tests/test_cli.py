@@ -12,7 +12,7 @@ def one_line_error(r, code=2):
     return r.stderr
 
 
-@pytest.mark.parametrize("name", ["paper", "fast", "quick"])
+@pytest.mark.parametrize("name", ["paper", "stiff", "fast", "quick"])
 def test_config_show_round_trips_through_check(tmp_path, name):
     r = intrudem("config", "show", name)
     assert r.returncode == 0, r.stderr

@@ -22,6 +22,21 @@ def test_paper_preset_is_model_md():
     assert cfg.law.mu_roll == pytest.approx(0.5 * 3e-3 * 1e-2)
 
 
+def test_stiff_preset_is_paper_but_dt_and_soft_filling():
+    """`stiff`: every value of `paper` but the time step (the faithful fraction of dt_c)
+    and the soft filling that is stiffened to the paper's k_n."""
+    stiff, paper = config.preset("stiff"), config.preset("paper")
+    assert stiff.law == paper.law
+    assert stiff.time_step == pytest.approx(config.STIFF_DT_FRACTION * paper.dt_critical)
+    assert stiff.preparation.fill_kn == 3e6 and paper.preparation.fill_kn is None
+    assert stiff.fill_law.kn == 3e6 and stiff.fill_law.kt == pytest.approx(1.5e6)
+    a, b = stiff.model_dump(), paper.model_dump()
+    for d in (a, b):
+        d.pop("time")
+        d["preparation"].pop("fill_kn")
+    assert a == b
+
+
 def test_fast_preset_overlap_estimate_and_time_step():
     cfg = config.preset("fast")
     sigma = 2500 * 0.82 * 9.81 * 0.15  # hydrostatic stress at the bottom of the bed

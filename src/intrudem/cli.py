@@ -23,7 +23,7 @@ export_app = typer.Typer(no_args_is_help=True, help="Export a run for other tool
 app.add_typer(config_app, name="config")
 app.add_typer(export_app, name="export")
 
-CONFIG_HELP = "a TOML file or a preset name (paper, fast, quick)"
+CONFIG_HELP = "a TOML file or a preset name (paper, stiff, fast, quick)"
 
 
 def _fail(message: str, code: int = 2):
@@ -62,7 +62,7 @@ def _load(config: str):
 
 # ---------------------------------------------------------------- config
 @config_app.command("show")
-def config_show(preset: str = typer.Argument(..., help="paper, fast or quick")):
+def config_show(preset: str = typer.Argument(..., help="paper, stiff, fast or quick")):
     """Print a preset as TOML, to start one's own file from."""
     from . import config as cfgmod
 

@@ -20,6 +20,9 @@ from .state import ContactLaw
 
 
 PAPER_DT = 1e-7  # [s], MODEL.md 5
+# dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
+# within the replicas' scatter of dt = 1e-7 s (benchmarks/timestep.py, docs/validation.md)
+STIFF_DT_FRACTION = 0.1
 
 
 class _Section(BaseModel):
@@ -339,6 +342,11 @@ PRESETS: dict[str, dict[str, Any]] = {
     # same physics, softer contacts: k_n = 3e6 N/m keeps the hydrostatic overlap at the
     # bottom of a 0.15 m bed near 1e-3 d, dt = dt_c/10 (docs/configuration.md)
     "fast": {"contact": {"kn": 3e6}, "time": {"dt_fraction": 0.1, "threads": 2}},
+    # the paper's physics (k_n = E d_mean = 1.92e8 N/m, every other value of `paper`) at
+    # the largest time step found faithful (docs/validation.md), the bed filled softly
+    # and stiffened (docs/configuration.md)
+    "stiff": {"time": {"dt_fraction": STIFF_DT_FRACTION, "threads": 2},
+              "preparation": {"fill_kn": 3e6}},
     # demonstration: 400 disks rained around the intruder, pulled through a ~4 cm bed
     "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
               "time": {"dt_fraction": 0.1},
@@ -348,7 +356,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 
 def preset(name: str) -> Config:
-    """A built-in configuration by name: 'paper', 'fast' or 'quick'."""
+    """A built-in configuration by name: 'paper', 'stiff', 'fast' or 'quick'."""
     if name not in PRESETS:
         raise IntrudemError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
     return from_dict(PRESETS[name], source=f"preset {name}")

@@ -4,7 +4,9 @@ Order inside a step: half kick and drift of the disks, drift of the sphero-lines
 forces, disk-sphero-line forces with gravity and the second half kick, reactions on the
 sphero-lines, error checks, and a rebuild of the lists when the positions of the *next*
 force evaluation would be more than skin/2 from those of the last build (the prediction
-uses the exact arithmetic of the next drift, so the criterion is never late).
+uses the exact arithmetic of the next drift, so the criterion is never late). Within a
+call, the next step's half kick and drift are done by the per-disk phase of the step
+before (one pass over the disks less); a call ends with a whole step.
 
 `run_steps` is the one-thread loop: pair forces are accumulated in increasing pair
 order. `run_steps_team` is the threaded one: one parallel region for all n steps, one
@@ -71,7 +73,6 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     fy = fn * ny + ft * nx
     excessive = -overlap > max_overlap * 2.0 * min(ri, rj)
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, fn, ft, mr, excessive
-
 
 
 # the phases are compiled once and called by both loops (not inlined): the same machine
