@@ -225,7 +225,8 @@ def test_thread_chooser_keeps_the_faster_count(two_faster):
     measures both (after an untimed first call each) and runs on the faster."""
     from intrudem.engine import ThreadChooser
 
-    speed = {1: 2e-4, 2: 1e-4} if two_faster else {1: 1e-4, 2: 5e-4}
+    # ten times apart, so that a late wake-up on a busy machine cannot turn the order
+    speed = {1: 1e-3, 2: 1e-4} if two_faster else {1: 1e-4, 2: 1e-3}
     sim = _TimedSim(speed)
     chooser = ThreadChooser(sim, 2, every=3600.0, probe=2e-3)
     for _ in range(8):
