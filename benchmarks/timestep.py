@@ -212,7 +212,7 @@ def table(args, runs: list[dict]) -> str:
                     cells[-1] = f"**{cells[-1]}**"
         ratio = base_dt_c() / r["dt"]
         verdict = "reference" if r is ref else ("yes" if ok else "no") \
-            if ref is not None and reps else "?"
+            if ref is not None and len(reps) > 1 else "?"  # no scatter yet: no verdict
         if spec["replica"] == 0:
             verdicts[spec["name"]] = verdict
         lines.append(f"| {spec['name']} | {r['dt']:.3g} | {ratio:.1f} | " + " | ".join(cells)
