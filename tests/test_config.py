@@ -29,7 +29,9 @@ def test_stiff_preset_is_paper_but_dt_and_soft_filling():
     assert stiff.law == paper.law
     assert stiff.time_step == pytest.approx(config.STIFF_DT_FRACTION * paper.dt_critical)
     assert stiff.preparation.fill_kn == 3e6 and paper.preparation.fill_kn is None
-    assert stiff.fill_law.kn == 3e6 and stiff.fill_law.kt == pytest.approx(1.5e6)
+    # its filling is the `fast` preset's, bit for bit: the same law and time step
+    fast = config.preset("fast")
+    assert stiff.fill_law == fast.law and stiff.fill_time_step == fast.time_step
     a, b = stiff.model_dump(), paper.model_dump()
     for d in (a, b):
         d.pop("time")

@@ -268,9 +268,14 @@ class Config(_Section):
     @property
     def law(self) -> ContactLaw:
         """The contact law of MODEL.md 3 from the material and contact sections."""
+        c = self.contact
+        return self._law(self.material.young * self.particles.d_mean if c.kn is None
+                         else c.kn)
+
+    def _law(self, kn: float) -> ContactLaw:
+        """The configured law with normal stiffness kn [N/m] (k_t, k_r from it)."""
         d = self.particles.d_mean
         c = self.contact
-        kn = self.material.young * d if c.kn is None else c.kn
         return ContactLaw(kn=kn, kt=c.kt_ratio * kn, restitution=self.material.restitution,
                           mu=self.material.mu,
                           exact_restitution=self.material.damping == "exact",
@@ -282,7 +287,18 @@ class Config(_Section):
         """The contact law of the filling: `law`, or the same law with k_n =
         preparation.fill_kn (k_t and k_r in proportion) when a soft filling is asked."""
         kn = self.preparation.fill_kn
-        return self.law if kn is None else self.law.with_kn(kn)
+        # built as `law` is, not scaled from it: a fill at fast's k_n is fast's, bit for bit
+        return self.law if kn is None else self._law(kn)
+
+    @property
+    def fill_time_step(self) -> float:
+        """dt [s] of the filling: time_step, or dt_c/10 of preparation.fill_kn (as the
+        `fast` preset steps at k_n = 3e6 N/m)."""
+        kn = self.preparation.fill_kn
+        if kn is None:
+            return self.time_step
+        m_min = self.particles.density * math.pi * self.particles.d_min ** 2 / 4
+        return 0.1 * math.sqrt(m_min / kn)
 
     @property
     def dt_critical(self) -> float:

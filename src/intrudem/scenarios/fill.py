@@ -126,10 +126,9 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     d = diameters(pc.count, pc.d_min, pc.d_max, rng, pc.distribution)
     sites = lattice_sites(cfg)
     soft = p.fill_kn is not None
-    timing = ({"dt_fraction": 0.1} if soft else
-              {"dt": cfg.time_step, "force_dt": cfg.time.force_dt})
     sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.fill_law,
-                     threads=cfg.threads, max_overlap=p.max_overlap, **timing)
+                     dt=cfg.fill_time_step, force_dt=cfg.time.force_dt and not soft,
+                     threads=cfg.threads, max_overlap=p.max_overlap)
     sim.adapt_threads()  # the faster of cfg.threads and one: results do not change
     report = progress or (lambda phase, sim, left: None)
     clogs = 0
