@@ -210,8 +210,10 @@ def test_hopper_filling_discharges_into_the_cell_and_comes_to_rest():
 def test_soft_filling_then_stiffening_reaches_the_stiff_bed_at_rest():
     """preparation.fill_kn: the hopper fills at k_n = 1e6 N/m, then the bed is stiffened
     to contact.kn = 1.6e7 N/m. It ends with the stiff law and the run's dt, at rest,
-    carrying its weight (within 1 %), and with overlaps 16 times smaller than the soft
-    bed's (in 2D the overlap under the same forces goes as 1/k_n; within 30 %)."""
+    carrying its weight (within 1 %), its contacts elastic at the stiff k_n (sum of
+    k_n |overlap| = sum of F_n within 1 %: at rest the dashpot carries nothing), and with
+    overlaps about 16 times smaller than the soft bed's (in 2D the overlap under the same
+    load goes as 1/k_n; the network rearranges a little, so within 50 %)."""
     base = {"seed": 1, "cell": {"width": 0.04, "height": 0.1}, "particles": {"count": 120},
             "time": {"dt_fraction": 0.1},
             "preparation": {"outlet_height": 0.08, "top": 0.2, "settle_time": 0.5,
@@ -226,8 +228,10 @@ def test_soft_filling_then_stiffening_reaches_the_stiff_bed_at_rest():
     load = sum(stiff.wall_load(w.name)[1] for w in walls_for(stiff_cfg))
     weight = stiff.mass.sum() * 9.81
     assert abs(-load - weight) < 0.01 * weight
-    ratio = np.mean(-stiff.contacts().overlap) / np.mean(-soft.contacts().overlap)
-    assert ratio == pytest.approx(1 / 16, rel=0.3)
+    c = stiff.contacts()
+    assert np.sum(1.6e7 * -c.overlap) == pytest.approx(np.sum(c.normal_force), rel=0.01)
+    ratio = np.mean(-c.overlap) / np.mean(-soft.contacts().overlap)
+    assert ratio == pytest.approx(1 / 16, rel=0.5)
 
 
 def _pull(bed_path, run_dir, **pulloff):
