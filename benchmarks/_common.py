@@ -10,3 +10,19 @@ def best(fn, repeat: int) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
+
+
+def fast_bed(path, cfg):
+    """The bed of the `fast` preset at `path` (intrudem.io.bed.Bed), prepared there first
+    when missing (about 4 minutes here)."""
+    from intrudem.io.bed import Bed, save_bed
+    from intrudem.scenarios.fill import prepare
+
+    if not path.exists():
+        print(f"preparing the fast bed into {path} ...", flush=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        sim, report = prepare(cfg)
+        save_bed(path, sim, cfg, report)
+    bed = Bed(path)
+    bed.check_compatible(cfg)
+    return bed

@@ -24,13 +24,16 @@ from scipy.signal import find_peaks
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _common import fast_bed  # noqa: E402
 
 from intrudem import config  # noqa: E402
 from intrudem.engine import Simulation  # noqa: E402
 from intrudem.io.bed import Bed, save_bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
 from intrudem.scenarios.deposit import stiffen  # noqa: E402
-from intrudem.scenarios.fill import FillReport, prepare  # noqa: E402
+from intrudem.scenarios.fill import FillReport  # noqa: E402
 from intrudem.scenarios.pulloff import PullOff  # noqa: E402
 
 PAPER_KN = 1.92e8
@@ -80,13 +83,7 @@ def main(argv=None):
 
     base = config.preset("fast")
     base.time.threads = args.threads
-    if not args.bed.exists():
-        print(f"preparing the fast bed into {args.bed} ...", flush=True)
-        args.bed.parent.mkdir(parents=True, exist_ok=True)
-        sim, report = prepare(base)
-        save_bed(args.bed, sim, base, report)
-    bed = Bed(args.bed)
-    bed.check_compatible(base)
+    bed = fast_bed(args.bed, base)
     results = []
     for kn in sorted(args.kn):
         cfg = variant(base, kn, args.distance)

@@ -39,6 +39,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _common import fast_bed  # noqa: E402
 
 from intrudem import config  # noqa: E402
 from intrudem.analysis import DragEvents  # noqa: E402
@@ -47,7 +50,7 @@ from intrudem.engine import Simulation  # noqa: E402
 from intrudem.io.bed import Bed, save_bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
 from intrudem.scenarios.deposit import stiffen  # noqa: E402
-from intrudem.scenarios.fill import FillReport, prepare  # noqa: E402
+from intrudem.scenarios.fill import FillReport  # noqa: E402
 from intrudem.scenarios.pulloff import PullOff  # noqa: E402
 
 PAPER_KN = 1.92e8
@@ -94,13 +97,7 @@ def stiff_state(args, base) -> dict:
     """The soft bed stiffened to the paper's k_n at dt = 1e-7 s (made once, kept)."""
     path = args.work / "stiff_bed.h5"
     if not path.exists():
-        if not args.bed.exists():
-            print(f"preparing the fast bed into {args.bed} ...", flush=True)
-            args.bed.parent.mkdir(parents=True, exist_ok=True)
-            sim, report = prepare(base)
-            save_bed(args.bed, sim, base, report)
-        bed = Bed(args.bed)
-        bed.check_compatible(base)
+        bed = fast_bed(args.bed, base)
         ref = variant_config(base, None, args.distance)
         sim = Simulation.from_state(bed.state)
         t0 = time.perf_counter()
