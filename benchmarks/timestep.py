@@ -6,8 +6,9 @@ the intruder is pulled up by `--distance` with dt = 1e-7 s (the paper's, dt_c/64
 dt = dt_c/40, dt_c/20 and dt_c/10. DEM is chaotic, so a difference means something only
 against the scatter between replicas: at the cheapest dt, `--replicas` more runs start
 from the same state with every initial velocity component perturbed by a seeded normal
-deviate of `--perturbation` [m/s]. A dt is faithful when each figure lies within twice the
-replicas' standard deviation of the dt = 1e-7 s value.
+deviate of `--perturbation` [m/s]. A dt is faithful when each figure differs from the
+dt = 1e-7 s value by at most twice the standard deviation of the difference between two
+replicas (sqrt(2) times the replicas' standard deviation; see `table`).
 
 Figures of each run (the whole pull): mean drag force, fluctuation amplitude (standard
 deviation of F minus its 1 mm running mean), the drag events of analysis.DragEvents with
@@ -173,7 +174,18 @@ def _bed_energy(run_dir: Path) -> float:
     return sim.kinetic_energy + sim.potential_energy + sim.elastic_energy()
 
 
+Z_LIMIT = 2.0  # a difference is real beyond 2 standard deviations of a chaotic one
+
+
 def table(args, runs: list[dict]) -> str:
+    """The figures of every finished run, and the verdicts.
+
+    sigma: the sample standard deviation of a figure over the replicas (the runs at the
+    cheapest dt, which differ only by the perturbation). Two runs that differ only by
+    chaos differ by sqrt(2) sigma on average, so z = (x - x_ref) / (sqrt(2) sigma) is a
+    difference in units of the chaotic one; a dt is faithful when every |z| <= Z_LIMIT.
+    The replicas themselves get their z against dt = 1e-7 s too: how often chance alone
+    crosses the limit."""
     base = config.preset("fast")
     v, d_mean = base.pulloff.velocity, base.particles.d_mean
     rows = {}
@@ -188,38 +200,44 @@ def table(args, runs: list[dict]) -> str:
     for k, _, _ in FIGURES:  # sample standard deviation over the replicas that have it
         values = [r[k] for r in reps if not math.isnan(r[k])]
         scatter[k] = float(np.std(values, ddof=1)) if len(values) > 1 else math.nan
-    lines = ["| run | dt [s] | dt_c/dt | " + " | ".join(f"{lab} [{u}]" for _, lab, u in FIGURES)
-             + " | wall time [s] | faithful |",
-             "|---" * (len(FIGURES) + 5) + "|"]
+    head = " | ".join(f"{lab} [{u}]" for _, lab, u in FIGURES)
+    lines = [f"| run | dt [s] | dt_c/dt | {head} | max abs z | wall time [s] | faithful |",
+             "|---" * (len(FIGURES) + 6) + "|"]
     verdicts = {}
     for spec in runs:
         r = rows.get(spec["name"])
         if r is None:
-            lines.append(f"| {spec['name']} | (pending) |" + " |" * (len(FIGURES) + 3))
+            lines.append(f"| {spec['name']} | (pending) |" + " |" * (len(FIGURES) + 4))
             continue
-        cells, ok = [], True
+        cells, zs = [], []
         for k, _, _ in FIGURES:
             cells.append("n/a" if math.isnan(r[k]) else f"{r[k]:.4g}")
             comparable = ref is not None and r is not ref and not (
-                math.isnan(scatter[k]) or math.isnan(r[k]) or math.isnan(ref[k]))
+                math.isnan(scatter[k]) or scatter[k] == 0 or math.isnan(r[k])
+                or math.isnan(ref[k]))
             if comparable:  # a figure without events (NaN) cannot be compared
-                inside = abs(r[k] - ref[k]) <= 2.0 * scatter[k]
-                ok &= bool(inside)
-                if not inside:
+                z = (r[k] - ref[k]) / (math.sqrt(2.0) * scatter[k])
+                zs.append(abs(z))
+                r[f"z_{k}"] = z
+                if abs(z) > Z_LIMIT:
                     cells[-1] = f"**{cells[-1]}**"
+        known = ref is not None and len(reps) > 2
+        verdict = ("reference" if r is ref else
+                   ("yes" if max(zs, default=0.0) <= Z_LIMIT else "no") if known else "?")
+        if spec["replica"]:
+            verdict = f"(replica: {verdict})"
+        verdicts[spec["name"]] = verdict
         ratio = base_dt_c() / r["dt"]
-        verdict = "reference" if r is ref else ("yes" if ok else "no") \
-            if ref is not None and len(reps) > 1 else "?"  # no scatter yet: no verdict
-        if spec["replica"] == 0:
-            verdicts[spec["name"]] = verdict
+        zmax = f"{max(zs):.2f}" if zs else ""
         lines.append(f"| {spec['name']} | {r['dt']:.3g} | {ratio:.1f} | " + " | ".join(cells)
-                     + f" | {r['wall_time_s']:.0f} | {verdict if spec['replica'] == 0 else 'replica'} |")
-    lines.append("| replicas: 2 sd | | | " + " | ".join(
-        "n/a" if math.isnan(scatter[k]) else f"{2 * scatter[k]:.3g}" for k, _, _ in FIGURES)
-        + " | | |")
+                     + f" | {zmax} | {r['wall_time_s']:.0f} | {verdict} |")
+    lines.append("| replicas: sigma | | | " + " | ".join(
+        "n/a" if math.isnan(scatter[k]) else f"{scatter[k]:.3g}" for k, _, _ in FIGURES)
+        + " | | | |")
     if args.json:
         args.json.write_text(json.dumps({"runs": list(rows.values()), "scatter_sd": scatter,
-                                         "verdicts": verdicts}, indent=2, default=str))
+                                         "z_limit": Z_LIMIT, "verdicts": verdicts},
+                                        indent=2, default=str))
     return "\n".join(lines)
 
 
@@ -278,7 +296,8 @@ def write_doc(args, argv, text: str):
     """Put the table between the markers of --doc (appended the first time)."""
     cmd = "`benchmarks/timestep.py " + " ".join(argv if argv is not None else sys.argv[1:])
     block = (f"{MARK_BEGIN}\n\nGenerated by {cmd.rstrip()}` on {time.strftime('%Y-%m-%d')}."
-             f" Bold: outside twice the replicas' standard deviation of dt = 1e-7 s.\n\n"
+             f" Bold: |z| > {Z_LIMIT:g}, z = (x - x(1e-7 s)) / (sqrt(2) sigma), sigma the"
+             " replicas' standard deviation.\n\n"
              f"{text}\n\n{MARK_END}")
     doc = args.doc.read_text() if args.doc.exists() else ""
     if MARK_BEGIN in doc and MARK_END in doc:
