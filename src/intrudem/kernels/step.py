@@ -42,9 +42,10 @@ ONE = np.uint64(1)
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                kn, kt, mu, kr, mu_roll, dt, max_overlap):
-    """Force on i from j for pair k: (active, fx, fy, torque_i, torque_j, fn, ft, mr,
-    excessive), excessive when the overlap exceeds max_overlap times the smaller diameter."""
+                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap):
+    """Force on i from j for pair k, its history (F_t, M_r, F_n) stored: (active, fx, fy,
+    torque_i, torque_j, excessive), excessive when the overlap exceeds max_overlap times
+    the smaller diameter; zeros for an open pair."""
     i = U(pair_i[k])  # unsigned: no negative-index wraparound on each access (11 %)
     j = U(pair_j[k])
     dx = pos[i, 0] - pos[j, 0]
@@ -54,7 +55,10 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     rsum = ri + rj
     r2 = dx * dx + dy * dy
     if r2 >= rsum * rsum:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+        pair_ft[k] = 0.0
+        pair_mr[k] = 0.0
+        pair_fn[k] = 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, False
     dist = math.sqrt(r2)
     inv = 1.0 / dist
     nx = dx * inv
@@ -72,7 +76,10 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     fx = fn * nx - ft * ny
     fy = fn * ny + ft * nx
     excessive = -overlap > max_overlap * 2.0 * min(ri, rj)
-    return True, fx, fy, mr - ai * ft, -mr - aj * ft, fn, ft, mr, excessive
+    pair_ft[k] = ft
+    pair_mr[k] = mr
+    pair_fn[k] = fn
+    return True, fx, fy, mr - ai * ft, -mr - aj * ft, excessive
 
 
 # the phases are compiled once and called by both loops (not inlined): the same machine
@@ -112,12 +119,9 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
         j = U(pair_j[k])
         if j >= hi:  # a pair with a higher domain: its thread computes it
             continue
-        active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
-            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+        active, fx, fy, ti, tj, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
             kn, kt, mu, kr, mu_roll, dt, max_overlap)
-        pair_ft[k] = ft
-        pair_mr[k] = mr
-        pair_fn[k] = fn
         if active:
             i = U(pair_i[k])
             force[i, 0] += fx
@@ -250,12 +254,9 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
     _zero_forces(lo, hi, force, torque)
     for c in range(U(c0), U(c1)):
         k = U(cross[c])
-        active, fx, fy, ti, tj, fn, ft, mr, ov = _pair_force(
-            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+        active, fx, fy, ti, tj, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
             kn, kt, mu, kr, mu_roll, dt, max_overlap)
-        pair_ft[k] = ft
-        pair_mr[k] = mr
-        pair_fn[k] = fn
         pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
         pair_buf[k, 1] = fy
         pair_buf[k, 2] = ti
