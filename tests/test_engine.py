@@ -300,3 +300,21 @@ def test_sort_spatially_keeps_every_contact_and_history():
     a.run(200)
     b.run(200)
     assert np.max(np.abs(b.position - a.position[order])) < 1e-9 * 3e-3
+
+
+def test_team_after_a_state_with_grown_lists():
+    """A state whose lists had grown beyond the first capacity (here: set by hand) runs
+    on a team as on one thread: the team's scratch follows the lists' size."""
+    a = bed(1)
+    a.run(100)
+    n = int(a.counters[0])
+    a._alloc_pairs(3 * a.pair_i.shape[0], keep=n)
+    a.counters[2] = 1
+    st = a.state()
+    b, c = Simulation.from_state(st, threads=1), Simulation.from_state(st, threads=2)
+    assert c._cross.shape[0] < 2 * c.pair_i.shape[0]  # the constructor's size
+    for sim in (b, c):
+        sim.run(500)
+    assert c._cross.shape[0] >= 2 * c.pair_i.shape[0]
+    for x, y in zip(state(b), state(c)):
+        assert np.array_equal(x, y)

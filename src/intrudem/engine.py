@@ -227,6 +227,8 @@ class Simulation:
                 numba.set_num_threads(self.threads)
                 bounds = np.zeros((4, self.threads + 1), np.int64)  # the team's plan
                 share, clock = self._balance(self.threads)
+                if self._cross.shape[0] < 2 * self.pair_i.shape[0]:  # lists from a state
+                    self._cross = np.zeros(2 * self.pair_i.shape[0], np.int64)
                 kstep.run_steps_team(remaining, drifted, self.threads, self._sync,
                                      self._cross, bounds, share, clock,
                                      *self._kernel_args())
