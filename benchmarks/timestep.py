@@ -188,6 +188,7 @@ def table(args, runs: list[dict]) -> str:
     crosses the limit."""
     base = config.preset("fast")
     v, d_mean = base.pulloff.velocity, base.particles.d_mean
+    dt_c = config.preset("paper").dt_critical  # the runs' k_n
     rows = {}
     for spec in runs:
         out = args.work / spec["name"]
@@ -227,7 +228,7 @@ def table(args, runs: list[dict]) -> str:
         if spec["replica"]:
             verdict = f"(replica: {verdict})"
         verdicts[spec["name"]] = verdict
-        ratio = base_dt_c() / r["dt"]
+        ratio = dt_c / r["dt"]
         zmax = f"{max(zs):.2f}" if zs else ""
         lines.append(f"| {spec['name']} | {r['dt']:.3g} | {ratio:.1f} | " + " | ".join(cells)
                      + f" | {zmax} | {r['wall_time_s']:.0f} | {verdict} |")
@@ -239,11 +240,6 @@ def table(args, runs: list[dict]) -> str:
                                          "z_limit": Z_LIMIT, "verdicts": verdicts},
                                         indent=2, default=str))
     return "\n".join(lines)
-
-
-def base_dt_c() -> float:
-    cfg = variant_config(config.preset("fast"), 10, 0.001)
-    return cfg.dt_critical
 
 
 def main(argv=None):

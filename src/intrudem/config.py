@@ -295,16 +295,16 @@ class Config(_Section):
         """dt [s] of the filling: time_step, or dt_c/10 of preparation.fill_kn (as the
         `fast` preset steps at k_n = 3e6 N/m)."""
         kn = self.preparation.fill_kn
-        if kn is None:
-            return self.time_step
-        m_min = self.particles.density * math.pi * self.particles.d_min ** 2 / 4
-        return 0.1 * math.sqrt(m_min / kn)
+        return self.time_step if kn is None else 0.1 * self._dt_critical(kn)
 
     @property
     def dt_critical(self) -> float:
         """dt_c = sqrt(m_min / k_n) [s] with m_min = rho pi d_min^2 / 4."""
+        return self._dt_critical(self.law.kn)
+
+    def _dt_critical(self, kn: float) -> float:
         m_min = self.particles.density * math.pi * self.particles.d_min ** 2 / 4
-        return math.sqrt(m_min / self.law.kn)
+        return math.sqrt(m_min / kn)
 
     @property
     def time_step(self) -> float:

@@ -193,7 +193,7 @@ class Simulation:
         self.pair_ft = g("pair_ft", cap)
         self.pair_mr = g("pair_mr", cap)
         self.pair_fn = g("pair_fn", cap)
-        self.pair_buf = np.zeros((cap, 4))
+        self.pair_buf = np.zeros((cap, 3))  # a team's pairs across domains: fx, fy, torque_i
         self.jpairs = np.zeros(cap, np.int64)
         self.old_j = np.zeros(cap, np.int64)
         self.old_ft = np.zeros(cap)

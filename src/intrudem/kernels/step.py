@@ -88,10 +88,11 @@ KW = dict(cache=True, error_model="numpy", fastmath=FMA)
 
 
 @njit(**KW)
-def _kick_drift(p0, p1, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt):
-    """First half kick and drift of disks p0..p1-1."""
+def _kick_drift(pos, vel, omega, force, torque, inv_mass, inv_inertia, dt):
+    """First half kick and drift of every disk (a call's first step; the later ones are
+    done by _particles)."""
     half = 0.5 * dt
-    for p in range(U(p0), U(p1)):
+    for p in range(pos.shape[0]):
         vel[p, 0] += half * force[p, 0] * inv_mass[p]
         vel[p, 1] += half * force[p, 1] * inv_mass[p]
         omega[p] += half * torque[p] * inv_inertia[p]
@@ -170,18 +171,16 @@ def _balance(team, share, clock):
     halfway from the old (no oscillation). Clocks are then cleared; without a cycle
     counter (all zero) the shares stay."""
     for r in range(2):
-        total = 0.0
         ok = True
         for d in range(team):
             if clock[r, d] <= 0:
                 ok = False
         if ok:
-            for d in range(team):
-                total += (share[r, d + 1] - share[r, d]) / clock[r, d]
+            speed = (share[r, 1:] - share[r, :-1]) / clock[r]  # width per cycle, as before
+            total = speed.sum()
             acc = 0.0
-            widths = share[r, 1:] - share[r, :-1]  # before any change
             for d in range(team - 1):
-                acc += widths[d] / clock[r, d] / total
+                acc += speed[d] / total
                 share[r, d + 1] = 0.5 * share[r, d + 1] + 0.5 * acc
         for d in range(team):
             clock[r, d] = 0
@@ -526,8 +525,7 @@ def _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_m
             status[3] = 1 if drifted else 0
             return code
     if not drifted and n_steps > 0:
-        _kick_drift(0, pos.shape[0], pos, vel, omega, force, torque, inv_mass,
-                    inv_inertia, params[P_DT])
+        _kick_drift(pos, vel, omega, force, torque, inv_mass, inv_inertia, params[P_DT])
         _drift_walls(walls, params[P_DT])
     return OK
 
@@ -557,6 +555,7 @@ def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, in
         _zero_forces(0, n, force, torque)
         _pairs_rows(0, counters[0], n, pos, vel, omega, force, torque, radius, pair_i,
                     pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
+        # no stored cross pairs on one thread: an empty range (pair_i stands in for cross)
         _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
                    wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
