@@ -44,7 +44,7 @@ def main(argv=None):
     t1 = best(lambda: fields_from_run(r, cg, frames, workers=1), 1)
     tn = best(lambda: fields_from_run(r, cg, frames, workers=os.cpu_count()), 1)
     print(json.dumps({"grid": [len(cg.x), len(cg.y)], "disks": len(r.diameter),
-                      "contacts": len(f.contacts["i"]), "fields_s": t_fields,
+                      "contacts": len(f.contacts), "fields_s": t_fields,
                       "with_stresses_s": t_all, f"{len(frames)}_frames_1_thread_s": t1,
                       f"{len(frames)}_frames_{os.cpu_count()}_threads_s": tn,
                       "parallel_speedup": t1 / tn}, indent=2))

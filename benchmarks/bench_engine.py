@@ -150,7 +150,7 @@ def main(argv=None):
         return
     sim = next(iter(sims.values()))
     out = {"particles": n, "steps": args.steps, "repeat": args.repeat, "busy": args.busy,
-           "contacts": len(sim.contacts()), "pairs_in_list": int(sim.counters[0]),
+           "contacts": len(sim.contacts()), "pairs_in_list": int(sim.state.counters[0]),
            "k_n": PAPER.kn, "dt": DT}
     rate = {}
     for t in sims:

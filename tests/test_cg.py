@@ -6,6 +6,7 @@ import pytest
 from scipy import integrate
 
 from intrudem.cg import CoarseGraining
+from intrudem.state import Contacts
 from intrudem.errors import IntrudemError
 
 D = 3e-3
@@ -86,9 +87,10 @@ def _pair():
     d = np.array([0.0032, 0.0032])
     b = pos[0] - pos[1]
     n = b / np.linalg.norm(b)
-    contacts = {"i": np.array([0]), "j": np.array([1]), "point": (pos[:1] + pos[1:]) / 2,
-                "normal": n[None], "normal_force": np.array([7.0]),
-                "tangential_force": np.array([-1.5])}
+    one = np.zeros(1)
+    contacts = Contacts(i=np.array([0]), j=np.array([1]), point=(pos[:1] + pos[1:]) / 2,
+                        normal=n[None], overlap=one, normal_force=np.array([7.0]),
+                        tangential_force=np.array([-1.5]), rolling_moment=one, mu_star=one)
     f = 7.0 * n + (-1.5) * np.array([-n[1], n[0]])
     return pos, d, contacts, f, b
 
@@ -123,9 +125,7 @@ def test_static_bed_stress_divergence_balances_the_weight():
 
     law = ContactLaw.from_material(young=4e6 / 3e-3)
     sim = deposit(600, 0.1, law, seed=2, max_time=3.0, rest_energy=1e-9)
-    c = sim.contacts()
-    table = {"i": c.i, "j": c.j, "point": c.point, "normal": c.normal,
-             "normal_force": c.normal_force, "tangential_force": c.tangential_force}
+    table = sim.contacts()
     top = float((sim.position[:, 1] + sim.radius).max())
     cg = CoarseGraining(D, (0, 0.1, 0, top))
     ds = cg.compute(sim.position, sim.velocity, sim.diameter, 2500.0, contacts=table)

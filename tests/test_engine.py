@@ -1,11 +1,15 @@
-"""Sphero-line geometry, determinism, list rebuilds, time-step and blow-up checks."""
+"""Sphero-line geometry, determinism, list rebuilds, time-step and blow-up checks, the
+engine state as data."""
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from intrudem import (ConstantVelocity, ContactLaw, IntrudemError, Particles, Simulation,
-                      SimulationError, SpheroLine, cell_walls, intruder)
+from intrudem import (ConstantVelocity, ContactLaw, EngineState, IntrudemError, Particles,
+                      Simulation, SimulationError, SpheroLine, cell_walls, intruder)
+from intrudem.state import STATE_ARRAYS
 from intrudem.kernels.contact import spheroline_contact
 from intrudem.scenarios.deposit import triangular_lattice
 
@@ -90,7 +94,7 @@ def test_bit_identical_for_one_and_two_threads():
     a, b = bed(1), bed(2)
     for sim in (a, b):
         sim.run(3000)
-    assert a.counters[3] > 5  # several rebuilds happened
+    assert a.state.counters[3] > 5  # several rebuilds happened
     for x, y in zip(state(a), state(b)):
         assert np.array_equal(x, y)
 
@@ -111,9 +115,9 @@ def test_state_round_trip_keeps_exact_damping():
                      exact_restitution=True)
     a = Simulation(Particles([[0.01, 0.01]], [3e-3]), cell_walls(0.04, 0.1), law,
                    dt_fraction=0.1)
-    b = Simulation.from_state(a.state())
+    b = Simulation.from_state(a.snapshot())
     assert b.law == a.law and b.law.exact_restitution
-    assert np.array_equal(a.cn_wall, b.cn_wall)
+    assert np.array_equal(a._work["cn_wall"], b._work["cn_wall"])
 
 
 def test_histories_survive_rebuilds():
@@ -122,7 +126,7 @@ def test_histories_survive_rebuilds():
     a, b = bed(1, skin=1e-6), bed(1, skin=1e-3)
     a.run(2000)
     b.run(2000)
-    assert a.counters[3] > 20 * b.counters[3]
+    assert a.state.counters[3] > 20 * b.state.counters[3]
     for x, y in zip(state(a), state(b)):
         assert np.array_equal(x, y)
 
@@ -135,12 +139,12 @@ def test_list_overflow_mid_run_changes_nothing(threads):
     a, b = bed(1), bed(threads)
     a.run(1)
     b.run(1)
-    npairs = int(b.counters[0])
-    b._alloc_pairs(npairs, keep=npairs)  # full: the next rebuild with more pairs overflows
-    b.counters[2] = 1  # rebuilt at once (same positions: it fits), as after any regrowth
+    npairs = int(b.state.counters[0])
+    b._grow_pairs(npairs, keep=npairs)  # full: the next rebuild with more pairs overflows
+    b.state.counters[2] = 1  # rebuilt at once (same positions: it fits), as after any regrowth
     for sim in (a, b):
         sim.run(3000)
-    assert b.pair_i.shape[0] > npairs  # it grew, at a rebuild after the first step
+    assert b.state.pair_i.shape[0] > npairs  # it grew, at a rebuild after the first step
     for x, y in zip(state(a), state(b)):
         assert np.array_equal(x, y)
 
@@ -304,17 +308,102 @@ def test_sort_spatially_keeps_every_contact_and_history():
 
 def test_team_after_a_state_with_grown_lists():
     """A state whose lists had grown beyond the first capacity (here: set by hand) runs
-    on a team as on one thread: the team's scratch follows the lists' size."""
+    on a team as on one thread: the team's scratch is sized to the state's lists."""
     a = bed(1)
     a.run(100)
-    n = int(a.counters[0])
-    a._alloc_pairs(3 * a.pair_i.shape[0], keep=n)
-    a.counters[2] = 1
-    st = a.state()
+    n = int(a.state.counters[0])
+    a._grow_pairs(3 * a.state.pair_i.shape[0], keep=n)
+    a.state.counters[2] = 1
+    st = a.snapshot()
     b, c = Simulation.from_state(st, threads=1), Simulation.from_state(st, threads=2)
-    assert c._cross.shape[0] < 2 * c.pair_i.shape[0]  # the constructor's size
+    assert c._cross.shape[0] >= 2 * c.state.pair_i.shape[0] > 2 * 3 * n
     for sim in (b, c):
         sim.run(500)
-    assert c._cross.shape[0] >= 2 * c.pair_i.shape[0]
+    assert c._cross.shape[0] >= 2 * c.state.pair_i.shape[0]
     for x, y in zip(state(b), state(c)):
         assert np.array_equal(x, y)
+
+
+# ---------------------------------------------------------------- the state as data
+DATA = Path(__file__).parent / "data"
+
+
+def _legacy_system():
+    """The system of tests/data/make_state_v1.py (run there with intrudem 0.1)."""
+    spec = importlib.util.spec_from_file_location("make_state_v1", DATA / "make_state_v1.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.system()
+
+
+def test_state_holds_no_scratch_and_round_trips_through_a_file(tmp_path):
+    """The checkpoint is exactly the EngineState: its arrays, scalars, law and names
+    (no scratch buffer), with a format version; read back it continues bit for bit."""
+    import h5py
+
+    from intrudem.io.files import read_state, write_state
+    from intrudem.state import STATE_ARRAYS, STATE_SCALARS, STATE_VERSION
+
+    a = bed(1)
+    a.run(700)
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        write_state(f.create_group("state"), a.state)
+    with h5py.File(tmp_path / "s.h5", "r") as f:
+        assert set(f["state"]) == {*STATE_ARRAYS, *STATE_SCALARS, "law", "wall_names",
+                                   "format_version"}
+        assert f["state"].attrs["state_version"] == STATE_VERSION
+        assert f["state/position"].attrs["units"] == "m"
+        st = read_state(f["state"])
+    b = Simulation.from_state(st, motions=a.motions)
+    for sim in (a, b):
+        sim.run(900)
+    for x, y in zip(state(a), state(b)):
+        assert np.array_equal(x, y)
+
+
+def test_unknown_or_foreign_state_is_a_one_line_error(tmp_path):
+    import h5py
+
+    from intrudem.io.files import read_state, write_state
+
+    with h5py.File(tmp_path / "s.h5", "w") as f:
+        g = f.create_group("state")
+        write_state(g, bed(1).state)
+        del g["format_version"]
+        g["format_version"] = 99
+        f.create_group("other").attrs["state_format"] = "something-else"
+    with h5py.File(tmp_path / "s.h5", "r") as f:
+        with pytest.raises(IntrudemError, match="engine state format 99"):
+            read_state(f["state"])
+        with pytest.raises(IntrudemError, match="not an intrudem engine state"):
+            read_state(f["other"])
+    arrays = bed(1).state.to_arrays()
+    del arrays["pair_ft"]
+    with pytest.raises(IntrudemError, match="'pair_ft' is missing"):
+        EngineState.from_arrays(arrays)
+
+
+def test_state_of_intrudem_0_1_continues_bit_for_bit():
+    """tests/data/state_v1.npz: the attribute dump (format 1) that intrudem 0.1 wrote
+    after 400 steps of a fixed system. Read as an EngineState it equals the state this
+    engine reaches in the same 400 steps, and goes on identically."""
+    legacy = EngineState.from_arrays(np.load(DATA / "state_v1.npz"))
+    sim = _legacy_system()
+    sim.run(400)
+    for name in STATE_ARRAYS:
+        assert np.array_equal(getattr(legacy, name), getattr(sim.state, name)), name
+    assert (legacy.step, legacy.law, legacy.wall_names) == (sim.step, sim.law, sim.wall_names)
+    old = Simulation.from_state(legacy, motions=sim.motions)
+    for s in (sim, old):
+        s.run(600)
+    assert np.array_equal(old.position, sim.position)
+    assert np.array_equal(old.mean_wall_force("intruder"), sim.mean_wall_force("intruder"))
+
+
+def test_particles_follow_the_state():
+    a = bed(1)
+    a.run(50)
+    p = a.particles
+    assert np.array_equal(p.position, a.position) and np.array_equal(p.velocity, a.velocity)
+    a.velocity = 0.0  # a setter writes into the state's own array
+    assert not np.any(a.state.velocity)

@@ -14,6 +14,7 @@ import tomli_w
 import xarray as xr
 
 from intrudem.errors import IntrudemError
+from intrudem.io.netcdf import read_netcdf
 from intrudem.piv import PIV, Camera
 from intrudem.piv.camera import random_packing
 from intrudem.piv.compare import Comparison, lab_velocity
@@ -252,7 +253,7 @@ def test_render_piv_compare_chain(small_run):
     assert r.returncode == 2 and "not empty" in r.stderr  # nothing overwritten
     r = intrudem("piv", str(img), "--out", str(piv))
     assert r.returncode == 0, r.stderr
-    ds = xr.open_dataset(piv, engine="scipy")
+    ds = read_netcdf(piv)
     assert ds.sizes["time"] == n - 1
     for name in ("velocity_x", "velocity_y", "speed", "v_star"):
         assert ds[name].dims == ("time", "y", "x") and ds[name].attrs["units"]
@@ -261,7 +262,7 @@ def test_render_piv_compare_chain(small_run):
     r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--no-stresses",
                  "--out", str(cg))
     assert r.returncode == 0, r.stderr
-    fields = xr.open_dataset(cg, engine="scipy")
+    fields = read_netcdf(cg)
     assert np.allclose(fields.intruder_velocity_y, 0.01) and fields.attrs["frame"] == "intruder"
     r = intrudem("compare", str(piv), str(cg), "--out", str(out))
     assert r.returncode == 0, r.stderr

@@ -7,6 +7,7 @@ import meshio
 import numpy as np
 import pytest
 
+from intrudem import Particles, Simulation
 from intrudem.config import preset
 from intrudem.errors import IntrudemError
 from intrudem.io.runfile import CONTACT_FIELDS, RunWriter, open_run
@@ -22,13 +23,19 @@ def _contacts(rows):
     c = {name: [] for name in CONTACT_FIELDS}
     for i, j, point, fn, ft, mu in rows:
         for name, v in zip(("i", "j", "point", "normal", "overlap", "normal_force",
-                            "tangential_force", "mu_star"),
-                           (i, j, point, (0.0, 1.0), -1e-6, fn, ft, mu)):
+                            "tangential_force", "rolling_moment", "mu_star"),
+                           (i, j, point, (0.0, 1.0), -1e-6, fn, ft, 0.0, mu)):
             c[name].append(v)
     shape = {name: (len(rows), 2) if cols else (len(rows),)
              for name, (_, cols, _) in CONTACT_FIELDS.items()}
     return {name: np.array(v, dtype=CONTACT_FIELDS[name][2]).reshape(shape[name])
             for name, v in c.items()}
+
+
+def _state():
+    """An engine state for the checkpoint a run file must hold (its content is not read)."""
+    return Simulation(Particles([[0.01, 0.01]], [0.002]), [], preset("quick").law,
+                      dt_fraction=0.1).state
 
 
 @pytest.fixture()
@@ -53,11 +60,13 @@ def setup(tmp_path):
     ]
     for k, t in enumerate(TIMES):
         pos = pos0 + k * np.array([0.0, 0.001])
+        frame_rows = rows.copy()  # the lines where they are at the frame
+        frame_rows[intr, 1] = HEIGHTS[k]
         writer.add("frames", {"time": t, "step": 10 * k, "intruder_height": HEIGHTS[k],
                           "position": pos, "velocity": np.full((3, 2), 0.1 * k),
-                          "spin": np.array([1.0, -2.0, 3.0]) * k,
+                          "spin": np.array([1.0, -2.0, 3.0]) * k, "walls": frame_rows,
                           "contacts": contacts[k]})
-    writer.flush(checkpoint={"x": np.zeros(1)}, driver={}, status="complete")
+    writer.flush(checkpoint=_state(), driver={}, status="complete")
     return open_run(path), tmp_path / "vtk", pos0, names
 
 
@@ -166,6 +175,6 @@ def test_bad_input(setup, tmp_path):
     empty = tmp_path / "empty.h5"
     RunWriter(empty, preset("quick"), np.array([0.002]), ["left"],
               np.array([[0.0, 0.1, 0.0, 1.0, 0.1, 0.0, 0.0, 0.0]]),
-              header={}).flush(checkpoint={"x": np.zeros(1)}, driver={}, status="complete")
+              header={}).flush(checkpoint=_state(), driver={}, status="complete")
     with pytest.raises(IntrudemError, match="no recorded frames"):
         export_vtk(open_run(empty), tmp_path / "vtk_empty")

@@ -10,12 +10,13 @@ import os
 import signal
 
 import numpy as np
+import xarray as xr
 import pytest
 import tomli_w
 
 from intrudem import config
 from intrudem.io.bed import Bed
-from intrudem.io.runfile import open_run
+from intrudem.io.runfile import CONTACT_FIELDS, open_run
 from intrudem.scenarios.fill import prepare, walls_for
 
 from conftest import SMALL, intrudem
@@ -51,11 +52,13 @@ def assert_identical(a, b):
         fa, fb = a.frame(k), b.frame(k)
         for name in ("position", "velocity", "spin"):
             assert np.array_equal(getattr(fa, name), getattr(fb, name)), (k, name)
-        for name in fa.contacts:
-            assert np.array_equal(fa.contacts[name], fb.contacts[name]), (k, name)
+        for name in CONTACT_FIELDS:
+            assert np.array_equal(getattr(fa.contacts, name), getattr(fb.contacts, name)), \
+                (k, name)
+        assert np.array_equal(fa.walls, fb.walls), k
     ca, cb = a.checkpoint(), b.checkpoint()
     for name in ("position", "velocity", "spin", "pair_ft", "wall_ft"):
-        assert np.array_equal(ca[name], cb[name]), name
+        assert np.array_equal(getattr(ca, name), getattr(cb, name)), name
 
 
 def test_run_file_is_self_describing(reference, small):
@@ -77,9 +80,19 @@ def test_run_file_is_self_describing(reference, small):
     assert ts["intruder_height"][-1] >= 0.012 > ts["intruder_height"][-2]
     # the bed rests on the intruder at first: it resists the pull
     assert ts["drag_force"][:5].mean() > 0
-    for name in ts:
-        assert r.units[f"timeseries/{name}"]
-    assert r.units["timeseries/drag_force"] == "N/m"
+    assert isinstance(ts, xr.Dataset) and ts["drag_force"].dims == ("time",)
+    for name in [*ts.data_vars, *ts.coords]:
+        assert ts[name].attrs["units"] == r.units[f"timeseries/{name}"] != ""
+    assert ts["drag_force"].attrs["units"] == "N/m" and ts.time.attrs["units"] == "s"
+    assert config.from_toml(ts.attrs["config"]) == cfg
+    # the intruder's velocity is recorded, in the time series and in each frame's row of
+    # the sphero-lines (the motion chunk's velocity: V within rounding)
+    np.testing.assert_allclose(ts["intruder_velocity_y"], 0.02, rtol=1e-12)
+    assert np.all(ts["intruder_velocity_x"] == 0.0)
+    w = r.wall_index("intruder")
+    f0 = r.frame(0)
+    assert r.intruder_motion(f0) == (f0.walls[w, 0], f0.intruder_height, 0.0,
+                                     f0.walls[w, 7])
     # frames: the first at the start, then every whole number of samples nearest to 1 mm
     # of travel (12.5 samples -> 13 here), and one at the end
     every = r.driver["frame_every"]
@@ -90,9 +103,9 @@ def test_run_file_is_self_describing(reference, small):
     f = r.frame(-1)
     assert f.position.shape == (60, 2) and len(r.diameter) == 60
     c = f.contacts
-    assert len(c["i"]) > 50
-    assert np.all(np.abs(c["mu_star"]) <= 1 + 1e-9) and np.all(c["normal_force"] >= 0)
-    walls = np.unique(c["j"][c["j"] < 0])
+    assert len(c) > 50
+    assert np.all(np.abs(c.mu_star) <= 1 + 1e-9) and np.all(c.normal_force >= 0)
+    walls = np.unique(c.j[c.j < 0])
     assert {r.wall_names[-1 - w] for w in walls} <= {"left", "right", "bottom", "intruder"}
 
 

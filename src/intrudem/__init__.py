@@ -1,12 +1,14 @@
 """intrudem: 2D DEM of an intruder moving through a granular bed, and its analysis."""
-from .engine import Simulation, critical_time_step
-from .errors import IntrudemError, SimulationError
-from .state import (ContactLaw, Contacts, Particles, SpheroLine, cell_walls, damping_ratio,
-                    intruder)
-from .trajectories import ConstantVelocity, Cyclic, Fixed
+__version__ = "0.1.0"  # first: the modules below record it in their files
 
-__version__ = "0.1.0"
+from .engine import Simulation  # noqa: E402
+from .errors import IntrudemError, SimulationError  # noqa: E402
+from .io.runfile import open_run  # noqa: E402
+from .state import (ContactLaw, Contacts, EngineState, Particles, SpheroLine,  # noqa: E402
+                    cell_walls, critical_time_step, damping_ratio, intruder)
+from .trajectories import ConstantVelocity, Cyclic, Fixed  # noqa: E402
 
 __all__ = ["Simulation", "critical_time_step", "IntrudemError", "SimulationError",
-           "ContactLaw", "Contacts", "Particles", "SpheroLine", "cell_walls", "damping_ratio",
-           "intruder", "ConstantVelocity", "Cyclic", "Fixed", "__version__"]
+           "ContactLaw", "Contacts", "EngineState", "Particles", "SpheroLine", "cell_walls",
+           "damping_ratio", "intruder", "ConstantVelocity", "Cyclic", "Fixed", "open_run",
+           "__version__"]

@@ -15,8 +15,10 @@ import math
 
 import numpy as np
 
-from .errors import IntrudemError, first_line
+from .errors import IntrudemError
+from .io.netcdf import read_netcdf, write_netcdf  # noqa: F401 (the fields' files)
 from .kernels.cg import gaussian_norm, spread
+from .state import Contacts
 
 _UNITS = {"density": "kg/m^2", "solid_fraction": "1", "momentum_x": "kg/(m s)",
           "momentum_y": "kg/(m s)", "velocity_x": "m/s", "velocity_y": "m/s",
@@ -75,14 +77,14 @@ class CoarseGraining:
         return np.where(r < self.cutoff, self.norm * np.exp(-r ** 2 / (2 * self.w ** 2)), 0.0)
 
     def compute(self, position: np.ndarray, velocity: np.ndarray, diameter: np.ndarray,
-                density: float, *, contacts: dict | None = None,
+                density: float, *, contacts: Contacts | None = None,
                 intruder: tuple[float, float, float, float] | None = None,
                 intruder_speed: float | None = None):
         """Fields of one frame as an xarray.Dataset (dims y, x).
 
         position, velocity: (N, 2) [m], [m/s]; diameter: (N,) [m]; density: of the grains
-        [kg/m^3] (disk mass rho pi d^2 / 4 per metre of depth); contacts: a contact table
-        (i, j, point, normal, normal_force, tangential_force as in the run file) for the
+        [kg/m^3] (disk mass rho pi d^2 / 4 per metre of depth); contacts: the contact
+        table (a `Contacts`, as Simulation.contacts() or a run's frame gives) for the
         stresses, which are left out without it; intruder: (x, y, vx, vy) [m, m/s] of its
         centre, needed for frame='intruder'; intruder_speed [m/s] for v_star (default |v|
         of the intruder, if given)."""
@@ -149,14 +151,11 @@ class CoarseGraining:
     def _contact_stress(self, pos, contacts, shift, shape) -> dict[str, np.ndarray]:
         """sum over contacts of f (x) b times the line integral of G along b [N/m]: f the
         force on disk i, b = r_i - r_j, or r_i - contact point for a sphero-line."""
-        i = np.asarray(contacts["i"], dtype=np.int64)
-        j = np.asarray(contacts["j"], dtype=np.int64)
-        n = np.asarray(contacts["normal"], dtype=float).reshape(-1, 2)
-        t = np.column_stack([-n[:, 1], n[:, 0]])
-        f = (np.asarray(contacts["normal_force"], dtype=float)[:, None] * n
-             + np.asarray(contacts["tangential_force"], dtype=float)[:, None] * t)
+        i = np.asarray(contacts.i, dtype=np.int64)
+        j = np.asarray(contacts.j, dtype=np.int64)
+        f = contacts.force.reshape(-1, 2)
         start = pos[i]
-        partner = np.asarray(contacts["point"], dtype=float).reshape(-1, 2) - shift
+        partner = np.asarray(contacts.point, dtype=float).reshape(-1, 2) - shift
         disk = j >= 0
         partner[disk] = pos[j[disk]]
         b = start - partner
@@ -169,22 +168,6 @@ class CoarseGraining:
         spread(np.ascontiguousarray(points), np.ascontiguousarray(weights), self.x[0],
                self.y[0], self.dx, self.w, self.cutoff, out)
         return dict(zip(COMPONENTS, out))
-
-
-def intruder_state(run, frame) -> tuple[float, float, float, float]:
-    """(x, y, vx, vy) [m, m/s] of the intruder's centre in a recorded frame: its x from
-    the run's sphero-lines, y the frame's intruder height, velocity from the trajectory."""
-    from .scenarios.pulloff import trajectory
-
-    w = run.wall_names.index("intruder")
-    x = float(run.walls[w, 0])
-    d = run.driver
-    path = trajectory(run.config, tuple(d["start"]), d["t0"])
-    # forward difference: the velocity it moves with from this instant on (a central one
-    # would give half of V at the start of a pull-off, where the velocity jumps)
-    h = 1e-3 * max(run.config.recording.interval, 1e-6)
-    (xa, ya), (xb, yb) = path(frame.time), path(frame.time + h)
-    return x, frame.intruder_height, (xb - xa) / h, (yb - ya) / h
 
 
 def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = True,
@@ -206,7 +189,7 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
 
     def one(k):
         f = run.frame(k)
-        intruder = intruder_state(run, f)
+        intruder = run.intruder_motion(f)
         ds = cg.compute(f.position, f.velocity, run.diameter, density,
                         contacts=f.contacts if stresses else None,
                         intruder=intruder, intruder_speed=speed)
@@ -235,28 +218,3 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     ds.attrs["source"] = str(run.path)
     ds.attrs["frames"] = np.asarray(frames, dtype=np.int64)
     return ds
-
-
-def write_netcdf(ds, path) -> None:
-    """Write a field Dataset to NetCDF (scipy backend, no extra dependency), replacing
-    `path` atomically."""
-    from .io.files import replacing
-
-    with replacing(path) as tmp:
-        ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
-
-
-def read_netcdf(path):
-    """A field Dataset from a NetCDF file (coarse-grained or PIV), loaded into memory."""
-    from pathlib import Path
-
-    import xarray as xr
-
-    path = Path(path)
-    if not path.is_file():
-        raise IntrudemError(f"{path}: no such file")
-    try:
-        with xr.open_dataset(path, engine="scipy") as ds:
-            return ds.load()
-    except (OSError, ValueError, TypeError) as err:
-        raise IntrudemError(f"{path}: not a NetCDF field file ({first_line(err)})") from None

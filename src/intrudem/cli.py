@@ -266,7 +266,7 @@ def run_summary(path: Path) -> dict:
                           ("stepping", "recording", "writing")},
         "progress": None if not total else round(min(n / total, 1.0), 4)}
     if n:
-        k = int(np.argmax(ts["drag_force"]))
+        k = int(np.argmax(ts["drag_force"].values))
         out.update({"time [s]": float(ts["time"][-1]),
                     "intruder_height [m]": float(ts["intruder_height"][-1]),
                     "peak_drag [N/m]": float(ts["drag_force"][k]),

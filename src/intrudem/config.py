@@ -15,7 +15,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .errors import IntrudemError
-from .state import ContactLaw
+from .state import ContactLaw, check_time_step, critical_time_step
 
 
 
@@ -196,11 +196,11 @@ class Config(_Section):
         if prep.fill_kn is not None and prep.fill_kn > self.law.kn:
             raise ValueError(f"preparation.fill_kn = {prep.fill_kn:g} N/m is stiffer than "
                              f"the contact law's k_n = {self.law.kn:g} N/m")
-        dt, dt_c = self.time_step, self.dt_critical
-        if dt > 0.2 * dt_c and not self.time.force_dt:
-            raise ValueError(f"unstable time step: dt = {dt:.3g} s is {dt / dt_c:.3g} dt_c "
-                             f"(dt_c = sqrt(m_min/k_n) = {dt_c:.3g} s); use dt <= "
-                             f"{0.2 * dt_c:.3g} s or set time.force_dt = true")
+        try:
+            check_time_step(self.time_step, self.dt_critical, self.time.force_dt,
+                            "set time.force_dt = true")
+        except IntrudemError as err:
+            raise ValueError(str(err)) from None
         return self
 
     def _check_trajectory(self):
@@ -304,7 +304,7 @@ class Config(_Section):
 
     def _dt_critical(self, kn: float) -> float:
         m_min = self.particles.density * math.pi * self.particles.d_min ** 2 / 4
-        return math.sqrt(m_min / kn)
+        return critical_time_step(m_min, kn)
 
     @property
     def time_step(self) -> float:

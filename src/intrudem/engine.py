@@ -16,17 +16,13 @@ import numpy as np
 from .errors import IntrudemError, SimulationError
 from .kernels import neighbours, step as kstep
 from .kernels.contact import wall_geometry
-from .state import ContactLaw, Contacts, Particles, SpheroLine
+from .state import (STATE_ARRAYS, ContactLaw, Contacts, EngineState, Particles, SpheroLine,
+                    check_time_step, critical_time_step)
 
 Trajectory = Callable[[float], tuple[float, float]]
 
 _CAUSE = ("probable cause: the time step is too large for the stiffness (reduce dt), or "
           "k_n is too soft for the load (raise k_n)")
-
-
-def critical_time_step(min_mass: float, kn: float) -> float:
-    """dt_c = sqrt(m_min / k_n) [s]."""
-    return math.sqrt(min_mass / kn)
 
 
 class Simulation:
@@ -40,213 +36,205 @@ class Simulation:
     dt > 0.2 dt_c; max_overlap: stop when an overlap exceeds this fraction of a diameter.
     """
 
-    max_dt_fraction = 0.2
-
     def __init__(self, particles: Particles, walls: list[SpheroLine], law: ContactLaw, *,
                  dt: float | None = None, dt_fraction: float | None = None,
                  gravity: tuple[float, float] = (0.0, -9.81), skin: float | None = None,
                  threads: int = 1, motions: Mapping[str, Trajectory] | None = None,
                  force_dt: bool = False, max_overlap: float = 0.05, motion_chunk: int = 1000):
-        self.particles = particles
-        self.wall_names = [w.name for w in walls]
-        if len(set(self.wall_names)) != len(self.wall_names):
-            raise IntrudemError(f"sphero-line names must be unique, got {self.wall_names}")
+        wall_names = [w.name for w in walls]
+        if len(set(wall_names)) != len(wall_names):
+            raise IntrudemError(f"sphero-line names must be unique, got {wall_names}")
         n = len(particles)
-        mass = particles.mass
-        self._check_time_step(law, dt, dt_fraction, force_dt)
-        if threads < 1:
-            raise IntrudemError(f"threads must be >= 1, got {threads}")
-        if threads > numba.config.NUMBA_NUM_THREADS:
-            raise IntrudemError(f"threads = {threads} exceeds the {numba.config.NUMBA_NUM_THREADS}"
-                                " threads numba can use here")
-        self.threads = int(threads)
+        dt = self._checked_time_step(float(particles.mass.min()), law, dt, dt_fraction,
+                                     force_dt)
+        self.threads = self._checked_threads(threads)
         if motion_chunk < 1:
             raise IntrudemError("motion_chunk must be >= 1")
-        self.motion_chunk = int(motion_chunk)
-        self.motions = dict(motions or {})
-        for name in self.motions:
-            if name not in self.wall_names:
-                raise IntrudemError(f"motion given for unknown sphero-line {name!r}; "
-                                    f"known: {self.wall_names}")
-        d_mean = float(particles.diameter.mean())
-        self.skin = 0.1 * d_mean if skin is None else float(skin)
-        if not self.skin > 0:
-            raise IntrudemError(f"skin must be > 0, got {self.skin}")
-
-        self.step = 0
-        # time = _t0 + (step - _step0) dt, so that dt may change (set_contact_law)
-        self._t0 = 0.0
-        self._step0 = 0
-        # state, structure of arrays (positions interleaved x, y for the pair gathers)
-        self.position = particles.position.copy()
-        self.velocity = particles.velocity.copy()
-        self.spin = particles.spin.copy()
-        self.diameter = particles.diameter.copy()
-        self.radius = 0.5 * self.diameter
-        self.mass = mass
-        self.inv_mass = 1.0 / mass
-        self.inv_inertia = 1.0 / particles.inertia
-        self.cn_wall = np.zeros(n)
-        self.force = np.zeros((n, 2))
-        self.torque = np.zeros(n)
-        self.walls = (np.array([w.row() for w in walls]) if walls
-                      else np.zeros((0, 8)))
-        nw = self.walls.shape[0]
-        self.params = np.zeros(kstep.N_PARAMS)
-        p = self.params
-        p[kstep.P_GX], p[kstep.P_GY] = gravity
-        p[kstep.P_SKIN] = self.skin
-        p[kstep.P_MAX_OVERLAP] = max_overlap
-        self._apply_law(law)
-        # lists and histories
-        self.pos_build = np.zeros((n, 2))
-        self.wall_build = np.zeros((nw, 2))
-        self.istart = np.zeros(n + 1, np.int64)
-        self.old_istart = np.zeros(n + 1, np.int64)
-        self.jstart = np.zeros(n + 1, np.int64)
-        self.cell_head = np.zeros(4 * n + 64, np.int64)
-        self.cell_next = np.zeros(n, np.int64)
-        self.wstart = np.zeros(n + 1, np.int64)
-        self.wall_ft = np.zeros((n, nw))
-        self.wall_mr = np.zeros((n, nw))
-        self.wall_fn = np.zeros((n, nw))
-        self.wall_force = np.zeros((nw, 3))
-        self.wall_force_sum = np.zeros((nw, 3))
-        self.counters = np.zeros(5, np.int64)
-        self.counters[2] = 1  # lists must be built before the first step
-        self.flags = np.zeros(8, np.int64)  # four per step parity (the team)
-        self.status = np.zeros(4, np.int64)
-        self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
-        self._shares: dict = {}  # the team's load balance, by team size
-        self._chooser = None  # adapt_threads
+        skin = 0.1 * float(particles.diameter.mean()) if skin is None else float(skin)
+        if not skin > 0:
+            raise IntrudemError(f"skin must be > 0, got {skin}")
+        rows = np.array([w.row() for w in walls]) if walls else np.zeros((0, 8))
+        nw = rows.shape[0]
+        params = np.zeros(kstep.N_PARAMS)
+        params[kstep.P_GX], params[kstep.P_GY] = gravity
+        params[kstep.P_SKIN] = skin
+        params[kstep.P_MAX_OVERLAP] = max_overlap
         pair_cap, wall_cap = neighbours.initial_capacity(n)
-        self._alloc_pairs(pair_cap)
-        self._alloc_wall_candidates(wall_cap)
-        self._steps_in_mean = 0
-        self._set_motion_velocities()
+        counters = np.zeros(5, np.int64)
+        counters[2] = 1  # lists must be built before the first step
+        self.state = EngineState(
+            position=particles.position.copy(), velocity=particles.velocity.copy(),
+            spin=particles.spin.copy(), force=np.zeros((n, 2)), torque=np.zeros(n),
+            diameter=particles.diameter.copy(), walls=rows, wall_force=np.zeros((nw, 3)),
+            wall_force_sum=np.zeros((nw, 3)), params=params, pos_build=np.zeros((n, 2)),
+            pair_i=np.zeros(pair_cap, np.int64), pair_j=np.zeros(pair_cap, np.int64),
+            pair_cn=np.zeros(pair_cap), istart=np.zeros(n + 1, np.int64),
+            jstart=np.zeros(n + 1, np.int64), jpairs=np.zeros(pair_cap, np.int64),
+            pair_ft=np.zeros(pair_cap), pair_mr=np.zeros(pair_cap),
+            pair_fn=np.zeros(pair_cap), wall_build=np.zeros((nw, 2)),
+            wc_p=np.zeros(wall_cap, np.int64), wc_w=np.zeros(wall_cap, np.int64),
+            wstart=np.zeros(n + 1, np.int64), wall_ft=np.zeros((n, nw)),
+            wall_mr=np.zeros((n, nw)), wall_fn=np.zeros((n, nw)), counters=counters,
+            law=law, wall_names=wall_names, dt=dt, skin=skin,
+            motion_chunk=int(motion_chunk), density=float(particles.density))
+        self._setup(motions)
         self._advance(0)  # builds the lists and the forces of the initial state
         self._evaluate_initial_forces()
 
-    def _check_time_step(self, law: ContactLaw, dt, dt_fraction, force_dt: bool):
-        """Set self.dt and self.dt_critical, refusing dt > 0.2 dt_c unless forced."""
-        self.dt_critical = critical_time_step(float(self.particles.mass.min()), law.kn)
+    def _setup(self, motions: Mapping[str, Trajectory] | None):
+        """What follows from the state: the derived per-disk arrays, the scratch, the
+        motions (their velocities set for the current chunk)."""
+        st = self.state
+        self.motions = dict(motions or {})
+        for name in self.motions:
+            self.wall_index(name)  # a one-line error for an unknown name
+        mass = st.density * np.pi * st.diameter ** 2 / 4.0
+        # derived from the state (Particles' formulas) and the kernels' scratch, by the
+        # names of the kernel groups (kernels/step.py)
+        self._work = {"radius": 0.5 * st.diameter, "mass": mass, "inv_mass": 1.0 / mass,
+                      "inv_inertia": 1.0 / (mass * st.diameter ** 2 / 8.0),
+                      "cn_wall": np.zeros(len(mass)),
+                      "cell_head": np.zeros(4 * len(mass) + 64, np.int64),
+                      "cell_next": np.zeros(len(mass), np.int64),
+                      "flags": np.zeros(8, np.int64),  # four per step parity (the team)
+                      "status": np.zeros(4, np.int64)}
+        self._alloc_scratch()
+        self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
+        self._shares: dict = {}  # the team's load balance, by team size
+        self._chooser = None  # adapt_threads
+        self._apply_law(st.law)
+        self._set_motion_velocities()
+
+    @staticmethod
+    def _checked_threads(threads: int) -> int:
+        if threads < 1:
+            raise IntrudemError(f"threads must be >= 1, got {threads}")
+        if threads > numba.config.NUMBA_NUM_THREADS:
+            raise IntrudemError(f"threads = {threads} exceeds the "
+                                f"{numba.config.NUMBA_NUM_THREADS} threads numba can use here")
+        return int(threads)
+
+    @staticmethod
+    def _checked_time_step(min_mass: float, law: ContactLaw, dt, dt_fraction,
+                           force_dt: bool) -> float:
+        """The time step [s] given as dt or as a fraction of dt_c, refused above
+        state.MAX_DT_FRACTION dt_c unless forced."""
         if (dt is None) == (dt_fraction is None):
             raise IntrudemError("give exactly one of dt [s] and dt_fraction (of dt_c)")
-        value = float(dt) if dt is not None else float(dt_fraction) * self.dt_critical
-        if not (math.isfinite(value) and value > 0):
-            raise IntrudemError(f"time step must be > 0, got {value}")
-        if value > self.max_dt_fraction * self.dt_critical and not force_dt:
-            raise IntrudemError(
-                f"time step {value:.3g} s is {value / self.dt_critical:.3g} dt_c, above the "
-                f"stable limit {self.max_dt_fraction} dt_c (dt_c = sqrt(m_min/k_n) = "
-                f"{self.dt_critical:.3g} s): use dt <= {self.max_dt_fraction * self.dt_critical:.3g}"
-                f" s or a fraction near 0.1, or force it")
-        self.dt = value
+        dt_c = critical_time_step(min_mass, law.kn)
+        value = float(dt) if dt is not None else float(dt_fraction) * dt_c
+        check_time_step(value, dt_c, force_dt)
+        return value
 
     def set_contact_law(self, law: ContactLaw, *, dt: float | None = None,
                         dt_fraction: float | None = None, force_dt: bool = False):
         """Change the contact law (and the time step) keeping every contact history, e.g.
         to stiffen a bed prepared with a soft k_n. Time keeps its value; the motion chunks
         restart from the current step."""
-        self._t0, self._step0 = self.time, self.step
-        self._check_time_step(law, dt, dt_fraction, force_dt)
+        st = self.state
+        st.t0, st.step0 = self.time, st.step
+        st.dt = self._checked_time_step(float(self.mass.min()), law, dt, dt_fraction,
+                                        force_dt)
         self._apply_law(law)
-        self.counters[2] = 1  # the rebuild recomputes the pair damping coefficients
+        st.counters[2] = 1  # the rebuild recomputes the pair damping coefficients
 
     def _apply_law(self, law: ContactLaw):
-        """Copy the law and self.dt into the kernel parameters."""
-        self.law = law
-        p = self.params
-        p[kstep.P_DT] = self.dt
+        """Copy the law and the time step into the kernel parameters."""
+        st = self.state
+        st.law = law
+        p = st.params
+        p[kstep.P_DT] = st.dt
         p[kstep.P_KN] = law.kn
         p[kstep.P_KT] = law.kt
         p[kstep.P_MU] = law.mu
         p[kstep.P_KR] = law.kr
         p[kstep.P_MU_ROLL] = law.mu_roll
         p[kstep.P_ZETA] = law.zeta
-        self.cn_wall[:] = 2.0 * law.zeta * np.sqrt(law.kn * self.mass)
+        self._work["cn_wall"][:] = 2.0 * law.zeta * np.sqrt(law.kn * self.mass)
 
     def drive(self, name: str, trajectory: Trajectory | None):
         """Make sphero-line `name` follow trajectory(t) -> centre (x, y) [m] from now on
         (None: hold it still). The motion chunks restart at the current step."""
         w = self.wall_index(name)
-        self._t0, self._step0 = self.time, self.step
+        st = self.state
+        st.t0, st.step0 = self.time, st.step
         if trajectory is None:
             self.motions.pop(name, None)
-            self.walls[w, 6:8] = 0.0
+            st.walls[w, 6:8] = 0.0
         else:
             self.motions[name] = trajectory
         self._set_motion_velocities()
-        self.counters[2] = 1
+        st.counters[2] = 1
 
     # ---------------------------------------------------------------- buffers
-    def _alloc_pairs(self, cap: int, keep: int = 0):
-        def grow(old, shape, dtype=np.float64):
-            new = np.zeros(shape, dtype)
-            if old is not None and keep:
-                new[:keep] = old[:keep]
-            return new
-        g = lambda name, shape, dtype=np.float64: grow(getattr(self, name, None), shape, dtype)
-        self.pair_i = g("pair_i", cap, np.int64)
-        self.pair_j = g("pair_j", cap, np.int64)
-        self.pair_cn = g("pair_cn", cap)
-        self.pair_ft = g("pair_ft", cap)
-        self.pair_mr = g("pair_mr", cap)
-        self.pair_fn = g("pair_fn", cap)
-        self.pair_buf = np.zeros((cap, 3))  # a team's pairs across domains: fx, fy, torque_i
-        self.jpairs = np.zeros(cap, np.int64)
-        self.old_j = np.zeros(cap, np.int64)
-        self.old_ft = np.zeros(cap)
-        self.old_mr = np.zeros(cap)
-        self.old_fn = np.zeros(cap)
+    def _alloc_scratch(self):
+        """The kernels' scratch sized to the lists' capacities."""
+        cap = self.state.pair_i.shape[0]
+        w = self._work
+        w["pair_buf"] = np.zeros((cap, 3))  # a team's pairs across domains: fx, fy, torque_i
+        w["old_j"] = np.zeros(cap, np.int64)
+        w["old_ft"] = np.zeros(cap)
+        w["old_mr"] = np.zeros(cap)
+        w["old_fn"] = np.zeros(cap)
+        w["old_istart"] = np.zeros(self.state.istart.shape[0], np.int64)
+        w["wc_buf"] = np.zeros((self.state.wc_p.shape[0], 3))
         self._cross = np.zeros(2 * cap, np.int64)  # the team's pairs across domains
 
-    def _alloc_wall_candidates(self, cap: int):
-        self.wc_p = np.zeros(cap, np.int64)
-        self.wc_w = np.zeros(cap, np.int64)
-        self.wc_buf = np.zeros((cap, 3))
+    def _grow_pairs(self, cap: int, keep: int):
+        """Pair list capacity `cap`, the first `keep` entries kept."""
+        st = self.state
+        for name in ("pair_i", "pair_j", "pair_cn", "pair_ft", "pair_mr", "pair_fn"):
+            old = getattr(st, name)
+            new = np.zeros(cap, old.dtype)
+            new[:keep] = old[:keep]
+            setattr(st, name, new)
+        st.jpairs = np.zeros(cap, np.int64)
+        self._alloc_scratch()
+
+    def _grow_wall_candidates(self, cap: int):
+        st = self.state
+        st.wc_p = np.zeros(cap, np.int64)
+        st.wc_w = np.zeros(cap, np.int64)
+        self._alloc_scratch()
 
     # ---------------------------------------------------------------- stepping
-    def _kernel_args(self):
-        return (self.position, self.velocity, self.spin, self.force, self.torque, self.radius,
-                self.mass, self.inv_mass, self.inv_inertia, self.cn_wall, self.walls,
-                self.pos_build, self.wall_build, self.pair_i, self.pair_j, self.pair_cn,
-                self.pair_ft, self.pair_mr, self.pair_fn, self.pair_buf,
-                self.istart, self.jstart, self.jpairs, self.old_j, self.old_ft, self.old_mr,
-                self.old_fn, self.old_istart, self.cell_head, self.cell_next, self.wc_p,
-                self.wc_w, self.wstart, self.wc_buf, self.wall_ft, self.wall_mr, self.wall_fn,
-                self.wall_force, self.wall_force_sum, self.params, self.counters, self.flags,
-                self.status)
+    def _groups(self):
+        """The kernel's array groups (kernels/step.py), filled by name from the state,
+        then from the derived arrays and the scratch."""
+        st, work = self.state, self._work
+        return tuple(group(*(getattr(st, name) if name in STATE_ARRAYS else work[name]
+                             for name in group._fields))
+                     for group in (kstep.Disks, kstep.PairList, kstep.WallList, kstep.Control))
 
     def _advance(self, n_steps: int):
         """One or more kernel calls for n_steps, regrowing the lists when they overflow."""
+        st = self.state
         remaining = n_steps
         drifted = False  # a call ended by a list overflow had begun the next step
         while True:
+            groups = self._groups()
             if self.threads > 1:
                 numba.set_num_threads(self.threads)
                 bounds = np.zeros((4, self.threads + 1), np.int64)  # the team's plan
                 share, clock = self._balance(self.threads)
-                if self._cross.shape[0] < 2 * self.pair_i.shape[0]:  # lists from a state
-                    self._cross = np.zeros(2 * self.pair_i.shape[0], np.int64)
                 kstep.run_steps_team(remaining, drifted, self.threads, self._sync,
-                                     self._cross, bounds, share, clock,
-                                     *self._kernel_args())
+                                     self._cross, bounds, share, clock, *groups)
             else:
-                kstep.run_steps(remaining, drifted, *self._kernel_args())
-            drifted = bool(self.status[3])
-            code, done = int(self.status[0]), int(self.status[1])
-            self.step += done
-            self._steps_in_mean += done
+                kstep.run_steps(remaining, drifted, *groups)
+            status = self._work["status"]
+            drifted = bool(status[3])
+            code, done = int(status[0]), int(status[1])
+            st.step += done
+            st.steps_in_mean += done
             remaining -= done
             if code == neighbours.OK:
                 return
             if code == neighbours.PAIR_OVERFLOW:
-                self._alloc_pairs(int(1.5 * self.counters[4]) + 64, keep=int(self.counters[0]))
-                self.counters[2] = 1
+                self._grow_pairs(int(1.5 * st.counters[4]) + 64, keep=int(st.counters[0]))
+                st.counters[2] = 1
             elif code == neighbours.WALL_OVERFLOW:
-                self._alloc_wall_candidates(int(1.5 * self.counters[4]) + 64)
-                self.counters[2] = 1
+                self._grow_wall_candidates(int(1.5 * st.counters[4]) + 64)
+                st.counters[2] = 1
             else:
                 self._raise_blowup(code)
 
@@ -259,9 +247,10 @@ class Simulation:
         return self._shares[team]
 
     def _raise_blowup(self, code: int):
-        p, other = int(self.status[2]), int(self.status[3])
+        status = self._work["status"]
+        p, other = int(status[2]), int(status[3])
         where = f"step {self.step} (t = {self.time:.6g} s)"
-        limit = 100 * self.params[kstep.P_MAX_OVERLAP]
+        limit = 100 * self.max_overlap
         if code == kstep.TEAM_FAILED:
             raise SimulationError(f"{where}: the {self.threads} threads did not all start "
                                   "(numba gave the parallel region fewer threads); use "
@@ -279,31 +268,32 @@ class Simulation:
     def _evaluate_initial_forces(self):
         """Forces of the initial state, so that the first half kick uses them: one step
         with dt = 0 leaves positions, velocities and histories as they are."""
-        dt = self.params[kstep.P_DT]
-        self.params[kstep.P_DT] = 0.0
+        st = self.state
+        st.params[kstep.P_DT] = 0.0
         try:
             self._advance(1)
         finally:
-            self.params[kstep.P_DT] = dt
-        self.step -= 1
-        self.wall_force_sum[:] = 0.0
-        self._steps_in_mean = 0
-        self.counters[2] = 1  # rebuild with the real dt's prediction on the next call
+            st.params[kstep.P_DT] = st.dt
+        st.step -= 1
+        st.wall_force_sum[:] = 0.0
+        st.steps_in_mean = 0
+        st.counters[2] = 1  # rebuild with the real dt's prediction on the next call
 
     def _set_motion_velocities(self):
         """Velocity of each driven line over the current motion chunk [m/s]."""
-        c = self.motion_chunk
-        k0 = self._step0 + ((self.step - self._step0) // c) * c
-        t0 = self._t0 + (k0 - self._step0) * self.dt
-        t1 = self._t0 + (k0 + c - self._step0) * self.dt
+        st = self.state
+        c = st.motion_chunk
+        k0 = st.step0 + ((st.step - st.step0) // c) * c
+        t0 = st.t0 + (k0 - st.step0) * st.dt
+        t1 = st.t0 + (k0 + c - st.step0) * st.dt
         for name, trajectory in self.motions.items():
-            w = self.wall_names.index(name)
+            w = self.wall_index(name)
             a = trajectory(t0)
             b = trajectory(t1)
-            if self.step == k0:  # on a chunk boundary the line sits exactly on the path
-                self.walls[w, 0], self.walls[w, 1] = a
-            self.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
-            self.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
+            if st.step == k0:  # on a chunk boundary the line sits exactly on the path
+                st.walls[w, 0], st.walls[w, 1] = a
+            st.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
+            st.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
 
     def adapt_threads(self, every: float = 60.0, probe: float = 0.005) -> "Simulation":
         """From now on run on `threads` threads or on one, whichever is faster at the
@@ -332,13 +322,14 @@ class Simulation:
 
     def _run(self, n_steps: int, keep_mean: bool = False) -> "Simulation":
         """run() on the current thread count."""
+        st = self.state
         if not keep_mean:
-            self.wall_force_sum[:] = 0.0
-            self._steps_in_mean = 0
+            st.wall_force_sum[:] = 0.0
+            st.steps_in_mean = 0
         remaining = int(n_steps)
         while remaining > 0:
             self._set_motion_velocities()
-            to_boundary = self.motion_chunk - (self.step - self._step0) % self.motion_chunk
+            to_boundary = st.motion_chunk - (st.step - st.step0) % st.motion_chunk
             n = min(remaining, to_boundary) if self.motions else remaining
             self._advance(n)
             remaining -= n
@@ -351,9 +342,10 @@ class Simulation:
         w = self.wall_index(name)
         if name in self.motions:
             raise IntrudemError(f"sphero-line {name!r} is driven; use drive() instead")
-        self.walls[w, 0:2] = centre
-        self.walls[w, 6:8] = 0.0
-        self.counters[2] = 1
+        st = self.state
+        st.walls[w, 0:2] = centre
+        st.walls[w, 6:8] = 0.0
+        st.counters[2] = 1
 
     def sort_spatially(self) -> np.ndarray:
         """Renumber the disks by height, then x, keeping every contact and its history.
@@ -364,172 +356,227 @@ class Simulation:
         middle of the 1600-disk bed, 1.5 % once sorted). Results stay those of the same
         physics, not the same bits (sums run in another order). Returns the order: new
         disk k is old disk order[k]."""
-        n = len(self.mass)
-        order = np.lexsort((self.position[:, 0], self.position[:, 1]))
+        st = self.state
+        n = len(st.diameter)
+        order = np.lexsort((st.position[:, 0], st.position[:, 1]))
         new_index = np.empty(n, np.int64)
         new_index[order] = np.arange(n)
-        for name in ("position", "velocity", "spin", "diameter", "radius", "mass",
-                     "inv_mass", "inv_inertia", "cn_wall", "force", "torque", "pos_build",
-                     "wall_ft", "wall_mr", "wall_fn"):
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
-        self.particles = Particles(self.position, self.diameter, self.particles.density,
-                                   self.velocity, self.spin)
+        for name in ("position", "velocity", "spin", "diameter", "force", "torque",
+                     "pos_build", "wall_ft", "wall_mr", "wall_fn"):
+            setattr(st, name, np.ascontiguousarray(getattr(st, name)[order]))
+        for name in ("radius", "mass", "inv_mass", "inv_inertia", "cn_wall"):
+            self._work[name] = np.ascontiguousarray(self._work[name][order])
         # the pair list, renumbered and sorted again by (i, j) with i < j; swapping a
         # pair turns its normal and tangent around: F_t keeps its value, M_r (on i)
         # changes sign
-        k = int(self.counters[0])
-        i, j = new_index[self.pair_i[:k]], new_index[self.pair_j[:k]]
-        ft, mr, fn = self.pair_ft[:k].copy(), self.pair_mr[:k].copy(), self.pair_fn[:k].copy()
+        k = int(st.counters[0])
+        i, j = new_index[st.pair_i[:k]], new_index[st.pair_j[:k]]
+        ft, mr, fn = st.pair_ft[:k].copy(), st.pair_mr[:k].copy(), st.pair_fn[:k].copy()
         swap = i > j
         i, j = np.where(swap, j, i), np.where(swap, i, j)
         mr = np.where(swap, -mr, mr)
         rows = np.lexsort((j, i))
-        self.pair_i[:k], self.pair_j[:k] = i[rows], j[rows]
-        self.pair_ft[:k], self.pair_mr[:k], self.pair_fn[:k] = ft[rows], mr[rows], fn[rows]
-        self.istart[:] = np.searchsorted(self.pair_i[:k], np.arange(n + 1))
-        self.counters[2] = 1
+        st.pair_i[:k], st.pair_j[:k] = i[rows], j[rows]
+        st.pair_ft[:k], st.pair_mr[:k], st.pair_fn[:k] = ft[rows], mr[rows], fn[rows]
+        st.istart[:] = np.searchsorted(st.pair_i[:k], np.arange(n + 1))
+        st.counters[2] = 1
         self._advance(0)  # lists rebuilt at once, histories carried over by (i, j)
         return order
 
     @property
     def max_overlap(self) -> float:
         """Overlap above which a run stops, as a fraction of a diameter [-]."""
-        return float(self.params[kstep.P_MAX_OVERLAP])
+        return float(self.state.params[kstep.P_MAX_OVERLAP])
 
     @max_overlap.setter
     def max_overlap(self, value: float):
         if not value > 0:
             raise IntrudemError(f"max_overlap must be > 0, got {value}")
-        self.params[kstep.P_MAX_OVERLAP] = value
+        self.state.params[kstep.P_MAX_OVERLAP] = value
 
     # ---------------------------------------------------------------- exact state
-    _SCALARS = ("step", "_t0", "_step0", "dt", "_steps_in_mean", "skin", "motion_chunk")
-
-    def state(self) -> dict[str, np.ndarray]:
-        """Everything needed to continue this run bit for bit: every array the kernels
-        read or write (lists, contact histories, accumulators) and the clock, as copies.
+    def snapshot(self) -> EngineState:
+        """A copy of the state: everything needed to continue this run bit for bit.
         Trajectories are not included: pass them again to `from_state`."""
-        out = {k: v.copy() for k, v in vars(self).items()
-               if isinstance(v, np.ndarray) and not k.startswith("_")}  # _: scratch
-        for k in self._SCALARS:
-            out[k] = np.array(getattr(self, k))
-        law = self.law
-        out["law"] = np.array([law.kn, law.kt, law.restitution, law.mu, law.kr, law.mu_roll,
-                               float(law.exact_restitution)])
-        out["density"] = np.array(self.particles.density)
-        out["wall_names"] = np.array(self.wall_names, dtype=np.bytes_)
-        return out
+        return self.state.copy()
 
     @classmethod
-    def from_state(cls, state: Mapping[str, np.ndarray], *,
+    def from_state(cls, state: EngineState, *,
                    motions: Mapping[str, Trajectory] | None = None,
                    threads: int = 1) -> "Simulation":
-        """A Simulation that continues exactly from `state()` (motions: the trajectories
-        of the driven lines, as they were)."""
-        try:
-            names = [bytes(b).decode() for b in state["wall_names"]]
-            walls = []
-            for (cx, cy, ux, uy, half, r, _, _), nm in zip(state["walls"], names):
-                walls.append(SpheroLine((cx - half * ux, cy - half * uy),
-                                        (cx + half * ux, cy + half * uy), 2.0 * r, nm))
-            values = [float(v) for v in state["law"]]  # a 7th entry since exact e
-            law = ContactLaw(*values[:6], exact_restitution=len(values) > 6 and values[6] > 0)
-            particles = Particles(state["position"], state["diameter"],
-                                  float(state["density"]), state["velocity"], state["spin"])
-            # motions are attached after the state is in place: the constructor would
-            # otherwise put the driven lines back where their trajectories start
-            sim = cls(particles, walls, law, dt=float(state["dt"]), force_dt=True,
-                      threads=threads,
-                      max_overlap=float(state["params"][kstep.P_MAX_OVERLAP]))
-            for k, v in state.items():
-                if k in ("flags", "status"):  # scratch, whose size may have changed
-                    continue
-                if k in cls._SCALARS:
-                    setattr(sim, k, type(getattr(sim, k))(v[()]))
-                elif isinstance(getattr(sim, k, None), np.ndarray):
-                    old = getattr(sim, k)
-                    if old.dtype != v.dtype or old.ndim != v.ndim:
-                        raise IntrudemError(f"state array {k!r} has the wrong type")
-                    setattr(sim, k, np.array(v, copy=True))
-        except KeyError as err:
-            raise IntrudemError(f"incomplete simulation state: {err.args[0]!r} is missing"
-                                ) from None
-        for name, trajectory in (motions or {}).items():
-            sim.wall_index(name)
-            sim.motions[name] = trajectory
+        """A Simulation that continues exactly from `state` (a copy is taken; motions:
+        the trajectories of the driven lines, as they were)."""
+        if not isinstance(state, EngineState):
+            raise IntrudemError(f"from_state needs an EngineState, got {type(state).__name__}")
+        sim = cls.__new__(cls)
+        sim.threads = cls._checked_threads(threads)
+        sim.state = state.copy()
+        # motions attached here keep the driven lines where the state has them
+        sim._setup(motions)
         return sim
 
     # ---------------------------------------------------------------- read back
     @property
+    def position(self) -> np.ndarray:
+        """(N, 2) [m], the state's own array (writes go into the state)."""
+        return self.state.position
+
+    @position.setter
+    def position(self, value):
+        self.state.position[...] = value
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """(N, 2) [m/s], the state's own array."""
+        return self.state.velocity
+
+    @velocity.setter
+    def velocity(self, value):
+        self.state.velocity[...] = value
+
+    @property
+    def spin(self) -> np.ndarray:
+        """(N,) [rad/s], the state's own array."""
+        return self.state.spin
+
+    @spin.setter
+    def spin(self, value):
+        self.state.spin[...] = value
+
+    @property
+    def diameter(self) -> np.ndarray:
+        """(N,) [m]."""
+        return self.state.diameter
+
+    @property
+    def radius(self) -> np.ndarray:
+        """(N,) [m]."""
+        return self._work["radius"]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(N,) [kg/m]."""
+        return self._work["mass"]
+
+    @property
+    def particles(self) -> Particles:
+        """The disks as they are now (a copy)."""
+        st = self.state
+        return Particles(st.position, st.diameter, st.density, st.velocity, st.spin)
+
+    @property
+    def law(self) -> ContactLaw:
+        return self.state.law
+
+    @property
+    def wall_names(self) -> list[str]:
+        return self.state.wall_names
+
+    @property
+    def walls(self) -> np.ndarray:
+        """(W, 8) sphero-line rows [cx, cy, ux, uy, half length, radius, vx, vy] (a copy;
+        move lines with `place` or `drive`)."""
+        return self.state.walls.copy()
+
+    @property
+    def dt(self) -> float:
+        """Time step [s]."""
+        return self.state.dt
+
+    @property
+    def dt_critical(self) -> float:
+        """dt_c = sqrt(m_min/k_n) [s]."""
+        return critical_time_step(float(self.mass.min()), self.law.kn)
+
+    @property
+    def skin(self) -> float:
+        """Verlet skin [m]."""
+        return self.state.skin
+
+    @property
+    def step(self) -> int:
+        return self.state.step
+
+    @property
     def time(self) -> float:
         """Simulated time [s]."""
-        return self._t0 + (self.step - self._step0) * self.dt
+        st = self.state
+        return st.t0 + (st.step - st.step0) * st.dt
 
     @property
     def gravity(self) -> tuple[float, float]:
         """Gravitational acceleration (g_x, g_y) [m/s^2]."""
-        return float(self.params[kstep.P_GX]), float(self.params[kstep.P_GY])
+        p = self.state.params
+        return float(p[kstep.P_GX]), float(p[kstep.P_GY])
 
     def wall_index(self, name: str) -> int:
         try:
             return self.wall_names.index(name)
         except ValueError:
-            raise IntrudemError(f"no sphero-line called {name!r}; known: {self.wall_names}")
+            raise IntrudemError(f"no sphero-line called {name!r}; known: "
+                                f"{self.wall_names}") from None
 
     def wall_position(self, name: str) -> np.ndarray:
         """Centre (x, y) [m] of a sphero-line."""
-        return self.walls[self.wall_index(name), :2].copy()
+        return self.state.walls[self.wall_index(name), :2].copy()
+
+    def wall_velocity(self, name: str) -> np.ndarray:
+        """Velocity (v_x, v_y) [m/s] a sphero-line moves with from now on."""
+        return self.state.walls[self.wall_index(name), 6:8].copy()
 
     def wall_load(self, name: str) -> np.ndarray:
         """(F_x [N/m], F_y [N/m], torque [N] about the line's centre) of the disks on the
         line at the last step."""
-        return self.wall_force[self.wall_index(name)].copy()
+        return self.state.wall_force[self.wall_index(name)].copy()
 
     def mean_wall_force(self, name: str) -> np.ndarray:
         """The same as `wall_load`, averaged over the steps of the last `run` call."""
-        k = max(self._steps_in_mean, 1)
-        return self.wall_force_sum[self.wall_index(name)] / k
+        k = max(self.state.steps_in_mean, 1)
+        return self.state.wall_force_sum[self.wall_index(name)] / k
 
     @property
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy [J/m]."""
-        v2 = np.einsum("ij,ij->i", self.velocity, self.velocity)
+        st = self.state
+        v2 = np.einsum("ij,ij->i", st.velocity, st.velocity)
         return float(0.5 * np.sum(self.mass * v2)
-                     + 0.5 * np.sum(self.spin ** 2 / self.inv_inertia))
+                     + 0.5 * np.sum(st.spin ** 2 / self._work["inv_inertia"]))
 
     @property
     def potential_energy(self) -> float:
         """Gravitational potential energy of the disks, -sum m g.r [J/m] (zero at the
         origin)."""
         gx, gy = self.gravity
-        return float(-np.sum(self.mass * (gx * self.position[:, 0] + gy * self.position[:, 1])))
+        pos = self.state.position
+        return float(-np.sum(self.mass * (gx * pos[:, 0] + gy * pos[:, 1])))
 
     def contacts(self) -> Contacts:
         """All touching pairs (disk-disk and disk-sphero-line) at the current state."""
-        npairs = int(self.counters[0])
-        i = self.pair_i[:npairs]
-        j = self.pair_j[:npairs]
-        branch = self.position[i] - self.position[j]
+        st, radius = self.state, self.radius
+        npairs = int(st.counters[0])
+        i = st.pair_i[:npairs]
+        j = st.pair_j[:npairs]
+        branch = st.position[i] - st.position[j]
         dist = np.hypot(branch[:, 0], branch[:, 1])
-        overlap = dist - self.radius[i] - self.radius[j]
+        overlap = dist - radius[i] - radius[j]
         touch = overlap < 0
         i, j, dist, overlap, branch = i[touch], j[touch], dist[touch], overlap[touch], branch[touch]
         normal = branch / dist[:, None]
-        point = self.position[i] - (self.radius[i] + 0.5 * overlap)[:, None] * normal
+        point = st.position[i] - (radius[i] + 0.5 * overlap)[:, None] * normal
         sel = np.nonzero(touch)[0]
-        fn, ft, mr = self.pair_fn[sel], self.pair_ft[sel], self.pair_mr[sel]
+        fn, ft, mr = st.pair_fn[sel], st.pair_ft[sel], st.pair_mr[sel]
 
-        nwc = int(self.counters[1])
-        wp, ww = self.wc_p[:nwc], self.wc_w[:nwc]
+        nwc = int(st.counters[1])
+        wp, ww = st.wc_p[:nwc], st.wc_w[:nwc]
         wn = np.zeros((nwc, 2))
         wov = np.zeros(nwc)
-        wall_geometry(self.position, self.radius, self.walls, wp, ww, wov, wn)
+        wall_geometry(st.position, radius, st.walls, wp, ww, wov, wn)
         wt = wov < 0
         wp, ww, wn, wov = wp[wt], ww[wt], wn[wt], wov[wt]
-        wpoint = self.position[wp] - (self.radius[wp] + 0.5 * wov)[:, None] * wn
+        wpoint = st.position[wp] - (radius[wp] + 0.5 * wov)[:, None] * wn
 
-        fn_all = np.concatenate([fn, self.wall_fn[wp, ww]])
-        ft_all = np.concatenate([ft, self.wall_ft[wp, ww]])
+        fn_all = np.concatenate([fn, st.wall_fn[wp, ww]])
+        ft_all = np.concatenate([ft, st.wall_ft[wp, ww]])
         with np.errstate(invalid="ignore", divide="ignore"):
             mu_star = np.where(fn_all > 0, ft_all / (self.law.mu * fn_all), 0.0)
         if self.law.mu == 0:
@@ -539,7 +586,7 @@ class Simulation:
             point=np.concatenate([point, wpoint]), normal=np.concatenate([normal, wn]),
             overlap=np.concatenate([overlap, wov]), normal_force=fn_all,
             tangential_force=ft_all,
-            rolling_moment=np.concatenate([mr, self.wall_mr[wp, ww]]), mu_star=mu_star,
+            rolling_moment=np.concatenate([mr, st.wall_mr[wp, ww]]), mu_star=mu_star,
             wall_names=list(self.wall_names))
 
     def elastic_energy(self, contacts: Contacts | None = None) -> float:

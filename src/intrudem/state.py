@@ -10,6 +10,29 @@ import numpy as np
 from .errors import IntrudemError
 
 
+MAX_DT_FRACTION = 0.2  # the largest stable dt / dt_c of the velocity Verlet loop here
+
+
+def critical_time_step(min_mass: float, kn: float) -> float:
+    """dt_c = sqrt(m_min / k_n) [s] (m_min [kg/m], k_n [N/m])."""
+    return math.sqrt(min_mass / kn)
+
+
+def check_time_step(dt: float, dt_critical: float, force: bool = False,
+                    how_to_force: str = "force it") -> None:
+    """Refuse a time step dt [s] that is not > 0 or above MAX_DT_FRACTION dt_c (unless
+    `force`): the one stability rule of the engine and of configurations."""
+    if not (math.isfinite(dt) and dt > 0):
+        raise IntrudemError(f"time step must be > 0, got {dt}")
+    limit = MAX_DT_FRACTION * dt_critical
+    if dt > limit and not force:
+        raise IntrudemError(
+            f"unstable time step: dt = {dt:.3g} s is {dt / dt_critical:.3g} dt_c, above the "
+            f"stable limit {MAX_DT_FRACTION} dt_c (dt_c = sqrt(m_min/k_n) = "
+            f"{dt_critical:.3g} s); use dt <= {limit:.3g} s (a fraction near 0.1) or "
+            f"{how_to_force}")
+
+
 def damping_ratio(restitution: float) -> float:
     """zeta = 1/sqrt(1 + (pi/ln e)^2) [-] for a normal restitution coefficient e in (0, 1]."""
     if not 0.0 < restitution <= 1.0:
@@ -249,3 +272,135 @@ class Contacts:
     def with_wall(self, name: str) -> np.ndarray:
         """Boolean mask of the contacts with the sphero-line called `name`."""
         return self.j == -1 - self.wall_names.index(name)
+
+
+# ------------------------------------------------------------------ the engine's state
+STATE_FORMAT = "intrudem-engine-state"
+STATE_VERSION = 2  # 1: the attribute dump of earlier versions (read, never written)
+
+# array fields of EngineState: name -> units (those a user may want to read; "1" for the
+# lists, whose layout is in kernels/neighbours.py)
+STATE_ARRAYS = {
+    # disks
+    "position": "m", "velocity": "m/s", "spin": "rad/s", "force": "N/m", "torque": "N",
+    "diameter": "m",
+    # sphero-lines: rows (centre x, centre y, unit axis x, y, half length, radius,
+    # velocity x, y), their loads at the last step and summed over the steps of the mean
+    "walls": "m, m, 1, 1, m, m, m/s, m/s", "wall_force": "N/m, N/m, N",
+    "wall_force_sum": "N/m, N/m, N",
+    # kernel parameters (kernels/step.py P_*): dt, gravity, the law, skin, max overlap
+    "params": "s, m/s^2, m/s^2, N/m, N/m, 1, N m/rad, m, 1, m, 1",
+    # the disk pair list, its damping coefficients and contact histories
+    "pos_build": "m", "pair_i": "1", "pair_j": "1", "pair_cn": "N s/m^2", "istart": "1",
+    "jstart": "1", "jpairs": "1", "pair_ft": "N/m", "pair_mr": "N", "pair_fn": "N/m",
+    # the disk-sphero-line list and its histories (N, W)
+    "wall_build": "m", "wc_p": "1", "wc_w": "1", "wstart": "1", "wall_ft": "N/m",
+    "wall_mr": "N", "wall_fn": "N/m",
+    # [pairs, wall candidates, rebuild flag, rebuilds, capacity needed]
+    "counters": "1",
+}
+STATE_SCALARS = {"step": "1", "t0": "s", "step0": "1", "dt": "s", "steps_in_mean": "1",
+                 "skin": "m", "motion_chunk": "1", "density": "kg/m^3"}
+
+
+@dataclass
+class EngineState:
+    """Everything that makes a Simulation continue bit for bit, and nothing else.
+
+    Arrays (STATE_ARRAYS, with units): the disks (N, 2)/(N,), the sphero-line rows
+    (W, 8) and loads, the kernel parameters, both neighbour lists with their contact
+    histories, the list counters. Scalars: the step count, the clock (time = t0 +
+    (step - step0) dt [s]), the steps summed in the mean loads, the skin [m], the motion
+    chunk, the density [kg/m^3]. Plus the contact law and the sphero-lines' names.
+    Quantities that follow from these (masses, radii, wall damping) and the kernels'
+    scratch are not state. Written and read with a format version (`to_arrays`,
+    `from_arrays`)."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    spin: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    diameter: np.ndarray
+    walls: np.ndarray
+    wall_force: np.ndarray
+    wall_force_sum: np.ndarray
+    params: np.ndarray
+    pos_build: np.ndarray
+    pair_i: np.ndarray
+    pair_j: np.ndarray
+    pair_cn: np.ndarray
+    istart: np.ndarray
+    jstart: np.ndarray
+    jpairs: np.ndarray
+    pair_ft: np.ndarray
+    pair_mr: np.ndarray
+    pair_fn: np.ndarray
+    wall_build: np.ndarray
+    wc_p: np.ndarray
+    wc_w: np.ndarray
+    wstart: np.ndarray
+    wall_ft: np.ndarray
+    wall_mr: np.ndarray
+    wall_fn: np.ndarray
+    counters: np.ndarray
+    law: ContactLaw
+    wall_names: list[str]
+    step: int = 0
+    t0: float = 0.0
+    step0: int = 0
+    dt: float = 0.0
+    steps_in_mean: int = 0
+    skin: float = 0.0
+    motion_chunk: int = 1000
+    density: float = 2500.0
+
+    def copy(self) -> "EngineState":
+        """A deep copy (the arrays copied)."""
+        return dataclasses.replace(self, **{k: getattr(self, k).copy() for k in STATE_ARRAYS},
+                                   wall_names=list(self.wall_names))
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The state as named arrays for a file: STATE_ARRAYS, the scalars as 0-d arrays,
+        `law` (kn, kt, e, mu, kr, mu_roll, exact), `wall_names` (bytes), and
+        `format_version`."""
+        out = {k: getattr(self, k) for k in STATE_ARRAYS}
+        out.update({k: np.array(getattr(self, k)) for k in STATE_SCALARS})
+        law = self.law
+        out["law"] = np.array([law.kn, law.kt, law.restitution, law.mu, law.kr, law.mu_roll,
+                               float(law.exact_restitution)])
+        out["wall_names"] = np.array(self.wall_names, dtype=np.bytes_)
+        out["format_version"] = np.array(STATE_VERSION)
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays, where: str = "state") -> "EngineState":
+        """Read `to_arrays()` back (any mapping of name -> array, e.g. an HDF5 group's
+        contents). Version 1 (the attribute dump of earlier intrudem versions, no
+        `format_version`) is read too; any other version, or a missing array, is an
+        IntrudemError naming `where`."""
+        version = int(arrays["format_version"][()]) if "format_version" in arrays else 1
+        if version not in (1, STATE_VERSION):
+            raise IntrudemError(f"{where}: engine state format {version} is not one this "
+                                f"intrudem reads (1 or {STATE_VERSION}); use the intrudem "
+                                "version that wrote it")
+        old = {"t0": "_t0", "step0": "_step0", "steps_in_mean": "_steps_in_mean"}
+        try:
+            values = {k: np.array(arrays[k][()]) for k in STATE_ARRAYS}
+            for k in STATE_SCALARS:
+                name = old.get(k, k) if version == 1 else k
+                values[k] = arrays[name][()].item()
+            law = [float(v) for v in arrays["law"][()]]  # 6 entries before exact e
+            values["law"] = ContactLaw(*law[:6], exact_restitution=len(law) > 6 and law[6] > 0)
+            values["wall_names"] = [bytes(b).decode() for b in arrays["wall_names"][()]]
+        except KeyError as err:
+            raise IntrudemError(f"{where}: incomplete engine state ({err.args[0]!r} is "
+                                "missing)") from None
+        for k in ("step", "step0", "steps_in_mean", "motion_chunk"):
+            values[k] = int(values[k])
+        for k in ("t0", "dt", "skin", "density"):
+            values[k] = float(values[k])
+        n = values["diameter"].shape[0]
+        if values["position"].shape != (n, 2) or values["walls"].shape[1:] != (8,):
+            raise IntrudemError(f"{where}: engine state arrays of inconsistent shapes")
+        return cls(**values)

@@ -2,7 +2,8 @@
 
 Layout: attrs format = 'intrudem-bed', intrudem_version, config (TOML of the preparation
 sections), method, clogs, simulated_time [s], wall_time [s], bed_height [m], bed_top [m];
-group state/ = Simulation.state() (positions, velocities, spins, contact histories, lists).
+group state/ = the Simulation's EngineState (positions, velocities, spins, contact
+histories, lists; io/files.write_state).
 """
 from __future__ import annotations
 
@@ -32,12 +33,12 @@ def save_bed(path: Path, sim: Simulation, cfg: Config, report) -> Path:
             f.attrs[k] = v
             if k in _UNITS:
                 f.attrs[f"{k}_units"] = _UNITS[k]
-        write_state(f.create_group("state"), sim.state())
+        write_state(f.create_group("state"), sim.state)
     return path
 
 
 class Bed:
-    """A bed file read back: `state` (dict of arrays), `config` (the preparation sections
+    """A bed file read back: `state` (an EngineState), `config` (the preparation sections
     as a Config), and the preparation report fields as attributes."""
 
     def __init__(self, path: Path):

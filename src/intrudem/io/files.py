@@ -17,17 +17,7 @@ import h5py
 import numpy as np
 
 from ..errors import IntrudemError
-
-# units of the Simulation.state() arrays that a user may want to read; the rest are
-# engine internals (lists, scratch) described in docs/file-format.md
-STATE_UNITS = {
-    "position": "m", "velocity": "m/s", "spin": "rad/s", "force": "N/m", "torque": "N",
-    "diameter": "m", "radius": "m", "mass": "kg/m", "inv_mass": "m/kg",
-    "inv_inertia": "1/(kg m)", "dt": "s", "_t0": "s", "skin": "m", "density": "kg/m^3",
-    "walls": "m, m, 1, 1, m, m, m/s, m/s", "law": "N/m, N/m, 1, 1, N m/rad, m",
-    "wall_force": "N/m, N/m, N", "cn_wall": "N s/m^2", "pair_cn": "N s/m^2", "wall_force_sum": "N/m, N/m, N", "pair_fn": "N/m",
-    "pair_ft": "N/m", "pair_mr": "N", "wall_fn": "N/m", "wall_ft": "N/m", "wall_mr": "N",
-}
+from ..state import STATE_ARRAYS, STATE_FORMAT, STATE_SCALARS, STATE_VERSION, EngineState
 
 _FAULT = os.environ.get("INTRUDEM_FAULT", "")
 
@@ -109,17 +99,27 @@ class RunLock:
         self._fh.close()
 
 
-def write_state(group: h5py.Group, state: dict[str, np.ndarray]):
-    """Store a Simulation.state() dict, one dataset per array, with units."""
-    for k, (name, value) in enumerate(sorted(state.items())):
+def write_state(group: h5py.Group, state: EngineState):
+    """Store an engine state, one dataset per array with its units, and the format
+    (attributes state_format, state_version)."""
+    group.attrs["state_format"] = STATE_FORMAT
+    group.attrs["state_version"] = STATE_VERSION
+    arrays = state.to_arrays()
+    for k, (name, value) in enumerate(sorted(arrays.items())):
         ds = group.create_dataset(name, data=value)
-        ds.attrs["units"] = STATE_UNITS.get(name, "1 (engine internal)")
-        if k == len(state) // 2:
+        ds.attrs["units"] = STATE_ARRAYS.get(name) or STATE_SCALARS.get(name) or "1"
+        if k == len(arrays) // 2:
             fault_point("checkpoint")
 
 
-def read_state(group: h5py.Group) -> dict[str, np.ndarray]:
-    return {name: group[name][()] for name in group}
+def read_state(group: h5py.Group) -> EngineState:
+    """The engine state of a group written by `write_state` (or by an earlier intrudem);
+    IntrudemError for a foreign group or an unknown format version."""
+    where = f"{group.file.filename}:{group.name}"
+    fmt = group.attrs.get("state_format", STATE_FORMAT)  # absent before version 2
+    if fmt != STATE_FORMAT:
+        raise IntrudemError(f"{where}: not an intrudem engine state ({fmt!r})")
+    return EngineState.from_arrays({name: group[name][()] for name in group}, where)
 
 
 def open_h5(path: Path, kind: str) -> h5py.File:

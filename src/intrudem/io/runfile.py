@@ -20,12 +20,20 @@ import numpy as np
 from .. import __version__
 from ..config import Config, from_toml
 from ..errors import IntrudemError
+from ..state import Contacts, EngineState
 from .files import atomic_h5, fault_point, open_h5, read_state, write_state
 
+# 2: frames/walls, the intruder's velocity in the time series, the contacts' rolling
+# moment (intrudem 0.2); version 1 files are read too
+FORMAT_VERSION = 2
 TIMESERIES = {  # name: (units, description)
     "time": ("s", "simulated time at the end of the interval"),
     "step": ("1", "time step count at the end of the interval"),
     "intruder_height": ("m", "height H of the intruder axis above the cell bottom"),
+    "intruder_velocity_x": ("m/s", "velocity of the intruder (+x) from the end of the "
+                            "interval on"),
+    "intruder_velocity_y": ("m/s", "velocity of the intruder (+y, upward) from the end of "
+                            "the interval on"),
     "drag_force": ("N/m", "vertical force of the disks on the intruder, downward "
                    "positive (resists a pull-off), mean over the interval, per metre of depth"),
     "horizontal_force": ("N/m", "horizontal force of the disks on the intruder (+x), mean "
@@ -45,13 +53,16 @@ TIMESERIES = {  # name: (units, description)
 FRAME_SCALARS = {"time": "s", "step": "1", "intruder_height": "m",
                  "contact_start": "1", "contact_count": "1"}
 FRAME_ARRAYS = {"position": ("m", 2), "velocity": ("m/s", 2), "spin": ("rad/s", 0)}
+WALL_COLUMNS = "m, m, 1, 1, m, m, m/s, m/s"
+WALL_COLUMN_NAMES = ("centre x, centre y, unit axis x, unit axis y, half length, radius "
+                     "(half thickness), velocity x, velocity y")
 CONTACT_FIELDS = {  # name: (units, columns, dtype)
     "i": ("1 (disk index)", 0, np.int32),
     "j": ("1 (disk index, or -1-w for sphero-line w of /walls)", 0, np.int32),
     "point": ("m", 2, np.float64), "normal": ("1 (unit vector from j to i)", 2, np.float64),
     "overlap": ("m (negative when touching)", 0, np.float64),
     "normal_force": ("N/m", 0, np.float64), "tangential_force": ("N/m", 0, np.float64),
-    "mu_star": ("1", 0, np.float64),
+    "rolling_moment": ("N", 0, np.float64), "mu_star": ("1", 0, np.float64),
 }
 
 
@@ -89,7 +100,7 @@ class RunWriter:
 
     def _create(self, f: h5py.File, diameter, wall_names, walls, header):
         f.attrs["format"] = "intrudem-run"
-        f.attrs["format_version"] = 1
+        f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["intrudem_version"] = __version__
         f.attrs["config"] = self.cfg.to_toml()
         f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
@@ -107,9 +118,8 @@ class RunWriter:
                          ).attrs["units"] = "text"
         w.attrs["member_id"] = "contact member j = -1 - (index in walls/name)"
         ds = w.create_dataset("geometry", data=walls)
-        ds.attrs["units"] = "m, m, 1, 1, m, m, m/s, m/s"
-        ds.attrs["columns"] = ("centre x, centre y, unit axis x, unit axis y, half length, "
-                               "radius (half thickness), velocity x, velocity y; at the start")
+        ds.attrs["units"] = WALL_COLUMNS
+        ds.attrs["columns"] = WALL_COLUMN_NAMES + "; at the start"
         ts = f.create_group("timeseries")
         for name, (units, text) in TIMESERIES.items():
             _resizable(ts, name, (), np.int64 if name in ("step", "intruder_contacts")
@@ -120,6 +130,10 @@ class RunWriter:
             _resizable(fr, name, (), np.float64 if units != "1" else np.int64, units)
         for name, (units, cols) in FRAME_ARRAYS.items():
             _resizable(fr, name, (n, cols) if cols else (n,), np.float64, units)
+        ds = _resizable(fr, "walls", (len(wall_names), 8), np.float64, WALL_COLUMNS,
+                        "every sphero-line's row at the frame (pose and velocity from "
+                        "then on), in the order of /walls/name")
+        ds.attrs["columns"] = WALL_COLUMN_NAMES
         c = fr.create_group("contacts")
         for name, (units, cols, dtype) in CONTACT_FIELDS.items():
             _resizable(c, name, (cols,) if cols else (), dtype, units)
@@ -128,7 +142,7 @@ class RunWriter:
         """Buffer a time-series row (group 'timeseries') or a frame ('frames')."""
         {"timeseries": self.rows, "frames": self.frames}[group].append(data)
 
-    def flush(self, checkpoint: dict[str, np.ndarray], driver: dict[str, Any], status: str,
+    def flush(self, checkpoint: EngineState, driver: dict[str, Any], status: str,
               timing: dict[str, float] | None = None, error: str | None = None):
         """Append the buffered rows and frames and replace the checkpoint, atomically.
         timing: wall seconds spent so far in stepping, recording and writing, over all
@@ -155,10 +169,12 @@ class RunWriter:
                     _append(fr[name], np.array([frame[name]]))
                 for name in FRAME_ARRAYS:
                     _append(fr[name], frame[name][None])
+                if "walls" in fr:  # a run begun by an older version lacks them
+                    _append(fr["walls"], frame["walls"][None])
                 if k == len(self.frames) // 2:
                     fault_point("frame")
                 for name in CONTACT_FIELDS:
-                    if c:
+                    if c and name in fr["contacts"]:
                         _append(fr["contacts"][name], c[name])
             if "checkpoint" in f:
                 del f["checkpoint"]
@@ -186,7 +202,9 @@ def run_file(path: Path) -> Path:
 @dataclass
 class Frame:
     """One recorded frame: time [s], step, intruder_height [m], position (N, 2) [m],
-    velocity (N, 2) [m/s], spin (N,) [rad/s], contacts (dict of contact-table arrays)."""
+    velocity (N, 2) [m/s], spin (N,) [rad/s], contacts (a Contacts table, empty when
+    contacts were not recorded), walls (W, 8) every sphero-line's row (None in files of
+    intrudem before 0.2: see Run.intruder_motion)."""
 
     time: float
     step: int
@@ -194,36 +212,96 @@ class Frame:
     position: np.ndarray
     velocity: np.ndarray
     spin: np.ndarray
-    contacts: dict[str, np.ndarray]
+    contacts: Contacts
+    walls: np.ndarray | None = None
+
+    def to_dataset(self):
+        """The frame as an xarray Dataset: dims disk, contact, component (x, y)."""
+        import xarray as xr
+
+        c = self.contacts
+        disk = lambda v, units: (("disk", "component")[:v.ndim], v, {"units": units})
+        cont = lambda v, units: (("contact", "component")[:v.ndim], v, {"units": units})
+        return xr.Dataset(
+            {"position": disk(self.position, "m"), "velocity": disk(self.velocity, "m/s"),
+             "spin": disk(self.spin, "rad/s"),
+             **{name: cont(getattr(c, name), CONTACT_FIELDS[name][0])
+                for name in CONTACT_FIELDS}},
+            coords={"component": ["x", "y"]},
+            attrs={"time": self.time, "time_units": "s", "step": self.step,
+                   "intruder_height": self.intruder_height, "intruder_height_units": "m"})
 
 
 class Run:
-    """A run file read back as NumPy arrays (see `open_run`)."""
+    """A run file opened for reading (see `open_run`). The file stays open until
+    `close()` or the end of a `with` block; frames are read from it on demand."""
 
     def __init__(self, path: Path):
         self.path = run_file(path)
-        with open_h5(self.path, "run") as f:
-            try:
-                self.attrs = {k: (v.item() if isinstance(v, np.generic) else v)
-                              for k, v in f.attrs.items()}
-                self.config = from_toml(f.attrs["config"], f"{self.path} (configuration)")
-                self.timeseries = {k: f["timeseries"][k][()] for k in f["timeseries"]}
-                self.units = {f"timeseries/{k}": f["timeseries"][k].attrs["units"]
-                              for k in f["timeseries"]}
-                self.diameter = f["particles/diameter"][()]
-                self.walls = f["walls/geometry"][()]
-                self.wall_names = [s.decode() if isinstance(s, bytes) else str(s)
-                                   for s in f["walls/name"][()]]
-                fr = f["frames"]
-                self.frame_time = fr["time"][()]
-                self.frame_height = fr["intruder_height"][()]
-                self._contact_start = fr["contact_start"][()]
-                self._contact_count = fr["contact_count"][()]
-                self.has_checkpoint = "checkpoint" in f
-                self.driver = (json.loads(f["checkpoint"].attrs["driver"])
-                               if self.has_checkpoint else {})
-            except (KeyError, OSError, ValueError) as err:
-                raise IntrudemError(f"{self.path}: incomplete run file ({err})") from None
+        self._file = open_h5(self.path, "run")
+        f = self._file
+        try:
+            self.attrs = {k: (v.item() if isinstance(v, np.generic) else v)
+                          for k, v in f.attrs.items()}
+            version = int(self.attrs.get("format_version", 1))
+            if version > FORMAT_VERSION:
+                raise IntrudemError(f"{self.path}: run file format {version} is newer than "
+                                    f"this intrudem reads ({FORMAT_VERSION}); update intrudem")
+            self.config = from_toml(f.attrs["config"], f"{self.path} (configuration)")
+            self.diameter = f["particles/diameter"][()]
+            self.walls = f["walls/geometry"][()]
+            self.wall_names = [s.decode() if isinstance(s, bytes) else str(s)
+                               for s in f["walls/name"][()]]
+            self.timeseries = self._timeseries(f["timeseries"])
+            fr = f["frames"]
+            self.frame_time = fr["time"][()]
+            self.frame_height = fr["intruder_height"][()]
+            self._contact_start = fr["contact_start"][()]
+            self._contact_count = fr["contact_count"][()]
+            self.has_checkpoint = "checkpoint" in f
+            self.driver = (json.loads(f["checkpoint"].attrs["driver"])
+                           if self.has_checkpoint else {})
+        except IntrudemError:
+            self.close()
+            raise
+        except (KeyError, OSError, TypeError, json.JSONDecodeError) as err:
+            self.close()
+            raise IntrudemError(f"{self.path}: incomplete run file ({err})") from None
+
+    def _timeseries(self, group: h5py.Group):
+        """The time series as an xarray Dataset: dim time, units and descriptions as
+        attributes, the configuration (TOML) and versions as the Dataset's."""
+        import xarray as xr
+
+        time = group["time"]
+        columns = {k: group[k] for k in group if k != "time"}
+        var = lambda ds: {"units": ds.attrs.get("units", ""),
+                          "description": ds.attrs.get("description", "")}
+        attrs = {"source": str(self.path), "config": self.attrs.get("config", ""),
+                 "intrudem_version": str(self.attrs.get("intrudem_version", "")),
+                 "format_version": int(self.attrs.get("format_version", 1))}
+        return xr.Dataset({k: ("time", ds[()], var(ds)) for k, ds in columns.items()},
+                          coords={"time": ("time", time[()], var(time))}, attrs=attrs)
+
+    def close(self):
+        f = getattr(self, "_file", None)
+        if f is not None and f.id.valid:
+            f.close()
+
+    def __enter__(self) -> "Run":
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        self.close()
+
+    @property
+    def units(self) -> dict[str, str]:
+        """{'timeseries/NAME': units} (the same as each variable's attrs['units'])."""
+        ts = self.timeseries
+        return {f"timeseries/{k}": ts[k].attrs["units"] for k in [*ts.coords, *ts.data_vars]}
 
     @property
     def status(self) -> str:
@@ -241,27 +319,59 @@ class Run:
             raise IntrudemError(f"{self.path}: frame {k} out of range (the run has {n})")
         k %= n
         a, b = int(self._contact_start[k]), int(self._contact_start[k] + self._contact_count[k])
-        with open_h5(self.path, "run") as f:
-            try:
-                fr = f["frames"]
-                contacts = {name: fr["contacts"][name][a:b] for name in CONTACT_FIELDS}
-                return Frame(float(fr["time"][k]), int(fr["step"][k]),
-                             float(fr["intruder_height"][k]), fr["position"][k],
-                             fr["velocity"][k], fr["spin"][k], contacts)
-            except (KeyError, OSError, ValueError, IndexError) as err:
-                raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None
+        try:
+            fr = self._file["frames"]
+            table = fr["contacts"]
+            cols = {name: (table[name][a:b] if name in table else  # older files: no M_r
+                           np.full(b - a, np.nan)) for name in CONTACT_FIELDS}
+            contacts = Contacts(**cols, wall_names=list(self.wall_names))
+            walls = fr["walls"][k] if "walls" in fr else None
+            return Frame(float(fr["time"][k]), int(fr["step"][k]),
+                         float(fr["intruder_height"][k]), fr["position"][k],
+                         fr["velocity"][k], fr["spin"][k], contacts, walls)
+        except (KeyError, OSError, ValueError, IndexError) as err:
+            raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None
 
-    def checkpoint(self) -> dict[str, np.ndarray]:
-        """The Simulation.state() saved with the last flush."""
-        with open_h5(self.path, "run") as f:
-            if "checkpoint" not in f:
-                raise IntrudemError(f"{self.path}: the run file holds no checkpoint")
-            return read_state(f["checkpoint"])
+    def intruder_motion(self, frame: Frame, name: str = "intruder"
+                        ) -> tuple[float, float, float, float]:
+        """(x, y, v_x, v_y) [m, m/s] of a driven sphero-line's centre at a frame, and the
+        velocity it moves with from then on. Older files without frames/walls: x as at
+        the start, y the frame's intruder height, the configured constant velocity, or a
+        forward difference of the frame heights for other motions."""
+        w = self.wall_index(name)
+        if frame.walls is not None:
+            row = frame.walls[w]
+            return float(row[0]), float(row[1]), float(row[6]), float(row[7])
+        x = float(self.walls[w, 0])
+        p = self.config.pulloff
+        if p.motion == "constant":
+            return x, frame.intruder_height, 0.0, float(p.velocity)
+        k = int(np.searchsorted(self.frame_time, frame.time))
+        k = min(k, self.n_frames - 2)
+        vy = float((self.frame_height[k + 1] - self.frame_height[k])
+                   / (self.frame_time[k + 1] - self.frame_time[k])) if self.n_frames > 1 else 0.0
+        return x, frame.intruder_height, 0.0, vy
+
+    def wall_index(self, name: str) -> int:
+        """Index of sphero-line `name` in /walls (contact member j = -1 - index)."""
+        if name not in self.wall_names:
+            raise IntrudemError(f"{self.path}: no sphero-line called {name!r}; known: "
+                                f"{self.wall_names}")
+        return self.wall_names.index(name)
+
+    def checkpoint(self) -> EngineState:
+        """The engine state saved with the last flush."""
+        f = self._file
+        if "checkpoint" not in f:
+            raise IntrudemError(f"{self.path}: the run file holds no checkpoint")
+        return read_state(f["checkpoint"])
 
 
 def open_run(path: str | Path) -> Run:
-    """Read a run folder or run file: `.timeseries` (dict of (K,) arrays, units in
-    `.units`), `.frame(k)`, `.frame_time`, `.frame_height`, `.diameter`, `.config`,
-    `.attrs`, `.status`, `.walls` ((W, 8) sphero-line rows at the start, names in
-    `.wall_names`)."""
+    """Open a run folder or run file for reading: `.timeseries` (an xarray Dataset, dim
+    time, units in each variable's attrs), `.frame(k)` (read on demand, contacts as a
+    `Contacts` table), `.n_frames`, `.frame_time`, `.frame_height`, `.diameter`,
+    `.config`, `.attrs`, `.status`, `.walls` ((W, 8) sphero-line rows at the start, names
+    in `.wall_names`), `.intruder_motion(frame)`. Use it in a `with` block, or call
+    `close()`, to release the file."""
     return Run(Path(path))

@@ -125,22 +125,22 @@ def contact_mesh(run: Run, frame: Frame) -> meshio.Mesh:
     """One line per contact: centre of disk i to centre of disk j, or to the contact point
     [m] for a sphero-line (j < 0); forces [N/m], mu_star and wall_contact as cell data."""
     c = frame.contacts
-    i = np.asarray(c["i"], dtype=np.int64)
-    j = np.asarray(c["j"], dtype=np.int64)
+    i = np.asarray(c.i, dtype=np.int64)
+    j = np.asarray(c.j, dtype=np.int64)
     n, w = len(run.diameter), len(run.walls)
     if len(i) and (i.min() < 0 or i.max() >= n or j.max() >= n or (-1 - j).max() >= w):
         raise IntrudemError(f"{run.path}: frame at t = {frame.time} s has contact indices "
                             f"outside the {n} disks and {w} sphero-lines")
     wall = j < 0
     start = frame.position[i] if len(i) else np.zeros((0, 2))
-    end = np.asarray(c["point"], dtype=np.float64).reshape(-1, 2).copy()
+    end = np.asarray(c.point, dtype=np.float64).reshape(-1, 2).copy()
     end[~wall] = frame.position[j[~wall]]
     # each line gets its own two points, so the mesh is valid with any contact count
     points = _xyz(np.stack([start, end], axis=1).reshape(-1, 2))
     lines = np.arange(2 * len(i), dtype=np.int64).reshape(-1, 2)
-    data = {"normal_force": np.asarray(c["normal_force"], dtype=np.float64),
-            "tangential_force": np.asarray(c["tangential_force"], dtype=np.float64),
-            "mu_star": np.asarray(c["mu_star"], dtype=np.float64),
+    data = {"normal_force": np.asarray(c.normal_force, dtype=np.float64),
+            "tangential_force": np.asarray(c.tangential_force, dtype=np.float64),
+            "mu_star": np.asarray(c.mu_star, dtype=np.float64),
             "wall_contact": wall.astype(np.int32),
             "i": i.astype(np.int32), "j": j.astype(np.int32)}
     return meshio.Mesh(points, [("line", lines)],
@@ -148,11 +148,13 @@ def contact_mesh(run: Run, frame: Frame) -> meshio.Mesh:
 
 
 def wall_mesh(run: Run, frame: Frame, keep: np.ndarray) -> meshio.Mesh:
-    """Sphero-lines `keep` as lines p1 = c - half u to p2 = c + half u [m], the intruder at
-    the frame's intruder_height; thickness [m] and wall_id as cell data."""
-    rows = np.array(run.walls[keep], dtype=np.float64).reshape(-1, 8)
+    """Sphero-lines `keep` as lines p1 = c - half u to p2 = c + half u [m] where they are
+    at the frame (older files: as at the start, the intruder at the frame's
+    intruder_height); thickness [m] and wall_id as cell data."""
+    walls = run.walls if frame.walls is None else frame.walls
+    rows = np.array(walls[keep], dtype=np.float64).reshape(-1, 8)
     for r, w in enumerate(keep):
-        if run.wall_names[w] == "intruder":
+        if frame.walls is None and run.wall_names[w] == "intruder":
             rows[r, 1] = frame.intruder_height
     c, u, half = rows[:, 0:2], rows[:, 2:4], rows[:, 4:5]
     points = _xyz(np.stack([c - half * u, c + half * u], axis=1).reshape(-1, 2))

@@ -17,6 +17,7 @@ so results are bit-identical for any thread count. Both loops are made of the sa
 functions.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
@@ -34,6 +35,20 @@ PAIR_OVERLAP = 4
 WALL_OVERLAP = 5
 TEAM_FAILED = 6  # a thread of the team never reached a barrier
 STOP = 48  # row of the sync array: the team leaves the loop
+# the arrays of the loop, in four groups (numba takes named tuples): the disks, the disk
+# pair list with its histories and rebuild scratch, the disk-sphero-line list with the
+# lines and their loads, and the control arrays. A new array is named once here; the
+# engine fills each group by these names (engine.Simulation._groups).
+Disks = namedtuple("Disks", ("position", "velocity", "spin", "force", "torque", "radius",
+                             "mass", "inv_mass", "inv_inertia", "cn_wall"))
+PairList = namedtuple("PairList", (
+    "pos_build", "pair_i", "pair_j", "pair_cn", "pair_ft", "pair_mr", "pair_fn", "pair_buf",
+    "istart", "jstart", "jpairs", "old_j", "old_ft", "old_mr", "old_fn", "old_istart",
+    "cell_head", "cell_next"))
+WallList = namedtuple("WallList", (
+    "walls", "wall_build", "wc_p", "wc_w", "wstart", "wc_buf", "wall_ft", "wall_mr",
+    "wall_fn", "wall_force", "wall_force_sum"))
+Control = namedtuple("Control", ("params", "counters", "flags", "status"))
 # indices in the hot loops are made unsigned: numba then skips the wraparound of negative
 # indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
 U = np.uint64
@@ -447,14 +462,26 @@ def _wall_sums_close(s, wall_force, wall_force_sum, status):
 
 
 @njit(**KW)
-def _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build, pair_i, pair_j,
-                        pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j,
-                        old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w,
-                        wstart, params, counters, flags, status):
-    """What a raised flag asks at the end of a step: find the disk behind an error, or
-    rebuild the lists (the caller clears the flags). Returns OK or the code that ends
-    the call (status then names the disks)."""
-    max_overlap = params[P_MAX_OVERLAP]
+def _rebuild(disks, pairs, wl, ctl):
+    """neighbours.rebuild on the groups: returns OK or an overflow code."""
+    p = ctl.params
+    return rebuild(disks.position, disks.radius, disks.mass, wl.walls, p[P_SKIN], p[P_ZETA],
+                   p[P_KN], pairs.pair_i, pairs.pair_j, pairs.pair_cn, pairs.pair_ft,
+                   pairs.pair_mr, pairs.pair_fn, pairs.istart, pairs.jstart, pairs.jpairs,
+                   pairs.old_j, pairs.old_ft, pairs.old_mr, pairs.old_fn, pairs.old_istart,
+                   pairs.cell_head, pairs.cell_next, wl.wc_p, wl.wc_w, wl.wstart,
+                   pairs.pos_build, wl.wall_build, ctl.counters)
+
+
+@njit(**KW)
+def _checks_and_rebuild(disks, pairs, wl, ctl, flags):
+    """What a raised flag (of `flags`, this step's four) asks at the end of a step: find
+    the disk behind an error, or rebuild the lists (the caller clears the flags).
+    Returns OK or the code that ends the call (status then names the disks)."""
+    pos, vel, radius = disks.position, disks.velocity, disks.radius
+    pair_i, pair_j, walls = pairs.pair_i, pairs.pair_j, wl.walls
+    wc_p, wc_w, counters, status = wl.wc_p, wl.wc_w, ctl.counters, ctl.status
+    max_overlap = ctl.params[P_MAX_OVERLAP]
     if flags[2]:  # report the lowest index, whatever the thread count
         for p in range(pos.shape[0]):
             if not (math.isfinite(vel[p, 0]) and math.isfinite(vel[p, 1])
@@ -486,24 +513,17 @@ def _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build, pa
                 status[3] = w
                 return WALL_OVERLAP
     if flags[3]:
-        return rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
-                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
-                       counters)
+        return _rebuild(disks, pairs, wl, ctl)
     return OK
 
 
 @njit(**KW)
-def _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
-           inv_inertia, walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft,
-           pair_mr, pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
-           old_istart, cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
-           status):
+def _start(n_steps, drifted, disks, pairs, wl, ctl):
     """Before the first step of a call: the lists rebuilt when stale, the flags cleared,
     and the first half kick and drift (unless `drifted`: a call cut short by a list
     overflow had done them; none for a call of no steps, which only builds the lists).
     Returns OK or the rebuild's error code."""
+    params, counters, flags, status = ctl
     status[0] = OK
     status[1] = 0
     status[3] = 0
@@ -512,42 +532,37 @@ def _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_m
     if drifted:
         stale = counters[2] != 0
     else:
-        stale = _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build,
-                            params, counters)
+        stale = _list_stale(disks.position, disks.velocity, disks.force, disks.inv_mass,
+                            wl.walls, pairs.pos_build, wl.wall_build, params, counters)
     if stale:
-        code = rebuild(pos, radius, mass, walls, params[P_SKIN], params[P_ZETA],
-                       params[P_KN], pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-                       cell_head, cell_next, wc_p, wc_w, wstart, pos_build, wall_build,
-                       counters)
+        code = _rebuild(disks, pairs, wl, ctl)
         if code != OK:
             status[0] = code
             status[3] = 1 if drifted else 0
             return code
     if not drifted and n_steps > 0:
-        _kick_drift(pos, vel, omega, force, torque, inv_mass, inv_inertia, params[P_DT])
-        _drift_walls(walls, params[P_DT])
+        _kick_drift(disks.position, disks.velocity, disks.spin, disks.force, disks.torque,
+                    disks.inv_mass, disks.inv_inertia, params[P_DT])
+        _drift_walls(wl.walls, params[P_DT])
     return OK
 
 
 @njit(**KW)
-def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
-              inv_inertia, cn_wall, walls, pos_build, wall_build,
-              pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
-              istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-              cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
-              wall_force, wall_force_sum, params, counters, flags, status):
+def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     """Advance n_steps on one thread (see the module docstring for the order of a step).
+    disks, pairs, wl, ctl: the Disks, PairList, WallList and Control groups.
     drifted: the previous call ended on a list overflow after the next drift.
     status on return: [code, steps done, particle, partner]; status[3] = 1 with an
     overflow code: the positions were already drifted into the next step."""
+    pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
+    (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
+     jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
+    (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
+     wall_force_sum) = wl
+    params, counters, flags, status = ctl
     n = pos.shape[0]
     dt = params[P_DT]
-    if _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
-              inv_inertia, walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-              pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-              cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
-              status) != OK:
+    if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
         return
     fl = flags[:4]
     for s in range(n_steps):
@@ -566,11 +581,7 @@ def run_steps(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, in
         if fuse:
             _drift_walls(walls, dt)
         if fl[0] | fl[1] | fl[2] | fl[3]:
-            code = _checks_and_rebuild(pos, vel, radius, mass, walls, pos_build, wall_build,
-                                       pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-                                       istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
-                                       old_istart, cell_head, cell_next, wc_p, wc_w, wstart,
-                                       params, counters, fl, status)
+            code = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
             for f in range(4):
                 fl[f] = 0
             if code != OK:
@@ -587,33 +598,29 @@ def _stopped(sync):
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
-def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, pos, vel,
-                   omega, force,
-                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
-                   wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf,
-                   istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn,
-                   old_istart, cell_head, cell_next, wc_p, wc_w, wstart, wc_buf, wall_ft,
-                   wall_mr, wall_fn, wall_force, wall_force_sum, params, counters, flags,
-                   status):
+def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, disks, pairs,
+                   wl, ctl):
     """Advance n_steps with `team` threads in one parallel region (numba must run with
     `team` threads). Scratch: sync int64 (SYNC_SIZE,) for the barrier, cross int64 (pair
     capacity x 2,) and bounds int64 (4, team + 1) for _plan_team, share float64 (2,
-    team + 1) and clock int64 (2, team) for _balance (kept across calls); flags has two sets of four,
-    one per step parity. Same results, bit for bit, as run_steps; drifted and status
-    as there.
+    team + 1) and clock int64 (2, team) for _balance (kept across calls); ctl.flags has
+    two sets of four, one per step parity. Same results, bit for bit, as run_steps;
+    drifted and status as there.
 
     Inside the parallel loop, every read of an array that a called function may change
     (the lists, the plan) goes through a function or depends on the thread index: numba
     hoists loop-invariant reads out of a parallel loop's body without seeing the writes
     made inside calls."""
+    pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
+    (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
+     jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
+    (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
+     wall_force_sum) = wl
+    params, counters, flags, status = ctl
     dt = params[P_DT]
     for r in range(SYNC_SIZE):
         sync[r] = 0
-    if _start(n_steps, drifted, pos, vel, omega, force, torque, radius, mass, inv_mass,
-              inv_inertia, walls, pos_build, wall_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-              pair_fn, istart, jstart, jpairs, old_j, old_ft, old_mr, old_fn, old_istart,
-              cell_head, cell_next, wc_p, wc_w, wstart, params, counters, flags,
-              status) != OK:
+    if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
         return
     _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, bounds, share,
                clock)
@@ -658,11 +665,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, po
                     _drift_walls(walls, dt)
             if slow:
                 if last:
-                    end = _checks_and_rebuild(
-                        pos, vel, radius, mass, walls, pos_build, wall_build, pair_i, pair_j,
-                        pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs, old_j,
-                        old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, wc_p, wc_w,
-                        wstart, params, counters, fl, status)
+                    end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
                     if end != OK:
                         status[0] = end
                         status[3] = 1 if fuse else 0

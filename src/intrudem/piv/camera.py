@@ -131,7 +131,6 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     hold images yet. Returns the camera.json content."""
     import imageio.v3 as iio
 
-    from ..cg import intruder_state
     from ..io.files import replacing
 
     cfg = run.config
@@ -160,7 +159,7 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     meta_frames = []
     for n, k in enumerate(frames):
         f = run.frame(k)
-        x, y, vx, vy = intruder_state(run, f)
+        x, y, vx, vy = run.intruder_motion(f)
         corner = (x - origin[0] / cam.scale, y - anchor * cam.height / cam.scale)
         img = cam.image(f.position, run.diameter, corner, index=k,
                         boxes=[(x - half_l, x + half_l, y - half_t, y + half_t)])

@@ -23,7 +23,7 @@ from ..engine import Simulation, Trajectory
 from ..errors import IntrudemError, SimulationError
 from ..io.bed import Bed
 from ..io.files import fault_point
-from ..io.runfile import RunWriter, open_run, run_file
+from ..io.runfile import CONTACT_FIELDS, RunWriter, open_run, run_file
 from ..trajectories import ConstantVelocity, Cyclic
 
 INTRUDER = "intruder"
@@ -62,8 +62,8 @@ class Recorder(Protocol):
 
 
 class TimeSeriesRecorder:
-    """One row per interval: the intruder load averaged over it, H, the energies, the
-    largest overlap, the intruder's contacts."""
+    """One row per interval: the intruder load averaged over it, H and the intruder's
+    velocity, the energies, the largest overlap, the intruder's contacts."""
 
     group = "timeseries"
 
@@ -72,20 +72,24 @@ class TimeSeriesRecorder:
 
     def record(self, sim: Simulation) -> dict:
         fx, fy, torque = sim.mean_wall_force(INTRUDER)
-        w = sim.wall_index(INTRUDER)
         c = sim.contacts()
+        vx, vy = sim.wall_velocity(INTRUDER)
         return {"time": sim.time, "step": sim.step,
-                "intruder_height": float(sim.walls[w, 1]), "drag_force": -float(fy),
+                "intruder_height": float(sim.wall_position(INTRUDER)[1]),
+                "intruder_velocity_x": float(vx), "intruder_velocity_y": float(vy),
+                "drag_force": -float(fy),
                 "horizontal_force": float(fx), "torque": float(torque),
                 "kinetic_energy": sim.kinetic_energy,
                 "potential_energy": sim.potential_energy,
                 "elastic_energy": sim.elastic_energy(c),
                 "max_overlap": float(c.relative_overlap(sim.diameter).max(initial=0.0)),
-                "intruder_contacts": int(np.count_nonzero(sim.wall_fn[:, w] > 0.0))}
+                "intruder_contacts": int(np.count_nonzero(
+                    c.with_wall(INTRUDER) & (c.normal_force > 0.0)))}
 
 
 class FrameRecorder:
-    """Every `every`-th interval: the disks and, optionally, the contact table."""
+    """Every `every`-th interval: the disks, the sphero-lines' rows (pose and velocity)
+    and, optionally, the contact table."""
 
     group = "frames"
 
@@ -100,13 +104,11 @@ class FrameRecorder:
         table = {}
         if self.contacts:
             c = sim.contacts()
-            table = {"i": c.i, "j": c.j, "point": c.point, "normal": c.normal,
-                     "overlap": c.overlap, "normal_force": c.normal_force,
-                     "tangential_force": c.tangential_force, "mu_star": c.mu_star}
+            table = {name: getattr(c, name) for name in CONTACT_FIELDS}
         return {"time": sim.time, "step": sim.step,
                 "intruder_height": float(sim.wall_position(INTRUDER)[1]),
                 "position": sim.position.copy(), "velocity": sim.velocity.copy(),
-                "spin": sim.spin.copy(), "contacts": table}
+                "spin": sim.spin.copy(), "walls": sim.walls, "contacts": table}
 
 
 def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
@@ -180,29 +182,31 @@ class PullOff:
                            header)
         run = cls(cfg, sim, writer, driver)
         run._record()  # index 0: the frame of the initial state
-        writer.flush(sim.state(), driver, "running", run.timing)
+        writer.flush(sim.state, driver, "running", run.timing)
         return run
 
     @classmethod
     def resume(cls, run_dir: Path) -> "PullOff":
-        r = open_run(run_dir)
-        if not r.has_checkpoint:
-            raise IntrudemError(f"{r.path}: no checkpoint to resume from")
-        if r.status == "complete":
-            raise IntrudemError(f"{r.path}: the run is already complete")
-        if r.status == "failed":
-            raise IntrudemError(f"{r.path}: the run failed and cannot be resumed: "
-                                f"{r.attrs.get('error', 'unknown error')}")
-        cfg, driver = r.config, dict(r.driver)
+        with open_run(run_dir) as r:
+            state = r.checkpoint() if r.has_checkpoint else None
+            attrs, status, path, cfg, driver = (dict(r.attrs), r.status, r.path, r.config,
+                                                dict(r.driver))
+        if state is None:
+            raise IntrudemError(f"{path}: no checkpoint to resume from")
+        if status == "complete":
+            raise IntrudemError(f"{path}: the run is already complete")
+        if status == "failed":
+            raise IntrudemError(f"{path}: the run failed and cannot be resumed: "
+                                f"{attrs.get('error', 'unknown error')}")
         motions = {INTRUDER: trajectory(cfg, tuple(driver["start"]), driver["t0"])}
-        sim = Simulation.from_state(r.checkpoint(), motions=motions, threads=cfg.threads)
-        writer = RunWriter(r.path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
+        sim = Simulation.from_state(state, motions=motions, threads=cfg.threads)
+        writer = RunWriter(path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
         run = cls(cfg, sim, writer, driver)
         for k in run.timing:  # the time spent before the stop counts too
-            run.timing[k] = float(r.attrs.get(f"wall_time_{k}", 0.0))
-        if r.attrs.get("intrudem_version") != __version__:
+            run.timing[k] = float(attrs.get(f"wall_time_{k}", 0.0))
+        if attrs.get("intrudem_version") != __version__:
             run.warnings.append(f"the run was started with intrudem "
-                                f"{r.attrs.get('intrudem_version')}, this is {__version__}:"
+                                f"{attrs.get('intrudem_version')}, this is {__version__}:"
                                 " the resumed part may differ in the last bits")
         return run
 
@@ -238,7 +242,7 @@ class PullOff:
             try:
                 sim.run(d["steps_per_record"])
             except SimulationError as err:  # keep what was recorded; resume will refuse
-                self.writer.flush(sim.state(), d, "failed", clock, error=str(err))
+                self.writer.flush(sim.state, d, "failed", clock, error=str(err))
                 raise
             t1 = time.perf_counter()
             fault_point("step")
@@ -253,7 +257,7 @@ class PullOff:
             if d["done"] or self.stop_requested or time.monotonic() - last_flush >= interval:
                 status = ("complete" if d["done"] else
                           "interrupted" if self.stop_requested else "running")
-                self.writer.flush(sim.state(), d, status, clock)
+                self.writer.flush(sim.state, d, status, clock)
                 clock["writing"] += time.perf_counter() - t2
                 last_flush = time.monotonic()
                 if self.stop_requested and not d["done"]:
