@@ -4,8 +4,9 @@ One bed (the `fast` preparation) is stiffened to each k_n in turn, keeping its c
 histories (factor 2 per stage, each stage relaxed), and the intruder is pulled up by
 `--distance` at V = 1.2 mm/s. k_n = 1.92e8 N/m runs with the paper's dt = 1e-7 s, the
 others with dt = dt_c/10. For each run: mean drag force, fluctuation amplitude (standard
-deviation of F - its 1 mm running mean), number of loading/rupture events (drag peaks of
-prominence > 10 % of the mean drag), the initial peak, and the wall time; differences are
+deviation of F - its 1 mm running mean), number of loading/rupture events
+(`intrudem.analysis.DragEvents` with its defaults: the definition of `intrudem report`),
+the initial peak, and the wall time; differences are
 relative to the paper's k_n. Results go to docs/validation.md (and --json).
 
     .venv/bin/python benchmarks/convergence.py --distance 0.005   # 45 min here (paper: 38)
@@ -20,7 +21,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import find_peaks
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
@@ -29,6 +29,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _common import fast_bed  # noqa: E402
 
 from intrudem import config  # noqa: E402
+from intrudem.analysis.drag import AUTO_PROMINENCE, DragEvents  # noqa: E402
 from intrudem.engine import Simulation  # noqa: E402
 from intrudem.io.bed import Bed, save_bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
@@ -54,17 +55,19 @@ def variant(base: config.Config, kn: float, distance: float) -> config.Config:
 
 
 def figures(run_dir: Path, smoothing: float = 1e-3) -> dict:
-    ts = open_run(run_dir).timeseries
-    h, f = ts["intruder_height"], ts["drag_force"]
+    run = open_run(run_dir)
+    ts = run.timeseries
+    h, f = np.asarray(ts["intruder_height"]), np.asarray(ts["drag_force"])
     dh = float(np.median(np.diff(h)))
     w = min(max(int(round(smoothing / dh)), 1), len(f))
     trend = np.convolve(f, np.ones(w) / w, mode="same")
     inner = slice(w // 2, len(f) - w // 2) if len(f) > w else slice(None)
     mean = float(f.mean())
-    peaks, _ = find_peaks(f, prominence=0.1 * mean)
+    # the events as the report counts them: one definition (analysis/drag.py)
+    events = DragEvents().compute(h, f, d_mean=run.config.particles.d_mean).summary["events"]
     k = int(np.argmax(f))
     return {"mean_drag": mean, "fluctuation": float(np.std((f - trend)[inner])),
-            "events": int(len(peaks)), "peak_drag": float(f[k]),
+            "events": int(events), "peak_drag": float(f[k]),
             "peak_height_mm": float(h[k] * 1e3), "samples": int(len(f)),
             "_curve": (h[inner], trend[inner])}
 
@@ -116,6 +119,7 @@ def main(argv=None):
 def write_doc(args, argv, bed, results, planned):
     """The table so far (rows still to come are listed as pending)."""
     ref = results[-1]
+    ev = DragEvents()
     lines = [
         "# Validation: the `fast` preset against the paper's contact stiffness",
         "",
@@ -128,7 +132,10 @@ def write_doc(args, argv, bed, results, planned):
         "histories kept), then the intruder is pulled up by "
         f"{args.distance * 1e3:g} mm at 1.2 mm/s. The drag force is sampled every 10 ms "
         "(12 um of travel). Fluctuation = standard deviation of F minus its 1 mm running "
-        "mean; events = drag peaks with a prominence above 10 % of the mean drag. "
+        "mean; events = loading/rupture events as `intrudem report` counts them "
+        f"(DragEvents: peaks of the {ev.smoothing * 1e3:g} mm running mean with a "
+        f"prominence above {AUTO_PROMINENCE:.0%} of the mean drag, "
+        f"{ev.min_separation * 1e3:g} mm apart, after the initial peak). "
         f"Differences are relative to k_n = {ref['kn']:.3g} N/m (the stiffest so far); "
         "rms d F(H) is the rms distance between the 1 mm running means of F(H), over the "
         "mean drag.",

@@ -7,14 +7,29 @@ import math
 import numpy as np
 
 from ..errors import IntrudemError
+from ..surface import column_tops, free_surface
 from .drag import linear_fit
 
-ZONES = ("slow", "intermediate", "fast")
+ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
+THRESHOLDS = (0.25, 0.75)  # the v* zone limits of MODEL.md 9 (low, high)
 
 
-def zone_masks(v_star: np.ndarray, thresholds=(0.25, 0.75)) -> dict[str, np.ndarray]:
+def zone_thresholds(thresholds=THRESHOLDS, who: str = "zones") -> tuple[float, float]:
+    """(low, high) as floats; raises IntrudemError unless 0 < low < high."""
+    try:
+        low, high = (float(t) for t in thresholds)
+    except (TypeError, ValueError):
+        raise IntrudemError(f"{who}: thresholds must be two numbers low, high, got "
+                            f"{thresholds}") from None
+    if not 0 < low < high:
+        raise IntrudemError(f"{who}: thresholds must satisfy 0 < low < high, got "
+                            f"{thresholds}")
+    return low, high
+
+
+def zone_masks(v_star: np.ndarray, thresholds=THRESHOLDS) -> dict[str, np.ndarray]:
     """Boolean maps of v* < low, low <= v* <= high and v* > high (NaN in none)."""
-    low, high = thresholds
+    low, high = zone_thresholds(thresholds)
     return {"slow": v_star < low, "intermediate": (v_star >= low) & (v_star <= high),
             "fast": v_star > high}
 
@@ -26,12 +41,8 @@ class MobilityZones:
     belongs to the bed when the coarse-grained solid fraction there is above it (this
     leaves out the air above the free surface and the cavity under the intruder)."""
 
-    def __init__(self, thresholds=(0.25, 0.75), phi_min: float = 0.3):
-        low, high = (float(t) for t in thresholds)
-        if not 0 < low < high:
-            raise IntrudemError(f"zones: thresholds must satisfy 0 < low < high, got "
-                                f"{thresholds}")
-        self.thresholds, self.phi_min = (low, high), float(phi_min)
+    def __init__(self, thresholds=THRESHOLDS, phi_min: float = 0.3):
+        self.thresholds, self.phi_min = zone_thresholds(thresholds), float(phi_min)
 
     def compute(self, v_star: np.ndarray, solid_fraction: np.ndarray, dx: float) -> dict:
         """v_star, solid_fraction: (..., ny, nx) on a grid of spacing dx [m]. Returns
@@ -131,15 +142,8 @@ def surface_profile(position: np.ndarray, diameter: np.ndarray, cell: tuple[floa
                     width: float) -> tuple[np.ndarray, np.ndarray]:
     """The free surface as the highest disk top in columns of `width` [m] across the
     cell (x0, x1) [m]: column centres (n,) and heights (n,) [m] (NaN in empty columns)."""
-    x0, x1 = cell
-    n = max(int((x1 - x0) / width), 1)
-    edges = np.linspace(x0, x1, n + 1)
-    col = np.clip(np.searchsorted(edges, position[:, 0]) - 1, 0, n - 1)
-    top = position[:, 1] + 0.5 * diameter
-    height = np.full(n, -np.inf)
-    np.maximum.at(height, col, top)
-    height[np.isinf(height)] = np.nan
-    return 0.5 * (edges[:-1] + edges[1:]), height
+    n = max(int((cell[1] - cell[0]) / width), 1)
+    return column_tops(position, 0.5 * np.asarray(diameter), cell, n)
 
 
 def bed_state(position, diameter, cell, d_mean, intruder_area: float = 0.0,
@@ -147,9 +151,9 @@ def bed_state(position, diameter, cell, d_mean, intruder_area: float = 0.0,
     """free_surface [m]: mean of the surface profile (columns 2 d wide) more than 2 d
     from the walls; solid_fraction: disk area over the cell's area below that surface
     (less the intruder's when it is below it)."""
-    xc, h = surface_profile(position, diameter, cell, 2 * d_mean)
-    inner = (xc > cell[0] + 2 * d_mean) & (xc < cell[1] - 2 * d_mean)
-    surface = float(np.nanmean(h[inner])) if inner.any() else float(np.nanmean(h))
+    columns = max(int((cell[1] - cell[0]) / (2 * d_mean)), 1)
+    surface = free_surface(position, 0.5 * np.asarray(diameter), cell, columns,
+                           margin=2 * d_mean)
     area = (cell[1] - cell[0]) * surface
     if intruder_y is not None and intruder_y < surface:
         area -= intruder_area

@@ -18,9 +18,8 @@ import warnings
 
 import numpy as np
 
+from ..analysis.zones import THRESHOLDS, ZONES, zone_masks, zone_thresholds
 from ..errors import IntrudemError
-
-ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
 
 
 def lab_velocity(ds, kind: str):
@@ -51,22 +50,17 @@ class Comparison:
     thresholds (low, high): the v* zones < low, low-high and > high (MODEL.md 9);
     spacing [m]: of the common grid (default the coarser of the two grids)."""
 
-    def __init__(self, thresholds: tuple[float, float] = (0.25, 0.75),
+    def __init__(self, thresholds: tuple[float, float] = THRESHOLDS,
                  spacing: float | None = None):
-        low, high = (float(v) for v in thresholds)
-        if not 0 < low < high:
-            raise IntrudemError(f"compare: thresholds must satisfy 0 < low < high, got "
-                                f"{thresholds}")
+        low, high = zone_thresholds(thresholds, "compare")
         if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
             raise IntrudemError(f"compare: spacing must be > 0 m, got {spacing}")
         self.thresholds = (low, high)
         self.spacing = spacing
 
     def zones(self, v_star: np.ndarray) -> dict[str, np.ndarray]:
-        """Boolean maps of the three zones (NaN belongs to none)."""
-        low, high = self.thresholds
-        return {"slow": v_star < low, "intermediate": (v_star >= low) & (v_star <= high),
-                "fast": v_star > high}
+        """Boolean maps of the three zones (NaN belongs to none; analysis.zone_masks)."""
+        return zone_masks(v_star, self.thresholds)
 
     def compute(self, piv, cg):
         """(metrics, common): metrics a JSON-able dict: `agreement` over every (time, y,

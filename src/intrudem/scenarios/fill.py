@@ -21,6 +21,7 @@ from ..config import Config
 from ..engine import Simulation
 from ..errors import IntrudemError
 from ..state import Particles, SpheroLine, intruder
+from ..surface import free_surface
 from .deposit import diameters, lattice_row, settle, stiffen
 
 # progress callback: (phase, the Simulation, disks left in the hopper or -1)
@@ -110,11 +111,10 @@ def _above(sites: np.ndarray, wall: SpheroLine, clearance: float) -> np.ndarray:
 
 
 def surface(sim: Simulation, width: float, columns: int = 10) -> tuple[float, float]:
-    """(mean over `columns` columns of the highest disk top, highest disk top) [m]."""
-    top = sim.position[:, 1] + sim.radius
-    col = np.clip((sim.position[:, 0] / width * columns).astype(int), 0, columns - 1)
-    highs = [top[col == k].max() for k in range(columns) if np.any(col == k)]
-    return float(np.mean(highs)), float(top.max())
+    """(free surface over `columns` columns across the cell (intrudem.surface), highest
+    disk top) [m]."""
+    height = free_surface(sim.position, sim.radius, (0.0, width), columns)
+    return height, float((sim.position[:, 1] + sim.radius).max())
 
 
 def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, FillReport]:
