@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import tomli_w
 
-from intrudem.analysis import (ConeAngle, DragEvents, ForceNetwork, Friction,
-                               MobilityZones, bed_state, zone_masks)
+from intrudem.analysis import (BedResult, ConeAngle, ConeBins, DragEvents, ForceNetwork,
+                               Friction, FrictionResult, MobilityZones, NetworkResult,
+                               bed_state, zone_masks)
 from intrudem.errors import IntrudemError
 
 from conftest import SMALL, intrudem
@@ -102,10 +103,10 @@ def test_cone_angle_of_a_synthetic_wedge(beta):
     v, x, y = wedge(beta)
     res = ConeAngle(threshold=0.25).compute(v, x, y, x_c=0.0, y_top=0.001, length=0.01,
                                             cell=(-0.05, 0.05), surface=0.11)
-    assert abs(res["beta_deg"] - beta) < 0.5
-    assert res["beta_error_deg"] < 0.5
+    assert abs(res.beta_deg - beta) < 0.5
+    assert res.beta_error_deg < 0.5
     # H_beta = (Lc - L) tan(beta) / 2
-    assert math.isclose(res["H_beta"], 0.045 * math.tan(math.radians(res["beta_deg"])),
+    assert math.isclose(res.H_beta, 0.045 * math.tan(math.radians(res.beta_deg)),
                         rel_tol=1e-9)
 
 
@@ -115,20 +116,20 @@ def test_cone_fit_ignores_nodes_without_beads_and_keeps_closing_cones():
     v[(Y > 0.03) & (np.abs(X) > 0.035)] = np.nan  # a hole in the bed beyond the edges
     res = ConeAngle().compute(v, x, y, x_c=0.0, y_top=0.001, length=0.01,
                               cell=(-0.05, 0.05), surface=0.11)
-    assert abs(res["beta_deg"] - 70.0) < 0.5
+    assert abs(res.beta_deg - 70.0) < 0.5
     # sides closing upwards (beta > 90 deg): kept, with no wall truncation height
     reach = np.clip(0.02 - 0.1 * np.clip(Y - 0.001, 0, None), 0.006, None)
     closing = np.where((np.abs(X) < reach) & (Y > 0.001), 1.0, 0.0)
     res = ConeAngle().compute(closing, x, y, x_c=0.0, y_top=0.001, length=0.01,
                               cell=(-0.05, 0.05), surface=0.11)
-    assert res["beta_deg"] > 90.0 and math.isnan(res["H_beta"])
+    assert res.beta_deg > 90.0 and math.isnan(res.H_beta)
 
 
 def test_cone_angle_without_a_cone_is_nan():
     x, y = np.linspace(-0.05, 0.05, 101), np.linspace(0, 0.1, 101)
     res = ConeAngle().compute(np.zeros((101, 101)), x, y, x_c=0.0, y_top=0.001,
                               length=0.01, cell=(-0.05, 0.05))
-    assert math.isnan(res["beta_deg"])
+    assert math.isnan(res.beta_deg)
 
 
 def test_zone_areas_of_a_synthetic_field():
@@ -141,11 +142,11 @@ def test_zone_areas_of_a_synthetic_field():
     z = MobilityZones().compute(v, phi, 1e-3)
     cell = 1e-6
     # 4 rows of bed; slow x <= 2 mm (3 columns), fast x >= 8 mm (13), between 5
-    assert math.isclose(z["bed_area"], 4 * 21 * cell)
-    assert math.isclose(z["slow_area"], 4 * 3 * cell)
-    assert math.isclose(z["intermediate_area"], 4 * 5 * cell)
-    assert math.isclose(z["fast_area"], 4 * 13 * cell)
-    assert math.isclose(z["slow_fraction"] + z["intermediate_fraction"] + z["fast_fraction"], 1)
+    assert math.isclose(z.bed_area, 4 * 21 * cell)
+    assert math.isclose(z.slow_area, 4 * 3 * cell)
+    assert math.isclose(z.intermediate_area, 4 * 5 * cell)
+    assert math.isclose(z.fast_area, 4 * 13 * cell)
+    assert math.isclose(z.slow_fraction + z.intermediate_fraction + z.fast_fraction, 1)
     m = zone_masks(np.array([np.nan, 0.1, 0.5, 0.9]))
     assert [bool(m[k][0]) for k in m] == [False] * 3  # NaN in no zone
 
@@ -171,22 +172,22 @@ def test_friction_and_network_on_hand_made_contacts():
         (1, 3, 0, 1, 0.0, 0.0, 0.0),     # not loaded: left out
     ])
     f = Friction(sliding=0.99).compute(c, walls)
-    assert f["contacts"] == 7
-    assert math.isclose(f["sliding_fraction"], 2 / 7)
-    assert math.isclose(f["mean_abs_mu_star_bulk"], (1.0 + 0.4 + 0.2 + 0.0) / 4)
-    assert math.isclose(f["mean_abs_mu_star_walls"], (1.0 + 0.2) / 2)
-    assert math.isclose(f["mean_abs_mu_star_intruder"], 0.3)
-    assert f["contacts_bulk"] == 4 and f["contacts_walls"] == 2
+    assert f.contacts == 7
+    assert math.isclose(f.sliding_fraction, 2 / 7)
+    assert math.isclose(f.mean_abs_mu_star_bulk, (1.0 + 0.4 + 0.2 + 0.0) / 4)
+    assert math.isclose(f.mean_abs_mu_star_walls, (1.0 + 0.2) / 2)
+    assert math.isclose(f.mean_abs_mu_star_intruder, 0.3)
+    assert f.contacts_bulk == 4 and f.contacts_walls == 2
     net = ForceNetwork().compute(c, n_particles=5)
-    assert math.isclose(net["mean_normal_force"], 2.0)       # bulk: 2, 1, 3, 2
-    assert math.isclose(net["strong_fraction"], 0.25)        # only F_n = 3 > 2
-    assert math.isclose(net["strong_force_share"], 3 / 8)
-    assert math.isclose(net["coordination"], (2 * 4 + 3) / 5)
+    assert math.isclose(net.mean_normal_force, 2.0)       # bulk: 2, 1, 3, 2
+    assert math.isclose(net.strong_fraction, 0.25)        # only F_n = 3 > 2
+    assert math.isclose(net.strong_force_share, 3 / 8)
+    assert math.isclose(net.coordination, (2 * 4 + 3) / 5)
     # fabric of normals (1,0), (0,1), (0,1), (1,0): isotropic
-    assert math.isclose(net["fabric_anisotropy"], 0.0, abs_tol=1e-12)
+    assert math.isclose(net.fabric_anisotropy, 0.0, abs_tol=1e-12)
     aligned = contact_table([(0, 1, 0, 1, 1.0, 0, 0), (1, 2, 0, 1, 1.0, 0, 0)])
     net = ForceNetwork().compute(aligned, n_particles=3)
-    assert math.isclose(net["fabric_anisotropy"], 2.0) and math.isclose(net["fabric_angle"], 90)
+    assert math.isclose(net.fabric_anisotropy, 2.0) and math.isclose(net.fabric_angle, 90)
 
 
 def test_bed_state_of_a_square_packing():
@@ -197,6 +198,171 @@ def test_bed_state_of_a_square_packing():
     b = bed_state(pos, np.full(len(pos), d), (0.0, 0.02), d_mean=d)
     assert math.isclose(b["free_surface"], 0.01)
     assert math.isclose(b["solid_fraction"], math.pi / 4)
+
+
+def test_cone_bins_combine_the_fits_of_several_maps():
+    maps = [wedge(b) for b in (66.0, 70.0, 74.0)]
+    x, y = maps[0][1], maps[0][2]
+    cone = ConeBins(ConeAngle()).compute([m[0] for m in maps], x, y, [0.02, 0.04, 0.06],
+                                         [3, 3, 2], y_top=0.001, length=0.01,
+                                         cell=(-0.05, 0.05), surfaces=[0.11] * 3)
+    assert cone.bins == 3 and np.allclose(cone.bin_beta_deg, [66, 70, 74], atol=0.5)
+    # the fits' own errors are tiny: the spread between bins / sqrt(3) is the error
+    assert abs(cone.beta_deg - 70.0) < 1.0
+    assert math.isclose(cone.beta_error_deg, np.std(cone.bin_beta_deg, ddof=1) / math.sqrt(3),
+                        rel_tol=1e-6)
+    assert math.isclose(cone.H_beta, 0.045 * math.tan(math.radians(cone.beta_deg)))
+    d = cone.to_dict()
+    assert set(d) == {"beta_deg", "beta_error_deg", "H_beta", "H_beta_error", "bins"}
+    assert set(d) <= set(cone.UNITS)
+    json.dumps(d)
+
+
+def test_results_to_dict_are_json_with_units_and_nan_as_none():
+    h = np.arange(0.0, 0.08, 1.2e-5)
+    res = DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.07, 2.5e-3), h), d_mean=3e-3,
+                               surface=0.08)
+    d = json.loads(json.dumps(res.to_dict()))
+    assert d["events"] == 24 and len(d["event_heights [m]"]) == 24
+    units = res.UNITS
+    for key in ("mean_force", "event_spacing", "amplitude_fit.slope_error", "events"):
+        assert units[key], key
+    empty = NetworkResult.mean([])  # no contact tables: every number missing
+    assert json.loads(json.dumps(empty.to_dict()))["coordination"] is None
+    assert FrictionResult.mean([]).to_dict()["sliding_fraction"] is None
+    walls = ["left", "right", "bottom", "intruder"]
+    c1 = contact_table([(0, 1, 1, 0, 2.0, 1.0, 1.0), (1, 2, 0, 1, 1.0, 0.2, 0.4)])
+    c2 = contact_table([(0, 1, 1, 0, 2.0, 0.0, 0.0), (0, -1, 1, 0, 1.0, 0.5, -1.0)])
+    mean = FrictionResult.mean([Friction().compute(c, walls) for c in (c1, c2)])
+    assert math.isclose(mean.sliding_fraction, (1 / 2 + 1 / 2) / 2)
+    assert math.isclose(mean.mean_abs_mu_star_bulk, ((1.0 + 0.4) / 2 + 0.0) / 2)
+    assert math.isclose(mean.mean_abs_mu_star_walls, 1.0)  # the frame without: left out
+
+
+def _plots_of_results():
+    """A plot() of each result class with a figure, without axes given."""
+    h = np.arange(0.0, 0.05, 1.2e-5)
+    drag = DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.04, 2.5e-3), h),
+                                d_mean=3e-3, surface=0.05)
+    c = contact_table([(0, 1, 1, 0, 2.0, 1.0, 1.0), (1, 2, 0, 1, 1.0, 0.2, 0.4),
+                       (2, 3, 0, 1, 3.0, -0.3, -0.2)])
+    network = ForceNetwork().compute(c, n_particles=4)
+    x, y = np.arange(21) * 1e-3, np.arange(6) * 1e-3
+    v = np.broadcast_to(np.meshgrid(x, y)[0] / 0.01, (3, 6, 21))
+    zones = MobilityZones().compute(v, np.full(v.shape, 0.8), 1e-3)
+    v, x, y = wedge(70.0)
+    cone = ConeBins().compute([v, v], x, y, [0.02, 0.04], [1, 1], y_top=0.001,
+                              length=0.01, cell=(-0.05, 0.05))
+    return [drag.plot(), network.plot(), zones.plot(height=np.array([0.01, 0.02, 0.03])),
+            cone.plot()]
+
+
+def test_result_plots_are_figures_outside_pyplot():
+    import matplotlib
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    backend = matplotlib.rcParams._get_backend_or_none()
+    for ax in _plots_of_results():
+        assert isinstance(ax, Axes) and type(ax.figure) is Figure
+        assert ax.has_data()
+    assert matplotlib.rcParams._get_backend_or_none() == backend  # no backend chosen
+    import matplotlib.pyplot as plt
+
+    assert plt.get_fignums() == []  # nothing registered with pyplot
+    # given axes are drawn into and returned
+    fig = Figure()
+    ax = fig.add_subplot()
+    h = np.arange(0.0, 0.05, 1.2e-5)
+    assert DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.04, 2.5e-3), h),
+                                d_mean=3e-3).plot(ax) is ax
+
+
+def test_result_plots_do_not_import_pyplot():
+    # a fresh interpreter: the report's analyses and figures leave pyplot (and with it
+    # the global backend) alone, so they draw inline in a notebook
+    import subprocess
+    import sys
+
+    code = ("import sys, test_analysis as t; axes = t._plots_of_results(); "
+            "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'; "
+            "import intrudem.plots.common as c; "
+            "c.save(axes[0].figure, sys.argv[1]); "
+            "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported by save'")
+    import os
+    import tempfile
+    from pathlib import Path
+
+    here = Path(__file__).parent
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(here), str(here.parent / "src"), os.environ.get("PYTHONPATH", "")])}
+    with tempfile.TemporaryDirectory() as tmp:
+        r = subprocess.run([sys.executable, "-c", code, str(Path(tmp) / "drag")],
+                           capture_output=True, text=True, env=env, cwd=here)
+        assert r.returncode == 0, r.stderr
+        assert (Path(tmp) / "drag.png").stat().st_size > 1000
+
+
+def synthetic_results():
+    """A ReportResults from synthetic data (no run): a saw-tooth drag force, hand-made
+    contacts, a v* field and a wedge-shaped cone."""
+    from intrudem.report import ReportMaps, ReportResults
+
+    h = np.arange(0.0, 0.08, 1.2e-5)
+    drag = DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.07, 2.5e-3), h),
+                                d_mean=3e-3, velocity=1.2e-3, surface=0.08)
+    walls = ["left", "right", "bottom", "intruder"]
+    c = contact_table([(0, 1, 1, 0, 2.0, 1.0, 1.0), (1, 2, 0, 1, 1.0, 0.2, 0.4),
+                       (0, -1, 1, 0, 1.0, 0.5, -1.0)])
+    x, y = np.arange(21) * 1e-3, np.arange(6) * 1e-3
+    v = np.broadcast_to(np.meshgrid(x, y)[0] / 0.01, (4, 6, 21))
+    zones = MobilityZones().compute(v, np.full(v.shape, 0.8), 1e-3)
+    vc, xc, yc = wedge(70.0)
+    cone = ConeBins().compute([vc, vc], xc, yc, [0.02, 0.04], [2, 2], y_top=0.001,
+                              length=0.01, cell=(-0.05, 0.05))
+    heights = np.array([0.01, 0.02, 0.03, 0.04])
+    phi = np.array([0.82, 0.81, 0.8, 0.79])
+    series = {"frame_height": heights, "frame_time": heights / 1.2e-3,
+              "free_surface": np.full(4, 0.08), "solid_fraction": phi}
+    return ReportResults(
+        run={"path": "synthetic", "status": "complete", "particles": 100, "frames": 4,
+             "samples": len(h), "d_mean [m]": 3e-3, "velocity [m/s]": 1.2e-3,
+             "intrudem_version": "test"},
+        parameters={"drag": DragEvents().parameters()}, drag=drag,
+        network=NetworkResult.mean([ForceNetwork().compute(c, 3)]),
+        friction=FrictionResult.mean([Friction().compute(c, walls)]), zones=zones,
+        cone=cone, bed=BedResult.from_frames(series["free_surface"], phi), series=series,
+        maps=ReportMaps(x, y, 0.09, {}, [], 1, np.zeros((4, 6)), xc, yc, vc[None], ["b"],
+                        None),
+        contacts=True)
+
+
+def test_report_template_renders_the_headline_first(tmp_path):
+    from intrudem.report import render_html
+
+    results = synthetic_results()
+    summary = json.loads(json.dumps(results.to_dict()))
+    assert summary["drag"]["events"] == 24 and summary["cone"]["bins"] == 2
+    for group in ("drag", "network", "friction", "zones", "cone", "bed"):
+        for key in summary[group]:
+            if not key.endswith("]") and not isinstance(summary[group][key], dict):
+                assert f"{group}.{key}" in summary["units"] or key == "snapshot_height", key
+    rows = {r["quantity"]: r for r in summary["headline"]}
+    assert rows["loading/rupture events"]["value"] == 24
+    assert math.isclose(rows["event spacing"]["value"], 2.5, rel_tol=0.02)  # mm
+    assert rows["event spacing"]["unit"] == "mm"
+    assert abs(rows["cone opening angle beta"]["value"] - 70.0) < 0.5
+    page = render_html(results, tmp_path)  # no figure files: sections without images
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    headline = page.index('<table class="headline">')
+    assert page.index("<h1>") < headline < page.index('id="tables"')
+    table = page[headline:page.index("</table>", headline)]
+    for text in ("mean drag force &lt;F&gt;", "N/m", "event spacing", "<td>mm</td>",
+                 "cone opening angle beta", "<td>deg</td>", "&plusmn;"):
+        assert text in table, text
+    assert "24 loading/rupture events" in page  # the sentences
+    assert "amplitude_fit.slope_error" in page[page.index('id="tables"'):]  # keys last
+    assert "data:image/png" not in page
 
 
 # ------------------------------------------------------------------ the report
@@ -237,6 +403,11 @@ def test_report_writes_every_file_and_key(tmp_path):
     page = (out / "report.html").read_text()
     assert page.count("data:image/png;base64,") >= len(figures)
     assert "src=\"drag_force.png\"" not in page  # self-contained
+    # the headline table, with units, before the first figure; the key tables last
+    headline = page.index('<table class="headline">')
+    assert headline < page.index("data:image/png") < page.index('id="tables"')
+    assert "<td>N/m</td>" in page[headline:page.index("</table>", headline)]
+    assert summary["headline"][0]["unit"] == "N/m"
     n = summary["run"]["frames"]
     assert len(summary["series"]["coordination"]) == n
     r = intrudem("report", tmp_path / "nothing")

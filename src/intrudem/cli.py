@@ -588,7 +588,7 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
         zones=MobilityZones(_numbers("--thresholds", thresholds, 2, "low,high")),
         snapshot_height=snapshot_height, animation_frames=animation_frames))
     bar = Reporter(f"report on {r.path}: {r.n_frames} frames, {len(r.diameter)} disks")
-    summary = _guard(lambda: rep.compute(
+    summary = _guard(lambda: rep.make(
         r, target, progress=lambda stage, done, total: bar.update(
             done, total, f"{stage} {done}/{total}")))
     d, c = summary["drag"], summary["cone"]

@@ -1,9 +1,17 @@
 """Analyses of a run (MODEL.md 9): drag-force events, the force network, friction
 mobilisation, mobility zones and the mobilised cone, the bed's surface and packing.
-Parameters go to the constructors, data to `compute`."""
-from .contacts import ForceNetwork, Friction, segments
-from .drag import DragEvents, linear_fit, smooth
-from .zones import ConeAngle, MobilityZones, bed_state, surface_profile, zone_masks
+Parameters go to the constructors, data to `compute`, which returns a result dataclass
+(`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
+from .cone import ConeAngle, ConeBins, ConeFit, ConeResult
+from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult,
+                       frame_contacts, segments)
+from .drag import DragEvents, DragResult, linear_fit, smooth
+from .result import Result
+from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZoneResult, bed_state,
+                    surface_profile, zone_masks, zone_thresholds)
 
-__all__ = ["ForceNetwork", "Friction", "segments", "DragEvents", "linear_fit", "smooth",
-           "ConeAngle", "MobilityZones", "bed_state", "surface_profile", "zone_masks"]
+__all__ = ["ConeAngle", "ConeBins", "ConeFit", "ConeResult", "ForceNetwork", "Friction",
+           "FrictionResult", "NetworkResult", "frame_contacts", "segments", "DragEvents",
+           "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
+           "BedResult", "MobilityZones", "ZoneResult", "bed_state", "surface_profile",
+           "zone_masks", "zone_thresholds"]

@@ -7,10 +7,18 @@ mu_star = F_t / (mu F_n). Only contacts that carry a load (F_n > 0) are counted.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import IntrudemError
+from .result import Result
+
+
+def frame_contacts(frame) -> dict:
+    """The contact table of a run frame (`open_run(...).frame(k)`) as a dict of arrays:
+    the one place that knows how a frame holds its contacts."""
+    return frame.contacts
 
 
 def loaded(contacts: dict) -> dict:
@@ -38,6 +46,35 @@ def kinds(contacts: dict, wall_names) -> np.ndarray:
     return out
 
 
+@dataclass
+class NetworkResult(Result):
+    """Statistics of one frame's contact network (ForceNetwork.compute), or their means
+    over frames (NetworkResult.mean)."""
+
+    contacts_bulk: int
+    contacts_boundary: int
+    coordination: float
+    mean_normal_force: float
+    strong_fraction: float
+    strong_force_share: float
+    fabric_anisotropy: float
+    fabric_angle: float
+    fn_histogram: np.ndarray        # (bins - 1,) pdf of F_n / <F_n>
+    fn_histogram_bins: np.ndarray   # (bins,) edges [F_n / <F_n>]
+
+    UNITS = {"contacts_bulk": "count", "contacts_boundary": "count", "coordination": "1",
+             "mean_normal_force": "N/m", "strong_fraction": "1", "strong_force_share": "1",
+             "fabric_anisotropy": "1", "fabric_angle": "deg",
+             "fn_histogram": "1 (pdf of F_n/<F_n>)", "fn_histogram_bins": "F_n/<F_n>"}
+
+    def plot(self, ax=None):
+        """The pdf of F_n / <F_n> on a log scale with exp(-f) for reference; returns the
+        axes (a new Figure's when ax is None)."""
+        from ..plots.report import force_distribution_axes
+
+        return force_distribution_axes(ax, self.fn_histogram_bins, self.fn_histogram)
+
+
 class ForceNetwork:
     """Statistics of the contact network.
 
@@ -50,7 +87,7 @@ class ForceNetwork:
         self.strong = float(strong)
         self.bins = np.linspace(0.0, 6.0, 61) if bins is None else np.asarray(bins)
 
-    def compute(self, contacts: dict, n_particles: int) -> dict:
+    def compute(self, contacts: dict, n_particles: int) -> NetworkResult:
         """mean_normal_force [N/m] (disk-disk), strong_fraction (share of disk-disk
         contacts that are strong), strong_force_share (their share of sum F_n),
         coordination (2 C_disk-disk + C_wall) / N, fabric_anisotropy a = 2 (l1 - l2) of
@@ -61,21 +98,48 @@ class ForceNetwork:
         fn = c["normal_force"][bulk]
         n = c["normal"][bulk]
         out = {"contacts_bulk": int(bulk.sum()), "contacts_boundary": int((~bulk).sum()),
-               "coordination": (2 * int(bulk.sum()) + int((~bulk).sum())) / max(n_particles, 1)}
+               "coordination": (2 * int(bulk.sum()) + int((~bulk).sum())) / max(n_particles, 1),
+               "fn_histogram_bins": self.bins}
         if not len(fn):
-            return {**out, "mean_normal_force": math.nan, "strong_fraction": math.nan,
-                    "strong_force_share": math.nan, "fabric_anisotropy": math.nan,
-                    "fabric_angle": math.nan, "histogram": np.zeros(len(self.bins) - 1)}
+            return NetworkResult(**out, mean_normal_force=math.nan, strong_fraction=math.nan,
+                                 strong_force_share=math.nan, fabric_anisotropy=math.nan,
+                                 fabric_angle=math.nan,
+                                 fn_histogram=np.zeros(len(self.bins) - 1))
         mean = float(fn.mean())
         strong = fn > self.strong * mean
         fabric = np.einsum("ca,cb->ab", n, n) / len(n)
         w, v = np.linalg.eigh(fabric)  # ascending
         angle = math.degrees(math.atan2(v[1, 1], v[0, 1])) % 180.0
         hist, _ = np.histogram(fn / mean, bins=self.bins, density=True)
-        return {**out, "mean_normal_force": mean, "strong_fraction": float(strong.mean()),
-                "strong_force_share": float(fn[strong].sum() / fn.sum()),
-                "fabric_anisotropy": float(2 * (w[1] - w[0])), "fabric_angle": angle,
-                "histogram": hist}
+        return NetworkResult(**out, mean_normal_force=mean,
+                             strong_fraction=float(strong.mean()),
+                             strong_force_share=float(fn[strong].sum() / fn.sum()),
+                             fabric_anisotropy=float(2 * (w[1] - w[0])), fabric_angle=angle,
+                             fn_histogram=hist)
+
+
+@dataclass
+class FrictionResult(Result):
+    """Friction mobilisation of one frame's contacts (Friction.compute), or its means
+    over frames (FrictionResult.mean). bulk: disk-disk, walls: the cell's walls."""
+
+    sliding_fraction: float
+    contacts: int
+    mean_abs_mu_star_bulk: float
+    sliding_fraction_bulk: float
+    contacts_bulk: int
+    mean_abs_mu_star_walls: float
+    sliding_fraction_walls: float
+    contacts_walls: int
+    mean_abs_mu_star_intruder: float
+    sliding_fraction_intruder: float
+    contacts_intruder: int
+
+    UNITS = {name: ("count" if name.startswith("contacts") else "1") for name in (
+        "sliding_fraction", "contacts", "mean_abs_mu_star_bulk", "sliding_fraction_bulk",
+        "contacts_bulk", "mean_abs_mu_star_walls", "sliding_fraction_walls",
+        "contacts_walls", "mean_abs_mu_star_intruder", "sliding_fraction_intruder",
+        "contacts_intruder")}
 
 
 class Friction:
@@ -87,7 +151,7 @@ class Friction:
             raise IntrudemError(f"friction: sliding must be in (0, 1], got {sliding}")
         self.sliding = float(sliding)
 
-    def compute(self, contacts: dict, wall_names) -> dict:
+    def compute(self, contacts: dict, wall_names) -> FrictionResult:
         """sliding_fraction over all loaded contacts, and per kind (bulk: disk-disk,
         walls: the cell's walls, intruder) the mean |mu_star|, the sliding fraction and
         the count."""
@@ -102,4 +166,4 @@ class Friction:
             out[f"sliding_fraction_{label}"] = (float(np.mean(mu[sel] >= self.sliding))
                                                 if sel.any() else math.nan)
             out[f"contacts_{label}"] = int(sel.sum())
-        return out
+        return FrictionResult(**out)

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..errors import IntrudemError
+from .result import Result, clean
 
 
 def smooth(height: np.ndarray, force: np.ndarray, width: float) -> np.ndarray:
@@ -42,14 +43,45 @@ def linear_fit(x: np.ndarray, y: np.ndarray) -> dict | None:
 
 
 @dataclasses.dataclass
-class DragResult:
+class DragResult(Result):
     """events: arrays per event (index, height [m], peak_force [N/m], drop [N/m],
     rise [N/m], minimum_height [m]); smoothed: the smoothed force (K,) [N/m]; summary:
-    the numbers with units in their names' docs (docs/analysis.md)."""
+    the numbers, their units in DragResult.UNITS (docs/analysis.md); height (K,) [m] and
+    force (K,) [N/m]: the signal analysed."""
 
     events: dict
     smoothed: np.ndarray
     summary: dict
+    height: np.ndarray | None = None
+    force: np.ndarray | None = None
+
+    UNITS = {
+        "initial_peak_force": "N/m", "initial_peak_height": "m", "events": "count",
+        "event_spacing": "m", "event_spacing_std": "m", "event_spacing_d": "1",
+        "event_frequency": "Hz", "mean_drop": "N/m", "drop_std": "N/m", "max_drop": "N/m",
+        "mean_force": "N/m", "force_std": "N/m", "prominence": "N/m",
+        "free_surface_height": "m", "last_event_height": "m", "top_layer_depth": "m",
+        **{f"amplitude_fit.{k}": u for k, u in (
+            ("slope", "N/m per m"), ("slope_error", "N/m per m"), ("intercept", "N/m"),
+            ("intercept_error", "N/m"), ("points", "count"))},
+        **{f"top_layer_fit.{k}": u for k, u in (
+            ("slope", "N/m per m of depth"), ("slope_error", "N/m per m of depth"),
+            ("intercept", "N/m"), ("intercept_error", "N/m"), ("points", "count"))}}
+
+    def to_dict(self) -> dict:
+        """summary.json's drag group: the summary and the heights, peak forces and drops
+        of the events."""
+        return clean({**self.summary, "event_heights [m]": self.events["height"],
+                      "event_peak_forces [N/m]": self.events["peak_force"],
+                      "event_drops [N/m]": self.events["drop"]})
+
+    def plot(self, ax=None):
+        """F against H [mm]: recorded, smoothed, the events, the top layer and the free
+        surface; inset: the event drops against H and their linear fit. Returns the axes
+        (a new Figure's when ax is None)."""
+        from ..plots.report import drag_force_axes
+
+        return drag_force_axes(ax, self)
 
 
 AUTO_PROMINENCE = 0.15  # default prominence, as a fraction of the mean drag force
@@ -146,14 +178,16 @@ class DragEvents:
             "event_frequency": (abs(velocity) / mean_spacing
                                 if velocity and len(spacing) else math.nan),
             "mean_drop": float(np.mean(drops)) if drops else math.nan,
+            "drop_std": float(np.std(drops)) if drops else math.nan,
             "max_drop": float(np.max(drops)) if drops else math.nan,
             "amplitude_fit": amp_fit,
             "mean_force": float(f.mean()),
+            "force_std": float(f.std()),
             "prominence": prominence,
         }
         if surface is not None:
             summary.update(self._top_layer(h, fs, peaks, float(surface)))
-        return DragResult(events, fs, summary)
+        return DragResult(events, fs, summary, h, f)
 
     @staticmethod
     def _top_layer(h, fs, peaks, surface) -> dict:

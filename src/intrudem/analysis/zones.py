@@ -1,14 +1,15 @@
-"""Mobility zones of v* maps, the mobilised cone above the intruder, and the bed's free
-surface and solid fraction (MODEL.md 9)."""
+"""Mobility zones of v* maps, and the bed's free surface and solid fraction (MODEL.md 9;
+the mobilised cone is in cone.py)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from ..errors import IntrudemError
 from ..surface import column_tops, free_surface
-from .drag import linear_fit
+from .result import Result, nan_mean
 
 ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
 THRESHOLDS = (0.25, 0.75)  # the v* zone limits of MODEL.md 9 (low, high)
@@ -34,6 +35,53 @@ def zone_masks(v_star: np.ndarray, thresholds=THRESHOLDS) -> dict[str, np.ndarra
             "fast": v_star > high}
 
 
+@dataclasses.dataclass
+class ZoneResult(Result):
+    """Per zone its area [m^2] and share of the bed's area, and the bed's area [m^2]:
+    arrays over the maps' leading dims (one value per frame in the report)."""
+
+    slow_area: np.ndarray
+    slow_fraction: np.ndarray
+    intermediate_area: np.ndarray
+    intermediate_fraction: np.ndarray
+    fast_area: np.ndarray
+    fast_fraction: np.ndarray
+    bed_area: np.ndarray
+    thresholds: tuple[float, float] = THRESHOLDS
+
+    UNITS = {**{f"{z}_{q}": u for z in ZONES for q, u in (("fraction", "1"),
+                                                           ("area", "m^2"))},
+             "bed_area": "m^2"}
+    HIDDEN = ("thresholds",)
+
+    def to_dict(self) -> dict:
+        """Means over the frames, NaN-free ones (summary.json's zones group)."""
+        return {name: nan_mean(getattr(self, name)) for name in self.UNITS}
+
+    @classmethod
+    def concatenate(cls, parts: list["ZoneResult"]) -> "ZoneResult":
+        """One result over the frames of several (batches of frames)."""
+        names = [f.name for f in dataclasses.fields(cls) if f.name != "thresholds"]
+        return cls(**{n: np.concatenate([np.atleast_1d(getattr(p, n)) for p in parts])
+                      for n in names}, thresholds=parts[0].thresholds)
+
+    def labels(self) -> dict[str, str]:
+        """Each zone's name with its v* range, for legends."""
+        low, high = self.thresholds
+        return {"slow": f"slow (v* < {low:g})", "intermediate": f"intermediate ({low:g}-"
+                f"{high:g})", "fast": f"fast (v* > {high:g})"}
+
+    def plot(self, ax=None, height=None):
+        """The zones' shares of the bed's area against H [mm] (height (n,) [m]; the frame
+        index without it); returns the axes (a new Figure's when ax is None)."""
+        from ..plots.report import series_axes
+
+        x = np.arange(len(np.atleast_1d(self.bed_area))) if height is None else height
+        return series_axes(ax, x, [(label, getattr(self, f"{z}_fraction")) for z, label
+                                   in self.labels().items()],
+                           "share of the bed's area", height=height is not None)
+
+
 class MobilityZones:
     """Areas of the three v* zones inside the bed.
 
@@ -44,7 +92,8 @@ class MobilityZones:
     def __init__(self, thresholds=THRESHOLDS, phi_min: float = 0.3):
         self.thresholds, self.phi_min = zone_thresholds(thresholds), float(phi_min)
 
-    def compute(self, v_star: np.ndarray, solid_fraction: np.ndarray, dx: float) -> dict:
+    def compute(self, v_star: np.ndarray, solid_fraction: np.ndarray,
+                dx: float) -> ZoneResult:
         """v_star, solid_fraction: (..., ny, nx) on a grid of spacing dx [m]. Returns
         per zone the area [m^2] and its fraction of the bed's area (arrays over the
         leading dims), and the bed area [m^2]."""
@@ -57,85 +106,7 @@ class MobilityZones:
             out[f"{name}_area"] = area
             out[f"{name}_fraction"] = np.where(bed_area > 0, area / np.maximum(bed_area, cell),
                                                np.nan)
-        return out
-
-
-class ConeAngle:
-    """The opening angle beta of the mobilised cone above the intruder.
-
-    In each grid row between `start` [m] above the intruder's top face and `height` [m]
-    above it (default (Lc - L) / 2 tan 60deg, stopping 2 `margin` below the free
-    surface), the region v* > threshold that contains the centre line is found and its
-    two edges located by linear interpolation. An edge is kept if it lies more than
-    `margin` [m] from a side wall. The edges' horizontal distance beyond the intruder's
-    tips, s = abs(x - x_c) - L/2, is fitted as s = (y - y_top) / tan(beta) + s0 (least
-    squares, both sides together): beta is the angle of the cone's sides from the
-    horizontal (above 90 deg when they close upwards), its error from the slope's
-    standard error, and the walls truncate the cone above H_beta = (Lc - L) tan(beta) / 2
-    (MODEL.md 9; undefined for beta >= 90 deg)."""
-
-    def __init__(self, threshold: float = 0.25, start: float = 3e-3,
-                 height: float | None = None, margin: float = 3e-3):
-        self.threshold, self.start = float(threshold), float(start)
-        self.height, self.margin = height, float(margin)
-
-    def edges(self, v_star: np.ndarray, x: np.ndarray, y: np.ndarray, x_c: float,
-              y_top: float, length: float, cell: tuple[float, float],
-              surface: float | None = None):
-        """(y', s, side): per kept edge its height above the top face [m], its distance
-        beyond the intruder's tip [m] and its side (-1 left, +1 right)."""
-        x0, x1 = cell
-        height = self.height if self.height is not None else \
-            0.5 * (x1 - x0 - length) * math.tan(math.radians(60.0))
-        top = y_top + height
-        if surface is not None:
-            top = min(top, surface - 2 * self.margin)
-        jc = int(np.argmin(np.abs(x - x_c)))
-        ys, ss, sides = [], [], []
-        for r in np.nonzero((y >= y_top + self.start) & (y <= top))[0]:
-            row = v_star[r]
-            if not row[jc] > self.threshold:
-                continue
-            above = row > self.threshold
-            for step in (-1, 1):
-                k = jc
-                while 0 <= k + step < len(x) and above[k + step]:
-                    k += step
-                if not 0 <= k + step < len(x) or not np.isfinite(row[k + step]):
-                    continue  # the region reaches the grid's edge or a node without beads
-                a, b = row[k], row[k + step]  # a above threshold, b below
-                xe = x[k] + (x[k + step] - x[k]) * (a - self.threshold) / (a - b)
-                if xe - x0 < self.margin or x1 - xe < self.margin:
-                    continue
-                ys.append(y[r] - y_top)
-                ss.append(abs(xe - x_c) - 0.5 * length)
-                sides.append(step)
-        return np.array(ys), np.array(ss), np.array(sides)
-
-    def compute(self, v_star, x, y, *, x_c: float, y_top: float, length: float,
-                cell: tuple[float, float], surface: float | None = None) -> dict:
-        """v_star (ny, nx) on coordinates x (nx,), y (ny,) [m] (lab frame); x_c [m]: the
-        intruder's axis; y_top [m]: its top face; length [m]: L; cell (x0, x1) [m]: the
-        side walls; surface [m]: the free surface. Returns beta_deg, beta_error_deg,
-        H_beta [m], H_beta_error [m], offset s0 [m] and the number of edge points (NaN
-        when fewer than 4 edges were found)."""
-        ys, ss, _ = self.edges(np.asarray(v_star), np.asarray(x), np.asarray(y), x_c,
-                               y_top, length, cell, surface)
-        fit = linear_fit(ys, ss)
-        if fit is None or len(ys) < 4:
-            return {"beta_deg": math.nan, "beta_error_deg": math.nan, "H_beta": math.nan,
-                    "H_beta_error": math.nan, "offset": math.nan, "points": int(len(ys))}
-        m, dm = fit["slope"], fit["slope_error"]  # m = 1 / tan(beta)
-        # beta >= 90 deg (m <= 0: sides vertical or closing upwards) is kept, so that a
-        # near-vertical cone is not biased low by dropping its noisy side; the walls then
-        # never truncate it and H_beta is undefined
-        beta = math.atan2(1.0, m)
-        d_beta = dm / (1.0 + m * m)
-        half = 0.5 * (cell[1] - cell[0] - length)
-        h_beta, h_err = (half / m, half * dm / (m * m)) if m > 0 else (math.nan, math.nan)
-        return {"beta_deg": math.degrees(beta), "beta_error_deg": math.degrees(d_beta),
-                "H_beta": h_beta, "H_beta_error": h_err,
-                "offset": fit["intercept"], "points": int(len(ys))}
+        return ZoneResult(**out, thresholds=self.thresholds)
 
 
 def surface_profile(position: np.ndarray, diameter: np.ndarray, cell: tuple[float, float],
@@ -159,3 +130,25 @@ def bed_state(position, diameter, cell, d_mean, intruder_area: float = 0.0,
         area -= intruder_area
     return {"free_surface": surface,
             "solid_fraction": float(np.sum(0.25 * np.pi * np.asarray(diameter) ** 2) / area)}
+
+
+@dataclasses.dataclass
+class BedResult(Result):
+    """The bed over the pull-off: free surface at the start [m], solid fraction at the
+    start and the end, dilatancy phi_start / phi_end - 1 and its largest value."""
+
+    free_surface: float
+    solid_fraction: float
+    solid_fraction_end: float
+    dilatancy: float
+    max_dilatancy: float
+
+    UNITS = {"free_surface": "m", "solid_fraction": "1", "solid_fraction_end": "1",
+             "dilatancy": "1", "max_dilatancy": "1"}
+
+    @classmethod
+    def from_frames(cls, free_surface: np.ndarray, solid_fraction: np.ndarray) -> "BedResult":
+        """free_surface, solid_fraction (n,): bed_state of each frame, in order."""
+        phi = np.asarray(solid_fraction, dtype=float)
+        return cls(float(free_surface[0]), float(phi[0]), float(phi[-1]),
+                   float(phi[0] / phi[-1] - 1), float(np.nanmax(phi[0] / phi - 1)))

@@ -1,25 +1,33 @@
-"""Shared by the figure modules: a headless pyplot and saving as PNG and SVG."""
+"""Shared by the figure modules: figures without pyplot and saving as PNG and SVG.
+
+Figures are `matplotlib.figure.Figure` objects made directly, never through pyplot: no
+backend is chosen and no global state touched, so the same code draws headless (the
+report) and in a notebook (`result.plot()` inline, on the notebook's backend)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 
-def pyplot():
-    """matplotlib.pyplot on the Agg backend (no display needed)."""
-    import matplotlib
+def figure(**kw):
+    """A new Figure with constrained layout (tight, no empty margins); kw: figsize..."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    return Figure(layout="constrained", **kw)
 
-    return plt
+
+def axes(ax=None, **kw):
+    """`ax`, or the axes of a new figure(**kw) when it is None (plot(ax=None) of the
+    result classes)."""
+    return ax if ax is not None else figure(**kw).add_subplot()
 
 
 def save(fig, path, dpi: int = 150) -> list[Path]:
     """PNG (at dpi) and SVG of a figure beside each other (path without suffix or with
-    one); closes the figure and returns both paths."""
+    one); returns both paths. The figure is not registered with pyplot: it is freed with
+    its last reference."""
     path = Path(path).with_suffix("")
     out = [path.with_suffix(".png"), path.with_suffix(".svg")]
-    fig.savefig(out[0], dpi=dpi)
-    fig.savefig(out[1])
-    pyplot().close(fig)
+    # "tight": equal-aspect maps leave no empty band around them
+    for p, kw in ((out[0], {"dpi": dpi}), (out[1], {})):
+        fig.savefig(p, bbox_inches="tight", pad_inches=0.04, **kw)
     return out

@@ -8,17 +8,15 @@ import numpy as np
 
 def plot_drag(height, drag_force, path: str | Path, title: str = "") -> Path:
     """Save F_drag [N/m] against H [mm] as a PNG; returns the path."""
-    from .common import pyplot
+    from .common import figure
 
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(np.asarray(height) * 1e3, drag_force, lw=1.2)
+    fig = figure(figsize=(6, 4))
+    ax = fig.add_subplot()
+    ax.plot(np.asarray(height) * 1e3, np.asarray(drag_force), lw=1.2)
     ax.set_xlabel("intruder height H [mm]")
     ax.set_ylabel("drag force F [N/m]")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path

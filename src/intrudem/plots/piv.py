@@ -10,9 +10,8 @@ def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
     """Time-mean speed of PIV and of coarse graining [mm/s] on the common grid, with the
     v* zone boundaries, and v*_PIV - v*_CG; saved as PNG and SVG beside each other
     (path without suffix or with .png). Returns the paths."""
-    from .common import pyplot, save
+    from .common import figure, save
 
-    plt = pyplot()
     mean = common.mean("time")
     x, y = common.x.values * 1e3, common.y.values * 1e3
     speeds = [mean.speed_piv.values * 1e3, mean.speed_cg.values * 1e3]
@@ -23,8 +22,8 @@ def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
     span = float(np.nanpercentile(np.abs(diff), 99)) or 1.0
 
     aspect = (y[-1] - y[0]) / max(x[-1] - x[0], 1e-12)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 1.2 + 3.6 * min(max(aspect, 0.4), 2.0)),
-                             sharey=True, constrained_layout=True)
+    fig = figure(figsize=(13, 1.2 + 3.6 * min(max(aspect, 0.4), 2.0)))
+    axes = fig.subplots(1, 3, sharey=True)
     for ax, s, title in zip(axes[:2], speeds, ("PIV", "coarse graining")):
         im = ax.pcolormesh(x, y, s, cmap="viridis", vmin=0, vmax=top, shading="nearest")
         ax.contour(x, y, s, levels=levels, colors="white", linewidths=0.8,

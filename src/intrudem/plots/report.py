@@ -1,12 +1,14 @@
-"""The figures of the report (intrudem report, docs/analysis.md). Each function draws one
-figure from arrays and saves it as PNG and SVG; lengths are shown in mm."""
+"""The figures of the report (intrudem report, docs/analysis.md): `draw` makes all of them
+from a ReportResults; each other function draws one figure from arrays and saves it as
+PNG and SVG, or (`*_axes`) draws into given axes for a result's `plot(ax=None)`. Lengths
+are shown in mm. No pyplot: figures are matplotlib.figure.Figure objects."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 
-from .common import pyplot, save
+from .common import axes, figure, save
 
 ZONE_COLOURS = ("#2c3e73", "#3aa0a0", "#f2c14e")  # slow, intermediate, fast
 MM = 1e3
@@ -65,9 +67,8 @@ def _frame_axes(ax, cell, top, title):
 
 def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
     """snapshots: list of (title, position, diameter, intruder_y, top [m], walls or None)."""
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(snapshots), figsize=(4.2 * len(snapshots), 6.5),
-                             constrained_layout=True)
+    fig = figure(figsize=(4.2 * len(snapshots), 6.5))
+    axes = fig.subplots(1, len(snapshots))
     for ax, (title, pos, d, iy, top, own_walls) in zip(np.atleast_1d(axes), snapshots):
         draw_disks(ax, pos, d)
         w, n = own_walls if own_walls is not None else (walls, names)
@@ -76,13 +77,14 @@ def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
     return save(fig, path)
 
 
-def drag_force(path, height, force, smoothed, events, fit, surface=None,
-               last_event=None) -> list[Path]:
-    """F_drag against H with the events marked; inset: event drop against H and its fit."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    ax.plot(height * MM, force, color="0.7", lw=0.6, label="recorded")
-    ax.plot(height * MM, smoothed, color="#1f4e79", lw=1.0, label="smoothed")
+def drag_force_axes(ax, result):
+    """result: a DragResult. F against H with the events marked, the top layer and the
+    free surface; inset: event drop against H and its fit. Returns the axes."""
+    ax = axes(ax, figsize=(8, 4.5))
+    events, summary = result.events, result.summary
+    surface, last_event = summary.get("free_surface_height"), summary.get("last_event_height")
+    ax.plot(result.height * MM, result.force, color="0.7", lw=0.6, label="recorded")
+    ax.plot(result.height * MM, result.smoothed, color="#1f4e79", lw=1.0, label="smoothed")
     ax.plot(events["height"] * MM, events["peak_force"], "v", color="#c0392b", ms=4,
             label=f"{len(events['height'])} loading/rupture events")
     if last_event is not None and surface is not None:
@@ -94,6 +96,7 @@ def drag_force(path, height, force, smoothed, events, fit, surface=None,
     ax.set_ylabel("drag force F [N/m]")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
+    fit = summary.get("amplitude_fit")
     if len(events["height"]) >= 2:
         inset = ax.inset_axes([0.42, 0.52, 0.28, 0.4])
         inset.plot(events["height"] * MM, events["drop"], "o", ms=2.5, color="#c0392b")
@@ -103,7 +106,7 @@ def drag_force(path, height, force, smoothed, events, fit, surface=None,
         inset.set_xlabel("H [mm]", fontsize=7)
         inset.set_ylabel("drop [N/m]", fontsize=7)
         inset.tick_params(labelsize=6)
-    return save(fig, path)
+    return ax
 
 
 def _network(ax, segs, fn, cmap="inferno_r", vmax=None):
@@ -120,9 +123,8 @@ def _network(ax, segs, fn, cmap="inferno_r", vmax=None):
 
 def force_network(path, frames, cell, walls, names, top) -> list[Path]:
     """frames: list of (title, segments (C, 2, 2) [m], F_n (C,) [N/m], intruder_y)."""
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(frames), figsize=(4.2 * len(frames) + 0.8, 6.5),
-                             constrained_layout=True)
+    fig = figure(figsize=(4.2 * len(frames) + 0.8, 6.5))
+    axes = fig.subplots(1, len(frames))
     vmax = max([float(np.percentile(f[2], 99)) for f in frames if len(f[2])] or [1.0])
     for ax, (title, segs, fn, iy) in zip(np.atleast_1d(axes), frames):
         lc = _network(ax, segs, fn, vmax=vmax)
@@ -138,13 +140,12 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Rectangle
 
-    plt = pyplot()
     cmap = ListedColormap(ZONE_COLOURS)
     cmap.set_over(ZONE_COLOURS[-1])
     top = 2 * thresholds[1]  # the colour bar's fast band; larger v* take its colour
     norm = BoundaryNorm([0, thresholds[0], thresholds[1], top], 3)
-    fig, axes = plt.subplots(1, len(maps), figsize=(3.2 * len(maps) + 1, 5.5), sharey=True,
-                             constrained_layout=True)
+    fig = figure(figsize=(3.2 * len(maps) + 1, 5.5))
+    axes = fig.subplots(1, len(maps), sharey=True)
     for ax, (title, vs), box in zip(np.atleast_1d(axes), maps, intruder_boxes):
         im = ax.pcolormesh(x * MM, y * MM, np.ma.masked_invalid(vs), cmap=cmap, norm=norm,
                            shading="nearest", rasterized=True)
@@ -165,8 +166,8 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
 
 def space_time(path, heights, y, vy_star, surface) -> list[Path]:
     """Vertical velocity on the centre line, v_y / V, against H (x axis) and y."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    fig = figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     # +-1.5 V: beads moving with the intruder (v_y = V) stand out; the fast fall of beads
     # into the cavity during a rupture saturates the colour rather than hiding the rest
     im = ax.pcolormesh(heights * MM, y * MM, vy_star.T, cmap="RdBu_r", vmin=-1.5, vmax=1.5,
@@ -184,12 +185,12 @@ def intruder_flow(path, x, y, vx, vy, speed_star, length, thickness, title) -> l
     """Velocity relative to the intruder near it: speed (colour) and streamlines."""
     from matplotlib.patches import Rectangle
 
-    plt = pyplot()
     rows = np.isfinite(speed_star).any(axis=1)  # crop to where there are beads
     cols = np.isfinite(speed_star).any(axis=0)
     x, y = x[cols], y[rows]
     vx, vy, speed_star = (a[np.ix_(rows, cols)] for a in (vx, vy, speed_star))
-    fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
+    fig = figure(figsize=(7, 5.5))
+    ax = fig.subplots()
     im = ax.pcolormesh(x * MM, y * MM, speed_star, cmap="magma", shading="nearest",
                        vmin=0, vmax=float(np.nanpercentile(speed_star, 99)))
     ax.streamplot(x * MM, y * MM, np.nan_to_num(vx), np.nan_to_num(vy), color="w",
@@ -209,8 +210,8 @@ def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell,
     """The force network over the coarse-grained speed, log colour scale."""
     from matplotlib.colors import LogNorm
 
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6, 7), constrained_layout=True)
+    fig = figure(figsize=(6, 7))
+    ax = fig.subplots()
     vs = np.ma.masked_invalid(np.where(speed_star > 0, speed_star, np.nan))
     im = ax.pcolormesh(x * MM, y * MM, vs, cmap="Greys", shading="nearest",
                        norm=LogNorm(vmin=1e-3, vmax=max(float(np.nanmax(vs)), 2e-3)))
@@ -226,8 +227,8 @@ def friction(path, points, mu_star, fn, ft, mu, walls, names, iy, cell, top,
              title, sliding: float = 0.99) -> list[Path]:
     """Left: mu* at each contact point; right: the Coulomb cone, F_t against F_n, the
     contacts with |mu*| >= sliding in red."""
-    plt = pyplot()
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 6), constrained_layout=True)
+    fig = figure(figsize=(11, 6))
+    a, b = fig.subplots(1, 2)
     sc = a.scatter(points[:, 0] * MM, points[:, 1] * MM, c=mu_star, s=3, cmap="coolwarm",
                    vmin=-1, vmax=1, rasterized=True)
     draw_walls(a, walls, names, iy)
@@ -249,45 +250,62 @@ def friction(path, points, mu_star, fn, ft, mu, walls, names, iy, cell, top,
 
 
 def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
-    """panels: list of (title, v* map (ny, nx) in the intruder's frame, edge points
-    (y', s) [m], result dict): the map, its v* = threshold contour, the edges found and
-    the fitted sides s = y' / tan(beta) + s0."""
+    """panels: list of (title, v* map (ny, nx) in the intruder's frame, its ConeFit): the
+    map, its v* = threshold contour, the edges found and the fitted sides
+    s = y' / tan(beta) + s0."""
     from matplotlib.patches import Rectangle
 
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.3 * len(panels) + 1, 5.5),
-                             sharey=True, constrained_layout=True)
-    for ax, (title, vs, (ys, ss, side), res) in zip(np.atleast_1d(axes), panels):
+    fig = figure(figsize=(3.3 * len(panels) + 1, 5.5))
+    axs = fig.subplots(1, len(panels), sharey=True)
+    for ax, (title, vs, fit) in zip(np.atleast_1d(axs), panels):
+        ys, ss, side = fit.edges
         im = ax.pcolormesh(x * MM, y * MM, vs, cmap="viridis", vmin=0, vmax=1.2,
                            shading="nearest", rasterized=True)
         ax.contour(x * MM, y * MM, vs, [threshold], colors="w", linewidths=0.8)
         top = thickness / 2
         ax.plot(side * (0.5 * length + ss) * MM, (top + ys) * MM, ".", color="#c0392b",
                 ms=1.5)
-        beta = res.get("beta_deg")
-        if beta is not None and np.isfinite(beta):
+        if np.isfinite(fit.beta_deg):
             yy = np.array([0.0, ys.max() if len(ys) else 0.0])
-            s = res["offset"] + yy / np.tan(np.radians(beta))
+            s = fit.offset + yy / np.tan(np.radians(fit.beta_deg))
             for sign in (-1, 1):
                 ax.plot(sign * (0.5 * length + s) * MM, (top + yy) * MM, "k-", lw=1.2)
-            title += f"\nbeta = {beta:.1f} +- {res['beta_error_deg']:.1f} deg"
+            title += f"\nbeta = {fit.beta_deg:.1f} +- {fit.beta_error_deg:.1f} deg"
         ax.add_patch(Rectangle((-length / 2 * MM, -thickness / 2 * MM), length * MM,
                                thickness * MM, color="#b03a2e"))
         ax.set_aspect("equal")
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("x - x$_{intruder}$ [mm]")
-    np.atleast_1d(axes)[0].set_ylabel("y - H [mm]")
-    fig.colorbar(im, ax=axes, label="v* (lab-frame speed / V), mean over the frames",
+    np.atleast_1d(axs)[0].set_ylabel("y - H [mm]")
+    fig.colorbar(im, ax=axs, label="v* (lab-frame speed / V), mean over the frames",
                  shrink=0.7)
     return save(fig, path)
 
 
-def force_distribution(path, bins, pdf) -> list[Path]:
-    """The pdf of F_n / <F_n> (disk-disk contacts, mean over the frames), log scale, with
-    the exponential exp(-f) for reference."""
-    plt = pyplot()
+def cone_angle_axes(ax, cone):
+    """cone: a ConeResult. Each bin's beta against H with its error bar; the run's beta
+    and its error as a band. Returns the axes."""
+    ax = axes(ax, figsize=(7, 4))
+    ax.errorbar(cone.heights * MM, cone.bin_beta_deg, yerr=cone.bin_beta_error_deg,
+                fmt="o", ms=4, capsize=3, color="#1f4e79", label="height bins")
+    if np.isfinite(cone.beta_deg):
+        ax.axhspan(cone.beta_deg - cone.beta_error_deg, cone.beta_deg + cone.beta_error_deg,
+                   color="#f2c14e", alpha=0.3)
+        ax.axhline(cone.beta_deg, color="k", lw=0.8,
+                   label=f"beta = {cone.beta_deg:.1f} +- {cone.beta_error_deg:.1f} deg")
+    ax.set_xlabel("intruder height H [mm]")
+    ax.set_ylabel("cone opening angle beta [deg]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def force_distribution_axes(ax, bins, pdf):
+    """The pdf of F_n / <F_n> (bins: edges (B+1,), pdf (B,)), log scale, with the
+    exponential exp(-f) for reference. Returns the axes."""
+    ax = axes(ax, figsize=(5.5, 4))
+    bins, pdf = np.asarray(bins, dtype=float), np.asarray(pdf, dtype=float)
     centres = 0.5 * (bins[:-1] + bins[1:])
-    fig, ax = plt.subplots(figsize=(5.5, 4), constrained_layout=True)
     ax.semilogy(centres, np.where(pdf > 0, pdf, np.nan), "o-", ms=3, lw=0.8,
                 label="contacts")
     ax.semilogy(centres, np.exp(-centres), "k--", lw=0.8, label="exp(-F$_n$/<F$_n$>)")
@@ -296,22 +314,33 @@ def force_distribution(path, bins, pdf) -> list[Path]:
     ax.set_ylabel("probability density")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, which="both")
-    return save(fig, path)
+    return ax
 
 
-def series(path, height, curves, ylabel, title="") -> list[Path]:
-    """Quantities against H: curves is a list of (label, values)."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+def series_axes(ax, x, curves, ylabel, title="", height=True):
+    """Quantities against H [m] (height=True, shown in mm) or another x: curves is a
+    list of (label, values). Returns the axes."""
+    ax = axes(ax, figsize=(7, 4))
+    x = np.asarray(x, dtype=float) * (MM if height else 1.0)
     for label, values in curves:
-        ax.plot(height * MM, values, lw=1.0, marker=".", ms=3, label=label)
-    ax.set_xlabel("intruder height H [mm]")
+        ax.plot(x, values, lw=1.0, marker=".", ms=3, label=label)
+    ax.set_xlabel("intruder height H [mm]" if height else "frame")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3)
     if len(curves) > 1:
         ax.legend(fontsize=8)
-    return save(fig, path)
+    return ax
+
+
+def series(path, height, curves, ylabel, title="") -> list[Path]:
+    """Quantities against H [m], saved: curves is a list of (label, values)."""
+    return save(series_axes(None, height, curves, ylabel, title).figure, path)
+
+
+def saved(path, ax) -> list[Path]:
+    """Save the figure of an axes drawn by a result's plot() (PNG and SVG)."""
+    return save(ax.figure, path)
 
 
 def animation(path, frames, diameter, walls, names, cell, top, velocity) -> Path:
@@ -319,8 +348,8 @@ def animation(path, frames, diameter, walls, names, cell, top, velocity) -> Path
     speed / V. frames: list of (time, H, position, velocity)."""
     from matplotlib import animation as anim
 
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(4, 6), constrained_layout=True)
+    fig = figure(figsize=(4, 6))
+    ax = fig.subplots()
     t, h, pos, vel = frames[0]
     coll = draw_disks(ax, pos, diameter, np.hypot(*vel.T) / velocity, cmap="viridis",
                       vmin=0, vmax=1.2)
@@ -346,5 +375,123 @@ def animation(path, frames, diameter, walls, names, cell, top, velocity) -> Path
     else:
         out = path.with_suffix(".gif")
         movie.save(out, writer=anim.PillowWriter(fps=8), dpi=70)
-    plt.close(fig)
     return out
+
+
+def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[Path]:
+    """Every figure of the report from a ReportResults (report.Report.compute) into the
+    folder out; `run` (the open run file it came from) gives the frames drawn as disks
+    and contact networks. Returns the files written. progress(stage, done, total)."""
+    from ..analysis import frame_contacts, segments
+    from ..scenarios.fill import lattice_sites, walls_for
+
+    say = progress or (lambda stage, done, total: None)
+    out = Path(out)
+    cfg, m, ser = run.config, results.maps, results.series
+    walls, names = run.walls, run.wall_names
+    length, thick = cfg.intruder.length, cfg.intruder.thickness
+    cell = (0.0, cfg.cell.width)
+    speed = abs(cfg.pulloff.velocity)
+    heights, surface = ser["frame_height"], results.bed.free_surface
+    x_i = float(walls[names.index("intruder"), 0])
+    f0, fs = run.frame(0), run.frame(m.snapshot)
+    at = f"H = {fs.intruder_height * MM:.1f} mm"
+    view = m.top + 5e-3
+    paths: list[Path] = []
+
+    # setup: the lattice the preparation starts from, the filled bed, the pull-off
+    start_walls = walls_for(cfg)
+    rows = np.array([w.row() for w in start_walls])
+    sites = lattice_sites(cfg)
+    lattice_top = float(sites[:, 1].max()) + cfg.particles.d_max
+    paths += setup_snapshots(out / "setup", [
+        ("preparation: " + cfg.preparation.method + " (start)", sites, run.diameter,
+         heights[0], lattice_top, (rows, [w.name for w in start_walls])),
+        ("filled bed", f0.position, run.diameter, heights[0], view, None),
+        (f"pull-off, {at}", fs.position, run.diameter, fs.intruder_height, view, None)],
+        walls, names, cell)
+    say("figures", 1, 12)
+    paths += saved(out / "drag_force", results.drag.plot())
+
+    if results.contacts:
+        segs, fn = segments(frame_contacts(fs), fs.position)
+        paths += force_network(out / "force_network", [(at, segs, fn, fs.intruder_height)],
+                               cell, walls, names, view)
+        paths += saved(out / "fn_distribution", results.network.plot())
+    say("figures", 3, 12)
+
+    # a loading/rupture event: before its peak, at it, after the drop
+    ev = results.drag.events
+    if len(ev["height"]) and results.contacts:
+        e = int(np.argmax(ev["drop"]))
+        k2 = int(np.argmin(np.abs(heights - ev["height"][e])))
+        k3 = min(max(int(np.searchsorted(heights, ev["minimum_height"][e])), k2 + 1),
+                 len(heights) - 1)
+        trio = []
+        for label, k in (("before the peak", max(k2 - 1, 0)), ("at the peak", k2),
+                         ("after the drop", k3)):
+            f = run.frame(k)
+            s, fnk = segments(frame_contacts(f), f.position)
+            trio.append((f"{label}: H = {f.intruder_height * MM:.1f} mm", s, fnk,
+                         f.intruder_height))
+        paths += force_network(out / "event", trio, cell, walls, names,
+                               min(view, ev["height"][e] + 0.06))
+    say("figures", 4, 12)
+
+    boxes = [(x_i - length / 2, x_i + length / 2, heights[k] - thick / 2,
+              heights[k] + thick / 2) for k in m.map_frames]
+    paths += zone_maps(out / "zones", [(f"H = {heights[k] * MM:.1f} mm", m.v_star[k])
+                                       for k in m.map_frames],
+                       m.x, m.y, results.zones.thresholds, boxes, cell)
+    paths += space_time(out / "centre_line", heights, m.y, m.centre_line, surface)
+    say("figures", 6, 12)
+    if m.flow is not None:
+        x, y, vx, vy, h = m.flow
+        near, xs = np.abs(y) <= 3 * length, np.abs(x) <= 3 * length
+        sub = np.ix_(near, xs)
+        paths += intruder_flow(out / "intruder_flow", x[xs], y[near], vx[sub], vy[sub],
+                               np.hypot(vx[sub], vy[sub]) / speed, length, thick,
+                               f"intruder's frame, frames about H = {h * MM:.0f} mm")
+    if results.contacts:
+        paths += network_over_speed(out / "network_speed", m.x, m.y, m.v_star[m.snapshot],
+                                    segs, fn, walls, names, fs.intruder_height, cell, view,
+                                    at)
+        c = frame_contacts(fs)
+        on = np.asarray(c["normal_force"]) > 0
+        paths += friction(out / "friction", np.asarray(c["point"])[on],
+                          np.asarray(c["mu_star"])[on], np.asarray(c["normal_force"])[on],
+                          np.asarray(c["tangential_force"])[on], cfg.material.mu, walls,
+                          names, fs.intruder_height, cell, view, at,
+                          sliding=results.parameters["friction"]["sliding [|mu*|]"])
+        paths += series(out / "mu_star", heights,
+                        [("bulk (disk-disk)", ser["mean_abs_mu_star_bulk"]),
+                         ("walls", ser["mean_abs_mu_star_walls"]),
+                         ("sliding fraction, all", ser["sliding_fraction"])],
+                        "mean |mu*|, sliding fraction")
+        paths += series(out / "network_stats", heights,
+                        [("coordination number Z", ser["coordination"]),
+                         ("strong contacts (share)", ser["strong_fraction"]),
+                         ("force carried by strong contacts", ser["strong_force_share"]),
+                         ("fabric anisotropy a", ser["fabric_anisotropy"])], "")
+    say("figures", 9, 12)
+    paths += saved(out / "zone_areas", results.zones.plot(height=heights))
+    phi = ser["solid_fraction"]
+    paths += series(out / "solid_fraction", heights,
+                    [("solid fraction of the bed", phi),
+                     ("dilatancy phi_0 / phi - 1", phi[0] / phi - 1)], "")
+    if len(results.cone.fits):
+        paths += saved(out / "cone_angle", results.cone.plot())
+        paths += cone(out / "cone", list(zip(m.cone_labels, m.cone_v_star,
+                                             results.cone.fits)),
+                      m.cone_x, m.cone_y, results.parameters["cone"]["threshold [v*]"],
+                      length, thick)
+    say("figures", 11, 12)
+    if animation_frames:
+        ks = np.unique(np.linspace(0, len(heights) - 1,
+                                   min(animation_frames, len(heights))).astype(int))
+        frames = [(f.time, f.intruder_height, f.position, f.velocity)
+                  for f in map(run.frame, ks)]
+        paths.append(animation(out / "pulloff", frames, run.diameter, walls, names, cell,
+                               view, speed))
+    say("figures", 12, 12)
+    return paths
