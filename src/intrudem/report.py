@@ -403,6 +403,7 @@ SECTIONS = [
      "vertical velocity and the flow in the intruder's frame."),
     ("Bed", ["solid_fraction.png"], "bed", "Solid fraction and dilatancy."),
 ]
+UNIT_SHOWN = {"1": "-"}  # how a unit reads in the page: a ratio has none
 MIME = {".png": "image/png", ".gif": "image/gif", ".mp4": "video/mp4"}
 
 
@@ -427,7 +428,7 @@ def _key_rows(summary: dict, group: str) -> list[tuple[str, str, str]]:
             return
         if isinstance(value, list):
             value = ", ".join(_g(v, 4) for v in value)
-        rows.append((key, _g(value, 4), {"1": "-"}.get(unit, unit)))
+        rows.append((key, _g(value, 4), UNIT_SHOWN.get(unit, unit)))
 
     for key, value in summary[group].items():
         if isinstance(value, dict):
@@ -463,7 +464,7 @@ def render_html(results: ReportResults, out: Path) -> str:
     groups = [g for _, _, g, _ in SECTIONS] + ["cone"]
     return env.get_template("report.html.j2").render(
         path=results.run["path"], sentences=text,
-        headline=[(q, _g(v), _g(e) if e is not None else "", u, note)
+        headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note)
                   for q, v, e, u, note in rows],
         sections=sections, movie=embed(movie) if movie else None,
         tables=[(g, _key_rows(summary, g)) for g in groups],

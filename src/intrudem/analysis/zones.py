@@ -3,7 +3,6 @@ the mobilised cone is in cone.py)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
