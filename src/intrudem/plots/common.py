@@ -8,11 +8,13 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def figure(**kw):
-    """A new Figure with constrained layout (tight, no empty margins); kw: figsize..."""
+def figure(compressed: bool = False, **kw):
+    """A new Figure with constrained layout (tight, no empty margins); compressed: the
+    constrained layout that also closes the gaps between equal-aspect maps and their
+    shared colour bar; kw: figsize..."""
     from matplotlib.figure import Figure
 
-    return Figure(layout="constrained", **kw)
+    return Figure(layout="compressed" if compressed else "constrained", **kw)
 
 
 def axes(ax=None, **kw):

@@ -65,6 +65,12 @@ def _frame_axes(ax, cell, top, title):
     ax.set_title(title)
 
 
+def _panel_height(width: float, x_span: float, y_span: float) -> float:
+    """Figure height [in] that fits equal-aspect maps of x_span by y_span [m] into
+    panels `width` [in] wide, with room for titles and labels: no empty bands."""
+    return float(np.clip(width * y_span / max(x_span, 1e-12) + 1.2, 2.5, 10.0))
+
+
 def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
     """snapshots: list of (title, position, diameter, intruder_y, top [m], walls or None)."""
     fig = figure(figsize=(4.2 * len(snapshots), 6.5))
@@ -123,14 +129,17 @@ def _network(ax, segs, fn, cmap="inferno_r", vmax=None):
 
 def force_network(path, frames, cell, walls, names, top) -> list[Path]:
     """frames: list of (title, segments (C, 2, 2) [m], F_n (C,) [N/m], intruder_y)."""
-    fig = figure(figsize=(4.2 * len(frames) + 0.8, 6.5))
+    fig = figure(figsize=(4.2 * len(frames) + 0.8,
+                          _panel_height(4.2, cell[1] - cell[0] + 4e-3, top + 2e-3)),
+                 compressed=True)
     axes = fig.subplots(1, len(frames))
     vmax = max([float(np.percentile(f[2], 99)) for f in frames if len(f[2])] or [1.0])
     for ax, (title, segs, fn, iy) in zip(np.atleast_1d(axes), frames):
         lc = _network(ax, segs, fn, vmax=vmax)
         draw_walls(ax, walls, names, iy)
         _frame_axes(ax, cell, top, title)
-    fig.colorbar(lc, ax=axes, label="normal force F$_n$ [N/m] (width: F$_n$ / 3<F$_n$>)",
+    fig.colorbar(lc, ax=axes, pad=0.01,
+                 label="normal force F$_n$ [N/m] (width: F$_n$ / 3<F$_n$>)",
                  shrink=0.7)
     return save(fig, path)
 
@@ -144,7 +153,8 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
     cmap.set_over(ZONE_COLOURS[-1])
     top = 2 * thresholds[1]  # the colour bar's fast band; larger v* take its colour
     norm = BoundaryNorm([0, thresholds[0], thresholds[1], top], 3)
-    fig = figure(figsize=(3.2 * len(maps) + 1, 5.5))
+    fig = figure(figsize=(3.2 * len(maps) + 1,
+                          _panel_height(3.2, cell[1] - cell[0], np.ptp(y))), compressed=True)
     axes = fig.subplots(1, len(maps), sharey=True)
     for ax, (title, vs), box in zip(np.atleast_1d(axes), maps, intruder_boxes):
         im = ax.pcolormesh(x * MM, y * MM, np.ma.masked_invalid(vs), cmap=cmap, norm=norm,
@@ -156,7 +166,7 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("x [mm]")
     np.atleast_1d(axes)[0].set_ylabel("y [mm]")
-    cb = fig.colorbar(im, ax=axes, shrink=0.7, ticks=[thresholds[0] / 2,
+    cb = fig.colorbar(im, ax=axes, shrink=0.7, pad=0.01, ticks=[thresholds[0] / 2,
                                                         sum(thresholds) / 2,
                                                         0.5 * (thresholds[1] + top)])
     cb.ax.set_yticklabels([f"v* < {thresholds[0]:g}",
@@ -255,7 +265,8 @@ def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
     s = y' / tan(beta) + s0."""
     from matplotlib.patches import Rectangle
 
-    fig = figure(figsize=(3.3 * len(panels) + 1, 5.5))
+    fig = figure(figsize=(3.3 * len(panels) + 1, _panel_height(3.3, np.ptp(x), np.ptp(y))),
+                 compressed=True)
     axs = fig.subplots(1, len(panels), sharey=True)
     for ax, (title, vs, fit) in zip(np.atleast_1d(axs), panels):
         ys, ss, side = fit.edges
@@ -277,7 +288,8 @@ def cone(path, panels, x, y, threshold, length, thickness) -> list[Path]:
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("x - x$_{intruder}$ [mm]")
     np.atleast_1d(axs)[0].set_ylabel("y - H [mm]")
-    fig.colorbar(im, ax=axs, label="v* (lab-frame speed / V), mean over the frames",
+    fig.colorbar(im, ax=axs, pad=0.01,
+                 label="v* (lab-frame speed / V), mean over the frames",
                  shrink=0.7)
     return save(fig, path)
 
