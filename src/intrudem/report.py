@@ -6,11 +6,11 @@ A pipeline of four stages, each a separate piece:
     analyses (intrudem.analysis)  ->  ReportResults  ->  figures (plots/report.draw)
                                                      ->  report.html (templates/report.html.j2)
 
-    rep = Report(drag=DragEvents(min_separation=2e-3))
-    results = rep.compute(open_run("runs/quick"))        # numbers and maps, no files
-    results.drag.plot(); results.cone.beta_deg            # in a notebook
+    run, rep = open_run("runs/quick"), Report(drag=DragEvents(min_separation=2e-3))
+    results = rep.compute(run)                       # numbers and maps, no files
+    results.drag.plot(); results.cone.beta_deg        # in a notebook
     summary = rep.write(results, run, "runs/quick/report")  # figures, summary.json, HTML
-    summary = rep.make(open_run("runs/quick"), "runs/quick/report")  # both
+    summary = rep.make(run, "runs/quick/report")      # both
 """
 from __future__ import annotations
 
