@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import tomli_w
 
+from intrudem.state import Contacts
 from intrudem.analysis import (BedResult, ConeAngle, ConeBins, DragEvents, ForceNetwork,
                                Friction, FrictionResult, MobilityZones, NetworkResult,
                                bed_state, zone_masks)
@@ -154,9 +155,10 @@ def test_zone_areas_of_a_synthetic_field():
 def contact_table(rows):
     """rows: (i, j, normal_x, normal_y, F_n, F_t, mu_star)."""
     a = np.array(rows, dtype=float)
-    return {"i": a[:, 0].astype(int), "j": a[:, 1].astype(int), "point": np.zeros((len(a), 2)),
-            "normal": a[:, 2:4], "normal_force": a[:, 4], "tangential_force": a[:, 5],
-            "mu_star": a[:, 6]}
+    zero = np.zeros(len(a))
+    return Contacts(i=a[:, 0].astype(int), j=a[:, 1].astype(int), point=np.zeros((len(a), 2)),
+                    normal=a[:, 2:4], overlap=zero, normal_force=a[:, 4],
+                    tangential_force=a[:, 5], rolling_moment=zero, mu_star=a[:, 6])
 
 
 def test_friction_and_network_on_hand_made_contacts():

@@ -24,7 +24,7 @@ import numpy as np
 
 from .analysis import (BedResult, ConeAngle, ConeBins, ConeResult, DragEvents,
                        DragResult, ForceNetwork, Friction, FrictionResult, MobilityZones,
-                       NetworkResult, ZoneResult, bed_state, frame_contacts)
+                       NetworkResult, ZoneResult, bed_state)
 from .analysis.result import clean
 from .errors import IntrudemError
 
@@ -277,7 +277,7 @@ class Report:
             beds.append(bed_state(f.position, run.diameter, cell, d, length * thick,
                                   f.intruder_height))
             if contacts:
-                c = frame_contacts(f)
+                c = f.contacts
                 networks.append(self.network.compute(c, len(run.diameter)))
                 frictions.append(self.friction.compute(c, run.wall_names))
             say("frames", k + 1, n)

@@ -3,15 +3,14 @@ mobilisation, mobility zones and the mobilised cone, the bed's surface and packi
 Parameters go to the constructors, data to `compute`, which returns a result dataclass
 (`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
 from .cone import ConeAngle, ConeBins, ConeFit, ConeResult
-from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult,
-                       frame_contacts, segments)
+from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult, segments)
 from .drag import DragEvents, DragResult, linear_fit, smooth
 from .result import Result
 from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZoneResult, bed_state,
                     surface_profile, zone_masks, zone_thresholds)
 
 __all__ = ["ConeAngle", "ConeBins", "ConeFit", "ConeResult", "ForceNetwork", "Friction",
-           "FrictionResult", "NetworkResult", "frame_contacts", "segments", "DragEvents",
+           "FrictionResult", "NetworkResult", "segments", "DragEvents",
            "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
            "BedResult", "MobilityZones", "ZoneResult", "bed_state", "surface_profile",
            "zone_masks", "zone_thresholds"]

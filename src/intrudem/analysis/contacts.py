@@ -1,45 +1,44 @@
 """The force network and friction mobilisation of one frame's contacts (MODEL.md 9).
 
-A contact table is the run file's (docs/file-format.md): i, j (a disk, or -1-w for
-sphero-line w), point, normal, normal_force F_n [N/m], tangential_force F_t [N/m],
-mu_star = F_t / (mu F_n). Only contacts that carry a load (F_n > 0) are counted.
+A contact table is a `Contacts` (Simulation.contacts() or a run frame's `contacts`): i, j
+(a disk, or -1-w for sphero-line w), point, normal, normal_force F_n [N/m],
+tangential_force F_t [N/m], mu_star = F_t / (mu F_n). Only contacts that carry a load
+(F_n > 0) are counted.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import IntrudemError
+from ..state import Contacts
 from .result import Result
 
 
-def frame_contacts(frame) -> dict:
-    """The contact table of a run frame (`open_run(...).frame(k)`) as a dict of arrays:
-    the one place that knows how a frame holds its contacts."""
-    return frame.contacts
-
-
-def loaded(contacts: dict) -> dict:
+def loaded(contacts: Contacts) -> Contacts:
     """The rows of a contact table with F_n > 0."""
-    keep = np.asarray(contacts["normal_force"]) > 0
-    return {k: np.asarray(v)[keep] for k, v in contacts.items()}
+    keep = np.asarray(contacts.normal_force) > 0
+    return dataclasses.replace(contacts, **{f.name: np.asarray(getattr(contacts, f.name))[keep]
+                                            for f in dataclasses.fields(contacts)
+                                            if f.name != "wall_names"})
 
 
-def segments(contacts: dict, position: np.ndarray):
+def segments(contacts: Contacts, position: np.ndarray):
     """Force-network segments (C, 2, 2) [m]: from disk i's centre to disk j's centre, or
     to the contact point for a wall or the intruder; and the normal force (C,) [N/m]."""
     c = loaded(contacts)
-    i, j = c["i"].astype(int), c["j"].astype(int)
+    i, j = c.i.astype(int), c.j.astype(int)
     a = position[i]
-    b = np.where((j >= 0)[:, None], position[np.maximum(j, 0)], c["point"])
-    return np.stack([a, b], axis=1), c["normal_force"]
+    b = np.where((j >= 0)[:, None], position[np.maximum(j, 0)], c.point)
+    return np.stack([a, b], axis=1), c.normal_force
 
 
-def kinds(contacts: dict, wall_names) -> np.ndarray:
+def kinds(contacts: Contacts, wall_names) -> np.ndarray:
     """'bulk' (disk-disk), 'intruder' or 'wall' for each row."""
-    j = np.asarray(contacts["j"]).astype(int)
+    j = np.asarray(contacts.j).astype(int)
     names = np.array(list(wall_names) + ["bulk"])
     out = np.where(j >= 0, "bulk", names[np.clip(-1 - j, 0, len(names) - 1)]).astype(object)
     out[(out != "bulk") & (out != "intruder")] = "wall"
@@ -87,16 +86,16 @@ class ForceNetwork:
         self.strong = float(strong)
         self.bins = np.linspace(0.0, 6.0, 61) if bins is None else np.asarray(bins)
 
-    def compute(self, contacts: dict, n_particles: int) -> NetworkResult:
+    def compute(self, contacts: Contacts, n_particles: int) -> NetworkResult:
         """mean_normal_force [N/m] (disk-disk), strong_fraction (share of disk-disk
         contacts that are strong), strong_force_share (their share of sum F_n),
         coordination (2 C_disk-disk + C_wall) / N, fabric_anisotropy a = 2 (l1 - l2) of
         the fabric tensor sum n n / C over disk-disk contacts (0 isotropic), fabric_angle
         [deg] of its major axis from the horizontal, and the histogram of F_n / <F_n>."""
         c = loaded(contacts)
-        bulk = np.asarray(c["j"]) >= 0
-        fn = c["normal_force"][bulk]
-        n = c["normal"][bulk]
+        bulk = np.asarray(c.j) >= 0
+        fn = c.normal_force[bulk]
+        n = c.normal[bulk]
         out = {"contacts_bulk": int(bulk.sum()), "contacts_boundary": int((~bulk).sum()),
                "coordination": (2 * int(bulk.sum()) + int((~bulk).sum())) / max(n_particles, 1),
                "fn_histogram_bins": self.bins}
@@ -151,12 +150,12 @@ class Friction:
             raise IntrudemError(f"friction: sliding must be in (0, 1], got {sliding}")
         self.sliding = float(sliding)
 
-    def compute(self, contacts: dict, wall_names) -> FrictionResult:
+    def compute(self, contacts: Contacts, wall_names) -> FrictionResult:
         """sliding_fraction over all loaded contacts, and per kind (bulk: disk-disk,
         walls: the cell's walls, intruder) the mean |mu_star|, the sliding fraction and
         the count."""
         c = loaded(contacts)
-        mu = np.abs(c["mu_star"])
+        mu = np.abs(c.mu_star)
         kind = kinds(c, wall_names)
         out = {"sliding_fraction": float(np.mean(mu >= self.sliding)) if len(mu) else math.nan,
                "contacts": int(len(mu))}

@@ -394,7 +394,7 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
     """Every figure of the report from a ReportResults (report.Report.compute) into the
     folder out; `run` (the open run file it came from) gives the frames drawn as disks
     and contact networks. Returns the files written. progress(stage, done, total)."""
-    from ..analysis import frame_contacts, segments
+    from ..analysis import segments
     from ..scenarios.fill import lattice_sites, walls_for
 
     say = progress or (lambda stage, done, total: None)
@@ -426,7 +426,7 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
     paths += saved(out / "drag_force", results.drag.plot())
 
     if results.contacts:
-        segs, fn = segments(frame_contacts(fs), fs.position)
+        segs, fn = segments(fs.contacts, fs.position)
         paths += force_network(out / "force_network", [(at, segs, fn, fs.intruder_height)],
                                cell, walls, names, view)
         paths += saved(out / "fn_distribution", results.network.plot())
@@ -443,7 +443,7 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
         for label, k in (("before the peak", max(k2 - 1, 0)), ("at the peak", k2),
                          ("after the drop", k3)):
             f = run.frame(k)
-            s, fnk = segments(frame_contacts(f), f.position)
+            s, fnk = segments(f.contacts, f.position)
             trio.append((f"{label}: H = {f.intruder_height * MM:.1f} mm", s, fnk,
                          f.intruder_height))
         paths += force_network(out / "event", trio, cell, walls, names,
@@ -468,11 +468,10 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
         paths += network_over_speed(out / "network_speed", m.x, m.y, m.v_star[m.snapshot],
                                     segs, fn, walls, names, fs.intruder_height, cell, view,
                                     at)
-        c = frame_contacts(fs)
-        on = np.asarray(c["normal_force"]) > 0
-        paths += friction(out / "friction", np.asarray(c["point"])[on],
-                          np.asarray(c["mu_star"])[on], np.asarray(c["normal_force"])[on],
-                          np.asarray(c["tangential_force"])[on], cfg.material.mu, walls,
+        c = fs.contacts
+        on = c.normal_force > 0
+        paths += friction(out / "friction", c.point[on], c.mu_star[on], c.normal_force[on],
+                          c.tangential_force[on], cfg.material.mu, walls,
                           names, fs.intruder_height, cell, view, at,
                           sliding=results.parameters["friction"]["sliding [|mu*|]"])
         paths += series(out / "mu_star", heights,
