@@ -15,14 +15,17 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .errors import IntrudemError
+from .geometry import lattice_sites
 from .state import ContactLaw
-
-
 
 PAPER_DT = 1e-7  # [s], MODEL.md 5
 # dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
 # within the replicas' scatter of dt = 1e-7 s (benchmarks/timestep.py, docs/validation.md)
 STIFF_DT_FRACTION = 0.1
+# the largest bed and cell: beyond, the lattice of the filling exhausts memory and a
+# position [m] no longer resolves an overlap of 1e-5 d
+MAX_PARTICLES = 10_000_000
+MAX_ACROSS = 1e5  # cell lengths in disk diameters (d_max)
 
 
 class _Section(BaseModel):
@@ -37,7 +40,7 @@ class Cell(_Section):
 
 
 class ParticlesConfig(_Section):
-    count: int = Field(1600, gt=0, description="number of disks")
+    count: int = Field(1600, gt=0, le=MAX_PARTICLES, description="number of disks")
     d_min: float = Field(0.002, gt=0, description="smallest diameter [m]")
     d_max: float = Field(0.004, gt=0, description="largest diameter [m]")
     density: float = Field(2500.0, gt=0, description="rho [kg/m^3], m = rho pi d^2/4 per m")
@@ -158,6 +161,16 @@ class Config(_Section):
 
     @model_validator(mode="after")
     def _consistent(self):
+        # pydantic adds the source to a ValueError; our helpers raise IntrudemError, which
+        # is not one, so it is handed over as one
+        try:
+            self._check()
+        except IntrudemError as err:
+            raise ValueError(str(err)) from None
+        return self
+
+    def _check(self):
+        """The checks across sections; ValueError (or IntrudemError) with one line."""
         cell, intr, prep = self.cell, self.intruder, self.preparation
         if intr.length >= cell.width:
             raise ValueError(f"intruder length {intr.length} m is not smaller than the cell "
@@ -174,6 +187,7 @@ class Config(_Section):
                              f"outside the cell (needs >= D/2 and < {cell.height} m)")
         if self.particles.d_max >= cell.width / 2:
             raise ValueError("d_max must be well below the cell width")
+        self._check_extent()
         if prep.method == "hopper":
             if prep.outlet >= cell.width:
                 raise ValueError(f"hopper outlet {prep.outlet} m is not narrower than the "
@@ -188,11 +202,7 @@ class Config(_Section):
         if self.recording.frame_every == "height" and self.pulloff.motion == "cyclic":
             raise ValueError("frames by height need monotone motion; use frame_every = "
                              "'time' with cyclic motion")
-        from .scenarios.fill import lattice_sites  # geometry lives with the filling
-        try:
-            lattice_sites(self)
-        except IntrudemError as err:
-            raise ValueError(str(err)) from None
+        lattice_sites(self)  # the disks must fit below preparation.top
         if prep.fill_kn is not None and prep.fill_kn > self.law.kn:
             raise ValueError(f"preparation.fill_kn = {prep.fill_kn:g} N/m is stiffer than "
                              f"the contact law's k_n = {self.law.kn:g} N/m")
@@ -201,7 +211,38 @@ class Config(_Section):
             raise ValueError(f"unstable time step: dt = {dt:.3g} s is {dt / dt_c:.3g} dt_c "
                              f"(dt_c = sqrt(m_min/k_n) = {dt_c:.3g} s); use dt <= "
                              f"{0.2 * dt_c:.3g} s or set time.force_dt = true")
-        return self
+        self._check_recording()
+
+    def _check_extent(self):
+        """Lengths of the cell within MAX_ACROSS disk diameters: beyond, the lattice rows
+        exhaust memory and positions lose the precision of an overlap."""
+        d = self.particles.d_max
+        for key, value in (("cell.width", self.cell.width), ("cell.height", self.cell.height),
+                           ("preparation.top", self.preparation.top)):
+            if value > MAX_ACROSS * d:
+                raise ValueError(f"{key} = {value:g} m spans more than {MAX_ACROSS:g} disks "
+                                 f"of d_max = {d:g} m; give a length in metres of at most "
+                                 f"{MAX_ACROSS * d:g} m")
+
+    def _check_recording(self):
+        """A sample at least one time step long, a frame at least one sample apart: below,
+        both would silently become one per step or one per sample."""
+        rec, dt = self.recording, self.time_step
+        if rec.interval < dt:
+            raise ValueError(f"recording.interval = {rec.interval:g} s is shorter than the "
+                             f"time step dt = {dt:.3g} s; use recording.interval >= "
+                             f"{dt:.3g} s")
+        if rec.frame_every == "height":
+            frame_time = rec.frame_interval / abs(self.pulloff.velocity)
+            what = (f"recording.frame_interval = {rec.frame_interval:g} m of travel at "
+                    f"{abs(self.pulloff.velocity):g} m/s ({frame_time:.3g} s)")
+        else:
+            frame_time = rec.frame_interval
+            what = f"recording.frame_interval = {rec.frame_interval:g} s"
+        if frame_time < rec.interval * (1 - 1e-9):
+            raise ValueError(f"{what} is shorter than recording.interval = "
+                             f"{rec.interval:g} s; frames are taken at samples: lengthen "
+                             "recording.frame_interval or shorten recording.interval")
 
     def _check_trajectory(self):
         """The intruder must stay inside the cell: above the floor (H >= D/2) and below

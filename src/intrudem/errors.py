@@ -1,12 +1,44 @@
-"""Errors that reach the user as one clear line."""
+"""Errors that reach the user as one clear line, and the checks that raise them."""
+from __future__ import annotations
+
+import math
 
 
-class IntrudemError(ValueError):
-    """Invalid input or an impossible request; the message says what and how to fix it."""
+class IntrudemError(Exception):
+    """Invalid input or an impossible request; the message says what and how to fix it.
+
+    Not a ValueError: a reader's `except ValueError` (a library's parse error) must not
+    swallow our own message and report it as something else."""
 
 
 class SimulationError(RuntimeError):
     """A run that became unphysical (non-finite values, excessive overlap)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM at a point where nothing could be saved; the message says what
+    was lost. A KeyboardInterrupt, so that code that stops on Ctrl-C stops on it too."""
+
+
+def check_positive(name: str, value, unit: str = "") -> float:
+    """`value` as a float when it is a finite number > 0; IntrudemError naming `name`
+    (and the unit, e.g. 'm' or 'px/m') otherwise."""
+    if not is_positive(value):
+        raise IntrudemError(f"{name} must be finite and > 0{' ' + unit if unit else ''}, "
+                            f"got {value!r}")
+    return float(value)
+
+
+def is_positive(value) -> bool:
+    """True for a finite real number > 0; False for anything else (None, NaN, a bool,
+    a string)."""
+    if isinstance(value, bool):
+        return False
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(number) and number > 0
 
 
 def first_line(err: BaseException) -> str:

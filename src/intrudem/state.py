@@ -248,4 +248,8 @@ class Contacts:
 
     def with_wall(self, name: str) -> np.ndarray:
         """Boolean mask of the contacts with the sphero-line called `name`."""
-        return self.j == -1 - self.wall_names.index(name)
+        names = list(self.wall_names)
+        if name not in names:
+            raise IntrudemError(f"no sphero-line called {name!r}; known: "
+                                f"{', '.join(names)}")
+        return self.j == -1 - names.index(name)

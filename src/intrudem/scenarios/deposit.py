@@ -9,6 +9,7 @@ import numpy as np
 
 from ..engine import Simulation
 from ..errors import IntrudemError
+from ..geometry import lattice_row
 from ..state import ContactLaw, Particles, SpheroLine, cell_walls
 
 
@@ -24,19 +25,6 @@ def diameters(n: int, d_min: float, d_max: float, rng: np.random.Generator,
         return np.sqrt(d_min ** 2 + (d_max ** 2 - d_min ** 2) * u)
     raise IntrudemError(f"unknown size distribution {distribution!r}; "
                         "use 'uniform_diameter' or 'uniform_area'")
-
-
-def lattice_row(r: int, x0: float, x1: float, y0: float, spacing: float) -> np.ndarray:
-    """(k, 2) [m] sites of row r of a triangular lattice between x0 and x1 whose first row
-    is at y0 + spacing/2; odd rows are shifted by half a spacing and hold one site less."""
-    per_row = int((x1 - x0 - spacing) / spacing) + 1
-    if per_row < 2:
-        raise IntrudemError(f"lattice: width {x1 - x0} m holds fewer than two disks of "
-                            f"{spacing} m")
-    count = per_row - (r % 2)
-    xs = x0 + 0.5 * spacing + 0.5 * spacing * (r % 2) + spacing * np.arange(count)
-    y = y0 + 0.5 * spacing + r * spacing * math.sqrt(3.0) / 2.0
-    return np.column_stack([xs, np.full(count, y)])
 
 
 def triangular_lattice(n: int, x0: float, x1: float, y0: float, spacing: float) -> np.ndarray:

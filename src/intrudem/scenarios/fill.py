@@ -20,8 +20,9 @@ import numpy as np
 from ..config import Config
 from ..engine import Simulation
 from ..errors import IntrudemError
-from ..state import Particles, SpheroLine, intruder
-from .deposit import diameters, lattice_row, settle, stiffen
+from ..geometry import lattice_sites, walls_for
+from ..state import Particles
+from .deposit import diameters, settle, stiffen
 
 # progress callback: (phase, the Simulation, disks left in the hopper or -1)
 Progress = Callable[[str, Simulation, int], None]
@@ -41,72 +42,6 @@ class FillReport:
     bed_height: float
     bed_top: float
     at_rest: bool = True
-
-
-def walls_for(cfg: Config) -> list[SpheroLine]:
-    """Side walls up to preparation.top, bottom, the hopper's two inclined walls and its
-    gate (hopper filling only), and the intruder, in this order."""
-    c, p = cfg.cell, cfg.preparation
-    top = max(p.top, c.height)
-    walls = [SpheroLine((0.0, 0.0), (0.0, top), 0.0, "left"),
-             SpheroLine((c.width, 0.0), (c.width, top), 0.0, "right"),
-             SpheroLine((0.0, 0.0), (c.width, 0.0), 0.0, "bottom")]
-    if p.method == "hopper":
-        x0, x1 = 0.5 * (c.width - p.outlet), 0.5 * (c.width + p.outlet)
-        rise = x0 * math.tan(math.radians(p.angle))
-        walls += [SpheroLine((0.0, p.outlet_height + rise), (x0, p.outlet_height), 0.0,
-                             "hopper_left"),
-                  SpheroLine((x1, p.outlet_height), (c.width, p.outlet_height + rise), 0.0,
-                             "hopper_right"),
-                  SpheroLine((x0, p.outlet_height), (x1, p.outlet_height), 0.0, "gate")]
-    i = cfg.intruder
-    walls.append(intruder(cfg.intruder_x, cfg.intruder_start_height, i.length, i.thickness))
-    return walls
-
-
-def lattice_sites(cfg: Config) -> np.ndarray:
-    """(count, 2) [m] lattice sites for the disks: in the closed hopper above its inclined
-    walls, or above the intruder for the rain. Raises IntrudemError when they do not fit
-    below preparation.top."""
-    c, p, n = cfg.cell, cfg.preparation, cfg.particles.count
-    spacing = cfg.particles.d_max * (1.0 + p.lattice_gap)
-    top = max(p.top, c.height)
-    if p.method == "hopper":
-        y0 = p.outlet_height
-    else:
-        y0 = cfg.intruder_start_height + 0.5 * cfg.intruder.thickness
-    hopper = walls_for(cfg)[3:5] if p.method == "hopper" else []
-    rows, count, r = [], 0, 0
-    while count < n:  # row by row, so that tiny disks cannot exhaust memory
-        row = lattice_row(r, 0.0, c.width, y0, spacing)
-        if row[0, 1] + 0.5 * spacing >= top:
-            break
-        keep = np.ones(len(row), bool)
-        for wall in hopper:
-            keep &= _above(row, wall, 0.5 * spacing)
-        rows.append(row[keep])
-        count += int(keep.sum())
-        r += 1
-    sites = np.concatenate(rows) if rows else np.zeros((0, 2))
-    if len(sites) < n:
-        raise IntrudemError(f"{n} disks do not fit: the {p.method} lattice below "
-                            f"preparation.top = {top} m holds {len(sites)} of d_max = "
-                            f"{cfg.particles.d_max} m; raise preparation.top or lower "
-                            f"particles.count")
-    return sites[:n]
-
-
-def _above(sites: np.ndarray, wall: SpheroLine, clearance: float) -> np.ndarray:
-    """Sites on the upper side of `wall`, at least `clearance` [m] from it."""
-    (x1, y1), (x2, y2) = wall.p1, wall.p2
-    ux, uy = x2 - x1, y2 - y1
-    length = math.hypot(ux, uy)
-    ux, uy = ux / length, uy / length
-    rx, ry = sites[:, 0] - x1, sites[:, 1] - y1
-    s = np.clip(rx * ux + ry * uy, 0.0, length)
-    dist = np.hypot(rx - s * ux, ry - s * uy)
-    side = (rx * -uy + ry * ux) * math.copysign(1.0, ux)  # > 0 above a left-to-right line
-    return (dist > clearance) & (side > 0)
 
 
 def surface(sim: Simulation, width: float, columns: int = 10) -> tuple[float, float]:
