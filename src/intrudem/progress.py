@@ -63,6 +63,10 @@ class Reporter:
                 line += f"  ETA {_clock((total - done) / rate)}"
         self.console.print(line, highlight=False, soft_wrap=True)
 
+    def warn(self, message: str):
+        """A line 'warning: message' (above the live bar in a terminal)."""
+        self.console.print(f"warning: {message}", highlight=False, soft_wrap=True)
+
     def close(self, message: str = ""):
         if self.live:
             self.bar.stop()

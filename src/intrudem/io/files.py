@@ -11,6 +11,7 @@ import fcntl
 import os
 import shutil
 import signal
+import tempfile
 from pathlib import Path
 
 import h5py
@@ -107,6 +108,27 @@ class RunLock:
 
     def __exit__(self, *exc):
         self._fh.close()
+
+
+def check_writable(path: Path, folder: bool = False) -> Path:
+    """Make sure that the file `path` (folder: the folder `path`) can be written, before
+    a long computation rather than after it: a temporary file is written and removed in
+    its nearest existing folder. Creates nothing. IntrudemError naming the path
+    otherwise."""
+    path = Path(path)
+    if folder and path.exists() and not path.is_dir():
+        raise IntrudemError(f"{path} exists and is not a folder")
+    where = path if folder else path.parent
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    if not where.is_dir():
+        raise IntrudemError(f"{path}: cannot write there ({where} is not a folder)")
+    try:
+        with tempfile.TemporaryFile(dir=where, prefix=".intrudem-probe-"):
+            pass
+    except OSError as err:
+        raise IntrudemError(f"{path}: cannot write there ({err.strerror or err})") from None
+    return path
 
 
 def write_state(group: h5py.Group, state: dict[str, np.ndarray]):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import IntrudemError
+from ..errors import IntrudemError, check_positive
 from ..kernels.render import draw_beads
 
 CAMERA_FILE = "camera.json"  # the geometry and timing of a rendered sequence
@@ -39,8 +39,7 @@ class Camera:
                  body: float = 0.32, shading: float = 0.1, spot: float = 0.6,
                  spot_width: float = 0.04,
                  edge: float = 1.0, box_level: float = 0.3):
-        if not (math.isfinite(scale) and scale > 0):
-            raise IntrudemError(f"camera: scale must be > 0 px/m, got {scale}")
+        check_positive("camera: scale", scale, "px/m")
         width, height = (int(v) for v in size)
         if width < 16 or height < 16:
             raise IntrudemError(f"camera: image size {width} x {height} px is too small")
@@ -214,3 +213,39 @@ def read_camera(folder) -> dict | None:
         raise IntrudemError(f"{path}: not a camera file written by intrudem render "
                             f"({err})") from None
     return meta
+
+
+def piv_settings_from_camera(meta: dict, files, shape: tuple[int, int]) -> dict:
+    """PIV keyword arguments from a camera.json (`read_camera`) for the images `files`
+    of `shape` (rows, columns) [px]: dt [s], scale [px/m], origin [px], t0 [s],
+    intruder_speed [m/s], the camera's mean velocity over each pair [m/s] and, when the
+    file gives them, roi and mask [px]. IntrudemError when the images are not its
+    frames."""
+    from .process import box_mask
+
+    names = [f["file"] for f in meta["frames"]]
+    if [Path(p).name for p in files] != names:
+        folder = Path(files[0]).parent if len(files) else Path(".")
+        raise IntrudemError(f"{folder}: the images do not match camera.json's list of "
+                            f"{len(names)} frames; use --no-camera-file")
+    try:
+        # the camera's mean velocity over each pair: how far it moved between the images
+        corner = np.array([f["corner"] for f in meta["frames"]], dtype=float)
+        times = np.array([f["time"] for f in meta["frames"]], dtype=float)
+        kw = {"dt": float(meta["dt"]), "scale": float(meta["scale"]),
+              "origin": tuple(float(v) for v in meta["origin"]),
+              "camera_velocity": np.diff(corner, axis=0) / np.diff(times)[:, None],
+              "intruder_speed": meta.get("intruder_speed"), "t0": float(times[0])}
+        if meta.get("roi"):
+            kw["roi"] = tuple(int(v) for v in meta["roi"])
+        if meta.get("mask"):
+            kw["mask"] = box_mask(shape, [meta["mask"]])
+    except (TypeError, ValueError, IndexError) as err:
+        raise IntrudemError(f"{CAMERA_FILE}: not a camera file written by intrudem render "
+                            f"({err})") from None
+    return kw
+
+
+def intruder_heights(meta: dict) -> list[float]:
+    """H [m] of the intruder at each image of a camera.json."""
+    return [float(f["intruder_height"]) for f in meta["frames"]]

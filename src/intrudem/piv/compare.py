@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import IntrudemError
+from ..errors import IntrudemError, check_positive, is_positive
 
 ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
 
@@ -57,8 +57,8 @@ class Comparison:
         if not 0 < low < high:
             raise IntrudemError(f"compare: thresholds must satisfy 0 < low < high, got "
                                 f"{thresholds}")
-        if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
-            raise IntrudemError(f"compare: spacing must be > 0 m, got {spacing}")
+        if spacing is not None:
+            check_positive("compare: spacing", spacing, "m")
         self.thresholds = (low, high)
         self.spacing = spacing
 
@@ -85,9 +85,9 @@ class Comparison:
                                 "the lab frame; coarse-grain in the intruder frame "
                                 "(intrudem cg RUN --frame intruder)")
         ref = float(cg.attrs.get("intruder_speed", math.nan))
-        if not (math.isfinite(ref) and ref > 0):
+        if not is_positive(ref):
             ref = float(piv.attrs.get("intruder_speed", math.nan))
-        if not (math.isfinite(ref) and ref > 0):
+        if not is_positive(ref):
             raise IntrudemError("compare: neither dataset gives the intruder speed for v*")
         # velocities, not speeds, are interpolated and averaged: a PIV vector is a mean
         # displacement over its pair, and |mean v| is not the mean of |v|
@@ -223,3 +223,22 @@ class Comparison:
 def _spacing(coord) -> float:
     v = np.asarray(coord, dtype=float)
     return float(np.median(np.diff(v))) if len(v) > 1 else 0.0
+
+
+def write_comparison(out, metrics: dict, common) -> list:
+    """Write a Comparison's results to the folder `out` (created): metrics.json (atomic),
+    common_grid.nc and the speed maps; returns the figure paths."""
+    import json
+    from pathlib import Path
+
+    from ..cg import write_netcdf
+    from ..io.files import replacing
+    from ..plots.piv import plot_comparison
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with replacing(out / "metrics.json") as tmp:
+        tmp.write_text(json.dumps(metrics, indent=2))
+    write_netcdf(common, out / "common_grid.nc")
+    return plot_comparison(common, metrics, out / "speed_maps")
+

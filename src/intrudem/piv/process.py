@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import IntrudemError, first_line
+from ..errors import IntrudemError, check_positive, first_line
 
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp")
 # flag values of the `flag` variable (CF flag_values / flag_meanings)
@@ -127,10 +127,8 @@ class PIV:
     t0: float = 0.0
 
     def __post_init__(self):
-        for name in ("scale", "dt"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise IntrudemError(f"PIV: {name} must be > 0, got {value}")
+        check_positive("PIV: scale", self.scale, "px/m")
+        check_positive("PIV: dt", self.dt, "s")
         self.windows = tuple(int(w) for w in self.windows)
         if not self.windows or any(w < 8 or w & (w - 1) for w in self.windows):
             raise IntrudemError(f"PIV: windows must be powers of two of at least 8 px, "
@@ -149,8 +147,8 @@ class PIV:
                                 f"least 1 px between windows, got {self.overlap}")
         if self.frame not in ("lab", "camera"):
             raise IntrudemError(f"PIV: frame must be 'lab' or 'camera', got {self.frame!r}")
-        if self.intruder_speed is not None and not self.intruder_speed > 0:
-            raise IntrudemError(f"PIV: intruder_speed must be > 0, got {self.intruder_speed}")
+        if self.intruder_speed is not None:
+            check_positive("PIV: intruder_speed", self.intruder_speed, "m/s")
 
     # ------------------------------------------------------------- one pair
     @property

@@ -1,0 +1,304 @@
+"""The run-folder life cycle: prepare a bed, create a run folder, start, stop and resume
+its pull-off, and say what a run holds. The `intrudem` commands, the benchmarks and the
+tests all go through these functions.
+
+A run folder holds config.toml (the full configuration), bed.h5 (prepared there or copied
+in, so that the folder is self-contained), run.h5 (time series, frames, checkpoint) and
+.lock (held by the one process working on the run).
+
+    out = create_run(config.load("quick"), Path("runs/quick"))
+    status = start_run(out)            # 'complete', or 'interrupted' (Ctrl-C, SIGTERM)
+    if status == "interrupted":
+        resume_run(out)
+    run_summary(out)["peak_drag [N/m]"]
+
+Progress: each function takes `progress`, a callable that opens a bar from a title and
+returns an object with update(done, total, info, step=None), warn(message) and
+close(message) (`progress.Reporter` is one); without it nothing is shown and warnings go
+to `warnings.warn`.
+"""
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Protocol
+
+from .config import Config, load
+from .errors import IntrudemError, Interrupted
+
+
+class Bar(Protocol):
+    """What the workflow reports to while it works."""
+
+    def update(self, done: float, total: float | None, info: str,
+               step: int | None = None) -> None: ...
+
+    def warn(self, message: str) -> None: ...
+
+    def close(self, message: str = "") -> None: ...
+
+
+Progress = Callable[[str], Bar]  # opens a bar with a title
+
+
+class _Silent:
+    """The bar of a caller that gave no progress: warnings only, as Python warnings."""
+
+    def __init__(self, title: str = ""):
+        pass
+
+    def update(self, done, total, info, step=None):
+        pass
+
+    def warn(self, message: str):
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+    def close(self, message: str = ""):
+        pass
+
+
+def _open(progress: Progress | None, title: str) -> Bar:
+    return (progress or _Silent)(title)
+
+
+# ---------------------------------------------------------------- run folders
+def free_folder(base: Path) -> Path:
+    """base, or base-2, base-3 ...: the first that does not exist."""
+    base = Path(base)
+    k, path = 1, base
+    while path.exists():
+        k += 1
+        path = base.with_name(f"{base.name}-{k}")
+    return path
+
+
+def is_run_folder(path: Path) -> bool:
+    """True when `path` holds a run (its run.h5 or at least its config.toml)."""
+    path = Path(path)
+    return (path / "run.h5").exists() or (path / "config.toml").exists()
+
+
+def prepare_bed(cfg: Config, out: Path, progress: Progress | None = None):
+    """Prepare the bed of `cfg` (hopper or rain filling) into the new bed file `out`
+    (.h5; never overwritten); returns the FillReport. Ctrl-C: Interrupted, no file."""
+    from .io.bed import save_bed
+    from .io.files import check_writable
+    from .scenarios.fill import prepare
+
+    out = Path(out)
+    if out.is_dir():
+        raise IntrudemError(f"{out} is a folder; give a file name such as {out / 'bed.h5'}")
+    if out.exists():
+        raise IntrudemError(f"{out} exists; choose another name (a bed is never "
+                            "overwritten)")
+    check_writable(out)  # before minutes of filling
+    out.parent.mkdir(parents=True, exist_ok=True)
+    bar = _open(progress, f"preparing a bed of {cfg.particles.count} disks "
+                          f"({cfg.preparation.method} filling)")
+    try:
+        sim, report = prepare(cfg, lambda phase, sim, left: bar.update(
+            0, None, f"{phase}: t = {sim.time:.3f} s"
+            + (f", {left} disks in the hopper" if left >= 0 else "")
+            + f"  {sim.thread_note}", step=sim.step))
+    except KeyboardInterrupt:
+        bar.close()
+        raise Interrupted("interrupted during the preparation; no bed was written") from None
+    save_bed(out, sim, cfg, report)
+    if not report.at_rest:
+        bar.warn(f"the bed did not reach rest within preparation.relax_time = "
+                 f"{cfg.preparation.relax_time} s (velocities were set to zero); consider "
+                 "a longer relax_time")
+    bar.close(f"bed written to {out}: {report.clogs} clogs cleared, surface at "
+              f"{report.bed_height * 1e3:.1f} mm (top {report.bed_top * 1e3:.1f} mm), "
+              f"{report.simulated_time:.2f} s simulated in {report.wall_time:.0f} s")
+    return report
+
+
+def create_run(cfg: Config, out: Path, bed: Path | None = None) -> Path:
+    """Create the run folder `out` with config.toml and, when `bed` is given, a copy of
+    that bed (refused unless it was prepared with this configuration's bed sections).
+    Refuses a folder that already holds a run. Returns `out`."""
+    from .io.files import RunLock
+
+    out = Path(out)
+    _check_new(cfg, out, bed)
+    with RunLock(out):
+        _fill_folder(cfg, out, bed)
+    return out
+
+
+def start_run(run_dir: Path, progress: Progress | None = None) -> str:
+    """Prepare RUN_DIR/bed.h5 when it is missing, start the pull-off from it and drive it
+    to its end; returns 'complete', or 'interrupted' when Ctrl-C or SIGTERM stopped it
+    (a checkpoint was written: continue with `resume_run`)."""
+    from .io.files import RunLock
+
+    run_dir = Path(run_dir)
+    if (run_dir / "run.h5").exists():
+        raise IntrudemError(f"{run_dir}: the pull-off has started already; continue it "
+                            f"with 'intrudem resume {run_dir}'")
+    if not (run_dir / "config.toml").is_file():
+        raise IntrudemError(f"{run_dir}: not a run folder (no config.toml); create it "
+                            "with create_run")
+    with RunLock(run_dir):
+        return _start(load(run_dir / "config.toml"), run_dir, progress)
+
+
+def new_run(cfg: Config, out: Path, bed: Path | None = None,
+            progress: Progress | None = None) -> str:
+    """`create_run` then `start_run` under one lock (no other process can step in
+    between); returns the status of `start_run`."""
+    from .io.files import RunLock
+
+    out = Path(out)
+    _check_new(cfg, out, bed)
+    with RunLock(out):
+        _fill_folder(cfg, out, bed)
+        return _start(cfg, out, progress)
+
+
+def resume_run(run_dir: Path, progress: Progress | None = None) -> str:
+    """Continue a run stopped in any way (Ctrl-C, SIGKILL, a lost machine): from its
+    checkpoint, or, stopped before the pull-off began, by doing what is missing. Returns
+    the status as `start_run` does."""
+    from .io.files import RunLock
+    from .scenarios.pulloff import PullOff
+
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise IntrudemError(f"{run_dir}: no such run folder")
+    if not is_run_folder(run_dir):
+        raise IntrudemError(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
+    with RunLock(run_dir):
+        if not (run_dir / "run.h5").exists():
+            return _start(load(run_dir / "config.toml"), run_dir, progress)
+        run = PullOff.resume(run_dir)
+        return _drive(run, run_dir, progress, run.warnings)
+
+
+def _check_new(cfg: Config, out: Path, bed: Path | None):
+    """Refuse `out` when it is a file or holds a run, and a bed that is unreadable or
+    was prepared otherwise; then create the folder."""
+    from .io.bed import Bed
+
+    if out.exists() and not out.is_dir():
+        raise IntrudemError(f"{out} exists and is not a folder")
+    if is_run_folder(out):
+        raise IntrudemError(f"{out} already holds a run; continue it with 'intrudem resume "
+                            f"{out}' or choose another --out")
+    if bed is not None:
+        Bed(bed).check_compatible(cfg)
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def _fill_folder(cfg: Config, out: Path, bed: Path | None):
+    from .io.files import copy_atomic
+
+    (out / "config.toml").write_text(cfg.to_toml())
+    if bed is not None:  # a copy, so that the run folder is self-contained
+        copy_atomic(bed, out / "bed.h5")
+
+
+def _start(cfg: Config, run_dir: Path, progress: Progress | None) -> str:
+    """Prepare RUN_DIR/bed.h5 if it is missing, then start the pull-off (lock held)."""
+    from .io.bed import Bed
+    from .scenarios.pulloff import PullOff
+
+    if not (run_dir / "bed.h5").exists():
+        prepare_bed(cfg, run_dir / "bed.h5", progress)
+    return _drive(PullOff.start(cfg, Bed(run_dir / "bed.h5"), run_dir), run_dir, progress)
+
+
+@contextlib.contextmanager
+def _checkpoint_on_signals(run):
+    """Ctrl-C and SIGTERM ask `run` to stop at the end of its interval, checkpoint
+    included, instead of raising wherever the process happens to be. Python installs
+    handlers only in the main thread; elsewhere the signals keep their meaning."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        run.stop_requested = True
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
+def _drive(run, run_dir: Path, progress: Progress | None, notes=()) -> str:
+    """Run a started or resumed PullOff to its end or to a signal; plot the drag force
+    of a complete run into RUN_DIR/drag_force.png."""
+    from .io.runfile import open_run
+    from .plots.drag import plot_drag
+    from .scenarios.pulloff import expected_records
+
+    cfg = run.cfg
+    total = expected_records(run.driver, cfg.pulloff.velocity, run.sim.dt)
+    bar = _open(progress, f"pull-off in {run_dir}: V = {cfg.pulloff.velocity * 1e3:g} mm/s, "
+                          f"{len(run.sim.mass)} disks, dt = {run.sim.dt:.3g} s")
+    for note in notes:
+        bar.warn(note)
+
+    def show(sim, driver, row):
+        bar.update(driver["records"], total,
+                   f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * 1e3:.2f} mm"
+                   f"  drag = {row.get('drag_force', 0):.3g} N/m  {sim.thread_note}",
+                   step=sim.step)
+
+    with _checkpoint_on_signals(run):
+        status = run.run(show)
+    if status == "interrupted":
+        bar.close(f"interrupted at t = {run.sim.time:.4f} s; checkpoint written; continue "
+                  f"with: intrudem resume {run_dir}")
+        return status
+    r = open_run(run_dir)
+    ts = r.timeseries
+    png = plot_drag(ts["intruder_height"], ts["drag_force"], run_dir / "drag_force.png",
+                    f"{len(r.diameter)} disks, V = {cfg.pulloff.velocity * 1e3:g} mm/s")
+    bar.close(f"complete: {len(ts['time'])} samples, {r.n_frames} frames in "
+              f"{r.path}; peak drag {float(ts['drag_force'].max()):.4g} N/m; plot {png}")
+    return status
+
+
+# ---------------------------------------------------------------- inspection
+def run_summary(path: Path) -> dict[str, Any]:
+    """What a run holds, how far it got and its key figures (JSON-able; units in the
+    keys). `path`: a run folder or its run.h5."""
+    import numpy as np
+
+    from .io.runfile import open_run
+    from .scenarios.pulloff import expected_records
+
+    r = open_run(path)
+    ts, cfg, d = r.timeseries, r.config, r.driver
+    n = len(ts["time"])
+    dt = r.attrs.get("dt")
+    total = expected_records(d, cfg.pulloff.velocity, float(dt)) if d and dt else None
+    out = {"path": str(r.path), "status": r.status, "error": r.attrs.get("error"),
+           "intrudem_version": r.attrs.get("intrudem_version"),
+           "particles": len(r.diameter), "kn [N/m]": r.attrs.get("kn"),
+           "dt [s]": r.attrs.get("dt"), "velocity [m/s]": cfg.pulloff.velocity,
+           "restitution [-]": cfg.law.restitution,
+           "damping": cfg.material.damping, "zeta [-]": cfg.law.zeta,
+           "effective_restitution [-]": cfg.law.effective_restitution,
+           "bed_height [m]": r.attrs.get("bed_height"), "bed_clogs": r.attrs.get("bed_clogs"),
+           "samples": n, "frames": r.n_frames,
+           "wall_time [s]": {k: r.attrs.get(f"wall_time_{k}") for k in
+                             ("stepping", "recording", "writing")},
+           "progress": None if not total else round(min(n / total, 1.0), 4)}
+    if n:
+        # np.asarray: the time series may be NumPy arrays or xarray DataArrays
+        time, height, drag = (np.asarray(ts[k], dtype=float)
+                              for k in ("time", "intruder_height", "drag_force"))
+        k = int(np.argmax(drag))
+        out.update({"time [s]": float(time[-1]), "intruder_height [m]": float(height[-1]),
+                    "peak_drag [N/m]": float(drag[k]), "peak_height [m]": float(height[k]),
+                    "mean_drag [N/m]": float(drag.mean())})
+    return out
