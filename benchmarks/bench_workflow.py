@@ -1,7 +1,7 @@
 """Wall time of the workflow: preparation, pull-off, and the cost of recording.
 
-Runs `intrudem run PRESET` (quick by default) in a fresh folder, or reads finished run
-folders given with --run, and reports from the bed and run files: preparation wall time,
+Runs PRESET (quick by default) in a fresh folder with `workflow.new_run`, or reads
+finished run folders given with --run, and reports from the bed and run files: preparation wall time,
 pull-off wall time split into stepping, recording (time series, frames with contact
 tables) and writing (atomic flushes with checkpoints), the recording overhead
 (recording + writing) / stepping, and the projected wall time of the `paper` preset
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import tempfile
 import time
@@ -28,24 +27,27 @@ sys.path.insert(0, str(ROOT / "src"))
 from intrudem import config  # noqa: E402
 from intrudem.io.bed import Bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
+from intrudem.progress import Reporter  # noqa: E402
+from intrudem.workflow import new_run, run_summary  # noqa: E402
 
 
 def figures(run_dir: Path, total_wall: float | None = None) -> dict:
+    s = run_summary(run_dir)
     r = open_run(run_dir)
     bed = Bed(Path(run_dir) / "bed.h5")
     ts = r.timeseries
-    wall = {k: float(r.attrs.get(f"wall_time_{k}", float("nan")))
-            for k in ("stepping", "recording", "writing")}
+    wall = {k: float("nan") if v is None else float(v)
+            for k, v in s["wall_time [s]"].items()}
     steps = int(ts["step"][-1] - ts["step"][0]) + int(r.driver["steps_per_record"])
-    n = int(r.attrs["n_particles"])
-    dt = float(r.attrs["dt"])
+    n, dt = s["particles"], float(s["dt [s]"])
     paper_dt = config.preset("paper").time_step
     out = {
         "run": str(run_dir), "particles": n, "dt [s]": dt,
         "preparation_wall [s]": bed.wall_time, "preparation_simulated [s]": bed.simulated_time,
-        "clogs": bed.clogs, "pulloff_simulated [s]": float(ts["time"][-1] - r.driver["t0"]),
+        "clogs": bed.clogs,
+        "pulloff_simulated [s]": float(s["time [s]"] - r.driver["t0"]),
         "pulloff_steps": steps, **{f"{k}_wall [s]": v for k, v in wall.items()},
-        "samples": len(ts["time"]), "frames": r.n_frames,
+        "samples": s["samples"], "frames": s["frames"],
         "file_size [MB]": r.path.stat().st_size / 1e6,
         "recording_overhead": (wall["recording"] + wall["writing"]) / wall["stepping"],
         "particle_steps_per_s": steps * n / wall["stepping"],
@@ -75,14 +77,10 @@ def main(argv=None):
             cfg = config.load(args.config)
             if args.stop_height is not None:
                 cfg.pulloff.stop_height = args.stop_height
-            path = Path(tmp) / "config.toml"
-            path.write_text(cfg.to_toml())
             out = Path(tmp) / "run"
-            cmd = [sys.executable, "-m", "intrudem.cli", "run", str(path), "--out", str(out)]
-            if args.bed is not None:
-                cmd += ["--bed", str(args.bed)]
             t0 = time.perf_counter()
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            if new_run(cfg, out, args.bed, progress=Reporter) != "complete":
+                sys.exit("the run was interrupted")
             results = [figures(out, time.perf_counter() - t0)]
     for r in results:
         print(json.dumps(r, indent=2))

@@ -90,3 +90,113 @@ def test_config_show_and_check_print_the_effective_restitution(tmp_path):
     r = intrudem("config", "check", str(path))
     assert r.returncode == 0, r.stderr
     assert "exact damping" in r.stdout and "rebounds with e = 0.9000" in r.stdout
+
+
+# ---------------------------------------------------------------- one error handler
+def _handler_app():
+    """A Typer app with a command per error the CLI's handler maps."""
+    import typer
+
+    from intrudem.cli import _command
+    from intrudem.errors import Interrupted, IntrudemError, SimulationError
+
+    app = typer.Typer()
+    errors = {"bad": IntrudemError("cell.width: too wide"),
+              "unphysical": SimulationError("disk 3 has a non-finite position"),
+              "os": PermissionError(13, "Permission denied", "/x/y.nc"),
+              "ctrl-c": KeyboardInterrupt(),
+              "lost": Interrupted("interrupted during the preparation; no bed was written"),
+              "ok": None}
+
+    def raising(err):
+        def body():
+            if err is not None:
+                raise err
+        return body
+
+    for name, err in errors.items():
+        _command(app, name)(raising(err))
+    return app
+
+
+@pytest.mark.parametrize("name, code, message", [
+    ("bad", 2, "error: cell.width: too wide"),
+    ("unphysical", 1, "error: the simulation became unphysical: disk 3 has a non-finite"),
+    ("os", 2, "error: /x/y.nc: Permission denied"),
+    ("ctrl-c", 130, "error: interrupted"),
+    ("lost", 130, "error: interrupted during the preparation; no bed was written"),
+    ("ok", 0, ""),
+])
+def test_one_handler_maps_each_error_to_one_line_and_an_exit_status(name, code, message):
+    from typer.testing import CliRunner
+
+    r = CliRunner().invoke(_handler_app(), [name])
+    assert r.exit_code == code, (r.stdout, r.stderr, r.exception)
+    assert r.stderr.startswith(message) and r.stderr.count("\n") == (1 if message else 0)
+    assert r.exception is None or isinstance(r.exception, SystemExit)  # nothing escaped
+
+
+def test_the_app_reports_through_the_handler_in_process():
+    """`app` (the console script, CliRunner) reports as `python -m intrudem.cli` does."""
+    from typer.testing import CliRunner
+
+    from intrudem.cli import app
+
+    r = CliRunner().invoke(app, ["config", "show", "slow"])
+    assert r.exit_code == 2 and r.stderr.startswith("error: unknown preset 'slow'")
+    r = CliRunner().invoke(app, ["info", "/no/such/run"])
+    assert r.exit_code == 2 and "no such run file" in r.stderr
+
+
+def test_intrudem_error_is_not_a_value_error():
+    """A reader's `except ValueError` must not swallow our own messages."""
+    from intrudem.errors import Interrupted, IntrudemError
+
+    assert not issubclass(IntrudemError, ValueError)
+    assert issubclass(Interrupted, KeyboardInterrupt)
+
+
+# ---------------------------------------------------------------- --out checked first
+@pytest.mark.parametrize("args", [
+    ["cg", "{missing}", "--out", "{blocked}/fields.nc"],
+    ["piv", "{missing}", "--out", "{blocked}/piv.nc"],
+    ["compare", "{missing}", "{missing}", "--out", "{blocked}/cmp"],
+    ["render", "{missing}", "--out", "{blocked}/img"],
+    ["report", "{missing}", "--out", "{blocked}/rep"],
+    ["export", "vtk", "{missing}", "--out", "{blocked}/vtk"],
+    ["prepare", "quick", "--out", "{blocked}/bed.h5"],
+])
+def test_an_unwritable_out_fails_before_any_input_is_read(tmp_path, args):
+    """--out below a file: refused with one line and exit 2 before the inputs are even
+    opened (the inputs here do not exist, and their error is not the one reported)."""
+    blocked = tmp_path / "a-file"
+    blocked.write_text("")
+    args = [a.format(missing=tmp_path / "none", blocked=blocked) for a in args]
+    err = one_line_error(intrudem(*args))
+    assert f"{blocked}/" in err and "cannot write there" in err and "not a folder" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # nothing created
+
+
+@pytest.mark.skipif(__import__("os").geteuid() == 0, reason="root may write anywhere")
+def test_a_read_only_folder_is_refused_before_the_computation(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        err = one_line_error(intrudem("cg", tmp_path / "none", "--out", ro / "f.nc"))
+    finally:
+        ro.chmod(0o755)
+    assert "cannot write there (Permission denied)" in err
+
+
+def test_check_writable_creates_nothing(tmp_path):
+    from intrudem.errors import IntrudemError
+    from intrudem.io.files import check_writable
+
+    assert check_writable(tmp_path / "new" / "deeper" / "f.nc") == \
+        tmp_path / "new" / "deeper" / "f.nc"
+    check_writable(tmp_path / "new-folder", folder=True)
+    assert list(tmp_path.iterdir()) == []  # the probe file is gone, no folder made
+    (tmp_path / "f").write_text("")
+    with pytest.raises(IntrudemError, match="exists and is not a folder"):
+        check_writable(tmp_path / "f", folder=True)

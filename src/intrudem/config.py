@@ -22,10 +22,10 @@ PAPER_DT = 1e-7  # [s], MODEL.md 5
 # dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
 # within the replicas' scatter of dt = 1e-7 s (benchmarks/timestep.py, docs/validation.md)
 STIFF_DT_FRACTION = 0.1
-# the largest bed and cell: beyond, the lattice of the filling exhausts memory and a
-# position [m] no longer resolves an overlap of 1e-5 d
+# the largest bed and cell, far beyond any study: more disks, or a cell wider than this
+# many disks (a lattice row of the filling holds that many sites), exhaust memory
 MAX_PARTICLES = 10_000_000
-MAX_ACROSS = 1e5  # cell lengths in disk diameters (d_max)
+MAX_ACROSS = 1e6  # cell lengths in disk diameters (d_max)
 
 
 class _Section(BaseModel):
@@ -214,8 +214,8 @@ class Config(_Section):
         self._check_recording()
 
     def _check_extent(self):
-        """Lengths of the cell within MAX_ACROSS disk diameters: beyond, the lattice rows
-        exhaust memory and positions lose the precision of an overlap."""
+        """Lengths of the cell within MAX_ACROSS disk diameters: beyond, a lattice row
+        exhausts memory (numpy's 'Maximum allowed size exceeded' for cell.width = 1e300)."""
         d = self.particles.d_max
         for key, value in (("cell.width", self.cell.width), ("cell.height", self.cell.height),
                            ("preparation.top", self.preparation.top)):
