@@ -73,3 +73,74 @@ def test_strict_types_and_assignment():
 def test_docs_list_every_key():
     text = (Path(__file__).parents[1] / "docs" / "configuration.md").read_text()
     assert config.reference_markdown() in text
+
+
+@pytest.mark.parametrize("data, message", [
+    # below dt it would silently become one sample per step
+    ({"recording": {"interval": 1e-12}},
+     "recording.interval = 1e-12 s is shorter than the time step dt = 1e-07 s"),
+    ({"recording": {"frame_every": "time", "frame_interval": 1e-3}},
+     "recording.frame_interval = 0.001 s is shorter than recording.interval = 0.01 s"),
+    ({"recording": {"frame_interval": 1e-6}},  # 1 um of travel at 1.2 mm/s: 0.8 ms
+     "recording.frame_interval = 1e-06 m of travel"),
+    # not numpy's "Maximum allowed size exceeded" from a lattice row of 2.5e302 sites
+    ({"cell": {"width": 1e300}}, "cell.width = 1e+300 m spans more than 1e+06 disks"),
+    ({"cell": {"height": 1e300}}, "cell.height = 1e+300 m spans more than 1e+06 disks"),
+    ({"particles": {"count": 10 ** 9}}, "particles.count: Input should be less than"),
+])
+def test_absurd_recording_and_sizes_are_refused_naming_the_key(data, message):
+    with pytest.raises(IntrudemError, match="^configuration: ") as err:
+        config.from_dict(data)
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_recording_interval_of_one_step_is_accepted():
+    cfg = config.from_dict({"recording": {"interval": 1e-7, "frame_every": "time",
+                                          "frame_interval": 1e-7}})
+    assert cfg.recording.interval == cfg.time_step
+
+
+def test_errors_of_the_contact_law_keep_the_source():
+    """An IntrudemError raised inside validation (here by the contact law) still comes
+    out as one line naming the file, as pydantic's own errors do."""
+    with pytest.raises(IntrudemError, match="^my.toml: restitution 0.05 is below"):
+        config.from_dict({"material": {"damping": "exact", "restitution": 0.05}}, "my.toml")
+
+
+def test_config_does_not_import_the_scenarios():
+    """Imports point one way: scenarios build on config, never the reverse."""
+    import subprocess
+    import sys
+
+    code = ("import sys, intrudem.config; "
+            "print(sorted(m for m in sys.modules if m.startswith('intrudem.scenarios')))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stderr
+
+
+@pytest.mark.parametrize("value, ok", [(1.5, True), (3, True), (0.0, False), (-1, False),
+                                       (math.nan, False), (math.inf, False), (None, False),
+                                       (True, False), ("1", False)])
+def test_check_positive(value, ok):
+    from intrudem.errors import check_positive, is_positive
+
+    assert is_positive(value) is ok
+    if ok:
+        assert check_positive("cg: w", value, "m") == float(value)
+    else:
+        with pytest.raises(IntrudemError, match=r"^cg: w must be finite and > 0 m, got"):
+            check_positive("cg: w", value, "m")
+
+
+def test_contacts_with_an_unknown_wall_names_the_known_ones():
+    import numpy as np
+
+    from intrudem.state import Contacts
+
+    two = np.zeros((2, 2))
+    c = Contacts(np.array([0, 1]), np.array([-1, -2]), two, two, *(np.zeros(2),) * 5,
+                 wall_names=["left", "intruder"])
+    assert c.with_wall("intruder").tolist() == [False, True]
+    with pytest.raises(IntrudemError, match="no sphero-line called 'gate'; known: left, "
+                                            "intruder"):
+        c.with_wall("gate")

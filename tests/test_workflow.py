@@ -296,3 +296,117 @@ def test_cg_command_writes_netcdf_with_units(reference, tmp_path):
     assert mass == pytest.approx((2500 * np.pi * d ** 2 / 4).sum(), rel=1e-3)
     r = intrudem("cg", str(reference.path.parent), "--out", str(out), "--frames", "a:b")
     assert r.returncode == 2 and "--frames" in r.stderr
+
+
+# ---------------------------------------------------------------- the workflow API
+class _Bars:
+    """A `progress` for the workflow that records what it is told."""
+
+    def __init__(self):
+        self.titles, self.closed, self.warnings, self.updates = [], [], [], 0
+
+    def __call__(self, title):
+        self.titles.append(title)
+        return self
+
+    def update(self, done, total, info, step=None):
+        self.updates += 1
+
+    def warn(self, message):
+        self.warnings.append(message)
+
+    def close(self, message=""):
+        self.closed.append(message)
+
+
+def _same_run(a, b):
+    for k in b.timeseries:
+        assert np.array_equal(a.timeseries[k], b.timeseries[k]), k
+    assert a.n_frames == b.n_frames
+    assert np.array_equal(a.frame(-1).position, b.frame(-1).position)
+
+
+def test_workflow_create_start_summary_is_the_commands_run(small, reference, tmp_path):
+    """create_run + start_run (what `intrudem run --bed` calls) give the CLI's run bit for
+    bit; run_summary says so; a created or finished run is not started twice."""
+    import json
+
+    from intrudem.errors import IntrudemError
+    from intrudem.workflow import (create_run, free_folder, resume_run, run_summary,
+                                   start_run)
+
+    cfg = config.load(small[0])
+    out = create_run(cfg, tmp_path / "api", bed=small[1])
+    assert config.load(out / "config.toml") == cfg
+    assert (out / "bed.h5").read_bytes() == small[1].read_bytes()
+    assert not (out / "run.h5").exists()
+    bars = _Bars()
+    assert start_run(out, progress=bars) == "complete"
+    r = open_run(out)
+    _same_run(r, reference)
+    assert bars.titles == [f"pull-off in {out}: V = 20 mm/s, 60 disks, "
+                           f"dt = {cfg.time_step:.3g} s"]
+    assert bars.updates == len(r.timeseries["time"])  # one per sample
+    assert bars.closed[-1].startswith("complete: ") and (out / "drag_force.png").is_file()
+    s, ref = run_summary(out), run_summary(reference.path)
+    json.dumps(s)
+    for key in ("status", "samples", "frames", "particles", "progress", "peak_drag [N/m]",
+                "peak_height [m]", "mean_drag [N/m]", "time [s]"):
+        assert s[key] == ref[key], key
+    assert s["status"] == "complete" and s["progress"] == 1
+    assert s["peak_drag [N/m]"] == float(np.max(reference.timeseries["drag_force"]))
+    with pytest.raises(IntrudemError, match="already holds a run"):
+        create_run(cfg, out)
+    with pytest.raises(IntrudemError, match="started already"):
+        start_run(out)
+    with pytest.raises(IntrudemError, match="already complete"):
+        resume_run(out)
+    assert free_folder(out) == tmp_path / "api-2" and free_folder(tmp_path / "x") == \
+        tmp_path / "x"
+
+
+def test_workflow_resume_of_a_folder_without_bed_prepares_it(small, reference, tmp_path):
+    """A run folder stopped before its pull-off (config.toml only) is done by resume_run:
+    the bed prepared there is the shared bed (the filling is deterministic), the run the
+    reference run."""
+    from intrudem.workflow import create_run, resume_run
+
+    out = create_run(config.load(small[0]), tmp_path / "nobed")
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "config.toml"]
+    bars = _Bars()
+    assert resume_run(out, progress=bars) == "complete"
+    assert bars.titles[0] == "preparing a bed of 60 disks (rain filling)"
+    assert bars.closed[0].startswith(f"bed written to {out / 'bed.h5'}")
+    assert np.array_equal(Bed(out / "bed.h5").state["position"],
+                          Bed(small[1]).state["position"])
+    _same_run(open_run(out), reference)
+
+
+def _edit_stored_config(source, target, old, new):
+    import shutil
+
+    import h5py
+
+    shutil.copyfile(source, target)
+    with h5py.File(target, "a") as f:
+        text = f.attrs["config"]
+        assert old in text
+        f.attrs["config"] = text.replace(old, new, 1)
+    return target
+
+
+def test_a_bad_stored_configuration_is_reported_as_itself(small, reference, tmp_path):
+    """Not as 'incomplete bed/run file': the configuration's own one-line message."""
+    from intrudem.errors import IntrudemError
+
+    bed = _edit_stored_config(small[1], tmp_path / "bed.h5", "count = 60", "count = -60")
+    with pytest.raises(IntrudemError) as err:
+        Bed(bed)
+    assert "(stored configuration): particles.count: Input should be greater than 0" in \
+        str(err.value) and "incomplete" not in str(err.value)
+    run = _edit_stored_config(reference.path, tmp_path / "run.h5", "count = 60",
+                              "count = -60")
+    r = intrudem("info", run)
+    assert r.returncode == 2 and r.stderr.startswith("error: "), r.stderr
+    assert "(configuration): particles.count: Input should be greater than 0" in r.stderr
+    assert "incomplete" not in r.stderr

@@ -32,7 +32,7 @@ def check_positive(name: str, value, unit: str = "") -> float:
 def is_positive(value) -> bool:
     """True for a finite real number > 0; False for anything else (None, NaN, a bool,
     a string)."""
-    if isinstance(value, bool):
+    if isinstance(value, (bool, str, bytes)):  # float() would take "1" and True
         return False
     try:
         number = float(value)
