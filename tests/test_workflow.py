@@ -410,3 +410,21 @@ def test_a_bad_stored_configuration_is_reported_as_itself(small, reference, tmp_
     assert r.returncode == 2 and r.stderr.startswith("error: "), r.stderr
     assert "(configuration): particles.count: Input should be greater than 0" in r.stderr
     assert "incomplete" not in r.stderr
+
+
+def test_ctrl_c_during_the_preparation_writes_no_bed(tmp_path, monkeypatch):
+    """prepare_bed turns Ctrl-C into errors.Interrupted (a KeyboardInterrupt that says
+    what was lost), which the CLI reports with exit 130; no bed file is left."""
+    import intrudem.scenarios.fill as fill
+    from intrudem.errors import Interrupted
+    from intrudem.workflow import prepare_bed
+
+    def ctrl_c(cfg, progress=None):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(fill, "prepare", ctrl_c)
+    bars = _Bars()
+    with pytest.raises(Interrupted, match="no bed was written"):
+        prepare_bed(config.from_dict(SMALL), tmp_path / "beds" / "bed.h5", progress=bars)
+    assert bars.titles == ["preparing a bed of 60 disks (rain filling)"]
+    assert bars.closed == [""] and not (tmp_path / "beds" / "bed.h5").exists()

@@ -9,10 +9,23 @@ from rich.console import Console
 from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn,
                            TimeRemainingColumn)
 
+from .errors import IntrudemError
+
 
 def _clock(seconds: float) -> str:
     seconds = int(max(seconds, 0))
     return f"{seconds // 3600:d}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+def _seconds(text: str | None, default: float) -> float:
+    """INTRUDEM_PROGRESS_EVERY [s] as a number, or `default` when it is not set."""
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise IntrudemError(f"INTRUDEM_PROGRESS_EVERY = {text!r}: give a number of "
+                            "seconds") from None
 
 
 class Reporter:
@@ -24,7 +37,7 @@ class Reporter:
     def __init__(self, title: str, every: float = 10.0):
         self.console = Console(stderr=True)
         self.live = self.console.is_terminal
-        self.every = float(os.environ.get("INTRUDEM_PROGRESS_EVERY", every))
+        self.every = _seconds(os.environ.get("INTRUDEM_PROGRESS_EVERY"), every)
         self.t_start = time.monotonic()
         self.t_last = -1e30
         self.step0 = None

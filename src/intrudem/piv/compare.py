@@ -84,11 +84,12 @@ class Comparison:
             raise IntrudemError("the PIV camera moves but the coarse-grained fields are in "
                                 "the lab frame; coarse-grain in the intruder frame "
                                 "(intrudem cg RUN --frame intruder)")
-        ref = float(cg.attrs.get("intruder_speed", math.nan))
+        ref = cg.attrs.get("intruder_speed")
         if not is_positive(ref):
-            ref = float(piv.attrs.get("intruder_speed", math.nan))
+            ref = piv.attrs.get("intruder_speed")
         if not is_positive(ref):
             raise IntrudemError("compare: neither dataset gives the intruder speed for v*")
+        ref = float(ref)
         # velocities, not speeds, are interpolated and averaged: a PIV vector is a mean
         # displacement over its pair, and |mean v| is not the mean of |v|
         vel = {}
