@@ -16,7 +16,6 @@ import math
 import numpy as np
 
 from .errors import IntrudemError
-from .io.netcdf import read_netcdf, write_netcdf  # noqa: F401 (the fields' files)
 from .kernels.cg import gaussian_norm, spread
 from .state import Contacts
 
@@ -168,6 +167,18 @@ class CoarseGraining:
         spread(np.ascontiguousarray(points), np.ascontiguousarray(weights), self.x[0],
                self.y[0], self.dx, self.w, self.cutoff, out)
         return dict(zip(COMPONENTS, out))
+
+
+def default_domain(run, frame: str = "lab") -> tuple[float, float, float, float]:
+    """The default domain (x0, x1, y0, y1) [m] of a run's fields: the cell up to the bed
+    top and one d_max (frame 'lab'), or -Lc/2, Lc/2, -4L, 8L about the intruder (frame
+    'intruder'; Lc the cell width, L the intruder length)."""
+    cfg = run.config
+    if frame == "intruder":
+        length = cfg.intruder.length
+        return (-cfg.cell.width / 2, cfg.cell.width / 2, -4 * length, 8 * length)
+    return (0.0, cfg.cell.width, 0.0,
+            float(run.attrs.get("bed_top", cfg.cell.height)) + cfg.particles.d_max)
 
 
 def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = True,
