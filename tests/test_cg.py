@@ -75,7 +75,7 @@ def test_intruder_frame_and_v_star():
 
 
 def test_bad_parameters_are_refused():
-    with pytest.raises(IntrudemError, match="w must be > 0"):
+    with pytest.raises(IntrudemError, match="w must be finite and > 0"):
         CoarseGraining(D, (0, 1, 0, 1), w=-1.0)
     with pytest.raises(IntrudemError, match="empty domain"):
         CoarseGraining(D, (0, 0, 0, 1))

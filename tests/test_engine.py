@@ -229,18 +229,19 @@ def test_thread_chooser_keeps_the_faster_count(two_faster):
     measures both (after an untimed first call each) and runs on the faster."""
     from intrudem.engine import ThreadChooser
 
-    # ten times apart, so that a late wake-up on a busy machine cannot turn the order
-    speed = {1: 1e-3, 2: 1e-4} if two_faster else {1: 1e-4, 2: 1e-3}
+    # ten times apart, and probes of 10 ms or more, so that a late wake-up on a busy
+    # machine (a few ms) cannot turn the order
+    speed = {1: 1e-2, 2: 1e-3} if two_faster else {1: 1e-3, 2: 1e-2}
     sim = _TimedSim(speed)
-    chooser = ThreadChooser(sim, 2, every=3600.0, probe=2e-3)
+    chooser = ThreadChooser(sim, 2, every=3600.0, probe=0.1)
     for _ in range(8):
-        chooser.run(40)
+        chooser.run(100)
     expected = 2 if two_faster else 1
     assert chooser.current == expected
     assert [t for t, n in sim.calls[-3:]] == [expected] * 3
     assert {t for t, n in sim.calls} == {1, 2}  # both were tried
     # a probe is a few steps of a call, not a whole one: the rest runs on the current
-    assert min(n for t, n in sim.calls) < 40 and sum(n for t, n in sim.calls) == 8 * 40
+    assert min(n for t, n in sim.calls) < 100 and sum(n for t, n in sim.calls) == 8 * 100
     assert ("slower" in chooser.note) == (not two_faster)
 
 

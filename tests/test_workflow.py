@@ -8,13 +8,14 @@ duplicated, and its run file must stay readable at every point.
 import math
 import os
 import signal
+from pathlib import Path
 
 import numpy as np
-import xarray as xr
 import pytest
 import tomli_w
+import xarray as xr
 
-from intrudem import config
+from intrudem import Simulation, config
 from intrudem.io.bed import Bed
 from intrudem.io.runfile import CONTACT_FIELDS, open_run
 from intrudem.scenarios.fill import prepare, walls_for
@@ -441,3 +442,36 @@ def test_ctrl_c_during_the_preparation_writes_no_bed(tmp_path, monkeypatch):
         prepare_bed(config.from_dict(SMALL), tmp_path / "beds" / "bed.h5", progress=bars)
     assert bars.titles == ["preparing a bed of 60 disks (rain filling)"]
     assert bars.closed == [""] and not (tmp_path / "beds" / "bed.h5").exists()
+
+
+def test_run_file_of_intrudem_0_1_is_read(tmp_path):
+    """tests/data/run_v1.h5 (format 1: no frames/walls, no intruder velocity, no rolling
+    moments, engine state format 1) opens with the same API: the missing pieces are
+    filled from the configuration or marked as missing (NaN), never invented."""
+    from intrudem.cg import CoarseGraining, fields_from_run
+    from intrudem.io.netcdf import read_netcdf, write_netcdf
+
+    data = Path(__file__).parent / "data" / "run_v1.h5"
+    with open_run(data) as r:
+        assert r.attrs["format_version"] == 1 and r.status == "complete"
+        ts = r.timeseries
+        assert "intruder_velocity_y" not in ts and ts["drag_force"].attrs["units"] == "N/m"
+        f = r.frame(-1)
+        assert f.walls is None and len(f.contacts) > 0
+        assert np.all(np.isnan(f.contacts.rolling_moment))
+        x, y, vx, vy = r.intruder_motion(f)
+        assert (y, vx, vy) == (f.intruder_height, 0.0, r.config.pulloff.velocity)
+        sim = Simulation.from_state(r.checkpoint())  # engine state format 1
+        assert np.array_equal(sim.position, f.position)
+        cg = CoarseGraining(r.config.particles.d_mean, (-0.015, 0.015, -0.01, 0.02),
+                            frame="intruder")
+        ds = fields_from_run(r, cg, [0, r.n_frames - 1], workers=1)
+    assert np.allclose(ds.intruder_velocity_y, r.config.pulloff.velocity)
+    # fields: NetCDF4 now, and the NetCDF3 files of intrudem 0.1 still read
+    write_netcdf(ds, tmp_path / "new.nc")
+    ds.to_netcdf(tmp_path / "old.nc", engine="scipy", format="NETCDF3_64BIT")
+    assert (tmp_path / "new.nc").read_bytes()[:4] == b"\x89HDF"
+    for name in ("new.nc", "old.nc"):
+        back = read_netcdf(tmp_path / name)
+        np.testing.assert_array_equal(back.solid_fraction.values, ds.solid_fraction.values)
+        assert back.solid_fraction.attrs["units"] == "1"

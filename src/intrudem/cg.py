@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .errors import IntrudemError
+from .errors import IntrudemError, check_positive
 from .kernels.cg import gaussian_norm, spread
 from .state import Contacts
 
@@ -45,15 +45,12 @@ class CoarseGraining:
     def __init__(self, d_mean: float, domain: tuple[float, float, float, float], *,
                  w: float | None = None, cutoff: float | None = None,
                  dx: float | None = None, frame: str = "lab"):
-        if not (math.isfinite(d_mean) and d_mean > 0):
-            raise IntrudemError(f"coarse graining: d_mean must be > 0, got {d_mean}")
+        check_positive("coarse graining: d_mean", d_mean, "m")
         self.w = 1.5 * d_mean if w is None else float(w)
         self.cutoff = 4.0 * self.w if cutoff is None else float(cutoff)
         self.dx = d_mean / 8.0 if dx is None else float(dx)
         for name in ("w", "cutoff", "dx"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise IntrudemError(f"coarse graining: {name} must be > 0, got {value}")
+            check_positive(f"coarse graining: {name}", getattr(self, name), "m")
         x0, x1, y0, y1 = (float(v) for v in domain)
         if not (x1 > x0 and y1 > y0):
             raise IntrudemError(f"coarse graining: empty domain {domain}")

@@ -13,7 +13,7 @@ from typing import Callable, Mapping
 import numba
 import numpy as np
 
-from .errors import IntrudemError, SimulationError
+from .errors import IntrudemError, SimulationError, check_positive
 from .kernels import neighbours, step as kstep
 from .kernels.contact import wall_geometry
 from .state import (STATE_ARRAYS, ContactLaw, Contacts, EngineState, Particles, SpheroLine,
@@ -50,9 +50,8 @@ class Simulation:
         self.threads = self._checked_threads(threads)
         if motion_chunk < 1:
             raise IntrudemError("motion_chunk must be >= 1")
-        skin = 0.1 * float(particles.diameter.mean()) if skin is None else float(skin)
-        if not skin > 0:
-            raise IntrudemError(f"skin must be > 0, got {skin}")
+        skin = (0.1 * float(particles.diameter.mean()) if skin is None
+                else check_positive("skin", skin, "m"))
         rows = np.array([w.row() for w in walls]) if walls else np.zeros((0, 8))
         nw = rows.shape[0]
         params = np.zeros(kstep.N_PARAMS)
@@ -390,8 +389,7 @@ class Simulation:
 
     @max_overlap.setter
     def max_overlap(self, value: float):
-        if not value > 0:
-            raise IntrudemError(f"max_overlap must be > 0, got {value}")
+        check_positive("max_overlap", value)
         self.state.params[kstep.P_MAX_OVERLAP] = value
 
     # ---------------------------------------------------------------- exact state

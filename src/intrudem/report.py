@@ -26,7 +26,7 @@ from .analysis import (BedResult, ConeAngle, ConeBins, ConeResult, DragEvents,
                        DragResult, ForceNetwork, Friction, FrictionResult, MobilityZones,
                        NetworkResult, ZoneResult, bed_state)
 from .analysis.result import clean
-from .errors import IntrudemError
+from .errors import IntrudemError, check_positive
 
 # the per-frame quantities of bed_state, ForceNetwork and Friction kept under "series"
 BED_SERIES = ("free_surface", "solid_fraction")
@@ -223,8 +223,8 @@ class Report:
             if int(value) != value or value < least:
                 raise IntrudemError(f"report: {name} must be an integer >= {least}, "
                                     f"got {value}")
-        if dx is not None and not (math.isfinite(dx) and dx > 0):
-            raise IntrudemError(f"report: dx must be > 0 m, got {dx}")
+        if dx is not None:
+            check_positive("report: dx", dx, "m")
         self.dx, self.snapshot_height = dx, snapshot_height
         self.heights, self.cone_bins = int(heights), int(cone_bins)
         self.animation_frames = int(animation_frames)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import IntrudemError
+from .errors import IntrudemError, check_positive
 
 
 MAX_DT_FRACTION = 0.2  # the largest stable dt / dt_c of the velocity Verlet loop here
@@ -22,8 +22,7 @@ def check_time_step(dt: float, dt_critical: float, force: bool = False,
                     how_to_force: str = "force it") -> None:
     """Refuse a time step dt [s] that is not > 0 or above MAX_DT_FRACTION dt_c (unless
     `force`): the one stability rule of the engine and of configurations."""
-    if not (math.isfinite(dt) and dt > 0):
-        raise IntrudemError(f"time step must be > 0, got {dt}")
+    check_positive("time step", dt, "s")
     limit = MAX_DT_FRACTION * dt_critical
     if dt > limit and not force:
         raise IntrudemError(
@@ -98,8 +97,7 @@ class ContactLaw:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise IntrudemError(f"contact law: {name} must be finite and >= 0, got {value}")
-        if self.kn <= 0.0:
-            raise IntrudemError(f"contact law: kn must be > 0, got {self.kn}")
+        check_positive("contact law: kn", self.kn, "N/m")
         self.zeta  # noqa: B018 (range checks of the restitution)
 
     def with_kn(self, kn: float) -> "ContactLaw":
@@ -154,8 +152,7 @@ class Particles:
             raise IntrudemError("particles: positions must be finite")
         if not (np.all(np.isfinite(self.diameter)) and np.all(self.diameter > 0)):
             raise IntrudemError("particles: diameters must be finite and > 0")
-        if not self.density > 0:
-            raise IntrudemError(f"particles: density must be > 0, got {self.density}")
+        check_positive("particles: density", self.density, "kg/m^3")
         self.velocity = (np.zeros((n, 2)) if self.velocity is None
                          else np.array(self.velocity, dtype=np.float64, order="C"))
         self.spin = np.zeros(n) if self.spin is None else np.array(self.spin, dtype=np.float64)
@@ -224,8 +221,8 @@ def intruder(x_centre: float, height: float, length: float = 0.010,
 
 def cell_walls(width: float, height: float) -> list[SpheroLine]:
     """Left (x = 0), right (x = width) and bottom (y = 0) inner faces, zero thickness."""
-    if not (width > 0 and height > 0):
-        raise IntrudemError(f"cell: width and height must be > 0, got {width}, {height}")
+    check_positive("cell: width", width, "m")
+    check_positive("cell: height", height, "m")
     return [SpheroLine((0.0, 0.0), (0.0, height), 0.0, "left"),
             SpheroLine((width, 0.0), (width, height), 0.0, "right"),
             SpheroLine((0.0, 0.0), (width, 0.0), 0.0, "bottom")]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import IntrudemError
+from ..errors import IntrudemError, check_positive
 from ..state import Contacts
 from .result import Result
 
@@ -81,9 +81,7 @@ class ForceNetwork:
     contacts; Radjai et al. 1998 use 1); bins: edges of the histogram of F_n / <F_n>."""
 
     def __init__(self, strong: float = 1.0, bins=None):
-        if not (math.isfinite(strong) and strong > 0):
-            raise IntrudemError(f"force network: strong must be > 0, got {strong}")
-        self.strong = float(strong)
+        self.strong = check_positive("force network: strong", strong)
         self.bins = np.linspace(0.0, 6.0, 61) if bins is None else np.asarray(bins)
 
     def compute(self, contacts: Contacts, n_particles: int) -> NetworkResult:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..errors import IntrudemError
+from ..errors import IntrudemError, check_positive
 from .result import Result, clean
 
 
@@ -108,8 +108,7 @@ class DragEvents:
         if prominence is not None:
             checks.append(("prominence", prominence))
         for name, value in checks:
-            if not (math.isfinite(value) and value > 0):
-                raise IntrudemError(f"drag events: {name} must be > 0, got {value}")
+            check_positive(f"drag events: {name}", value, "N/m" if name == "prominence" else "m")
         if not (math.isfinite(smoothing) and smoothing >= 0):
             raise IntrudemError(f"drag events: smoothing must be >= 0, got {smoothing}")
         self.prominence = None if prominence is None else float(prominence)
