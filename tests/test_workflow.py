@@ -391,8 +391,7 @@ def test_workflow_resume_of_a_folder_without_bed_prepares_it(small, reference, t
     assert resume_run(out, progress=bars) == "complete"
     assert bars.titles[0] == "preparing a bed of 60 disks (rain filling)"
     assert bars.closed[0].startswith(f"bed written to {out / 'bed.h5'}")
-    assert np.array_equal(Bed(out / "bed.h5").state["position"],
-                          Bed(small[1]).state["position"])
+    assert np.array_equal(Bed(out / "bed.h5").state.position, Bed(small[1]).state.position)
     _same_run(open_run(out), reference)
 
 

@@ -442,6 +442,16 @@ class Simulation:
         self.state.spin[...] = value
 
     @property
+    def force(self) -> np.ndarray:
+        """(N, 2) [N/m] total force on each disk at the last step, gravity included."""
+        return self.state.force
+
+    @property
+    def torque(self) -> np.ndarray:
+        """(N,) [N] torque on each disk at the last step (N m per metre of depth)."""
+        return self.state.torque
+
+    @property
     def diameter(self) -> np.ndarray:
         """(N,) [m]."""
         return self.state.diameter
