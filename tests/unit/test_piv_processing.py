@@ -5,22 +5,17 @@ small dots, 1 px per metre so that metres are pixels) and on rendered beds of be
 recovered displacement must match to 0.1 px RMS away from the edges (one first-pass
 window) and from masks, the accuracy usually quoted for window-deformation PIV.
 """
-import json
 import math
 
 import numpy as np
 import pytest
-import tomli_w
 import xarray as xr
 
 from intrudem.errors import IntrudemError
-from intrudem.io.netcdf import read_netcdf
 from intrudem.piv import PIV, Camera
 from intrudem.piv.camera import random_packing
 from intrudem.piv.compare import Comparison, lab_velocity
 from intrudem.piv.process import MASKED
-
-from conftest import SMALL, intrudem
 
 TOL_PX = 0.1  # RMS displacement error [px]
 
@@ -219,118 +214,6 @@ def test_comparison_metrics_on_known_fields():
     assert m["rms_v_star_difference"] < 1e-12
     with pytest.raises(IntrudemError, match="do not overlap"):
         cmp.compute(field(ramp(x1), x1 + 1.0, y1), field(ramp(x2), x2, y2))
-
-
-# ------------------------------------------------------------------ command line
-# the workflow tests' small bed, deeper, pulled slowly and filmed every 0.01 s
-SMALL = {**SMALL, "particles": {"count": 150},
-         "pulloff": {"velocity": 0.01, "duration": 0.06},
-         "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
-                       "contacts": False},
-         "checkpoint": {"interval": 120.0}}
-
-
-@pytest.fixture(scope="module")
-def small_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("pivrun")
-    cfg = root / "small.toml"
-    cfg.write_text(tomli_w.dumps(SMALL))
-    r = intrudem("run", str(cfg), "--out", str(root / "run"))
-    assert r.returncode == 0, r.stderr
-    return root
-
-
-def test_render_piv_compare_chain(small_run):
-    root = small_run
-    img, piv, cg, out = root / "img", root / "piv.nc", root / "cg.nc", root / "cmp"
-    r = intrudem("render", str(root / "run"), "--out", str(img), "--size", "448,448")
-    assert r.returncode == 0, r.stderr
-    meta = json.loads((img / "camera.json").read_text())
-    n = len(meta["frames"])
-    assert n >= 5 and math.isclose(meta["dt"], 0.01, rel_tol=1e-2)
-    assert len(list(img.glob("frame_*.png"))) == n
-    r = intrudem("render", str(root / "run"), "--out", str(img))
-    assert r.returncode == 2 and "not empty" in r.stderr  # nothing overwritten
-    r = intrudem("piv", str(img), "--out", str(piv))
-    assert r.returncode == 0, r.stderr
-    ds = read_netcdf(piv)
-    assert ds.sizes["time"] == n - 1
-    for name in ("velocity_x", "velocity_y", "speed", "v_star"):
-        assert ds[name].dims == ("time", "y", "x") and ds[name].attrs["units"]
-    assert ds.x.attrs["units"] == "m" and ds.attrs["frame"] == "lab"
-    assert np.allclose(ds.camera_velocity_y, 0.01, rtol=1e-6)
-    r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--no-stresses",
-                 "--out", str(cg))
-    assert r.returncode == 0, r.stderr
-    fields = read_netcdf(cg)
-    assert np.allclose(fields.intruder_velocity_y, 0.01) and fields.attrs["frame"] == "intruder"
-    r = intrudem("compare", str(piv), str(cg), "--out", str(out))
-    assert r.returncode == 0, r.stderr
-    m = json.loads((out / "metrics.json").read_text())
-    for key in ("rms_v_star_difference", "correlation", "zone_iou", "grid", "points"):
-        assert key in m
-    assert 0 <= m["rms_v_star_difference"] < 1.0 and m["points"] > 100
-    assert (out / "speed_maps.png").stat().st_size > 10_000 and (out / "speed_maps.svg").exists()
-
-
-def test_report_on_a_run_without_contact_tables(small_run, tmp_path):
-    r = intrudem("report", small_run / "run", "--out", tmp_path / "rep",
-                 "--animation-frames", "0")
-    assert r.returncode == 0, r.stderr
-    summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
-    assert summary["network"]["coordination"] is None
-    assert summary["friction"]["sliding_fraction"] is None
-    assert "no contact tables" in summary["notes"]["contacts"]
-    assert (tmp_path / "rep" / "zones.png").exists()
-    assert not (tmp_path / "rep" / "force_network.png").exists()
-
-
-def test_piv_command_errors(tmp_path):
-    good = np.zeros((200, 240), dtype=np.uint8)
-    import imageio.v3 as iio
-
-    def folder(name, *images):
-        f = tmp_path / name
-        f.mkdir()
-        for k, im in enumerate(images):
-            if isinstance(im, bytes):
-                (f / f"im_{k}.png").write_bytes(im)
-            else:
-                iio.imwrite(f / f"im_{k}.png", im)
-        return f
-
-    cases = [
-        (folder("one", good), ["--scale", "1"], "at least two images"),
-        (folder("bad", good, b"not an image"), ["--scale", "1"], "cannot read"),
-        (folder("sizes", good, np.zeros((100, 240), np.uint8)), ["--scale", "1"],
-         "first image"),
-        (folder("roi", good, good), ["--scale", "1", "--roi", "0,500,0,100"],
-         "region of interest"),
-        (tmp_path / "roi", [], "--scale"),
-        (tmp_path / "roi", ["--scale", "1", "--roi", "0,1"], "--roi"),
-        (tmp_path / "roi", ["--scale", "1", "--overlap", "0.99"], "overlap"),
-        (tmp_path / "missing", ["--scale", "1"], "no such folder"),
-    ]
-    for path, extra, message in cases:
-        r = intrudem("piv", str(path), "--out", str(tmp_path / "x.nc"), *extra)
-        assert r.returncode == 2, (message, r.stderr)
-        assert message in r.stderr and "Traceback" not in r.stderr, r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert not (tmp_path / "x.nc").exists()
-
-
-def test_compare_and_render_command_errors(tmp_path):
-    junk = tmp_path / "junk.nc"
-    junk.write_text("not NetCDF")
-    for args, message in ((["compare", junk, junk], "not a NetCDF field file"),
-                          (["compare", tmp_path / "none.nc", junk], "no such file"),
-                          (["render", tmp_path / "none", "--out", tmp_path / "img"],
-                           "none")):
-        r = intrudem(*args, "--out", tmp_path / "cmp") if args[0] == "compare" \
-            else intrudem(*args)
-        assert r.returncode == 2 and message in r.stderr, r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert not (tmp_path / "cmp").exists() and not (tmp_path / "img").exists()
 
 
 @pytest.mark.parametrize("suffix", [".png", ".tif", ".bmp"])

@@ -326,7 +326,7 @@ def test_team_after_a_state_with_grown_lists():
 
 
 # ---------------------------------------------------------------- the state as data
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 
 
 def _legacy_system():

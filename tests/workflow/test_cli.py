@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import intrudem
+from support import intrudem
 
 
 def one_line_error(r, code=2):

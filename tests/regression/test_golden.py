@@ -23,7 +23,7 @@ from intrudem.io.bed import Bed, save_bed
 from intrudem.scenarios.fill import prepare
 from intrudem.scenarios.pulloff import PullOff
 
-GOLDEN = Path(__file__).parent / "data" / "golden_run.npz"
+GOLDEN = Path(__file__).parents[1] / "data" / "golden_run.npz"
 CONFIG = {
     "seed": 11,
     "cell": {"width": 0.03, "height": 0.08},

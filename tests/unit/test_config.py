@@ -71,7 +71,7 @@ def test_strict_types_and_assignment():
 
 
 def test_docs_list_every_key():
-    text = (Path(__file__).parents[1] / "docs" / "configuration.md").read_text()
+    text = (Path(__file__).parents[2] / "docs" / "configuration.md").read_text()
     assert config.reference_markdown() in text
 
 

@@ -1,30 +1,17 @@
-"""Analyses of MODEL.md 9 on synthetic data with known answers, and the report on a run."""
+"""Analyses of MODEL.md 9 on synthetic data with known answers (the report on a run:
+workflow/test_report.py)."""
 import json
 import math
 
 import numpy as np
 import pytest
-import tomli_w
 
-from intrudem.state import Contacts
-from intrudem.analysis import (BedResult, ConeAngle, ConeBins, DragEvents, ForceNetwork,
+from intrudem.analysis import (ConeAngle, ConeBins, DragEvents, ForceNetwork,
                                Friction, FrictionResult, MobilityZones, NetworkResult,
                                bed_state, zone_masks)
 from intrudem.errors import IntrudemError
 
-from conftest import SMALL, intrudem
-
-
-def saw_tooth(events_at, h, *, load=40.0, base=60.0, noise=0.0, seed=0):
-    """A force that rises linearly by `load` N/m and drops at once at each height of
-    `events_at` [m], plus Gaussian noise [N/m]."""
-    f = np.full_like(h, base)
-    edges = np.concatenate([[h[0]], events_at])
-    for a, b in zip(edges[:-1], edges[1:]):
-        sel = (h >= a) & (h < b)
-        f[sel] = base + load * (h[sel] - a) / (b - a)
-    f[h >= edges[-1]] = base
-    return f + np.random.default_rng(seed).normal(0.0, noise, h.shape)
+from support import contact_table, saw_tooth, wedge
 
 
 def test_events_of_a_saw_tooth_are_found_with_their_spacing_and_drop():
@@ -87,18 +74,6 @@ def test_bad_event_parameters_are_refused():
             DragEvents(**bad)
 
 
-def wedge(beta_deg, length=0.01, y_top=0.001, width=0.1, soft=5e-4):
-    """v* = 1 inside a cone opening from the intruder's tips at beta from the horizontal,
-    0 outside, with smooth edges; grid 0.5 mm, intruder centre at x = 0."""
-    x = np.arange(-width / 2, width / 2 + 1e-9, 5e-4)
-    y = np.arange(-0.02, 0.12, 5e-4)
-    X, Y = np.meshgrid(x, y)
-    reach = 0.5 * length + np.clip(Y - y_top, 0, None) / math.tan(math.radians(beta_deg))
-    v = 1.0 / (1.0 + np.exp((np.abs(X) - reach) / soft))
-    v[Y < y_top] = 0.0
-    return v, x, y
-
-
 @pytest.mark.parametrize("beta", [55.0, 70.0, 80.0])
 def test_cone_angle_of_a_synthetic_wedge(beta):
     v, x, y = wedge(beta)
@@ -150,15 +125,6 @@ def test_zone_areas_of_a_synthetic_field():
     assert math.isclose(z.slow_fraction + z.intermediate_fraction + z.fast_fraction, 1)
     m = zone_masks(np.array([np.nan, 0.1, 0.5, 0.9]))
     assert [bool(m[k][0]) for k in m] == [False] * 3  # NaN in no zone
-
-
-def contact_table(rows):
-    """rows: (i, j, normal_x, normal_y, F_n, F_t, mu_star)."""
-    a = np.array(rows, dtype=float)
-    zero = np.zeros(len(a))
-    return Contacts(i=a[:, 0].astype(int), j=a[:, 1].astype(int), point=np.zeros((len(a), 2)),
-                    normal=a[:, 2:4], overlap=zero, normal_force=a[:, 4],
-                    tangential_force=a[:, 5], rolling_moment=zero, mu_star=a[:, 6])
 
 
 def test_friction_and_network_on_hand_made_contacts():
@@ -286,7 +252,7 @@ def test_result_plots_do_not_import_pyplot():
     import subprocess
     import sys
 
-    code = ("import sys, test_analysis as t; axes = t._plots_of_results(); "
+    code = ("import sys, test_analyses as t; axes = t._plots_of_results(); "
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'; "
             "import intrudem.plots.common as c; "
             "c.save(axes[0].figure, sys.argv[1]); "
@@ -297,7 +263,8 @@ def test_result_plots_do_not_import_pyplot():
 
     here = Path(__file__).parent
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(here), str(here.parent / "src"), os.environ.get("PYTHONPATH", "")])}
+        [str(here), str(here.parent), str(here.parents[1] / "src"),
+         os.environ.get("PYTHONPATH", "")])}
     with tempfile.TemporaryDirectory() as tmp:
         r = subprocess.run([sys.executable, "-c", code, str(Path(tmp) / "drag")],
                            capture_output=True, text=True, env=env, cwd=here)
@@ -305,112 +272,3 @@ def test_result_plots_do_not_import_pyplot():
         assert (Path(tmp) / "drag.png").stat().st_size > 1000
 
 
-def synthetic_results():
-    """A ReportResults from synthetic data (no run): a saw-tooth drag force, hand-made
-    contacts, a v* field and a wedge-shaped cone."""
-    from intrudem.report import ReportMaps, ReportResults
-
-    h = np.arange(0.0, 0.08, 1.2e-5)
-    drag = DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.07, 2.5e-3), h),
-                                d_mean=3e-3, velocity=1.2e-3, surface=0.08)
-    walls = ["left", "right", "bottom", "intruder"]
-    c = contact_table([(0, 1, 1, 0, 2.0, 1.0, 1.0), (1, 2, 0, 1, 1.0, 0.2, 0.4),
-                       (0, -1, 1, 0, 1.0, 0.5, -1.0)])
-    x, y = np.arange(21) * 1e-3, np.arange(6) * 1e-3
-    v = np.broadcast_to(np.meshgrid(x, y)[0] / 0.01, (4, 6, 21))
-    zones = MobilityZones().compute(v, np.full(v.shape, 0.8), 1e-3)
-    vc, xc, yc = wedge(70.0)
-    cone = ConeBins().compute([vc, vc], xc, yc, [0.02, 0.04], [2, 2], y_top=0.001,
-                              length=0.01, cell=(-0.05, 0.05))
-    heights = np.array([0.01, 0.02, 0.03, 0.04])
-    phi = np.array([0.82, 0.81, 0.8, 0.79])
-    series = {"frame_height": heights, "frame_time": heights / 1.2e-3,
-              "free_surface": np.full(4, 0.08), "solid_fraction": phi}
-    return ReportResults(
-        run={"path": "synthetic", "status": "complete", "particles": 100, "frames": 4,
-             "samples": len(h), "d_mean [m]": 3e-3, "velocity [m/s]": 1.2e-3,
-             "intrudem_version": "test"},
-        parameters={"drag": DragEvents().parameters()}, drag=drag,
-        network=NetworkResult.mean([ForceNetwork().compute(c, 3)]),
-        friction=FrictionResult.mean([Friction().compute(c, walls)]), zones=zones,
-        cone=cone, bed=BedResult.from_frames(series["free_surface"], phi), series=series,
-        maps=ReportMaps(x, y, 0.09, {}, [], 1, np.zeros((4, 6)), xc, yc, vc[None], ["b"],
-                        None),
-        contacts=True)
-
-
-def test_report_template_renders_the_headline_first(tmp_path):
-    from intrudem.report import render_html
-
-    results = synthetic_results()
-    summary = json.loads(json.dumps(results.to_dict()))
-    assert summary["drag"]["events"] == 24 and summary["cone"]["bins"] == 2
-    for group in ("drag", "network", "friction", "zones", "cone", "bed"):
-        for key in summary[group]:
-            if not key.endswith("]") and not isinstance(summary[group][key], dict):
-                assert f"{group}.{key}" in summary["units"] or key == "snapshot_height", key
-    rows = {r["quantity"]: r for r in summary["headline"]}
-    assert rows["loading/rupture events"]["value"] == 24
-    assert math.isclose(rows["event spacing"]["value"], 2.5, rel_tol=0.02)  # mm
-    assert rows["event spacing"]["unit"] == "mm"
-    assert abs(rows["cone opening angle beta"]["value"] - 70.0) < 0.5
-    page = render_html(results, tmp_path)  # no figure files: sections without images
-    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
-    headline = page.index('<table class="headline">')
-    assert page.index("<h1>") < headline < page.index('id="tables"')
-    table = page[headline:page.index("</table>", headline)]
-    for text in ("mean drag force &lt;F&gt;", "N/m", "event spacing", "<td>mm</td>",
-                 "cone opening angle beta", "<td>deg</td>", "&plusmn;"):
-        assert text in table, text
-    assert "24 loading/rupture events" in page  # the sentences
-    assert "amplitude_fit.slope_error" in page[page.index('id="tables"'):]  # keys last
-    assert "data:image/png" not in page
-
-
-# ------------------------------------------------------------------ the report
-REPORT_RUN = {**SMALL, "particles": {"count": 150},
-              "pulloff": {"velocity": 0.02, "stop_height": 0.02},
-              "recording": {"interval": 0.002, "frame_interval": 0.002},
-              "checkpoint": {"interval": 120.0}}
-
-
-def test_report_writes_every_file_and_key(tmp_path):
-    cfg = tmp_path / "small.toml"
-    cfg.write_text(tomli_w.dumps(REPORT_RUN))
-    r = intrudem("run", cfg, "--out", tmp_path / "run")
-    assert r.returncode == 0, r.stderr
-    r = intrudem("report", tmp_path / "run", "--animation-frames", "5",
-                 "--prominence", "2")
-    assert r.returncode == 0, r.stderr
-    out = tmp_path / "run" / "report"
-    summary = json.loads((out / "summary.json").read_text())
-    for key in ("drag.event_spacing", "drag.top_layer_depth", "drag.initial_peak_force",
-                "drag.event_frequency", "cone.beta_deg", "cone.H_beta",
-                "friction.sliding_fraction", "friction.mean_abs_mu_star_bulk",
-                "friction.mean_abs_mu_star_walls", "network.coordination",
-                "network.strong_fraction", "network.fabric_anisotropy",
-                "zones.fast_fraction", "bed.solid_fraction", "bed.dilatancy"):
-        group, name = key.split(".")
-        assert name in summary[group], key
-        assert key in summary["units"], key
-    assert summary["parameters"]["drag"]["prominence [N/m]"] == 2.0
-    figures = ("setup", "drag_force", "force_network", "zones", "centre_line",
-               "intruder_flow", "network_speed", "friction", "mu_star", "fn_distribution",
-               "cone", "zone_areas", "solid_fraction", "network_stats")
-    for name in figures:
-        for suffix in (".png", ".svg"):
-            assert (out / f"{name}{suffix}").stat().st_size > 1000, name
-    movie = [p for p in out.iterdir() if p.stem == "pulloff"]
-    assert movie and movie[0].suffix in (".gif", ".mp4")
-    page = (out / "report.html").read_text()
-    assert page.count("data:image/png;base64,") >= len(figures)
-    assert "src=\"drag_force.png\"" not in page  # self-contained
-    # the headline table, with units, before the first figure; the key tables last
-    headline = page.index('<table class="headline">')
-    assert headline < page.index("data:image/png") < page.index('id="tables"')
-    assert "<td>N/m</td>" in page[headline:page.index("</table>", headline)]
-    assert summary["headline"][0]["unit"] == "N/m"
-    n = summary["run"]["frames"]
-    assert len(summary["series"]["coordination"]) == n
-    r = intrudem("report", tmp_path / "nothing")
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1

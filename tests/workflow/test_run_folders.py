@@ -20,7 +20,7 @@ from intrudem.io.bed import Bed
 from intrudem.io.runfile import CONTACT_FIELDS, open_run
 from intrudem.scenarios.fill import prepare, walls_for
 
-from conftest import SMALL, intrudem
+from support import SMALL, intrudem
 
 
 @pytest.fixture(scope="module")
@@ -450,7 +450,7 @@ def test_run_file_of_intrudem_0_1_is_read(tmp_path):
     from intrudem.cg import CoarseGraining, fields_from_run
     from intrudem.io.netcdf import read_netcdf, write_netcdf
 
-    data = Path(__file__).parent / "data" / "run_v1.h5"
+    data = Path(__file__).parents[1] / "data" / "run_v1.h5"
     with open_run(data) as r:
         assert r.attrs["format_version"] == 1 and r.status == "complete"
         ts = r.timeseries

@@ -1,0 +1,61 @@
+"""Helpers shared by the test modules: the smallest workflow's configuration, the
+`intrudem` command in a subprocess, synthetic drag forces, cones and contact tables."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+
+from intrudem.state import Contacts
+
+# a bed of 60 disks rained into a 40 mm cell: the smallest complete workflow
+SMALL = {
+    "seed": 3,
+    "cell": {"width": 0.04, "height": 0.1},
+    "particles": {"count": 60},
+    "contact": {"kn": 1e6},
+    "time": {"dt_fraction": 0.1},
+    "preparation": {"method": "rain", "relax_time": 0.4, "top": 0.2},
+    "pulloff": {"velocity": 0.02, "stop_height": 0.012},
+    "recording": {"interval": 0.004, "frame_interval": 0.001},
+    "checkpoint": {"interval": 1e-6},  # a checkpoint after every sample
+}
+
+
+def intrudem(*args, **kw):
+    """Run the `intrudem` command in a subprocess; returns the CompletedProcess."""
+    return subprocess.run([sys.executable, "-m", "intrudem.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=600, **kw)
+
+
+def saw_tooth(events_at, h, *, load=40.0, base=60.0, noise=0.0, seed=0):
+    """A force that rises linearly by `load` N/m and drops at once at each height of
+    `events_at` [m], plus Gaussian noise [N/m]."""
+    f = np.full_like(h, base)
+    edges = np.concatenate([[h[0]], events_at])
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (h >= a) & (h < b)
+        f[sel] = base + load * (h[sel] - a) / (b - a)
+    f[h >= edges[-1]] = base
+    return f + np.random.default_rng(seed).normal(0.0, noise, h.shape)
+
+
+def wedge(beta_deg, length=0.01, y_top=0.001, width=0.1, soft=5e-4):
+    """v* = 1 inside a cone opening from the intruder's tips at beta from the horizontal,
+    0 outside, with smooth edges; grid 0.5 mm, intruder centre at x = 0."""
+    x = np.arange(-width / 2, width / 2 + 1e-9, 5e-4)
+    y = np.arange(-0.02, 0.12, 5e-4)
+    X, Y = np.meshgrid(x, y)
+    reach = 0.5 * length + np.clip(Y - y_top, 0, None) / math.tan(math.radians(beta_deg))
+    v = 1.0 / (1.0 + np.exp((np.abs(X) - reach) / soft))
+    v[Y < y_top] = 0.0
+    return v, x, y
+
+
+def contact_table(rows):
+    """rows: (i, j, normal_x, normal_y, F_n, F_t, mu_star)."""
+    a = np.array(rows, dtype=float)
+    zero = np.zeros(len(a))
+    return Contacts(i=a[:, 0].astype(int), j=a[:, 1].astype(int), point=np.zeros((len(a), 2)),
+                    normal=a[:, 2:4], overlap=zero, normal_force=a[:, 4],
+                    tangential_force=a[:, 5], rolling_moment=zero, mu_star=a[:, 6])

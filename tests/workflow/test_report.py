@@ -1,0 +1,123 @@
+"""`intrudem report`: the results object rendered through the template (synthetic
+results with known numbers), and the whole report of a small run end to end."""
+import json
+import math
+
+import numpy as np
+import tomli_w
+
+from intrudem.analysis import (BedResult, ConeBins, DragEvents, ForceNetwork, Friction,
+                               FrictionResult, MobilityZones, NetworkResult)
+
+from support import SMALL, contact_table, intrudem, saw_tooth, wedge
+
+
+def synthetic_results():
+    """A ReportResults from synthetic data (no run): a saw-tooth drag force, hand-made
+    contacts, a v* field and a wedge-shaped cone."""
+    from intrudem.report import ReportMaps, ReportResults
+
+    h = np.arange(0.0, 0.08, 1.2e-5)
+    drag = DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.07, 2.5e-3), h),
+                                d_mean=3e-3, velocity=1.2e-3, surface=0.08)
+    walls = ["left", "right", "bottom", "intruder"]
+    c = contact_table([(0, 1, 1, 0, 2.0, 1.0, 1.0), (1, 2, 0, 1, 1.0, 0.2, 0.4),
+                       (0, -1, 1, 0, 1.0, 0.5, -1.0)])
+    x, y = np.arange(21) * 1e-3, np.arange(6) * 1e-3
+    v = np.broadcast_to(np.meshgrid(x, y)[0] / 0.01, (4, 6, 21))
+    zones = MobilityZones().compute(v, np.full(v.shape, 0.8), 1e-3)
+    vc, xc, yc = wedge(70.0)
+    cone = ConeBins().compute([vc, vc], xc, yc, [0.02, 0.04], [2, 2], y_top=0.001,
+                              length=0.01, cell=(-0.05, 0.05))
+    heights = np.array([0.01, 0.02, 0.03, 0.04])
+    phi = np.array([0.82, 0.81, 0.8, 0.79])
+    series = {"frame_height": heights, "frame_time": heights / 1.2e-3,
+              "free_surface": np.full(4, 0.08), "solid_fraction": phi}
+    return ReportResults(
+        run={"path": "synthetic", "status": "complete", "particles": 100, "frames": 4,
+             "samples": len(h), "d_mean [m]": 3e-3, "velocity [m/s]": 1.2e-3,
+             "intrudem_version": "test"},
+        parameters={"drag": DragEvents().parameters()}, drag=drag,
+        network=NetworkResult.mean([ForceNetwork().compute(c, 3)]),
+        friction=FrictionResult.mean([Friction().compute(c, walls)]), zones=zones,
+        cone=cone, bed=BedResult.from_frames(series["free_surface"], phi), series=series,
+        maps=ReportMaps(x, y, 0.09, {}, [], 1, np.zeros((4, 6)), xc, yc, vc[None], ["b"],
+                        None),
+        contacts=True)
+
+
+def test_report_template_renders_the_headline_first(tmp_path):
+    from intrudem.report import render_html
+
+    results = synthetic_results()
+    summary = json.loads(json.dumps(results.to_dict()))
+    assert summary["drag"]["events"] == 24 and summary["cone"]["bins"] == 2
+    for group in ("drag", "network", "friction", "zones", "cone", "bed"):
+        for key in summary[group]:
+            if not key.endswith("]") and not isinstance(summary[group][key], dict):
+                assert f"{group}.{key}" in summary["units"] or key == "snapshot_height", key
+    rows = {r["quantity"]: r for r in summary["headline"]}
+    assert rows["loading/rupture events"]["value"] == 24
+    assert math.isclose(rows["event spacing"]["value"], 2.5, rel_tol=0.02)  # mm
+    assert rows["event spacing"]["unit"] == "mm"
+    assert abs(rows["cone opening angle beta"]["value"] - 70.0) < 0.5
+    page = render_html(results, tmp_path)  # no figure files: sections without images
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    headline = page.index('<table class="headline">')
+    assert page.index("<h1>") < headline < page.index('id="tables"')
+    table = page[headline:page.index("</table>", headline)]
+    for text in ("mean drag force &lt;F&gt;", "N/m", "event spacing", "<td>mm</td>",
+                 "cone opening angle beta", "<td>deg</td>", "&plusmn;"):
+        assert text in table, text
+    assert "24 loading/rupture events" in page  # the sentences
+    assert "amplitude_fit.slope_error" in page[page.index('id="tables"'):]  # keys last
+    assert "data:image/png" not in page
+
+
+# ------------------------------------------------------------------ the report
+REPORT_RUN = {**SMALL, "particles": {"count": 150},
+              "pulloff": {"velocity": 0.02, "stop_height": 0.02},
+              "recording": {"interval": 0.002, "frame_interval": 0.002},
+              "checkpoint": {"interval": 120.0}}
+
+
+def test_report_writes_every_file_and_key(tmp_path):
+    cfg = tmp_path / "small.toml"
+    cfg.write_text(tomli_w.dumps(REPORT_RUN))
+    r = intrudem("run", cfg, "--out", tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    r = intrudem("report", tmp_path / "run", "--animation-frames", "5",
+                 "--prominence", "2")
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "run" / "report"
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("drag.event_spacing", "drag.top_layer_depth", "drag.initial_peak_force",
+                "drag.event_frequency", "cone.beta_deg", "cone.H_beta",
+                "friction.sliding_fraction", "friction.mean_abs_mu_star_bulk",
+                "friction.mean_abs_mu_star_walls", "network.coordination",
+                "network.strong_fraction", "network.fabric_anisotropy",
+                "zones.fast_fraction", "bed.solid_fraction", "bed.dilatancy"):
+        group, name = key.split(".")
+        assert name in summary[group], key
+        assert key in summary["units"], key
+    assert summary["parameters"]["drag"]["prominence [N/m]"] == 2.0
+    figures = ("setup", "drag_force", "force_network", "zones", "centre_line",
+               "intruder_flow", "network_speed", "friction", "mu_star", "fn_distribution",
+               "cone", "zone_areas", "solid_fraction", "network_stats")
+    for name in figures:
+        for suffix in (".png", ".svg"):
+            assert (out / f"{name}{suffix}").stat().st_size > 1000, name
+    movie = [p for p in out.iterdir() if p.stem == "pulloff"]
+    assert movie and movie[0].suffix in (".gif", ".mp4")
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") >= len(figures)
+    assert "src=\"drag_force.png\"" not in page  # self-contained
+    # the headline table, with units, before the first figure; the key tables last
+    headline = page.index('<table class="headline">')
+    assert headline < page.index("data:image/png") < page.index('id="tables"')
+    assert "<td>N/m</td>" in page[headline:page.index("</table>", headline)]
+    assert summary["headline"][0]["unit"] == "N/m"
+    n = summary["run"]["frames"]
+    assert len(summary["series"]["coordination"]) == n
+    r = intrudem("report", tmp_path / "nothing")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
