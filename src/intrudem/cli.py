@@ -18,6 +18,7 @@ from typing import Callable, Literal, Optional
 
 import typer
 
+from .analysis.zones import THRESHOLDS
 from .errors import IntrudemError, SimulationError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -29,6 +30,7 @@ app.add_typer(config_app, name="config")
 app.add_typer(export_app, name="export")
 
 CONFIG_HELP = "a TOML file or a preset name (paper, stiff, fast, quick)"
+ZONE_LIMITS = ",".join(f"{t:g}" for t in THRESHOLDS)  # MODEL.md 9, analysis/zones.py
 
 
 def _fail(message: str, code: int = 2):
@@ -380,7 +382,7 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                 cg: Path = typer.Argument(..., help="coarse-grained fields (.nc from "
                                           "intrudem cg)"),
                 out: Path = typer.Option(..., "--out", help="folder for the results"),
-                thresholds: str = typer.Option("0.25,0.75", help="v* zone limits"),
+                thresholds: str = typer.Option(ZONE_LIMITS, help="v* zone limits"),
                 spacing: Optional[float] = typer.Option(
                     None, help="common grid spacing [m]; default the coarser grid's")):
     """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
@@ -419,7 +421,7 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
                    "default first to last event"),
                sliding: float = typer.Option(0.99, help="|mu*| above which a contact "
                                              "slides"),
-               thresholds: str = typer.Option("0.25,0.75", help="v* zone limits"),
+               thresholds: str = typer.Option(ZONE_LIMITS, help="v* zone limits"),
                snapshot_height: Optional[float] = typer.Option(
                    None, help="H of the single-frame figures [m]; default mid-depth"),
                animation_frames: int = typer.Option(40, help="frames of the movie; 0: none")):

@@ -18,7 +18,8 @@ import xarray as xr
 from intrudem import Simulation, config
 from intrudem.io.bed import Bed
 from intrudem.io.runfile import CONTACT_FIELDS, open_run
-from intrudem.scenarios.fill import prepare, walls_for
+from intrudem.geometry import walls_for
+from intrudem.scenarios.fill import prepare
 
 from support import SMALL, intrudem
 

@@ -395,7 +395,7 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
     folder out; `run` (the open run file it came from) gives the frames drawn as disks
     and contact networks. Returns the files written. progress(stage, done, total)."""
     from ..analysis import segments
-    from ..scenarios.fill import lattice_sites, walls_for
+    from ..geometry import lattice_sites, walls_for
 
     say = progress or (lambda stage, done, total: None)
     out = Path(out)
