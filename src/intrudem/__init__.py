@@ -1,5 +1,5 @@
 """intrudem: 2D DEM of an intruder moving through a granular bed, and its analysis."""
-__version__ = "0.1.0"  # first: the modules below record it in their files
+__version__ = "0.2.0"  # first: the modules below record it in their files
 
 from .engine import Simulation  # noqa: E402
 from .errors import IntrudemError, SimulationError  # noqa: E402
