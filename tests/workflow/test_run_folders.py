@@ -95,6 +95,10 @@ def test_run_file_is_self_describing(reference, small):
     f0 = r.frame(0)
     assert r.intruder_motion(f0) == (f0.walls[w, 0], f0.intruder_height, 0.0,
                                      f0.walls[w, 7])
+    ds = f0.to_dataset()  # the frame as xarray, units on every variable
+    assert ds.position.dims == ("disk", "component") and ds.position.attrs["units"] == "m"
+    assert ds.normal_force.dims == ("contact",) and len(ds.contact) == len(f0.contacts)
+    assert np.array_equal(ds.mu_star.values, f0.contacts.mu_star) and ds.attrs["time"] == f0.time
     # frames: the first at the start, then every whole number of samples nearest to 1 mm
     # of travel (12.5 samples -> 13 here), and one at the end
     every = r.driver["frame_every"]
