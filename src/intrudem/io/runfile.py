@@ -274,7 +274,10 @@ class Run:
         import xarray as xr
 
         time = group["time"]
-        columns = {k: group[k] for k in group if k != "time"}
+        order = list(TIMESERIES)  # as documented, not HDF5's alphabetical order
+        names = sorted((k for k in group if k != "time"),
+                       key=lambda k: (order.index(k) if k in order else len(order), k))
+        columns = {k: group[k] for k in names}
         var = lambda ds: {"units": ds.attrs.get("units", ""),
                           "description": ds.attrs.get("description", "")}
         attrs = {"source": str(self.path), "config": self.attrs.get("config", ""),
