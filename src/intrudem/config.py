@@ -6,7 +6,6 @@ IntrudemError with one line that names the problem. See docs/configuration.md.
 """
 from __future__ import annotations
 
-import math
 import tomllib
 from pathlib import Path
 from typing import Any, Literal, Optional
@@ -16,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .errors import IntrudemError
 from .geometry import lattice_sites
-from .state import ContactLaw, check_time_step, critical_time_step
+from .state import ContactLaw, check_time_step, critical_time_step, disk_mass
 
 PAPER_DT = 1e-7  # [s], MODEL.md 5
 # dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
@@ -341,7 +340,7 @@ class Config(_Section):
         return self._dt_critical(self.law.kn)
 
     def _dt_critical(self, kn: float) -> float:
-        m_min = self.particles.density * math.pi * self.particles.d_min ** 2 / 4
+        m_min = float(disk_mass(self.particles.d_min, self.particles.density))
         return critical_time_step(m_min, kn)
 
     @property

@@ -6,7 +6,6 @@ several calls is bit-identical to one call. Each call of the kernel is one jitte
 """
 from __future__ import annotations
 
-import math
 import time as _time
 from typing import Callable, Mapping
 
@@ -17,7 +16,7 @@ from .errors import IntrudemError, SimulationError, check_positive
 from .kernels import neighbours, step as kstep
 from .kernels.contact import wall_geometry
 from .state import (STATE_ARRAYS, ContactLaw, Contacts, EngineState, Particles, SpheroLine,
-                    check_time_step, critical_time_step)
+                    check_time_step, critical_time_step, disk_inertia, disk_mass)
 
 Trajectory = Callable[[float], tuple[float, float]]
 
@@ -87,11 +86,11 @@ class Simulation:
         self.motions = dict(motions or {})
         for name in self.motions:
             self.wall_index(name)  # a one-line error for an unknown name
-        mass = st.density * np.pi * st.diameter ** 2 / 4.0
-        # derived from the state (Particles' formulas) and the kernels' scratch, by the
-        # names of the kernel groups (kernels/step.py)
+        mass = disk_mass(st.diameter, st.density)
+        # derived from the state, and the kernels' scratch, by the names of the kernel
+        # groups (kernels/step.py)
         self._work = {"radius": 0.5 * st.diameter, "mass": mass, "inv_mass": 1.0 / mass,
-                      "inv_inertia": 1.0 / (mass * st.diameter ** 2 / 8.0),
+                      "inv_inertia": 1.0 / disk_inertia(mass, st.diameter),
                       "cn_wall": np.zeros(len(mass)),
                       "cell_head": np.zeros(4 * len(mass) + 64, np.int64),
                       "cell_next": np.zeros(len(mass), np.int64),

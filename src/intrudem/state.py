@@ -127,6 +127,17 @@ class ContactLaw:
                    mu_roll=mu * d_mean * 1e-2 if rolling else 0.0)
 
 
+def disk_mass(diameter: np.ndarray, density: float) -> np.ndarray:
+    """Mass [kg/m] of disks of unit depth: rho pi d^2 / 4 (diameter [m], density
+    [kg/m^3])."""
+    return density * np.pi * diameter ** 2 / 4.0
+
+
+def disk_inertia(mass: np.ndarray, diameter: np.ndarray) -> np.ndarray:
+    """Moment of inertia [kg m] of disks of unit depth: m d^2 / 8."""
+    return mass * diameter ** 2 / 8.0
+
+
 @dataclass
 class Particles:
     """Disks as structure-of-arrays. position, velocity (N, 2) [m], [m/s]; spin (N,) [rad/s];
@@ -165,12 +176,12 @@ class Particles:
     @property
     def mass(self) -> np.ndarray:
         """(N,) [kg/m]."""
-        return self.density * np.pi * self.diameter ** 2 / 4.0
+        return disk_mass(self.diameter, self.density)
 
     @property
     def inertia(self) -> np.ndarray:
         """(N,) [kg m]: moment of inertia of a disk, m d^2/8."""
-        return self.mass * self.diameter ** 2 / 8.0
+        return disk_inertia(self.mass, self.diameter)
 
 
 @dataclass

@@ -15,7 +15,6 @@ import tempfile
 from pathlib import Path
 
 import h5py
-import numpy as np
 
 from ..errors import IntrudemError
 from ..state import STATE_ARRAYS, STATE_FORMAT, STATE_SCALARS, STATE_VERSION, EngineState
