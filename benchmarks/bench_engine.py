@@ -149,8 +149,11 @@ def main(argv=None):
     if args.quiet:
         return
     sim = next(iter(sims.values()))
+    # intrudem 0.1 kept the lists' counters on the Simulation (compare_versions.py runs
+    # this script on older trees too)
+    counters = sim.counters if callable(sim.state) else sim.state.counters
     out = {"particles": n, "steps": args.steps, "repeat": args.repeat, "busy": args.busy,
-           "contacts": len(sim.contacts()), "pairs_in_list": int(sim.state.counters[0]),
+           "contacts": len(sim.contacts()), "pairs_in_list": int(counters[0]),
            "k_n": PAPER.kn, "dt": DT}
     rate = {}
     for t in sims:

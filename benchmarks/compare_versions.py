@@ -27,7 +27,9 @@ HERE = Path(__file__).resolve().parent
 def one(src: Path, bench_args: list[str]) -> dict:
     env = {**os.environ, "PYTHONPATH": str(src.resolve())}
     out = subprocess.run([sys.executable, str(HERE / "bench_engine.py"), "--json",
-                          *bench_args], env=env, capture_output=True, text=True, check=True)
+                          *bench_args], env=env, capture_output=True, text=True)
+    if out.returncode:
+        sys.exit(f"error: bench_engine.py failed on {src}:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
