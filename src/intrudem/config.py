@@ -138,6 +138,14 @@ class Recording(_Section):
         "height", description="frame interval in intruder travel or in time")
     frame_interval: float = Field(1e-3, gt=0, description="[m] of H, or [s]")
     contacts: bool = Field(True, description="store the contact table with each frame")
+    burst_every: Optional[float] = Field(
+        None, gt=0, description="bursts of frames every this much intruder travel [m] "
+        "from the start (none: no bursts)")
+    burst_heights: Optional[list[float]] = Field(
+        None, description="or: bursts starting at these intruder heights H [m]")
+    burst_duration: float = Field(2.5, gt=0, description="length of a burst [s]")
+    burst_interval: float = Field(0.05, gt=0, description="time between the frames of a "
+                                  "burst [s] (the experiment's camera: 20 images/s)")
 
 
 class Checkpoint(_Section):
@@ -239,6 +247,29 @@ class Config(_Section):
             raise ValueError(f"{what} is shorter than recording.interval = "
                              f"{rec.interval:g} s; frames are taken at samples: lengthen "
                              "recording.frame_interval or shorten recording.interval")
+        self._check_bursts()
+
+    def _check_bursts(self):
+        """Bursts follow the intruder's travel, so they need a monotone motion; their
+        frames are taken at samples, so they are at least one sample apart."""
+        rec = self.recording
+        if rec.burst_every is None and rec.burst_heights is None:
+            return
+        if rec.burst_every is not None and rec.burst_heights is not None:
+            raise ValueError("give recording.burst_every or recording.burst_heights, "
+                             "not both")
+        if self.pulloff.motion == "cyclic":
+            raise ValueError("bursts follow the intruder's travel and need monotone "
+                             "motion; leave recording.burst_every and burst_heights unset "
+                             "with cyclic motion")
+        if rec.burst_interval < rec.interval * (1 - 1e-9):
+            raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is "
+                             f"shorter than recording.interval = {rec.interval:g} s; "
+                             "burst frames are taken at samples")
+        if rec.burst_duration < rec.burst_interval:
+            raise ValueError(f"recording.burst_duration = {rec.burst_duration:g} s is "
+                             f"shorter than recording.burst_interval = "
+                             f"{rec.burst_interval:g} s")
 
     def _check_trajectory(self):
         """The intruder must stay inside the cell: above the floor (H >= D/2) and below
@@ -389,22 +420,27 @@ def _drop_none(d):
 
 
 # ---------------------------------------------------------------- presets
+# the presets' bursts: 2.5 s of frames at the camera's 20 images/s every 10 mm of travel
+# (about two loading/rupture cycles each; 15 bursts, 750 frames in a 0.15 m pull-off)
+BURST_EVERY = 0.01  # [m]
 PRESETS: dict[str, dict[str, Any]] = {
     # MODEL.md exactly: k_n = E d_mean = 1.92e8 N/m, dt = 1e-7 s, hopper filling
-    "paper": {"time": {"dt": 1e-7}},
+    "paper": {"time": {"dt": 1e-7}, "recording": {"burst_every": BURST_EVERY}},
     # same physics, softer contacts: k_n = 3e6 N/m keeps the hydrostatic overlap at the
     # bottom of a 0.15 m bed near 1e-3 d, dt = dt_c/10 (docs/configuration.md)
-    "fast": {"contact": {"kn": 3e6}, "time": {"dt_fraction": 0.1, "threads": 2}},
+    "fast": {"contact": {"kn": 3e6}, "time": {"dt_fraction": 0.1, "threads": 2},
+             "recording": {"burst_every": BURST_EVERY}},
     # the paper's physics (k_n = E d_mean = 1.92e8 N/m, every other value of `paper`) at
     # the largest time step found faithful (docs/validation.md), the bed filled softly
     # and stiffened (docs/configuration.md)
     "stiff": {"time": {"dt_fraction": STIFF_DT_FRACTION, "threads": 2},
-              "preparation": {"fill_kn": 3e6}},
+              "preparation": {"fill_kn": 3e6}, "recording": {"burst_every": BURST_EVERY}},
     # demonstration: 400 disks rained around the intruder, pulled through a ~4 cm bed
     "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
               "time": {"dt_fraction": 0.1},
               "preparation": {"method": "rain", "relax_time": 2.0},
-              "recording": {"interval": 0.02, "frame_interval": 2e-3}},
+              "recording": {"interval": 0.02, "frame_interval": 2e-3,
+                            "burst_every": BURST_EVERY}},
 }
 
 

@@ -255,6 +255,7 @@ class Report:
         from .piv.compare import lab_velocity
 
         say = progress or (lambda stage, done, total: None)
+        run = run.frames(run.regular_frames)  # bursts would weigh their heights more
         cfg = run.config
         n = run.n_frames
         samples = len(run.timeseries["time"])
@@ -371,6 +372,7 @@ class Report:
         from .io.files import replacing
         from .plots.report import draw
 
+        run = run.frames(run.regular_frames)  # the frames compute used
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = draw(results, run, out, animation_frames=self.animation_frames,

@@ -479,3 +479,67 @@ def test_run_file_of_intrudem_0_1_is_read(tmp_path):
         back = read_netcdf(tmp_path / name)
         np.testing.assert_array_equal(back.solid_fraction.values, ds.solid_fraction.values)
         assert back.solid_fraction.attrs["units"] == "1"
+
+
+BURSTS = {"burst_every": 0.004, "burst_duration": 0.02, "burst_interval": 0.008}
+
+
+def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, reference,
+                                                                       tmp_path):
+    """Bursts every 4 mm of travel, 0.02 s long, a frame every 0.008 s (2 samples): the
+    time series and the regular frames are the run without bursts, bit for bit; each
+    burst starts at the first sample at or past its travel; a run killed within a burst
+    resumes to the same file."""
+    cfg_path, bed = small
+    data = {**SMALL, "recording": {**SMALL["recording"], **BURSTS}}
+    cfg_file = tmp_path / "bursts.toml"
+    cfg_file.write_text(tomli_w.dumps(data))
+    cfg = config.load(cfg_file)
+    runs = {}
+    for name, env in (("whole", None), ("killed", dict(os.environ, INTRUDEM_FAULT="step:33"))):
+        out = tmp_path / name
+        r = intrudem("run", str(cfg_file), "--out", str(out), "--bed", str(bed), env=env)
+        if env:
+            assert r.returncode == -signal.SIGKILL, r.stderr
+            r = intrudem("resume", str(out))
+        assert r.returncode == 0, r.stderr
+        runs[name] = open_run(out)
+    r = runs["whole"]
+    assert_identical(runs["killed"], r)
+    for k in reference.timeseries:
+        assert np.array_equal(r.timeseries[k], reference.timeseries[k]), k
+    regular = r.frames(r.regular_frames)
+    assert regular.n_frames == reference.n_frames
+    for k in range(reference.n_frames):
+        assert np.array_equal(regular.frame(k).position, reference.frame(k).position), k
+    sample, v = r.driver["steps_per_record"] * cfg.time_step, cfg.pulloff.velocity
+    h0 = r.driver["start"][1]
+    ids = sorted(set(r.frame_burst[r.frame_burst >= 0]))
+    travel = (r.timeseries["intruder_height"].values[-1] - h0)
+    assert ids == list(range(int(travel // 0.004) + 1)) and len(ids) >= 2
+    for b in ids:
+        times = r.frame_time[r.frame_burst == b]
+        heights = r.frame_height[r.frame_burst == b]
+        assert len(times) == 3  # offsets 0, 2 and 4 samples of a 5-sample burst
+        np.testing.assert_allclose(np.diff(times), 2 * sample, rtol=1e-9)
+        assert h0 + b * 0.004 - 1e-12 <= heights[0] < h0 + b * 0.004 + v * sample
+    assert r.n_frames > reference.n_frames
+
+
+@pytest.mark.parametrize("edit, message", [
+    ({"burst_every": 0.004, "burst_interval": 0.001}, "shorter than recording.interval"),
+    ({"burst_every": 0.004, "burst_duration": 0.001, "burst_interval": 0.004},
+     "burst_duration"),
+    ({"burst_every": 0.004, "burst_heights": [0.01]}, "not both"),
+])
+def test_bad_bursts_are_refused_naming_the_key(edit, message):
+    from intrudem.errors import IntrudemError
+
+    with pytest.raises(IntrudemError, match=message):
+        config.from_dict({**SMALL, "recording": {**SMALL["recording"], **edit}})
+    with pytest.raises(IntrudemError, match="monotone"):
+        config.from_dict({**SMALL, "recording": {**SMALL["recording"], "burst_every": 0.01,
+                                                 "frame_every": "time",
+                                                 "frame_interval": 0.02},
+                          "pulloff": {"motion": "cyclic", "amplitude": 0.0004,
+                                      "period": 0.2, "duration": 0.4}})

@@ -51,7 +51,8 @@ TIMESERIES = {  # name: (units, description)
                           "interval"),
 }
 FRAME_SCALARS = {"time": "s", "step": "1", "intruder_height": "m",
-                 "contact_start": "1", "contact_count": "1"}
+                 "contact_start": "1", "contact_count": "1",
+                 "burst": "1 (index of the burst the frame belongs to, -1: a regular frame)"}
 FRAME_ARRAYS = {"position": ("m", 2), "velocity": ("m/s", 2), "spin": ("rad/s", 0)}
 WALL_COLUMNS = "m, m, 1, 1, m, m, m/s, m/s"
 WALL_COLUMN_NAMES = ("centre x, centre y, unit axis x, unit axis y, half length, radius "
@@ -66,6 +67,10 @@ CONTACT_FIELDS = {  # name: (units, columns, dtype)
 }
 
 
+# Datasets are chunked and not compressed: deflate (level 4, shuffled) made the frames of
+# a `quick` run with bursts only 15 % smaller (21.6 against 25.3 MB: positions and forces
+# are dense float64) and its flushes 4.5 times slower (6.2 against 1.4 s of 42 s of
+# stepping). docs/file-format.md gives the sizes.
 def _resizable(group: h5py.Group, name: str, columns: tuple, dtype, units: str,
                description: str = ""):
     ds = group.create_dataset(name, shape=(0, *columns), maxshape=(None, *columns),
@@ -127,7 +132,8 @@ class RunWriter:
         fr = f.create_group("frames")
         n = len(diameter)
         for name, units in FRAME_SCALARS.items():
-            _resizable(fr, name, (), np.float64 if units != "1" else np.int64, units)
+            _resizable(fr, name, (), np.int64 if units.startswith("1") else np.float64,
+                       units)
         for name, (units, cols) in FRAME_ARRAYS.items():
             _resizable(fr, name, (n, cols) if cols else (n,), np.float64, units)
         ds = _resizable(fr, "walls", (len(wall_names), 8), np.float64, WALL_COLUMNS,
@@ -167,6 +173,8 @@ class RunWriter:
                 start += count
                 for name in ("time", "step", "intruder_height"):
                     _append(fr[name], np.array([frame[name]]))
+                if "burst" in fr:  # a run begun by an older version lacks it
+                    _append(fr["burst"], np.array([frame.get("burst", -1)]))
                 for name in FRAME_ARRAYS:
                     _append(fr[name], frame[name][None])
                 if "walls" in fr:  # a run begun by an older version lacks them
@@ -256,8 +264,13 @@ class Run:
             fr = f["frames"]
             self.frame_time = fr["time"][()]
             self.frame_height = fr["intruder_height"][()]
+            self.frame_burst = (fr["burst"][()] if "burst" in fr  # older files: none
+                                else np.full(len(self.frame_time), -1, np.int64))
             self._contact_start = fr["contact_start"][()]
             self._contact_count = fr["contact_count"][()]
+            self._frame_step = fr["step"][()]
+            self._index = np.arange(len(self.frame_time))  # file frame of each frame k
+            self._owner = True  # closes the file (a `frames` view shares it)
             self.has_checkpoint = "checkpoint" in f
             self.driver = (json.loads(f["checkpoint"].attrs["driver"])
                            if self.has_checkpoint else {})
@@ -288,8 +301,35 @@ class Run:
 
     def close(self):
         f = getattr(self, "_file", None)
-        if f is not None and f.id.valid:
+        if f is not None and getattr(self, "_owner", True) and f.id.valid:
             f.close()
+
+    @property
+    def regular_frames(self) -> np.ndarray:
+        """(F,) bool: the frames of the regular series (every `frame_every` samples, and
+        the last), as opposed to those taken only within a burst."""
+        d = self.driver
+        if not d or not np.any(self.frame_burst >= 0):
+            return np.ones(self.n_frames, bool)
+        record = (self._frame_step - d["step0"]) // d["steps_per_record"]
+        regular = record % d["frame_every"] == 0
+        regular[-1:] = True
+        return regular
+
+    def frames(self, which) -> "Run":
+        """A view of this run with only the frames `which` (indices, or a boolean mask
+        over the frames), renumbered 0, 1, ...; it shares the open file (close this
+        run, not the view)."""
+        import copy
+
+        index = np.arange(self.n_frames)[np.asarray(which)]
+        view = copy.copy(self)
+        view._owner = False
+        view._index = self._index[index]
+        for name in ("frame_time", "frame_height", "frame_burst", "_contact_start",
+                     "_contact_count", "_frame_step"):
+            setattr(view, name, getattr(self, name)[index])
+        return view
 
     def __enter__(self) -> "Run":
         return self
@@ -322,6 +362,7 @@ class Run:
             raise IntrudemError(f"{self.path}: frame {k} out of range (the run has {n})")
         k %= n
         a, b = int(self._contact_start[k]), int(self._contact_start[k] + self._contact_count[k])
+        k = int(self._index[k])  # the frame's row in the file
         try:
             fr = self._file["frames"]
             table = fr["contacts"]

@@ -9,6 +9,7 @@ the run that was never stopped.
 """
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass
@@ -88,17 +89,35 @@ class TimeSeriesRecorder:
 
 
 class FrameRecorder:
-    """Every `every`-th interval: the disks, the sphero-lines' rows (pose and velocity)
-    and, optionally, the contact table."""
+    """Every `every`-th interval, and within bursts: the disks, the sphero-lines' rows
+    (pose and velocity) and, optionally, the contact table.
+
+    A burst k starts at interval bursts[k] and takes every `burst_step`-th interval for
+    `burst_length` intervals (frames at the camera's rate, to resolve loading and
+    rupture in time); each frame records the burst it belongs to (-1: none)."""
 
     group = "frames"
 
-    def __init__(self, every: int, contacts: bool = True):
+    def __init__(self, every: int, contacts: bool = True, bursts: list[int] = (),
+                 burst_step: int = 1, burst_length: int = 0):
         self.every = every
         self.contacts = contacts
+        self.bursts = sorted(bursts)
+        self.burst_step, self.burst_length = max(int(burst_step), 1), int(burst_length)
+        self._burst = -1  # of the interval `wants` was last asked about
+
+    def burst_of(self, index: int) -> int:
+        """The burst whose frames include interval `index`, or -1."""
+        k = bisect.bisect_right(self.bursts, index) - 1
+        if k >= 0:
+            offset = index - self.bursts[k]
+            if offset < self.burst_length and offset % self.burst_step == 0:
+                return k
+        return -1
 
     def wants(self, index: int, final: bool) -> bool:
-        return index % self.every == 0 or final
+        self._burst = self.burst_of(index)
+        return index % self.every == 0 or final or self._burst >= 0
 
     def record(self, sim: Simulation) -> dict:
         table = {}
@@ -108,7 +127,8 @@ class FrameRecorder:
         return {"time": sim.time, "step": sim.step,
                 "intruder_height": float(sim.wall_position(INTRUDER)[1]),
                 "position": sim.position.copy(), "velocity": sim.velocity.copy(),
-                "spin": sim.spin.copy(), "walls": sim.walls, "contacts": table}
+                "spin": sim.spin.copy(), "walls": sim.walls, "burst": self._burst,
+                "contacts": table}
 
 
 def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
@@ -128,9 +148,36 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
         raise IntrudemError(f"pulloff.stop_height = {stop} m lies behind the intruder's "
                             f"start H = {start[1]:.4g} m for velocity {p.velocity} m/s")
     end = None if p.duration is None else sim.time + p.duration
-    return {"start": start, "t0": sim.time, "step0": sim.step, "steps_per_record": n_ts,
-            "frame_every": every, "stop_height": stop, "end_time": end, "records": 0,
-            "done": False}
+    driver = {"start": start, "t0": sim.time, "step0": sim.step, "steps_per_record": n_ts,
+              "frame_every": every, "stop_height": stop, "end_time": end, "records": 0,
+              "done": False}
+    driver.update(_burst_plan(cfg, driver, dt))
+    return driver
+
+
+def _burst_plan(cfg: Config, driver: dict[str, Any], dt: float) -> dict[str, Any]:
+    """The intervals at which bursts start (the first sample at or past each burst's
+    travel from the start), the intervals between their frames and their length in
+    intervals; fixed at the start, so that a resumed run takes the same frames."""
+    rec, v = cfg.recording, cfg.pulloff.velocity
+    record_time = driver["steps_per_record"] * dt
+    step = max(int(round(rec.burst_interval / record_time)), 1)
+    length = int(round(rec.burst_duration / record_time))
+    total = expected_records(driver, v, dt)
+    h0 = driver["start"][1]
+    if rec.burst_every is not None and total:
+        travel = abs(v) * total * record_time
+        distances = np.arange(0.0, travel, rec.burst_every)
+    elif rec.burst_heights is not None:
+        distances = (np.asarray(rec.burst_heights, dtype=float) - h0) * np.sign(v)
+        if np.any(distances < 0):
+            raise IntrudemError(f"recording.burst_heights {rec.burst_heights} include "
+                                f"heights behind the intruder's start H = {h0:.4g} m")
+    else:
+        distances = np.zeros(0)
+    starts = sorted({int(math.ceil(d / (abs(v) * record_time) - 1e-9)) for d in distances})
+    return {"bursts": [k for k in starts if total is None or k < total],
+            "burst_step": step, "burst_length": length}
 
 
 def expected_records(driver: dict[str, Any], velocity: float, dt: float) -> int | None:
@@ -156,7 +203,10 @@ class PullOff:
                  driver: dict[str, Any]):
         self.cfg, self.sim, self.writer, self.driver = cfg, sim, writer, driver
         self.recorders: list[Recorder] = [
-            TimeSeriesRecorder(), FrameRecorder(driver["frame_every"], cfg.recording.contacts)]
+            TimeSeriesRecorder(),
+            FrameRecorder(driver["frame_every"], cfg.recording.contacts,
+                          driver.get("bursts", []), driver.get("burst_step", 1),
+                          driver.get("burst_length", 0))]  # runs begun before bursts
         sim.adapt_threads()  # the faster of cfg.threads and one: results do not change
         self.stop_requested = False
         self.last_row: dict = {}
