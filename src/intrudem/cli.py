@@ -266,6 +266,9 @@ def render_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
                out: Path = typer.Option(..., "--out", help="new folder for the images"),
                frames: Optional[str] = typer.Option(None, help="frames: 0:10:2 or 0,5,9; "
                                                     "default all"),
+               burst: Optional[int] = typer.Option(None, help="the frames of burst K "
+                                                   "(recording.burst_*: the camera's "
+                                                   "rate) instead of --frames"),
                px_per_d: float = typer.Option(35.0, help="pixels per mean bead diameter"),
                size: str = typer.Option("1392,1024", help="image width,height [px]"),
                anchor: float = typer.Option(0.25, help="height of the intruder's centre "
@@ -278,7 +281,9 @@ def render_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     from .piv.camera import render_run
 
     r = open_run(run)
-    picked = _frames(frames, r.n_frames)
+    if burst is not None and frames is not None:
+        _fail("give --frames or --burst, not both")
+    picked = _frames(frames, r.n_frames) if burst is None else r.burst_frames(burst)
     width, height = _numbers("--size", size, 2, "width,height in pixels", int)
     rep = _reporter(f"rendering {len(picked)} frames of {r.path} at {width} x {height} px")
     meta = render_run(r, out, frames=picked, px_per_d=px_per_d, size=(width, height),

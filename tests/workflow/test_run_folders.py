@@ -486,6 +486,8 @@ BURSTS = {"burst_every": 0.004, "burst_duration": 0.02, "burst_interval": 0.008}
 
 def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, reference,
                                                                        tmp_path):
+    import json
+
     """Bursts every 4 mm of travel, 0.02 s long, a frame every 0.008 s (2 samples): the
     time series and the regular frames are the run without bursts, bit for bit; each
     burst starts at the first sample at or past its travel; a run killed within a burst
@@ -524,6 +526,17 @@ def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, ref
         np.testing.assert_allclose(np.diff(times), 2 * sample, rtol=1e-9)
         assert h0 + b * 0.004 - 1e-12 <= heights[0] < h0 + b * 0.004 + v * sample
     assert r.n_frames > reference.n_frames
+    # the camera films a burst at its rate; all the frames are not evenly spaced
+    img = tmp_path / "img"
+    out = intrudem("render", str(r.path), "--out", str(img), "--burst", "1", "--size",
+                   "160,160")
+    assert out.returncode == 0, out.stderr
+    assert len(list(img.glob("frame_*.png"))) == 3
+    assert abs(json.loads((img / "camera.json").read_text())["dt"] - 2 * sample) < 1e-12
+    for args, message in ((["--out", str(tmp_path / "all")], "--burst K"),
+                          (["--out", str(tmp_path / "b9"), "--burst", "9"], "no burst 9")):
+        out = intrudem("render", str(r.path), *args)
+        assert out.returncode == 2 and message in out.stderr, out.stderr
 
 
 @pytest.mark.parametrize("edit, message", [

@@ -316,6 +316,17 @@ class Run:
         regular[-1:] = True
         return regular
 
+    def burst_frames(self, burst: int) -> list[int]:
+        """The frames of burst `burst` (0, 1, ...), in time order."""
+        picked = np.flatnonzero(self.frame_burst == burst)
+        if burst < 0 or not len(picked):
+            count = int(self.frame_burst.max(initial=-1)) + 1
+            raise IntrudemError(f"{self.path}: no burst {burst} (the run has {count} "
+                                f"burst{'s' if count != 1 else ''}: 0 to {count - 1})"
+                                if count else f"{self.path}: the run has no bursts "
+                                "(recording.burst_every)")
+        return picked.tolist()
+
     def frames(self, which) -> "Run":
         """A view of this run with only the frames `which` (indices, or a boolean mask
         over the frames), renumbered 0, 1, ...; it shares the open file (close this

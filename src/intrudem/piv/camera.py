@@ -144,8 +144,10 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-2 * dt:  # frames fall on time steps
         raise IntrudemError(f"{run.path}: the chosen frames are not evenly spaced in time "
                             f"(intervals {steps.min():.4g} to {steps.max():.4g} s); record "
-                            "frames by time (recording.frame_every = 'time') or pick evenly "
-                            "spaced ones with --frames")
+                            "frames by time (recording.frame_every = 'time'), pick evenly "
+                            "spaced ones with --frames"
+                            + (", or one burst with --burst K" if np.any(run.frame_burst >= 0)
+                               else ""))
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()):
         raise IntrudemError(f"{out_dir} is not empty; render into a new folder")
