@@ -486,13 +486,13 @@ BURSTS = {"burst_every": 0.004, "burst_duration": 0.02, "burst_interval": 0.008}
 
 def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, reference,
                                                                        tmp_path):
-    import json
-
     """Bursts every 4 mm of travel, 0.02 s long, a frame every 0.008 s (2 samples): the
     time series and the regular frames are the run without bursts, bit for bit; each
     burst starts at the first sample at or past its travel; a run killed within a burst
-    resumes to the same file."""
-    cfg_path, bed = small
+    resumes to the same file; `render --burst K` films one burst at its rate."""
+    import json
+
+    _, bed = small
     data = {**SMALL, "recording": {**SMALL["recording"], **BURSTS}}
     cfg_file = tmp_path / "bursts.toml"
     cfg_file.write_text(tomli_w.dumps(data))
