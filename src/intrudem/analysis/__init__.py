@@ -1,11 +1,14 @@
 """Analyses of a run (MODEL.md 9): drag-force events, the force network, friction
-mobilisation, mobility zones and the mobilised cone, the bed's surface and packing.
+mobilisation, mobility zones and the mobilised cone, the bed's surface and packing, vortices
+near the intruder's tips.
 Parameters go to the constructors, data to `compute`, which returns a result dataclass
 (`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
 from .cone import ConeAngle, ConeBins, ConeFit, ConeResult
 from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult, segments)
 from .drag import DragEvents, DragResult, linear_fit, smooth
 from .result import Result
+from .vortices import (TIPS, Gradient, VortexResult, Vortices, q_criterion,
+                       swirling_strength, velocity_gradient, vorticity)
 from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZoneResult, bed_state,
                     surface_profile, zone_masks, zone_thresholds)
 
@@ -13,4 +16,5 @@ __all__ = ["ConeAngle", "ConeBins", "ConeFit", "ConeResult", "ForceNetwork", "Fr
            "FrictionResult", "NetworkResult", "segments", "DragEvents",
            "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
            "BedResult", "MobilityZones", "ZoneResult", "bed_state", "surface_profile",
-           "zone_masks", "zone_thresholds"]
+           "zone_masks", "zone_thresholds", "TIPS", "Gradient", "VortexResult", "Vortices",
+           "q_criterion", "swirling_strength", "velocity_gradient", "vorticity"]
