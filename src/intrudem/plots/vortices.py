@@ -13,19 +13,25 @@ def vortex_map_axes(ax, result, frame: int):
     """result: a VortexResult; frame: the index of the frame drawn. omega_z [1/s]
     (red counter-clockwise, blue clockwise, white where there is no bed), the regions
     where lambda_ci exceeds the threshold outlined in black, the tips (x) with their
-    search circles, and per tip its vortex's centroid and circulation. Returns the axes."""
+    search circles, and per tip its vortex's centroid and circulation, cropped to the
+    nodes with bed. Returns the axes."""
     from matplotlib.patches import Circle
 
     ax = axes(ax, figsize=(7, 5))
-    x, y = result.x * MM, result.y * MM
-    omega = result.vorticity[frame]
+    omega, regions = result.vorticity[frame], result.regions[frame]
+    rows, cols = np.isfinite(omega).any(axis=1), np.isfinite(omega).any(axis=0)
+    if rows.any():  # crop to where there is bed
+        omega, regions = (a[np.ix_(rows, cols)] for a in (omega, regions))
+    else:
+        rows, cols = slice(None), slice(None)
+    x, y = result.x[cols] * MM, result.y[rows] * MM
     finite = omega[np.isfinite(omega)]
     vmax = float(np.max(np.abs(finite))) if finite.size else 1.0
     im = ax.pcolormesh(x, y, np.ma.masked_invalid(omega), cmap="RdBu_r", shading="nearest",
                        vmin=-vmax, vmax=vmax or 1.0, rasterized=True)
-    regions = result.regions[frame]
     if regions.any():
         ax.contour(x, y, (regions > 0).astype(float), [0.5], colors="k", linewidths=0.9)
+    ax.plot(result.tip_x * MM, result.tip_y * MM, "-", color="0.2", lw=2)  # the intruder
     for t, name in enumerate(result.tips):
         tx, ty = result.tip_x[t] * MM, result.tip_y[t] * MM
         ax.plot(tx, ty, "kx", ms=6)
