@@ -187,8 +187,8 @@ class Vortices:
     and 3 mm), so that the detector needs no tuning across pulling speeds and grain
     sizes; min_area [m^2]: regions smaller are dropped (default pi d_mean^2 / 4, one
     grain); search_radius [m]: a vortex belongs to a tip when one of its nodes lies
-    within it (default 2 d_mean; the nearest region to the tip is one node away at most,
-    the vortex with the largest |circulation| is reported when several qualify);
+    within it (default 2 d_mean; when several do, the one with the largest
+    |circulation|; one vortex may belong to both tips when it spans the intruder);
     phi_min: nodes where the coarse-grained solid fraction is below it are no bed
     (default 0.3, as MobilityZones: the air above the surface and the cavity under the
     intruder); speed [m/s]: V (default: the Dataset's attribute intruder_speed, else the
