@@ -45,6 +45,39 @@ def kinds(contacts: Contacts, wall_names) -> np.ndarray:
     return out
 
 
+def strong_threshold(contacts: Contacts, strong: float) -> float:
+    """The force [N/m] above which a contact is strong: `strong` times the mean F_n of
+    the loaded disk-disk contacts (NaN when there are none; 0 when strong is 0, so that
+    every loaded contact is strong)."""
+    if strong == 0:
+        return 0.0
+    c = loaded(contacts)
+    fn = c.normal_force[np.asarray(c.j) >= 0]
+    return strong * float(fn.mean()) if len(fn) else math.nan
+
+
+def fabric(normal: np.ndarray, weight: np.ndarray | None = None) -> tuple[float, float]:
+    """Anisotropy a = 2 (l1 - l2) (0 isotropic, 2 all normals along one axis) and the
+    angle [deg] of the major axis from the horizontal, in [0, 180), of the fabric tensor
+    sum n n / C of unit normals (C, 2), or sum w n n / sum w with weights w (C,) (e.g.
+    F_n [N/m]); (NaN, NaN) without normals or without weight."""
+    n = np.asarray(normal)
+    if weight is None:
+        if not len(n):
+            return math.nan, math.nan
+        tensor = np.einsum("ca,cb->ab", n, n) / len(n)
+    else:
+        w = np.asarray(weight, dtype=float)
+        total = float(w.sum()) if len(w) else 0.0
+        if not total > 0:
+            return math.nan, math.nan
+        tensor = np.einsum("c,ca,cb->ab", w, n, n) / total
+    l, v = np.linalg.eigh(tensor)  # ascending
+    angle = math.degrees(math.atan2(v[1, 1], v[0, 1])) % 180.0
+    # -1e-17 % 180 rounds to 180.0: the same axis as 0
+    return float(2 * (l[1] - l[0])), (0.0 if angle >= 180.0 else angle)
+
+
 @dataclass
 class NetworkResult(Result):
     """Statistics of one frame's contact network (ForceNetwork.compute), or their means
@@ -103,15 +136,13 @@ class ForceNetwork:
                                  fabric_angle=math.nan,
                                  fn_histogram=np.zeros(len(self.bins) - 1))
         mean = float(fn.mean())
-        strong = fn > self.strong * mean
-        fabric = np.einsum("ca,cb->ab", n, n) / len(n)
-        w, v = np.linalg.eigh(fabric)  # ascending
-        angle = math.degrees(math.atan2(v[1, 1], v[0, 1])) % 180.0
+        strong = fn > strong_threshold(c, self.strong)
+        anisotropy, angle = fabric(n)
         hist, _ = np.histogram(fn / mean, bins=self.bins, density=True)
         return NetworkResult(**out, mean_normal_force=mean,
                              strong_fraction=float(strong.mean()),
                              strong_force_share=float(fn[strong].sum() / fn.sum()),
-                             fabric_anisotropy=float(2 * (w[1] - w[0])), fabric_angle=angle,
+                             fabric_anisotropy=anisotropy, fabric_angle=angle,
                              fn_histogram=hist)
 
 
