@@ -1,16 +1,23 @@
-"""Analyses of a run (MODEL.md 9): drag-force events, the force network, friction
-mobilisation, mobility zones and the mobilised cone, the bed's surface and packing.
+"""Analyses of a run (MODEL.md 9): drag-force events, the force network (its
+percolation and regional fabric too), friction mobilisation, mobility zones and the
+mobilised cone, the bed's surface and packing.
 Parameters go to the constructors, data to `compute`, which returns a result dataclass
 (`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
 from .cone import ConeAngle, ConeBins, ConeFit, ConeResult
-from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult, segments)
+from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult, fabric,
+                       segments, strong_threshold)
 from .drag import DragEvents, DragResult, linear_fit, smooth
+from .network import (FabricResult, Percolation, PercolationResult, RegionalFabric,
+                      RegionFabric, intruder_regions, plot_fabric, plot_percolation)
 from .result import Result
 from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZoneResult, bed_state,
                     surface_profile, zone_masks, zone_thresholds)
 
 __all__ = ["ConeAngle", "ConeBins", "ConeFit", "ConeResult", "ForceNetwork", "Friction",
-           "FrictionResult", "NetworkResult", "segments", "DragEvents",
+           "FrictionResult", "NetworkResult", "fabric", "segments", "strong_threshold",
+           "FabricResult", "Percolation", "PercolationResult", "RegionalFabric",
+           "RegionFabric", "intruder_regions", "plot_fabric", "plot_percolation",
+           "DragEvents",
            "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
            "BedResult", "MobilityZones", "ZoneResult", "bed_state", "surface_profile",
            "zone_masks", "zone_thresholds"]
