@@ -65,8 +65,8 @@ def test_a_strong_chain_to_the_left_wall_percolates():
     assert math.isclose(r.strong_threshold, 3.5)
     assert r.percolates and r.percolates_left and not r.percolates_right
     assert r.chain_contacts == 3 and r.chain_contacts_left == 3
-    assert math.isclose(r.chain_length, LEFT_LENGTH, rel_tol=1e-12)
-    assert math.isclose(r.chain_length_left, LEFT_LENGTH, rel_tol=1e-12)
+    assert math.isclose(r.chain_length, LEFT_LENGTH, rel_tol=1e-14)
+    assert math.isclose(r.chain_length_left, LEFT_LENGTH, rel_tol=1e-14)
     # the right chain is broken at F (F_n = 1) and the bottom does not bridge it
     assert r.chain_contacts_right == -1 and math.isnan(r.chain_length_right)
     assert r.strong_contacts == 8  # A B C D E G J K
@@ -85,7 +85,7 @@ def test_a_chain_to_the_right_wall_only():
     r = Percolation().compute(network(b=1.0, f=6.0), POSITION)
     assert r.percolates and r.percolates_right and not r.percolates_left
     assert r.chain_contacts == r.chain_contacts_right == 4
-    assert math.isclose(r.chain_length, RIGHT_LENGTH, rel_tol=1e-12)
+    assert math.isclose(r.chain_length, RIGHT_LENGTH, rel_tol=1e-14)
     assert r.chain_contacts_left == -1
 
 
@@ -95,7 +95,7 @@ def test_strong_zero_takes_every_loaded_contact():
     assert every.strong_threshold == 0.0 and every.strong_contacts == 11
     assert every.percolates_left and every.percolates_right  # F_n = 1 links count now
     assert every.chain_contacts_right == 4
-    assert math.isclose(every.chain_length_right, RIGHT_LENGTH, rel_tol=1e-12)
+    assert math.isclose(every.chain_length_right, RIGHT_LENGTH, rel_tol=1e-14)
     assert every.chain_contacts == 3  # the left chain is shorter
     assert every.intruder_cluster == 7 and strong.intruder_cluster == 4
     # a higher threshold (2 <F_n> = 7 > 6) leaves no strong contact at all
@@ -114,7 +114,7 @@ def test_the_chain_of_fewest_contacts_then_least_length():
     r = Percolation(strong=0).compute(c, pos)  # all F_n equal: none above <F_n>
     assert r.chain_contacts == 2
     lengths = [0.025 + 0.02, math.hypot(0.025, 0.009) + math.hypot(0.02, 0.001)]
-    assert math.isclose(r.chain_length, min(lengths), rel_tol=1e-12)
+    assert math.isclose(r.chain_length, min(lengths), rel_tol=1e-14)
 
 
 def test_the_mean_over_frames_is_the_fraction_that_percolates():

@@ -161,20 +161,28 @@ def _check_table(c: Contacts, position: np.ndarray, walls: int | None, what: str
     if len(i) and (i.min() < 0 or i.max() >= n or j.max() >= n
                    or walls is not None and (-1 - j).max() >= walls):
         raise IntrudemError(f"{what}: the contact table names disks or sphero-lines beyond "
-                            f"the {n} positions and {walls} wall_names given")
+                            f"the {n} positions"
+                            + (f" and {walls} wall_names" if walls is not None else "")
+                            + " given")
     return n
 
 
+def _edge_key(a, b, nodes):
+    """One integer per unordered pair of nodes."""
+    return np.minimum(a, b).astype(np.int64) * nodes + np.maximum(a, b)
+
+
 def _graph(a, b, weight, nodes):
-    """Undirected sparse graph of edges a-b (one per pair: the lightest of duplicates)."""
+    """Undirected sparse graph of edges a-b (one per pair: the lightest of duplicates),
+    with the sorted keys of its pairs (_edge_key) and the index of each pair's edge."""
     from scipy.sparse import coo_matrix
 
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    key = lo.astype(np.int64) * nodes + hi
+    key = _edge_key(a, b, nodes)
     order = np.lexsort((weight, key))
-    _, first = np.unique(key[order], return_index=True)
+    keys, first = np.unique(key[order], return_index=True)
     keep = order[first]
-    return coo_matrix((weight[keep], (lo[keep], hi[keep])), shape=(nodes, nodes)).tocsr()
+    lo, hi = np.minimum(a, b)[keep], np.maximum(a, b)[keep]
+    return coo_matrix((weight[keep], (lo, hi)), shape=(nodes, nodes)).tocsr(), keys, keep
 
 
 def _cluster(a, b, keep, nodes, source) -> int:
@@ -183,7 +191,7 @@ def _cluster(a, b, keep, nodes, source) -> int:
 
     if not keep.any():
         return 0
-    graph = _graph(a[keep], b[keep], np.ones(int(keep.sum())), nodes)
+    graph, _, _ = _graph(a[keep], b[keep], np.ones(int(keep.sum())), nodes)
     _, label = connected_components(graph, directed=False)
     return int((label == label[source]).sum()) - 1
 
@@ -200,18 +208,18 @@ def _chain(a, b, branch, keep, nodes, source, target) -> tuple[int, float]:
     # every weight >= 1, so no edge is mistaken for a missing (zero) entry
     total = float(branch.sum())
     eps = 0.5 / total if total > 0 else 0.0
-    graph = _graph(a, b, 1.0 + eps * branch, nodes)
+    graph, keys, edge = _graph(a, b, 1.0 + eps * branch, nodes)
     dist, pred = shortest_path(graph, method="D", directed=False, indices=source,
                                return_predecessors=True)
     if not np.isfinite(dist[target]):
         return -1, math.nan
-    lengths = _graph(a, b, branch + 1.0, nodes)  # + 1: a zero branch stays an entry
     path, node = [target], target
     while node != source:
         node = int(pred[node])
         path.append(node)
-    length = sum(float(lengths[min(p, q), max(p, q)]) - 1.0 for p, q in zip(path, path[1:]))
-    return len(path) - 1, length
+    path = np.array(path)
+    links = edge[np.searchsorted(keys, _edge_key(path[:-1], path[1:], nodes))]
+    return len(path) - 1, float(branch[links].sum())
 
 
 @dataclass
