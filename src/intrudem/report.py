@@ -23,8 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from .analysis import (BedResult, ConeAngle, ConeBins, ConeResult, DragEvents,
-                       DragResult, ForceNetwork, Friction, FrictionResult, MobilityZones,
-                       NetworkResult, ZoneResult, bed_state)
+                       DragResult, FabricResult, ForceNetwork, Friction, FrictionResult,
+                       MobilityZones, NetworkResult, Percolation, PercolationResult,
+                       RegionalFabric, VortexResult, Vortices, ZoneResult, bed_state,
+                       intruder_regions)
 from .analysis.result import clean
 from .errors import IntrudemError, check_positive
 
@@ -69,7 +71,9 @@ class ReportResults:
     frames (NaN without contact tables); zones: ZoneResult per frame; cone: ConeResult;
     bed: BedResult; series: per-frame arrays (n,) (frame_height [m], frame_time [s],
     the bed, network and friction quantities); maps: ReportMaps; contacts: whether the
-    run has contact tables; figures: file names, filled by Report.write."""
+    run has contact tables; figures: file names, filled by Report.write; percolation,
+    fabric: per frame (the strong network from the intruder to the walls, regional
+    fabric); vortices: at the intruder's tips, per frame of the cone's bins."""
 
     run: dict
     parameters: dict
@@ -83,6 +87,10 @@ class ReportResults:
     maps: ReportMaps
     contacts: bool
     figures: list = dataclasses.field(default_factory=list)
+    # per frame, issue 13 (None: not computed, e.g. no contact tables)
+    percolation: list | None = None   # PercolationResult per frame
+    fabric: list | None = None        # FabricResult per frame (regions top, left, right)
+    vortices: VortexResult | None = None  # over the frames of the cone's height bins
 
     GROUPS = ("drag", "network", "friction", "zones", "cone", "bed")
 
@@ -91,6 +99,48 @@ class ReportResults:
         out = {f"{g}.{k}": u for g in self.GROUPS for k, u in
                type(getattr(self, g)).UNITS.items()}
         out["network.snapshot_height"] = "m"
+        out.update({f"percolation.{k}": u for k, u in PercolationResult.UNITS.items()})
+        for region in (self.fabric[0].regions if self.fabric else ()):
+            out.update({f"fabric.{region}.{k}": u for k, u in FabricResult.UNITS.items()})
+        out.update({f"vortices.{k}": u for k, u in VortexResult.UNITS.items()})
+        return out
+
+    def extra_series(self) -> dict:
+        """Per-frame series of the issue-13 analyses (over the regular frames; vortices
+        over the cone bins' frames, with their own heights)."""
+        out = {}
+        if self.percolation:
+            out["percolates"] = [r.percolates for r in self.percolation]
+            out["chain_contacts"] = [r.chain_contacts for r in self.percolation]
+        if self.fabric:
+            for region in self.fabric[0].regions:
+                out[f"fabric_anisotropy_{region}"] = [f[region].anisotropy
+                                                      for f in self.fabric]
+        if self.vortices is not None:
+            v = self.vortices
+            out["vortex_time [s]"] = v.time
+            for t, tip in enumerate(v.tips):
+                out[f"vortex_{tip}_present"] = v.present[:, t]
+                out[f"vortex_{tip}_circulation [m^2/s]"] = v.circulation[:, t]
+        return out
+
+    def extra_groups(self) -> dict:
+        """summary.json's groups of the issue-13 analyses: percolation (fractions of
+        frames; chains: means over the frames that have one), fabric (per region, means
+        over frames), vortices (per tip)."""
+        out = {}
+        if self.percolation:
+            out["percolation"] = PercolationResult.mean(self.percolation).to_dict()
+        if self.fabric:
+            out["fabric"] = FabricResult.mean(self.fabric).to_dict()
+        if self.vortices is not None:
+            v = self.vortices
+            out["vortices"] = {"tips": list(v.tips), "fraction": v.fraction,
+                               "threshold": v.threshold, "frames": len(v.time),
+                               "mean_abs_circulation": [
+                                   float(np.nanmean(np.abs(v.circulation[:, t])))
+                                   if np.any(v.present[:, t]) else math.nan
+                                   for t in range(len(v.tips))]}
         return out
 
     def to_dict(self) -> dict:
@@ -104,7 +154,8 @@ class ReportResults:
                   **{f"zones_{k}": getattr(zones, k) for k in ZoneResult.UNITS},
                   "cone_H [m]": self.cone.heights,
                   "cone_beta_deg": self.cone.bin_beta_deg,
-                  "cone_beta_error_deg": self.cone.bin_beta_error_deg}
+                  "cone_beta_error_deg": self.cone.bin_beta_error_deg,
+                  **self.extra_series()}
         snap = self.maps.snapshot
         return clean({
             "run": self.run, "parameters": self.parameters,
@@ -114,7 +165,8 @@ class ReportResults:
             "network": {"snapshot_height": self.series["frame_height"][snap],
                         **self.network.to_dict()},
             "friction": self.friction.to_dict(), "zones": self.zones.to_dict(),
-            "cone": self.cone.to_dict(), "bed": self.bed.to_dict(), "series": series,
+            "cone": self.cone.to_dict(), "bed": self.bed.to_dict(),
+            **self.extra_groups(), "series": series,
             "units": self.units(), "figures": list(self.figures),
             "notes": {"averages": "network, friction and zones: means over all frames; "
                                   "their values per frame are under series",
@@ -171,6 +223,17 @@ class ReportResults:
             ("dilatancy phi_start / phi_end - 1", b.dilatancy * 100, None, "%",
              f"largest {_g(b.max_dilatancy * 100)} %"),
         ]
+        extra = self.extra_groups()
+        if "percolation" in extra:
+            p = extra["percolation"]
+            rows.append(("frames with a strong chain from the intruder to a wall",
+                         p["percolates"], None, "1",
+                         f"shortest chain {_g(p['chain_contacts'])} contacts on average"))
+        if "vortices" in extra:
+            v = extra["vortices"]
+            rows.append(("frames with a vortex at the left / right tip",
+                         v["fraction"][0], None, "1",
+                         f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
         text = [
             f"The intruder was pulled up from H = {_g(h[0] * mm)} to {_g(h[-1] * mm)} mm at "
             f"{_g(abs(run['velocity [m/s]']) * mm)} mm/s through {run['particles']} disks "
@@ -206,14 +269,22 @@ class Report:
     of `intrudem cg`: maps for figures and zone areas do not need more); snapshot_height
     [m]: the H of the single-frame figures (default the middle of the pull-off's depth);
     heights: the number of v* maps; cone_bins: height bins whose frames are averaged in
-    the intruder's frame for the cone; animation_frames: frames of the movie (0: none)."""
+    the intruder's frame for the cone; animation_frames: frames of the movie (0: none);
+    percolation, fabric: the strong-network and regional-fabric analyses of each frame;
+    vortex_options: keyword arguments of analysis.Vortices (threshold, min_area,
+    search_radius, phi_min), applied to the intruder-frame fields of the cone's bins."""
 
     def __init__(self, *, drag: DragEvents | None = None, network: ForceNetwork | None = None,
                  friction: Friction | None = None, zones: MobilityZones | None = None,
                  cone: ConeAngle | None = None, dx: float | None = None,
                  snapshot_height: float | None = None, heights: int = 5, cone_bins: int = 5,
-                 animation_frames: int = 40):
+                 animation_frames: int = 40, percolation: Percolation | None = None,
+                 fabric: RegionalFabric | None = None, vortex_options: dict | None = None):
         self.drag = drag or DragEvents()
+        self.percolation = percolation or Percolation()
+        self.fabric = fabric or RegionalFabric()
+        # Vortices needs the intruder's length and d_mean, known only from the run
+        self.vortex_options = dict(vortex_options or {})
         self.network = network or ForceNetwork()
         self.friction = friction or Friction()
         self.zones = zones or MobilityZones()
@@ -241,7 +312,12 @@ class Report:
                          "bins": self.cone_bins},
                 "coarse_graining": {"dx [m]": dx or self.dx, "w": "1.5 d_mean"},
                 "snapshot_height [m]": self.snapshot_height, "heights": self.heights,
-                "animation_frames": self.animation_frames}
+                "animation_frames": self.animation_frames,
+                "percolation": {"strong [<F_n>]": self.percolation.strong,
+                                "walls": list(self.percolation.walls)},
+                "fabric": {"by": self.fabric.by, "regions": "top, left, right "
+                           "(analysis.intruder_regions)"},
+                "vortices": self.vortex_options or "analysis.Vortices defaults"}
 
     def make(self, run, out_dir, progress=None) -> dict:
         """compute, then write: the whole report of `run` into out_dir; the summary."""
@@ -272,7 +348,7 @@ class Report:
 
         # -- per frame: bed, network, friction
         contacts = bool(cfg.recording.contacts)  # without tables: no network, no friction
-        beds, networks, frictions = [], [], []
+        beds, networks, frictions, chains, fabrics = [], [], [], [], []
         for k in range(n):
             f = run.frame(k)
             beds.append(bed_state(f.position, run.diameter, cell, d, length * thick,
@@ -281,6 +357,10 @@ class Report:
                 c = f.contacts
                 networks.append(self.network.compute(c, len(run.diameter)))
                 frictions.append(self.friction.compute(c, run.wall_names))
+                chains.append(self.percolation.compute(c, f.position))
+                regions = intruder_regions(x_i, f.intruder_height, length, thick, cell,
+                                           beds[-1]["free_surface"], d)
+                fabrics.append(self.fabric.compute(c, f.position, regions))
             say("frames", k + 1, n)
         series = {"frame_height": heights,
                   "frame_time": np.asarray(run.frame_time, dtype=float),
@@ -329,6 +409,8 @@ class Report:
                                  top - heights[0]), dx=dx, frame="intruder")
         edges = np.linspace(heights[0], max(deepest, heights[0] + 1e-9), self.cone_bins + 1)
         cone_maps, cone_h, cone_n, labels, flow = [], [], [], [], None
+        vortex_parts = []
+        vortices = Vortices(length, d, **self.vortex_options)
         for b in range(self.cone_bins):
             ks = [k for k in range(n) if edges[b] <= heights[k] <= edges[b + 1]]
             if ks:
@@ -336,6 +418,7 @@ class Report:
                 vx, vy = lab_velocity(ds, "cg")
                 bed = ds.solid_fraction > phi_min
                 cone_maps.append((np.hypot(vx, vy) / speed).where(bed).mean("time").values)
+                vortex_parts.append(vortices.compute(ds))
                 cone_h.append(float(heights[ks].mean()))
                 cone_n.append(len(ks))
                 labels.append(f"H = {edges[b] * 1e3:.0f}-{edges[b + 1] * 1e3:.0f} mm "
@@ -362,7 +445,8 @@ class Report:
             series=series,
             maps=ReportMaps(lab.x, lab.y, top, maps, map_frames, snap, np.array(centre),
                             rel.x, rel.y, np.array(cone_maps), labels, flow),
-            contacts=contacts)
+            contacts=contacts, percolation=chains or None, fabric=fabrics or None,
+            vortices=VortexResult.concatenate(vortex_parts) if vortex_parts else None)
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
@@ -404,6 +488,13 @@ SECTIONS = [
      "zones", "v* zones at several heights, their areas, the cone angle, the centre-line "
      "vertical velocity and the flow in the intruder's frame."),
     ("Bed", ["solid_fraction.png"], "bed", "Solid fraction and dilatancy."),
+    ("Force-network percolation and fabric", ["percolation.png", "fabric.png"],
+     "percolation", "Whether the strong network (F_n above its mean) joins the intruder to "
+     "a side wall, and the fabric anisotropy above the intruder and beside it, against H."),
+    ("Vortices at the intruder's tips", ["vortices.png"], "vortices",
+     "Vorticity in the intruder's frame at the frame of the strongest tip vortex, with "
+     "the detected vortices (swirling strength above its threshold) and the tips' search "
+     "circles."),
 ]
 UNIT_SHOWN = {"1": "-"}  # how a unit reads in the page: a ratio has none
 MIME = {".png": "image/png", ".gif": "image/gif", ".mp4": "video/mp4"}
@@ -463,7 +554,8 @@ def render_html(results: ReportResults, out: Path) -> str:
                  "figures": [e for e in map(embed, names) if e]} for title, names, _, caption
                 in SECTIONS]
     movie = next((f for f in results.figures if f.startswith("pulloff.")), None)
-    groups = [g for _, _, g, _ in SECTIONS] + ["cone"]
+    groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric"]
+              if g in summary]  # the issue-13 groups need contact tables
     return env.get_template("report.html.j2").render(
         path=results.run["path"], sentences=text,
         headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note)

@@ -103,7 +103,16 @@ def test_report_writes_every_file_and_key(tmp_path):
     assert summary["parameters"]["drag"]["prominence [N/m]"] == 2.0
     figures = ("setup", "drag_force", "force_network", "zones", "centre_line",
                "intruder_flow", "network_speed", "friction", "mu_star", "fn_distribution",
-               "cone", "zone_areas", "solid_fraction", "network_stats")
+               "cone", "zone_areas", "solid_fraction", "network_stats", "percolation",
+               "fabric", "vortices")
+    # issue 13: the strong network from the intruder to the walls, the regional fabric,
+    # the tip vortices: fractions of frames in [0, 1], per-frame series as long as frames
+    perc, vort = summary["percolation"], summary["vortices"]
+    assert 0 <= perc["percolates"] <= 1 and summary["units"]["percolation.chain_length"] == "m"
+    assert set(summary["fabric"]) == {"top", "left", "right"}
+    assert summary["units"]["fabric.top.angle"] == "deg"
+    assert vort["tips"] == ["left", "right"] and all(0 <= f <= 1 for f in vort["fraction"])
+    assert len(summary["series"]["percolates"]) == summary["run"]["frames"]
     for name in figures:
         for suffix in (".png", ".svg"):
             assert (out / f"{name}{suffix}").stat().st_size > 1000, name

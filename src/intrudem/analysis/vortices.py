@@ -164,6 +164,19 @@ class VortexResult(Result):
              "count": "count", "tip_x": "m", "tip_y": "m", "threshold": "1/s"}
     HIDDEN = ("x", "y", "vorticity", "regions", "search_radius")
 
+    @classmethod
+    def concatenate(cls, parts: list["VortexResult"]) -> "VortexResult":
+        """One result over the frames of several (batches of frames on the same grid):
+        per-frame arrays joined, the fraction of frames with a vortex taken anew."""
+        if not parts:
+            raise IntrudemError("vortices: nothing to concatenate")
+        per_frame = ("time", "present", "centroid_x", "centroid_y", "circulation", "sense",
+                     "area", "count", "vorticity", "regions")
+        joined = {n: np.concatenate([getattr(p, n) for p in parts]) for n in per_frame}
+        present = joined["present"]
+        fraction = present.mean(axis=0) if len(present) else np.full(len(TIPS), np.nan)
+        return dataclasses.replace(parts[0], **joined, fraction=fraction)
+
     def strongest_frame(self) -> int:
         """The frame with the largest |circulation| at a tip (0 when there is none)."""
         g = np.nan_to_num(np.abs(self.circulation))

@@ -496,6 +496,13 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
                                              results.cone.fits)),
                       m.cone_x, m.cone_y, results.parameters["cone"]["threshold [v*]"],
                       length, thick)
+    if results.percolation:
+        from ..analysis import plot_fabric, plot_percolation
+
+        paths += saved(out / "percolation", plot_percolation(heights, results.percolation))
+        paths += saved(out / "fabric", plot_fabric(heights, results.fabric))
+    if results.vortices is not None and len(results.vortices.time):
+        paths += saved(out / "vortices", results.vortices.plot())
     say("figures", 11, 12)
     if animation_frames:
         ks = np.unique(np.linspace(0, len(heights) - 1,
