@@ -41,14 +41,16 @@ def test_events_of_a_saw_tooth_are_found_with_their_spacing_and_drop():
     assert abs(fit["slope"]) < 3 * fit["slope_error"] + 50.0
 
 
-def test_default_prominence_scales_with_the_force():
+def test_default_floor_scales_with_the_force():
     h = np.arange(0.0, 0.08, 1.2e-5)
     at = np.arange(0.01, 0.07, 2.5e-3)
     for scale in (0.1, 1.0, 10.0):  # the same events in a bed ten times softer or stiffer
         f = scale * saw_tooth(at, h, load=40.0, noise=2.0)
         res = DragEvents().compute(h, f, d_mean=3e-3)
         assert res.summary["events"] == len(at), scale
-        assert math.isclose(res.summary["prominence"], 0.15 * np.mean(f), rel_tol=1e-9)
+        # the floor (formerly the prominence): AUTO_FLOOR = 5 % of the mean |F|
+        assert math.isclose(res.summary["floor"], 0.05 * np.mean(f), rel_tol=1e-9)
+        assert res.summary["prominence"] == res.summary["floor"]
 
 
 def test_noise_below_the_prominence_makes_no_events():

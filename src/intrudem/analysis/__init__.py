@@ -6,7 +6,8 @@ Parameters go to the constructors, data to `compute`, which returns a result dat
 from .cone import ConeAngle, ConeBins, ConeFit, ConeResult
 from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult, fabric,
                        segments, strong_threshold)
-from .drag import DragEvents, DragResult, linear_fit, smooth
+from .drag import (PHASES, DragEvents, DragResult, PhaseResult, Sensitivity, label_phases,
+                   linear_fit, smooth)
 from .network import (FabricResult, Percolation, PercolationResult, RegionalFabric,
                       RegionFabric, intruder_regions, plot_fabric, plot_percolation)
 from .result import Result
@@ -19,7 +20,7 @@ __all__ = ["ConeAngle", "ConeBins", "ConeFit", "ConeResult", "ForceNetwork", "Fr
            "FrictionResult", "NetworkResult", "fabric", "segments", "strong_threshold",
            "FabricResult", "Percolation", "PercolationResult", "RegionalFabric",
            "RegionFabric", "intruder_regions", "plot_fabric", "plot_percolation",
-           "DragEvents",
+           "DragEvents", "PhaseResult", "Sensitivity", "label_phases", "PHASES",
            "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
            "BedResult", "MobilityZones", "ZoneResult", "bed_state", "surface_profile",
            "zone_masks", "zone_thresholds", "TIPS", "Gradient", "VortexResult", "Vortices",
