@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _common import fast_bed  # noqa: E402
 
 from intrudem import config  # noqa: E402
-from intrudem.analysis.drag import AUTO_PROMINENCE, DragEvents  # noqa: E402
+from intrudem.analysis.drag import DragEvents  # noqa: E402
 from intrudem.engine import Simulation  # noqa: E402
 from intrudem.io.bed import Bed, save_bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
@@ -133,9 +133,9 @@ def write_doc(args, argv, bed, results, planned):
         f"{args.distance * 1e3:g} mm at 1.2 mm/s. The drag force is sampled every 10 ms "
         "(12 um of travel). Fluctuation = standard deviation of F minus its 1 mm running "
         "mean; events = loading/rupture events as `intrudem report` counts them "
-        f"(DragEvents: peaks of the {ev.smoothing * 1e3:g} mm running mean with a "
-        f"prominence above {AUTO_PROMINENCE:.0%} of the mean drag, "
-        f"{ev.min_separation * 1e3:g} mm apart, after the initial peak). "
+        f"(DragEvents: falls of the recorded force by more than {ev.fraction:.0%} of its "
+        f"{ev.window * 1e3:g} mm running mean and the floor within "
+        f"{ev.max_drop_length * 1e3:g} mm of travel, after the initial peak). "
         f"Differences are relative to k_n = {ref['kn']:.3g} N/m (the stiffest so far); "
         "rms d F(H) is the rms distance between the 1 mm running means of F(H), over the "
         "mean drag.",

@@ -12,8 +12,9 @@ replicas (sqrt(2) times the replicas' standard deviation; see `table`).
 
 Figures of each run (the whole pull): mean drag force, fluctuation amplitude (standard
 deviation of F minus its 1 mm running mean), the drag events of analysis.DragEvents with
-its default prominence (count, mean spacing, mean drop; the initial peak sought within
-2 mm of the start) and the count at a prominence of 5 N/m, mean kinetic energy, largest
+its defaults (count, mean spacing, mean drop; the initial peak sought within 2 mm of the
+start) and the count with a floor of 5 N/m (`prominence`, the floor's former name), mean
+kinetic energy, largest
 overlap, and
 the energy dissipated, W - dE with W = int F V dt the work of the intruder on the bed and
 E = kinetic + gravitational + elastic energy of the disks.

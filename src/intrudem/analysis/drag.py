@@ -299,7 +299,7 @@ class DragEvents:
         starts, rises = [], []
         for n, k in enumerate(peaks):
             a = ends[n - 1] if n else k0
-            s = a + int(np.argmin(fs[a:k + 1]))
+            s = k - int(np.argmin(fs[a:k + 1][::-1]))  # the last lowest: a flat bottom is quiet
             starts.append(s)
             rises.append(fs[k] - fs[s])
         starts = np.array(starts, dtype=int)
