@@ -40,13 +40,19 @@ def saw_tooth(events_at, h, *, load=40.0, base=60.0, noise=0.0, seed=0):
     return f + np.random.default_rng(seed).normal(0.0, noise, h.shape)
 
 
-def wedge(beta_deg, length=0.01, y_top=0.001, width=0.1, soft=5e-4):
-    """v* = 1 inside a cone opening from the intruder's tips at beta from the horizontal,
-    0 outside, with smooth edges; grid 0.5 mm, intruder centre at x = 0."""
+def wedge(beta_deg, length=0.01, y_top=0.001, width=0.1, soft=5e-4, offset=0.0,
+          level=None):
+    """v* = 1 inside a cone opening at beta from the horizontal from x = +-(L/2 + offset)
+    [m] at the top face, 0 outside, with smooth edges (v* = 0.5 on the sides; with
+    `level`, v* = level on them instead: a cone fit at that threshold sees sides at
+    exactly offset beyond the tips); grid 0.5 mm, intruder centre at x = 0."""
     x = np.arange(-width / 2, width / 2 + 1e-9, 5e-4)
     y = np.arange(-0.02, 0.12, 5e-4)
     X, Y = np.meshgrid(x, y)
-    reach = 0.5 * length + np.clip(Y - y_top, 0, None) / math.tan(math.radians(beta_deg))
+    reach = 0.5 * length + offset + np.clip(Y - y_top, 0, None) / math.tan(
+        math.radians(beta_deg))
+    if level is not None:  # v* = 1 / (1 + exp(u)) = level at u = ln(1 / level - 1)
+        reach = reach - soft * math.log(1.0 / level - 1.0)
     v = 1.0 / (1.0 + np.exp((np.abs(X) - reach) / soft))
     v[Y < y_top] = 0.0
     return v, x, y

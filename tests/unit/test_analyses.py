@@ -76,7 +76,15 @@ def test_bad_event_parameters_are_refused():
 
 @pytest.mark.parametrize("beta", [55.0, 70.0, 80.0])
 def test_cone_angle_of_a_synthetic_wedge(beta):
+    # the v* = 0.25 contour of this wedge lies soft ln 3 = 0.55 mm beyond the tips: the
+    # free fit finds beta and that offset; the tips fit (the default) sees sides from
+    # the tips only on a wedge whose 0.25 contour starts there (level=0.25)
     v, x, y = wedge(beta)
+    res = ConeAngle(threshold=0.25).compute(v, x, y, x_c=0.0, y_top=0.001, length=0.01,
+                                            cell=(-0.05, 0.05), surface=0.11)
+    assert abs(res.beta_free_deg - beta) < 0.5
+    assert abs(res.offset_free - 5e-4 * math.log(3)) < 1e-4
+    v, x, y = wedge(beta, level=0.25)
     res = ConeAngle(threshold=0.25).compute(v, x, y, x_c=0.0, y_top=0.001, length=0.01,
                                             cell=(-0.05, 0.05), surface=0.11)
     assert abs(res.beta_deg - beta) < 0.5
@@ -87,18 +95,22 @@ def test_cone_angle_of_a_synthetic_wedge(beta):
 
 
 def test_cone_fit_ignores_nodes_without_beads_and_keeps_closing_cones():
-    v, x, y = wedge(70.0)
+    v, x, y = wedge(70.0, level=0.25)
     X, Y = np.meshgrid(x, y)
     v[(Y > 0.03) & (np.abs(X) > 0.035)] = np.nan  # a hole in the bed beyond the edges
     res = ConeAngle().compute(v, x, y, x_c=0.0, y_top=0.001, length=0.01,
                               cell=(-0.05, 0.05), surface=0.11)
     assert abs(res.beta_deg - 70.0) < 0.5
-    # sides closing upwards (beta > 90 deg): kept, with no wall truncation height
-    reach = np.clip(0.02 - 0.1 * np.clip(Y - 0.001, 0, None), 0.006, None)
-    closing = np.where((np.abs(X) < reach) & (Y > 0.001), 1.0, 0.0)
-    res = ConeAngle().compute(closing, x, y, x_c=0.0, y_top=0.001, length=0.01,
-                              cell=(-0.05, 0.05), surface=0.11)
-    assert res.beta_deg > 90.0 and math.isnan(res.H_beta)
+    # sides closing upwards (beta > 90 deg): kept, with no wall truncation height; from
+    # the tips (s = -0.05 y') for the tips fit, from 15 mm beyond them for the free fit
+    for start, slope in ((0.0, 0.05), (0.015, 0.1)):
+        reach = np.clip(0.005 + start - slope * np.clip(Y - 0.001, 0, None), 0.001, None)
+        closing = np.where((np.abs(X) < reach) & (Y > 0.001), 1.0, 0.0)
+        res = ConeAngle().compute(closing, x, y, x_c=0.0, y_top=0.001, length=0.01,
+                                  cell=(-0.05, 0.05), surface=0.11)
+        assert res.beta_free_deg > 90.0
+        if start == 0.0:
+            assert res.beta_deg > 90.0 and math.isnan(res.H_beta)
 
 
 def test_cone_angle_without_a_cone_is_nan():
@@ -169,7 +181,7 @@ def test_bed_state_of_a_square_packing():
 
 
 def test_cone_bins_combine_the_fits_of_several_maps():
-    maps = [wedge(b) for b in (66.0, 70.0, 74.0)]
+    maps = [wedge(b, level=0.25) for b in (66.0, 70.0, 74.0)]
     x, y = maps[0][1], maps[0][2]
     cone = ConeBins(ConeAngle()).compute([m[0] for m in maps], x, y, [0.02, 0.04, 0.06],
                                          [3, 3, 2], y_top=0.001, length=0.01,

@@ -1,26 +1,32 @@
 """Analyses of a run (MODEL.md 9): drag-force events, the force network (its
 percolation and regional fabric too), friction mobilisation, mobility zones and the
-mobilised cone, the bed's surface and packing, vortices near the intruder's tips.
-Parameters go to the constructors, data to `compute`, which returns a result dataclass
+mobilised cone, each also per loading/rupture phase against H (`PHASES`), the bed's
+surface and packing, vortices near the intruder's tips. Parameters go to the constructors, data to `compute`, which returns a result dataclass
 (`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
-from .cone import ConeAngle, ConeBins, ConeFit, ConeResult
-from .contacts import (ForceNetwork, Friction, FrictionResult, NetworkResult, fabric,
-                       segments, strong_threshold)
+from .bins import PHASES, height_bins
+from .cone import (ConeAngle, ConeBins, ConeByPhase, ConeFit, ConePhaseResult,
+                   ConeResult)
+from .contacts import (ForceNetwork, Friction, FrictionByHeight, FrictionHeightResult,
+                       FrictionResult, NetworkResult, fabric, segments, strong_threshold)
 from .drag import DragEvents, DragResult, linear_fit, smooth
 from .network import (FabricResult, Percolation, PercolationResult, RegionalFabric,
                       RegionFabric, intruder_regions, plot_fabric, plot_percolation)
 from .result import Result
 from .vortices import (TIPS, Gradient, VortexResult, Vortices, q_criterion,
                        swirling_strength, velocity_gradient, vorticity)
-from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZoneResult, bed_state,
-                    surface_profile, zone_masks, zone_thresholds)
+from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZonePhaseResult,
+                    ZoneResult, ZonesByPhase, bed_state, surface_profile, zone_masks,
+                    zone_thresholds)
 
-__all__ = ["ConeAngle", "ConeBins", "ConeFit", "ConeResult", "ForceNetwork", "Friction",
-           "FrictionResult", "NetworkResult", "fabric", "segments", "strong_threshold",
+__all__ = ["PHASES", "height_bins", "ConeAngle", "ConeBins", "ConeByPhase", "ConeFit",
+           "ConePhaseResult", "ConeResult", "ForceNetwork", "Friction", "FrictionByHeight",
+           "FrictionHeightResult", "FrictionResult", "NetworkResult", "fabric", "segments",
+           "strong_threshold",
            "FabricResult", "Percolation", "PercolationResult", "RegionalFabric",
            "RegionFabric", "intruder_regions", "plot_fabric", "plot_percolation",
            "DragEvents",
            "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
-           "BedResult", "MobilityZones", "ZoneResult", "bed_state", "surface_profile",
+           "BedResult", "MobilityZones", "ZonePhaseResult", "ZoneResult", "ZonesByPhase",
+           "bed_state", "surface_profile",
            "zone_masks", "zone_thresholds", "TIPS", "Gradient", "VortexResult", "Vortices",
            "q_criterion", "swirling_strength", "velocity_gradient", "vorticity"]

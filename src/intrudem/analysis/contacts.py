@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import IntrudemError, check_positive
 from ..state import Contacts
+from .bins import check_bins, height_bins
 from .result import Result
 
 
@@ -195,3 +196,85 @@ class Friction:
                                                 if sel.any() else math.nan)
             out[f"contacts_{label}"] = int(sel.sum())
         return FrictionResult(**out)
+
+
+# the FrictionResult quantities against H (FrictionHeightResult), with the figure's labels
+FRICTION_AGAINST_H = {"mean_abs_mu_star_bulk": "mean |mu*|, bulk",
+                      "mean_abs_mu_star_walls": "mean |mu*|, walls",
+                      "sliding_fraction": "sliding fraction",
+                      "sliding_fraction_bulk": "sliding fraction, bulk",
+                      "sliding_fraction_walls": "sliding fraction, walls"}
+
+
+@dataclass
+class FrictionHeightResult(Result):
+    """Friction mobilisation against the intruder's height H: per bin of H (B,) the mean
+    over its frames (FrictionResult.mean) of mean_abs_mu_star_bulk, _walls [1] and the
+    sliding fractions [1] (all, bulk, walls); frames (B,) in each bin; bin_edges (B+1,),
+    bin_heights (B,) [m]. Marks [m] (NaN when not given): H_beta, the cone's wall height
+    above the top face; cone_surface_height = surface - y_top - H_beta, the H above which
+    the cone's sides would reach the free surface before the walls; top_layer, the H
+    above which the drag force has no events. means: the per-bin FrictionResults."""
+
+    mean_abs_mu_star_bulk: np.ndarray
+    mean_abs_mu_star_walls: np.ndarray
+    sliding_fraction: np.ndarray
+    sliding_fraction_bulk: np.ndarray
+    sliding_fraction_walls: np.ndarray
+    frames: np.ndarray
+    bin_edges: np.ndarray
+    bin_heights: np.ndarray
+    H_beta: float = math.nan
+    cone_surface_height: float = math.nan
+    top_layer: float = math.nan
+    means: list = dataclasses.field(default_factory=list, repr=False)
+
+    UNITS = {**{k: "1" for k in FRICTION_AGAINST_H}, "frames": "count", "bin_edges": "m",
+             "bin_heights": "m", "H_beta": "m", "cone_surface_height": "m",
+             "top_layer": "m"}
+    HIDDEN = ("means",)
+
+    def plot(self, ax=None):
+        """Mean |mu*| (bulk, walls) and the sliding fraction against H [mm], with the
+        cone's surface height and the top layer marked; returns the axes (a new
+        Figure's when ax is None)."""
+        from ..plots.phases import friction_height_axes
+
+        return friction_height_axes(ax, self)
+
+
+class FrictionByHeight:
+    """Per-frame FrictionResults binned against H. bins: the number of equal bins of H
+    over the frames' heights, or their edges [m] (increasing)."""
+
+    def __init__(self, bins=10):
+        self.bins = check_bins(bins, "friction by height")
+
+    def compute(self, frictions: list, heights, *, H_beta: float | None = None,
+                surface: float | None = None, y_top: float = 0.0,
+                top_layer: float | None = None) -> FrictionHeightResult:
+        """frictions (F,): Friction.compute of each frame; heights (F,) [m]: the
+        intruder's height at each; H_beta [m]: the cone's height where its sides reach
+        the walls, above the top face (needs surface [m], the free surface, and y_top
+        [m], the top face above H, to be placed on the H axis); top_layer [m]: the
+        intruder height above which the drag force has no events (DragResult's
+        last_event_height)."""
+        edges, index = height_bins(heights, self.bins, "friction by height")
+        if len(frictions) != len(index):
+            raise IntrudemError(f"friction by height: frictions must be one per frame "
+                                f"({len(index)}), got {len(frictions)}")
+        if H_beta is not None and surface is None:
+            raise IntrudemError("friction by height: H_beta needs the free surface "
+                                "(surface [m]) to be placed against H")
+        means = [FrictionResult.mean([f for f, i in zip(frictions, index) if i == b])
+                 for b in range(len(edges) - 1)]
+        nan = math.nan
+        h_beta = nan if H_beta is None else float(H_beta)
+        return FrictionHeightResult(
+            **{k: np.array([getattr(m, k) for m in means], dtype=float)
+               for k in FRICTION_AGAINST_H},
+            frames=np.bincount(index[index >= 0], minlength=len(edges) - 1),
+            bin_edges=edges, bin_heights=0.5 * (edges[:-1] + edges[1:]), H_beta=h_beta,
+            cone_surface_height=(float(surface) - y_top - h_beta if surface is not None
+                                 else nan),
+            top_layer=nan if top_layer is None else float(top_layer), means=means)

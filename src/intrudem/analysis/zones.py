@@ -1,14 +1,17 @@
-"""Mobility zones of v* maps, and the bed's free surface and solid fraction (MODEL.md 9;
-the mobilised cone is in cone.py)."""
+"""Mobility zones of v* maps (per frame: MobilityZones; per loading/rupture phase against
+H: ZonesByPhase), and the bed's free surface and solid fraction (MODEL.md 9; the
+mobilised cone is in cone.py)."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from ..errors import IntrudemError
 from ..surface import column_tops, free_surface
-from .result import Result, nan_mean
+from .bins import PHASES, check_bins, groups, height_bins, phase_labels
+from .result import Result, clean, nan_mean
 
 ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
 THRESHOLDS = (0.25, 0.75)  # the v* zone limits of MODEL.md 9 (low, high)
@@ -106,6 +109,98 @@ class MobilityZones:
             out[f"{name}_fraction"] = np.where(bed_area > 0, area / np.maximum(bed_area, cell),
                                                np.nan)
         return ZoneResult(**out, thresholds=self.thresholds)
+
+
+@dataclasses.dataclass
+class ZonePhaseResult(Result):
+    """The zones per phase (PHASES) against the intruder's height H: values[name] (P, B)
+    and overall[name] (P,) the `statistic` (mean or median over the frames of the phase
+    in the bin, or in the whole pull-off) of each ZoneResult quantity (name in
+    ZoneResult.UNITS: {zone}_area [m^2], {zone}_fraction [1], bed_area [m^2]); frames
+    (P, B) and frames_phase (P,): the frames counted; bin_edges (B+1,), bin_heights
+    (B,) [m]."""
+
+    values: dict
+    overall: dict
+    frames: np.ndarray
+    frames_phase: np.ndarray
+    bin_edges: np.ndarray
+    bin_heights: np.ndarray
+    statistic: str = "mean"
+    thresholds: tuple[float, float] = THRESHOLDS
+    phases: tuple = PHASES
+
+    UNITS = {**{f"{p}.{k}": u for p in PHASES for k, u in ZoneResult.UNITS.items()},
+             **{f"{p}.bin_{k}": u for p in PHASES for k, u in ZoneResult.UNITS.items()},
+             **{f"{p}.{k}": "count" for p in PHASES for k in ("frames", "bin_frames")},
+             "bin_edges": "m", "bin_heights": "m"}
+
+    def to_dict(self) -> dict:
+        """{phase: {name: overall, bin_name: [...], frames, bin_frames}, bin_edges,
+        bin_heights, statistic}."""
+        out = {}
+        for p, phase in enumerate(self.phases):
+            out[phase] = {**{k: v[p] for k, v in self.overall.items()},
+                          **{f"bin_{k}": v[p] for k, v in self.values.items()},
+                          "frames": self.frames_phase[p], "bin_frames": self.frames[p]}
+        return clean({**out, "bin_edges": self.bin_edges, "bin_heights": self.bin_heights,
+                      "statistic": self.statistic})
+
+    def plot(self, ax=None):
+        """The zones' shares of the bed's area against H [mm]: one colour per zone, one
+        line style per phase; returns the axes (a new Figure's when ax is None)."""
+        from ..plots.phases import zone_phase_axes
+
+        return zone_phase_axes(ax, self)
+
+
+class ZonesByPhase:
+    """MobilityZones' per-frame areas grouped by phase and binned against H.
+
+    bins: the number of equal bins of H over the frames' heights, or their edges [m];
+    statistic: "mean" (default: the three zones' fractions then still sum to one) or
+    "median" over the frames."""
+
+    STATISTICS = {"mean": np.nanmean, "median": np.nanmedian}
+
+    def __init__(self, bins=5, statistic: str = "mean"):
+        self.bins = check_bins(bins, "zones by phase")
+        if statistic not in self.STATISTICS:
+            raise IntrudemError(f"zones by phase: statistic must be mean or median, got "
+                                f"{statistic!r}")
+        self.statistic = statistic
+
+    def compute(self, zones: ZoneResult, heights, phase_labels_) -> ZonePhaseResult:
+        """zones: MobilityZones' result over F frames (arrays (F,)); heights (F,) [m]:
+        the intruder's height at each; phase_labels_ (F,): each frame's phase (PHASES).
+        NaN frames (no bed) are left out of the statistic; NaN where no frame is left."""
+        edges, index = height_bins(heights, self.bins, "zones by phase")
+        labels = phase_labels(phase_labels_, len(index), "zones by phase")
+        series = {k: np.atleast_1d(np.asarray(getattr(zones, k), dtype=float))
+                  for k in ZoneResult.UNITS}
+        if any(v.shape != index.shape for v in series.values()):
+            raise IntrudemError(f"zones by phase: zones must hold one value per frame "
+                                f"({len(index)}) in each quantity")
+        nb = len(edges) - 1
+        values = {k: np.full((len(PHASES), nb), np.nan) for k in series}
+        overall = {k: np.full(len(PHASES), np.nan) for k in series}
+        frames, frames_phase = np.zeros((len(PHASES), nb), int), np.zeros(len(PHASES), int)
+        stat = self.STATISTICS[self.statistic]
+        for p, b, sel in groups(labels, index, nb):
+            for k, v in series.items():
+                x = v[sel]
+                s = float(stat(x)) if np.isfinite(x).any() else math.nan
+                if b is None:
+                    overall[k][p] = s
+                else:
+                    values[k][p, b] = s
+            if b is None:
+                frames_phase[p] = int(sel.sum())
+            else:
+                frames[p, b] = int(sel.sum())
+        return ZonePhaseResult(values, overall, frames, frames_phase, edges,
+                               0.5 * (edges[:-1] + edges[1:]), self.statistic,
+                               zones.thresholds)
 
 
 def surface_profile(position: np.ndarray, diameter: np.ndarray, cell: tuple[float, float],
