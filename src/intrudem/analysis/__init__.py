@@ -1,7 +1,8 @@
 """Analyses of a run (MODEL.md 9): drag-force events, the force network (its
 percolation and regional fabric too), friction mobilisation, mobility zones and the
-mobilised cone, each also per loading/rupture phase against H (`PHASES`), the bed's
-surface and packing, vortices near the intruder's tips. Parameters go to the constructors, data to `compute`, which returns a result dataclass
+mobilised cone (the cone and zones also per loading/rupture phase, `PHASES`, and
+friction against H), the bed's surface and packing, vortices near the intruder's tips.
+Parameters go to the constructors, data to `compute`, which returns a result dataclass
 (`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
 from .bins import PHASES, height_bins
 from .cone import (ConeAngle, ConeBins, ConeByPhase, ConeFit, ConePhaseResult,
