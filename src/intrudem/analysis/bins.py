@@ -15,7 +15,7 @@ from ..errors import IntrudemError
 PHASES = ("loading", "rupture", "quiet")  # force builds, force drops, no events (top layer)
 
 
-def phase_labels(labels, frames: int, who: str) -> np.ndarray:
+def check_phase_labels(labels, frames: int, who: str) -> np.ndarray:
     """labels (F,) as an array of str; IntrudemError unless there are `frames` of them,
     each one of PHASES."""
     labels = np.asarray(labels, dtype=object)

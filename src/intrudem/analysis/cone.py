@@ -20,7 +20,8 @@ import math
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
-from .bins import PHASES, check_bins, groups, height_bins, phase_labels, quartiles
+from .bins import (PHASES, check_bins, check_phase_labels, groups, height_bins,
+                   quartiles)
 from .drag import linear_fit
 from .result import Result, clean
 
@@ -309,7 +310,7 @@ class ConePhaseResult(Result):
     its quartiles [deg] (beta_iqr_deg = q3 - q1, the spread); H_beta, H_beta_q1,
     H_beta_q3 [m]: (Lc - L) tan(beta) / 2 of those (the per-frame H_beta is monotone in
     beta, so these are its quantiles; NaN where beta >= 90 deg: no wall truncation);
-    frames: frames labelled with the phase; fitted: those with a usable fit (the
+    frames: frames labelled with the phase; fitted: those with a fit (finite beta; the
     statistics' count). bin_edges (B+1,), bin_heights (B,) [m]: the bins of intruder
     height H and their centres. Per frame (F,): frame_heights [m], labels, fits
     (ConeFit)."""
@@ -395,25 +396,25 @@ class ConeByPhase:
         self.angle = angle or ConeAngle()
         self.bins = check_bins(bins, "cone by phase")
 
-    def compute(self, v_star, x, y, heights, phase_labels_, *, y_top: float,
+    def compute(self, v_star, x, y, heights, phase_labels, *, y_top: float,
                 length: float, cell: tuple[float, float], surfaces=None) -> ConePhaseResult:
         """v_star (F, ny, nx): each frame's v* map in the intruder's frame, on x (nx,),
         y (ny,) [m] from its centre; heights (F,) [m]: the intruder's height H at each
-        frame; phase_labels_ (F,): each frame's phase, one of PHASES; y_top [m]: the top
+        frame; phase_labels (F,): each frame's phase, one of PHASES; y_top [m]: the top
         face above the centre; length [m]: L; cell (x0, x1) [m]: the side walls in these
         coordinates; surfaces (F,) [m]: the free surface in them (None: no limit)."""
         v_star = np.asarray(v_star, dtype=float)
         if v_star.ndim != 3:
             raise IntrudemError(f"cone by phase: v_star must be (F, ny, nx), got shape "
                                 f"{v_star.shape}")
-        labels = phase_labels(phase_labels_, len(v_star), "cone by phase")
+        labels = check_phase_labels(phase_labels, len(v_star), "cone by phase")
         edges, index = height_bins(heights, self.bins, "cone by phase")
         if len(index) != len(v_star):
             raise IntrudemError(f"cone by phase: heights must be one per frame "
                                 f"({len(v_star)}), got {len(index)}")
         fits = self.angle.compute_maps(v_star, x, y, y_top=y_top, length=length,
                                        cell=cell, surfaces=surfaces)
-        beta = np.array([f.beta_deg if f.ok else math.nan for f in fits])
+        beta = np.array([f.beta_deg for f in fits])  # NaN where the fit failed
         gap = cell[1] - cell[0] - length
         nb = len(edges) - 1
         out = {k: np.full((len(PHASES),), math.nan) for k in CONE_STATS}

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import IntrudemError
 from ..surface import column_tops, free_surface
-from .bins import PHASES, check_bins, groups, height_bins, phase_labels
+from .bins import PHASES, check_bins, check_phase_labels, groups, height_bins
 from .result import Result, clean, nan_mean
 
 ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
@@ -170,12 +170,12 @@ class ZonesByPhase:
                                 f"{statistic!r}")
         self.statistic = statistic
 
-    def compute(self, zones: ZoneResult, heights, phase_labels_) -> ZonePhaseResult:
+    def compute(self, zones: ZoneResult, heights, phase_labels) -> ZonePhaseResult:
         """zones: MobilityZones' result over F frames (arrays (F,)); heights (F,) [m]:
-        the intruder's height at each; phase_labels_ (F,): each frame's phase (PHASES).
+        the intruder's height at each; phase_labels (F,): each frame's phase (PHASES).
         NaN frames (no bed) are left out of the statistic; NaN where no frame is left."""
         edges, index = height_bins(heights, self.bins, "zones by phase")
-        labels = phase_labels(phase_labels_, len(index), "zones by phase")
+        labels = check_phase_labels(phase_labels, len(index), "zones by phase")
         series = {k: np.atleast_1d(np.asarray(getattr(zones, k), dtype=float))
                   for k in ZoneResult.UNITS}
         if any(v.shape != index.shape for v in series.values()):

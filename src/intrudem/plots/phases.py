@@ -80,8 +80,8 @@ def friction_height_axes(ax, result):
                               ("sliding_fraction", "sliding fraction", "^--")):
         ax.plot(h, getattr(result, key), style, ms=4, lw=1.0, label=label)
     if np.isfinite(result.cone_surface_height):
-        ax.axvline(result.cone_surface_height * MM, color="#f2a541", lw=1.2,
-                   label=f"cone reaches the surface (H$_\\beta$ = "
+        ax.axvline(result.cone_surface_height * MM, color="#8e44ad", lw=1.2,
+                   label=f"above: cone meets the surface before the walls (H$_\\beta$ = "
                          f"{result.H_beta * MM:.0f} mm)")
     if np.isfinite(result.top_layer):
         ax.axvline(result.top_layer * MM, color="k", lw=1.0, ls=":",
