@@ -213,7 +213,7 @@ def test_bad_parameters_are_refused_with_one_line():
         _raises(lambda: FrictionByHeight(bins=bins))
     _raises(lambda: ZonesByPhase(statistic="mode"))
     for bad in (dict(threshold=0.0), dict(start=-1e-3), dict(margin=math.nan),
-                dict(height=-0.01)):
+                dict(height=-0.01), dict(start="3 mm")):
         _raises(lambda: ConeAngle(**bad))
     f = [friction(0.2, 0.3, 0.01)]
     _raises(lambda: FrictionByHeight().compute(f, [0.01], H_beta=0.05))

@@ -117,7 +117,10 @@ class ConeAngle:
     def __init__(self, threshold: float = 0.25, start: float = 3e-3,
                  height: float | None = None, margin: float = 3e-3):
         self.threshold = check_positive("cone: threshold", threshold, "(v*)")
-        self.start, self.margin = float(start), float(margin)
+        try:
+            self.start, self.margin = float(start), float(margin)
+        except (TypeError, ValueError):
+            self.start = self.margin = math.nan
         if not (math.isfinite(self.start) and self.start >= 0 and math.isfinite(self.margin)
                 and self.margin >= 0):
             raise IntrudemError(f"cone: start and margin must be finite and >= 0 m, got "
