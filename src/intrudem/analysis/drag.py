@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
+from .bins import PHASES
 from .result import Result, clean
 
 
@@ -365,7 +366,6 @@ class DragEvents:
                 "top_layer_fit": fit}
 
 
-PHASES = ("quiet", "loading", "rupture")
 
 
 @dataclasses.dataclass
