@@ -13,7 +13,7 @@ replicas (sqrt(2) times the replicas' standard deviation; see `table`).
 Figures of each run (the whole pull): mean drag force, fluctuation amplitude (standard
 deviation of F minus its 1 mm running mean), the drag events of analysis.DragEvents with
 its defaults (count, mean spacing, mean drop; the initial peak sought within 2 mm of the
-start) and the count with a floor of 5 N/m (`prominence`, the floor's former name), mean
+start) and the count with a floor of 5 N/m (`floor`), mean
 kinetic energy, largest
 overlap, and
 the energy dissipated, W - dE with W = int F V dt the work of the intruder on the bed and
@@ -147,7 +147,7 @@ def figures(run_dir: Path, velocity: float, d_mean: float) -> dict:
     # higher event from being taken for it in a 10 mm pull
     ev = DragEvents(initial_window=INITIAL_WINDOW).compute(
         h, f, d_mean=d_mean, velocity=velocity).summary
-    ev5 = DragEvents(prominence=5.0, initial_window=INITIAL_WINDOW).compute(
+    ev5 = DragEvents(floor=5.0, initial_window=INITIAL_WINDOW).compute(
         h, f, d_mean=d_mean, velocity=velocity).summary
     fluct = f - smooth(h, f, 1e-3)
     t = ts["time"]

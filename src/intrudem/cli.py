@@ -414,13 +414,19 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
 def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
                out: Optional[Path] = typer.Option(None, help="folder for the report; "
                                                   "default RUN_DIR/report"),
-               prominence: Optional[float] = typer.Option(
-                   None, help="least rise and drop of a loading/rupture event [N/m]; "
-                   "default 0.15 x the mean drag force"),
-               separation: float = typer.Option(1e-3, help="least height between two "
+               fraction: float = typer.Option(0.2, help="least drop of a rupture, as a "
+                                              "fraction of the local mean force"),
+               window: float = typer.Option(3e-3, help="H window of the local mean [m]"),
+               floor: Optional[float] = typer.Option(
+                   None, help="least drop of a rupture [N/m]; default 0.05 x the mean drag "
+                   "force"),
+               max_drop_length: float = typer.Option(0.2e-3, help="most travel of a drop "
+                                                     "[m]"),
+               separation: float = typer.Option(0.0, help="least height between two "
                                                 "events [m]"),
-               smoothing: float = typer.Option(0.2e-3, help="moving average of the drag "
-                                               "force over this much H [m]"),
+               smoothing: float = typer.Option(0.0, help="moving average of the drag "
+                                               "force over this much H before detection "
+                                               "[m]; 0: the recorded series"),
                fit_range: Optional[str] = typer.Option(
                    None, help="H0,H1 [m] where the event drops are fitted against H; "
                    "default first to last event"),
@@ -439,7 +445,8 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     r = open_run(run)
     target = out if out is not None else run_file(run).parent / "report"
     rep = Report(
-        drag=DragEvents(prominence=prominence, min_separation=separation,
+        drag=DragEvents(fraction=fraction, window=window, floor=floor,
+                        max_drop_length=max_drop_length, min_separation=separation,
                         smoothing=smoothing,
                         fit_range=_numbers("--fit-range", fit_range, 2, "H0,H1 in metres")),
         friction=Friction(sliding),

@@ -192,7 +192,7 @@ class ReportResults:
             ("initial peak force", d["initial_peak_force"], None, "N/m",
              f"at H = {_g(d['initial_peak_height'] * mm)} mm"),
             ("loading/rupture events", d["events"], None, "count",
-             f"prominence >= {_g(d['prominence'])} N/m"),
+             f"drops > {_g(d['fraction'])} of the local mean and > {_g(d['floor'])} N/m"),
             ("event spacing", d["event_spacing"] * mm, d["event_spacing_std"] * mm, "mm",
              f"{_g(d['event_spacing_d'])} d, {_g(d['event_frequency'])} Hz; error: "
              "standard deviation"),

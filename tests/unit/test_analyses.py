@@ -19,7 +19,7 @@ def test_events_of_a_saw_tooth_are_found_with_their_spacing_and_drop():
     at = np.arange(0.01, 0.07, 2.5e-3)  # 24 events 2.5 mm apart
     f = saw_tooth(at, h, load=40.0, noise=2.0)
     f[h < 2e-3] += 200.0 * np.exp(-((h[h < 2e-3] - 1e-3) / 3e-4) ** 2)  # initial peak
-    res = DragEvents(prominence=15.0, min_separation=1e-3).compute(
+    res = DragEvents(floor=15.0, min_separation=1e-3).compute(
         h, f, d_mean=3e-3, velocity=1.2e-3, surface=0.08)
     ev, s = res.events, res.summary
     assert s["events"] == len(at)
@@ -48,15 +48,14 @@ def test_default_floor_scales_with_the_force():
         f = scale * saw_tooth(at, h, load=40.0, noise=2.0)
         res = DragEvents().compute(h, f, d_mean=3e-3)
         assert res.summary["events"] == len(at), scale
-        # the floor (formerly the prominence): AUTO_FLOOR = 5 % of the mean |F|
+        # the floor: AUTO_FLOOR = 5 % of the mean |F|
         assert math.isclose(res.summary["floor"], 0.05 * np.mean(f), rel_tol=1e-9)
-        assert res.summary["prominence"] == res.summary["floor"]
 
 
-def test_noise_below_the_prominence_makes_no_events():
+def test_noise_below_the_floor_makes_no_events():
     h = np.arange(0.0, 0.05, 1.2e-5)
     f = 50.0 + np.random.default_rng(1).normal(0.0, 2.0, h.shape)
-    res = DragEvents(prominence=15.0).compute(h, f, d_mean=3e-3, velocity=1.2e-3)
+    res = DragEvents(floor=15.0).compute(h, f, d_mean=3e-3, velocity=1.2e-3)
     assert res.summary["events"] == 0 and math.isnan(res.summary["event_spacing"])
 
 
@@ -71,7 +70,7 @@ def test_force_fit_in_the_top_layer():
 
 
 def test_bad_event_parameters_are_refused():
-    for bad in (dict(prominence=0.0), dict(min_separation=-1.0), dict(smoothing=-1.0)):
+    for bad in (dict(floor=0.0), dict(min_separation=-1.0), dict(smoothing=-1.0)):
         with pytest.raises(IntrudemError):
             DragEvents(**bad)
 

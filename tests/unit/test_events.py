@@ -157,7 +157,7 @@ def test_phases_of_a_saw_tooth_are_the_designed_intervals():
 @pytest.mark.parametrize("bad", [dict(fraction=0.0), dict(fraction=1.5), dict(window=0.0),
                                  dict(floor=-1.0), dict(max_drop_length=-1e-4),
                                  dict(min_separation=-1.0), dict(smoothing=math.nan),
-                                 dict(floor=2.0, prominence=2.0), dict(sensitivity=[0.0, 2.0]),
+                                 dict(sensitivity=[0.0, 2.0]),
                                  dict(fit_range=(0.05, 0.01))])
 def test_bad_event_parameters_raise_one_line(bad):
     with pytest.raises(IntrudemError) as err:

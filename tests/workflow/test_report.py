@@ -87,7 +87,7 @@ def test_report_writes_every_file_and_key(tmp_path):
     r = intrudem("run", cfg, "--out", tmp_path / "run")
     assert r.returncode == 0, r.stderr
     r = intrudem("report", tmp_path / "run", "--animation-frames", "5",
-                 "--prominence", "2")
+                 "--floor", "2")
     assert r.returncode == 0, r.stderr
     out = tmp_path / "run" / "report"
     summary = json.loads((out / "summary.json").read_text())
@@ -100,7 +100,7 @@ def test_report_writes_every_file_and_key(tmp_path):
         group, name = key.split(".")
         assert name in summary[group], key
         assert key in summary["units"], key
-    assert summary["parameters"]["drag"]["prominence [N/m]"] == 2.0
+    assert summary["parameters"]["drag"]["floor [N/m]"] == 2.0
     figures = ("setup", "drag_force", "force_network", "zones", "centre_line",
                "intruder_flow", "network_speed", "friction", "mu_star", "fn_distribution",
                "cone", "zone_areas", "solid_fraction", "network_stats", "percolation",

@@ -104,7 +104,7 @@ class DragResult(Result):
         "event_spacing": "m", "event_spacing_std": "m", "event_spacing_d": "1",
         "event_frequency": "Hz", "mean_drop": "N/m", "drop_std": "N/m", "max_drop": "N/m",
         "mean_relative_drop": "1", "mean_drop_length": "m", "mean_rise": "N/m",
-        "mean_force": "N/m", "force_std": "N/m", "prominence": "N/m", "floor": "N/m",
+        "mean_force": "N/m", "force_std": "N/m", "floor": "N/m",
         "fraction": "1", "window": "m", "max_drop_length": "m",
         "free_surface_height": "m", "last_event_height": "m", "top_layer_depth": "m",
         **{f"amplitude_fit.{k}": u for k, u in (
@@ -176,20 +176,14 @@ class DragEvents:
     smoothing [m]: moving average applied before detection (default 0: the recorded
     series, whose drops last 4-17 samples of 12 um on `fast` and `stiff`); fit_range
     (H0, H1) [m]: where the drops are fitted against H (default: first to last event);
-    sensitivity: the fractions [1] of the Sensitivity result (None: none).
-    `prominence` [N/m] is the former name of `floor` (intrudem report --prominence)."""
+    sensitivity: the fractions [1] of the Sensitivity result (None: none)."""
 
     def __init__(self, fraction: float = 0.2, window: float = 3e-3,
                  floor: float | None = None, max_drop_length: float = 0.2e-3,
                  min_separation: float = 0.0, smoothing: float = 0.0,
                  initial_window: float = 5e-3,
                  fit_range: tuple[float, float] | None = None,
-                 sensitivity=SENSITIVITY_FRACTIONS, prominence: float | None = None):
-        if prominence is not None:
-            if floor is not None:
-                raise IntrudemError("drag events: give floor or prominence (its former "
-                                    "name), not both")
-            floor = prominence
+                 sensitivity=SENSITIVITY_FRACTIONS):
         check_positive("drag events: fraction", fraction, "1 (of the local mean force)")
         if not fraction < 1:
             raise IntrudemError(f"drag events: fraction must be < 1 (a drop of a share "
@@ -219,7 +213,7 @@ class DragEvents:
     def parameters(self) -> dict:
         floor = self.floor if self.floor is not None else f"{AUTO_FLOOR} x mean |force|"
         return {"fraction [1]": self.fraction, "window [m]": self.window,
-                "floor [N/m]": floor, "prominence [N/m]": floor,
+                "floor [N/m]": floor,
                 "max_drop_length [m]": self.max_drop_length,
                 "min_separation [m]": self.min_separation, "smoothing [m]": self.smoothing,
                 "initial_window [m]": self.initial_window,
@@ -338,7 +332,7 @@ class DragEvents:
             "force_std": float(f.std()),
             "fraction": self.fraction, "window": self.window,
             "max_drop_length": self.max_drop_length,
-            "floor": floor, "prominence": floor,
+            "floor": floor,
         }
         if surface is not None:
             summary.update(self._top_layer(h, fs, peaks, float(surface)))
