@@ -456,11 +456,13 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     summary = rep.make(
         r, target, progress=lambda stage, done, total: bar.update(
             done, total, f"{stage} {done}/{total}"))
-    d, c = summary["drag"], summary["cone"]
+    d = summary["drag"]
+    beta = next(r["value"] for r in summary["headline"]
+                if r["quantity"] == "cone opening angle beta")
     bar.close(f"wrote {target}/report.html, summary.json and {len(summary['figures'])} "
               f"figures: {d['events']} events, spacing "
               f"{(d['event_spacing'] or float('nan')) * 1e3:.2f} mm, beta "
-              f"{c['beta_deg'] or float('nan'):.1f} deg")
+              f"{beta or float('nan'):.1f} deg")
 
 
 @_command(app)

@@ -22,11 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import (BedResult, ConeAngle, ConeBins, ConeResult, DragEvents,
-                       DragResult, FabricResult, ForceNetwork, Friction, FrictionResult,
+from .analysis import (BedResult, ConeAngle, ConeBins, ConeByPhase, ConePhaseResult,
+                       ConeResult, DragEvents, DragResult, FabricResult, ForceNetwork,
+                       Friction, FrictionByHeight, FrictionHeightResult, FrictionResult,
                        MobilityZones, NetworkResult, Percolation, PercolationResult,
-                       RegionalFabric, VortexResult, Vortices, ZoneResult, bed_state,
-                       intruder_regions)
+                       PhaseResult, RegionalFabric, VortexResult, Vortices, ZonePhaseResult,
+                       ZoneResult, ZonesByPhase, bed_state, intruder_regions, label_phases)
 from .analysis.result import clean
 from .errors import IntrudemError, check_positive
 
@@ -91,6 +92,10 @@ class ReportResults:
     percolation: list | None = None   # PercolationResult per frame
     fabric: list | None = None        # FabricResult per frame (regions top, left, right)
     vortices: VortexResult | None = None  # over the frames of the cone's height bins
+    phases: PhaseResult | None = None     # each frame's loading/rupture/quiet phase
+    cone_phase: ConePhaseResult | None = None   # per-frame cone fits by phase and H
+    zones_phase: ZonePhaseResult | None = None  # zone fractions by phase and H
+    friction_height: FrictionHeightResult | None = None  # mu* and sliding against H
 
     GROUPS = ("drag", "network", "friction", "zones", "cone", "bed")
 
@@ -100,6 +105,10 @@ class ReportResults:
                type(getattr(self, g)).UNITS.items()}
         out["network.snapshot_height"] = "m"
         out.update({f"percolation.{k}": u for k, u in PercolationResult.UNITS.items()})
+        for name in ("cone_phase", "zones_phase", "friction_height"):
+            result = getattr(self, name)
+            if result is not None:
+                out.update({f"{name}.{k}": u for k, u in type(result).UNITS.items()})
         for region in (self.fabric[0].regions if self.fabric else ()):
             out.update({f"fabric.{region}.{k}": u for k, u in FabricResult.UNITS.items()})
         out.update({f"vortices.{k}": u for k, u in VortexResult.UNITS.items()})
@@ -109,6 +118,9 @@ class ReportResults:
         """Per-frame series of the issue-13 analyses (over the regular frames; vortices
         over the cone bins' frames, with their own heights)."""
         out = {}
+        if self.phases is not None:
+            out["phase"] = list(self.phases.labels)
+            out["phase_event"] = self.phases.event
         if self.percolation:
             out["percolates"] = [r.percolates for r in self.percolation]
             out["chain_contacts"] = [r.chain_contacts for r in self.percolation]
@@ -129,6 +141,11 @@ class ReportResults:
         frames; chains: means over the frames that have one), fabric (per region, means
         over frames), vortices (per tip)."""
         out = {}
+        if self.phases is not None:
+            out["phases"] = {"frames": dict(self.phases.counts)}
+        for name in ("cone_phase", "zones_phase", "friction_height"):
+            if getattr(self, name) is not None:
+                out[name] = getattr(self, name).to_dict()
         if self.percolation:
             out["percolation"] = PercolationResult.mean(self.percolation).to_dict()
         if self.fabric:
@@ -178,6 +195,30 @@ class ReportResults:
                       "headline": "values in the units shown (lengths in mm); error: the "
                                   "spread or fit error named in note"}})
 
+    def cone_angle(self) -> tuple[float, float, float, str]:
+        """The study's beta [deg], its error [deg], H_beta [m] and how they were
+        measured: the medians over the loading frames fitted from the tips (MODEL.md 9;
+        error: half the interquartile range), else the fit of the height bins' mean
+        maps."""
+        if self.cone_phase is not None:
+            load = self.cone_phase.phase("loading")
+            if np.isfinite(load["beta_deg"]):
+                return (float(load["beta_deg"]), 0.5 * float(load["beta_iqr_deg"]),
+                        float(load["H_beta"]),
+                        f"median of {load['fitted']} loading frames, sides from the tips; "
+                        "error: half the interquartile range")
+        return (self.cone.beta_deg, self.cone.beta_error_deg, self.cone.H_beta,
+                f"{self.cone.bins} height bins' mean maps; error: fit or spread")
+
+    def _cone_rows(self) -> list[tuple]:
+        beta, err, h_beta, how = self.cone_angle()
+        return [("cone opening angle beta", beta, err, "deg", how),
+                ("cone truncated by the walls above H_beta", h_beta * 1e3, None, "mm",
+                 "(Lc - L) tan(beta) / 2 above the top face"),
+                ("beta of the height bins' mean maps", self.cone.beta_deg,
+                 self.cone.beta_error_deg, "deg",
+                 f"{self.cone.bins} bins; averaging widens the mobilised region")]
+
     def headline(self) -> tuple[list[str], list[tuple]]:
         """The study in a few sentences and one table: rows of (quantity, value, error,
         unit, note), lengths in mm; NaN where the run does not give the number."""
@@ -202,10 +243,7 @@ class ReportResults:
              fit.get("slope_error", math.nan) / mm, "N/m per mm", "error: fit"),
             ("top layer without events", d.get("top_layer_depth", math.nan) * mm, None,
              "mm", "depth below the free surface"),
-            ("cone opening angle beta", c.beta_deg, c.beta_error_deg, "deg",
-             f"{c.bins} height bins; error: fit or spread between bins"),
-            ("cone truncated by the walls above H_beta", c.H_beta * mm, c.H_beta_error * mm,
-             "mm", "(Lc - L) tan(beta) / 2"),
+            *self._cone_rows(),
             ("sliding contacts", f.sliding_fraction, None, "1",
              "|mu*| >= sliding, mean over frames"),
             ("mean |mu*| in the bulk", f.mean_abs_mu_star_bulk, None, "1",
@@ -247,8 +285,9 @@ class ReportResults:
             f"({_g(d['event_spacing_d'])} d), each dropping the force by "
             f"{_g(d['mean_drop'])} N/m on average; none in the top "
             f"{_g(d.get('top_layer_depth', math.nan) * mm)} mm.",
-            f"The mobilised cone opens at beta = {_g(c.beta_deg)} +- {_g(c.beta_error_deg)} "
-            f"deg from the horizontal ({c.bins} height bins).",
+            f"The mobilised cone opens at beta = {_g(self.cone_angle()[0])} +- "
+            f"{_g(self.cone_angle()[1])} deg from the horizontal "
+            f"({self.cone_angle()[3]}).",
             (f"{_g(f.sliding_fraction * 100)} % of the contacts slide; the mean |mu*| is "
              f"{_g(f.mean_abs_mu_star_bulk)} in the bulk and {_g(f.mean_abs_mu_star_walls)} "
              "at the walls." if self.contacts else
@@ -378,6 +417,8 @@ class Report:
         drag = self.drag.compute(np.asarray(ts["intruder_height"]),
                                  np.asarray(ts["drag_force"]), d_mean=d, velocity=speed,
                                  surface=surface)
+        # each frame's phase in its loading/rupture cycle, from the drag series by time
+        phases = label_phases(run.frame_time, drag, axis=ts.time.values)
 
         # -- coarse graining in the lab frame, in batches: zones, centre line, maps
         top = float(np.nanmax(series["free_surface"])) + cfg.particles.d_max
@@ -409,7 +450,7 @@ class Report:
                                  top - heights[0]), dx=dx, frame="intruder")
         edges = np.linspace(heights[0], max(deepest, heights[0] + 1e-9), self.cone_bins + 1)
         cone_maps, cone_h, cone_n, labels, flow = [], [], [], [], None
-        vortex_parts = []
+        vortex_parts, frame_maps, frame_ks = [], [], []
         vortices = Vortices(length, d, **self.vortex_options)
         for b in range(self.cone_bins):
             ks = [k for k in range(n) if edges[b] <= heights[k] <= edges[b + 1]]
@@ -419,6 +460,8 @@ class Report:
                 bed = ds.solid_fraction > phi_min
                 cone_maps.append((np.hypot(vx, vy) / speed).where(bed).mean("time").values)
                 vortex_parts.append(vortices.compute(ds))
+                frame_maps.append((np.hypot(vx, vy) / speed).where(bed).values)
+                frame_ks += ks
                 cone_h.append(float(heights[ks].mean()))
                 cone_n.append(len(ks))
                 labels.append(f"H = {edges[b] * 1e3:.0f}-{edges[b + 1] * 1e3:.0f} mm "
@@ -432,6 +475,16 @@ class Report:
             np.array(cone_maps), rel.x, rel.y, cone_h, cone_n, y_top=thick / 2,
             length=length, cell=cone_cell, surfaces=[surface - h for h in cone_h])
             if cone_maps else ConeResult(math.nan, math.nan, math.nan, math.nan, 0))
+        # the paper's cone: each frame fitted, by phase (loading frames) and height
+        cone_phase = (ConeByPhase(self.cone, bins=self.cone_bins).compute(
+            np.concatenate(frame_maps), rel.x, rel.y, heights[frame_ks],
+            phases.labels[frame_ks], y_top=thick / 2, length=length, cell=cone_cell,
+            surfaces=[surface - h for h in heights[frame_ks]]) if frame_maps else None)
+        zones = ZoneResult.concatenate(zone_parts)
+        zones_phase = ZonesByPhase(bins=self.cone_bins).compute(zones, heights, phases.labels)
+        friction_height = (FrictionByHeight().compute(
+            frictions, heights, H_beta=cone.H_beta, surface=surface, y_top=thick / 2,
+            top_layer=drag.summary.get("last_event_height")) if frictions else None)
 
         return ReportResults(
             run={"path": str(run.path), "status": run.status,
@@ -439,14 +492,16 @@ class Report:
                  "d_mean [m]": d, "velocity [m/s]": cfg.pulloff.velocity,
                  "intrudem_version": run.attrs.get("intrudem_version")},
             parameters=self.parameters(dx), drag=drag, network=network,
-            friction=FrictionResult.mean(frictions), zones=ZoneResult.concatenate(zone_parts),
+            friction=FrictionResult.mean(frictions), zones=zones,
             cone=cone, bed=BedResult.from_frames(series["free_surface"],
                                                  series["solid_fraction"]),
             series=series,
             maps=ReportMaps(lab.x, lab.y, top, maps, map_frames, snap, np.array(centre),
                             rel.x, rel.y, np.array(cone_maps), labels, flow),
             contacts=contacts, percolation=chains or None, fabric=fabrics or None,
-            vortices=VortexResult.concatenate(vortex_parts) if vortex_parts else None)
+            vortices=VortexResult.concatenate(vortex_parts) if vortex_parts else None,
+            phases=phases, cone_phase=cone_phase, zones_phase=zones_phase,
+            friction_height=friction_height)
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
@@ -475,19 +530,25 @@ class Report:
 SECTIONS = [
     ("Setup", ["setup.png"], "run", "The preparation's starting lattice, the bed at rest, "
      "and the pull-off."),
-    ("Drag force", ["drag_force.png"], "drag", "Drag force against H with the "
-     "loading/rupture events; inset: their drop against H and its linear fit."),
+    ("Drag force", ["drag_force.png", "event_sensitivity.png"], "drag", "Drag force "
+     "against H with the loading/rupture events; inset: their drop against H and its "
+     "linear fit; the count and spacing of events against the least relative drop."),
     ("Force network", ["force_network.png", "event.png", "network_speed.png",
                        "fn_distribution.png", "network_stats.png"], "network",
      "Contacts as segments (width and colour by F_n); the largest event before its peak, "
      "at it and after the drop; the network over the coarse-grained speed."),
-    ("Friction mobilisation", ["friction.png", "mu_star.png"], "friction",
-     "mu* at the contacts and the Coulomb cone; mean |mu*| against H."),
+    ("Friction mobilisation", ["friction.png", "mu_star.png", "friction_height.png"],
+     "friction", "mu* at the contacts and the Coulomb cone; mean |mu*| against H; mean "
+     "|mu*| and the sliding fraction in height bins, with H_beta and the top layer."),
     ("Mobility zones and cone", ["zones.png", "zone_areas.png", "cone.png",
                                  "cone_angle.png", "centre_line.png", "intruder_flow.png"],
      "zones", "v* zones at several heights, their areas, the cone angle, the centre-line "
      "vertical velocity and the flow in the intruder's frame."),
     ("Bed", ["solid_fraction.png"], "bed", "Solid fraction and dilatancy."),
+    ("By loading/rupture phase", ["cone_phases.png", "zone_phases.png"], "cone_phase",
+     "The cone angle fitted on each frame, from the intruder's tips, median and quartiles "
+     "per phase against H (the paper measures it in loading frames); the zone fractions "
+     "per phase against H."),
     ("Force-network percolation and fabric", ["percolation.png", "fabric.png"],
      "percolation", "Whether the strong network (F_n above its mean) joins the intruder to "
      "a side wall, and the fabric anisotropy above the intruder and beside it, against H."),
@@ -554,7 +615,8 @@ def render_html(results: ReportResults, out: Path) -> str:
                  "figures": [e for e in map(embed, names) if e]} for title, names, _, caption
                 in SECTIONS]
     movie = next((f for f in results.figures if f.startswith("pulloff.")), None)
-    groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric"]
+    groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric", "phases",
+                                                            "zones_phase", "friction_height"]
               if g in summary]  # the issue-13 groups need contact tables
     return env.get_template("report.html.j2").render(
         path=results.run["path"], sentences=text,

@@ -496,6 +496,14 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
                                              results.cone.fits)),
                       m.cone_x, m.cone_y, results.parameters["cone"]["threshold [v*]"],
                       length, thick)
+    if results.drag.sensitivity is not None:
+        paths += saved(out / "event_sensitivity", results.drag.plot_sensitivity())
+    if results.cone_phase is not None:
+        paths += saved(out / "cone_phases", results.cone_phase.plot())
+    if results.zones_phase is not None:
+        paths += saved(out / "zone_phases", results.zones_phase.plot())
+    if results.friction_height is not None:
+        paths += saved(out / "friction_height", results.friction_height.plot())
     if results.percolation:
         from ..analysis import plot_fabric, plot_percolation
 
