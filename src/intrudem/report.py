@@ -370,7 +370,10 @@ class Report:
         from .piv.compare import lab_velocity
 
         say = progress or (lambda stage, done, total: None)
-        run = run.frames(run.regular_frames)  # bursts would weigh their heights more
+        # the regular frames for every analysis by height (bursts would weigh their
+        # heights more); the bursts' frames, resolved in time, join the cone by phase
+        bursts = run.frames((run.frame_burst >= 0) & ~run.regular_frames)
+        run = run.frames(run.regular_frames)
         cfg = run.config
         n = run.n_frames
         samples = len(run.timeseries["time"])
@@ -475,11 +478,25 @@ class Report:
             np.array(cone_maps), rel.x, rel.y, cone_h, cone_n, y_top=thick / 2,
             length=length, cell=cone_cell, surfaces=[surface - h for h in cone_h])
             if cone_maps else ConeResult(math.nan, math.nan, math.nan, math.nan, 0))
-        # the paper's cone: each frame fitted, by phase (loading frames) and height
+        # the paper's cone: each frame fitted, by phase (loading frames) and height,
+        # the regular frames of the bins and the bursts' frames down to the same depth
+        frame_h, frame_phase = list(heights[frame_ks]), list(phases.labels[frame_ks])
+        burst_ks = [k for k in range(bursts.n_frames) if bursts.frame_height[k] <= deepest]
+        if burst_ks:
+            burst_phases = label_phases(bursts.frame_time, drag, axis=ts.time.values)
+            for start in range(0, len(burst_ks), 32):
+                batch = burst_ks[start:start + 32]
+                ds = fields_from_run(bursts, rel, batch, stresses=False)
+                vx, vy = lab_velocity(ds, "cg")
+                frame_maps.append((np.hypot(vx, vy) / speed).where(
+                    ds.solid_fraction > phi_min).values)
+                say("cone (bursts)", start + len(batch), len(burst_ks))
+            frame_h += list(bursts.frame_height[burst_ks])
+            frame_phase += list(burst_phases.labels[burst_ks])
         cone_phase = (ConeByPhase(self.cone, bins=self.cone_bins).compute(
-            np.concatenate(frame_maps), rel.x, rel.y, heights[frame_ks],
-            phases.labels[frame_ks], y_top=thick / 2, length=length, cell=cone_cell,
-            surfaces=[surface - h for h in heights[frame_ks]]) if frame_maps else None)
+            np.concatenate(frame_maps), rel.x, rel.y, np.array(frame_h),
+            np.array(frame_phase), y_top=thick / 2, length=length, cell=cone_cell,
+            surfaces=[surface - h for h in frame_h]) if frame_maps else None)
         zones = ZoneResult.concatenate(zone_parts)
         zones_phase = ZonesByPhase(bins=self.cone_bins).compute(zones, heights, phases.labels)
         friction_height = (FrictionByHeight().compute(

@@ -77,7 +77,10 @@ def test_report_template_renders_the_headline_first(tmp_path):
 # ------------------------------------------------------------------ the report
 REPORT_RUN = {**SMALL, "particles": {"count": 150},
               "pulloff": {"velocity": 0.02, "stop_height": 0.02},
-              "recording": {"interval": 0.002, "frame_interval": 0.002},
+              # bursts every 4 mm: 0.01 s of frames every 0.002 s (5 frames each)
+              "recording": {"interval": 0.002, "frame_interval": 0.002,
+                            "burst_every": 0.004, "burst_duration": 0.01,
+                            "burst_interval": 0.002},
               "checkpoint": {"interval": 120.0}}
 
 
@@ -113,6 +116,13 @@ def test_report_writes_every_file_and_key(tmp_path):
     assert summary["units"]["fabric.top.angle"] == "deg"
     assert vort["tips"] == ["left", "right"] and all(0 <= f <= 1 for f in vort["fraction"])
     assert len(summary["series"]["percolates"]) == summary["run"]["frames"]
+    # every regular frame has its phase; the cone by phase also fits the bursts' frames
+    assert len(summary["series"]["phase"]) == summary["run"]["frames"]
+    assert set(summary["series"]["phase"]) <= {"loading", "rupture", "quiet"}
+    cone = summary["cone_phase"]
+    fitted = sum(cone[p]["frames"] for p in ("loading", "rupture", "quiet"))
+    assert fitted > summary["run"]["frames"]  # 10 regular frames, 5 bursts of 5
+    assert summary["units"]["cone_phase.loading.beta_deg"] == "deg"
     for name in figures:
         for suffix in (".png", ".svg"):
             assert (out / f"{name}{suffix}").stat().st_size > 1000, name
