@@ -499,8 +499,11 @@ class Report:
             surfaces=[surface - h for h in frame_h]) if frame_maps else None)
         zones = ZoneResult.concatenate(zone_parts)
         zones_phase = ZonesByPhase(bins=self.cone_bins).compute(zones, heights, phases.labels)
+        # H_beta of the study's cone (the loading frames'), as in the headline
+        h_beta = (cone_phase.phase("loading")["H_beta"] if cone_phase is not None
+                  and np.isfinite(cone_phase.phase("loading")["H_beta"]) else cone.H_beta)
         friction_height = (FrictionByHeight().compute(
-            frictions, heights, H_beta=cone.H_beta, surface=surface, y_top=thick / 2,
+            frictions, heights, H_beta=h_beta, surface=surface, y_top=thick / 2,
             top_layer=drag.summary.get("last_event_height")) if frictions else None)
 
         return ReportResults(
@@ -528,11 +531,12 @@ class Report:
         from .io.files import replacing
         from .plots.report import draw
 
+        bursts = run.frames(run.frame_burst >= 0)  # for the event figure
         run = run.frames(run.regular_frames)  # the frames compute used
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = draw(results, run, out, animation_frames=self.animation_frames,
-                     progress=progress)
+                     progress=progress, bursts=bursts)
         results.figures = [p.name for p in paths]
         summary = results.to_dict()
         with replacing(out / "summary.json") as tmp:
@@ -553,7 +557,8 @@ SECTIONS = [
     ("Force network", ["force_network.png", "event.png", "network_speed.png",
                        "fn_distribution.png", "network_stats.png"], "network",
      "Contacts as segments (width and colour by F_n); the largest event before its peak, "
-     "at it and after the drop; the network over the coarse-grained speed."),
+     "at it and after the drop (the frames of a burst when one covers it); the network "
+     "over the coarse-grained speed."),
     ("Friction mobilisation", ["friction.png", "mu_star.png", "friction_height.png"],
      "friction", "mu* at the contacts and the Coulomb cone; mean |mu*| against H; mean "
      "|mu*| and the sliding fraction in height bins, with H_beta and the top layer."),

@@ -390,10 +390,35 @@ def animation(path, frames, diameter, walls, names, cell, top, velocity) -> Path
     return out
 
 
-def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[Path]:
+def _event_frames(ev: dict, heights: np.ndarray, bursts=None):
+    """(event, run, (before, at, after) frame indices) for the event figure: the largest
+    drop whose rise and drop a burst covers, with that burst's frames nearest the middle
+    of the rise, the peak and the end of the drop; without such a burst, the largest
+    drop and the regular frames nearest (None for run: the caller's)."""
+    order = np.argsort(ev["drop"])[::-1]
+    if bursts is not None and bursts.n_frames:
+        hb, ids = bursts.frame_height, bursts.frame_burst
+        for e in order:
+            hs, hp, hm = ev["start_height"][e], ev["height"][e], ev["minimum_height"][e]
+            for b in np.unique(ids):
+                ks = np.flatnonzero(ids == b)
+                if hb[ks].min() <= hs and hb[ks].max() >= hm:
+                    near = lambda h: int(ks[np.argmin(np.abs(hb[ks] - h))])
+                    return int(e), bursts, (near(0.5 * (hs + hp)), near(hp), near(hm))
+    e = int(order[0])
+    k2 = int(np.argmin(np.abs(heights - ev["height"][e])))
+    k3 = min(max(int(np.searchsorted(heights, ev["minimum_height"][e])), k2 + 1),
+             len(heights) - 1)
+    return e, None, (max(k2 - 1, 0), k2, k3)
+
+
+def draw(results, run, out, animation_frames: int = 40, progress=None,
+         bursts=None) -> list[Path]:
     """Every figure of the report from a ReportResults (report.Report.compute) into the
-    folder out; `run` (the open run file it came from) gives the frames drawn as disks
-    and contact networks. Returns the files written. progress(stage, done, total)."""
+    folder out; `run` (the open run file it came from, its regular frames) gives the
+    frames drawn as disks and contact networks, `bursts` (a view of the bursts' frames,
+    or None) the frames of the event figure. Returns the files written.
+    progress(stage, done, total)."""
     from ..analysis import segments
     from ..geometry import lattice_sites, walls_for
 
@@ -432,17 +457,15 @@ def draw(results, run, out, animation_frames: int = 40, progress=None) -> list[P
         paths += saved(out / "fn_distribution", results.network.plot())
     say("figures", 3, 12)
 
-    # a loading/rupture event: before its peak, at it, after the drop
+    # a loading/rupture event: before its peak, at it, after the drop; real frames of a
+    # burst that covers the whole cycle when the run has one, else the nearest frames
     ev = results.drag.events
     if len(ev["height"]) and results.contacts:
-        e = int(np.argmax(ev["drop"]))
-        k2 = int(np.argmin(np.abs(heights - ev["height"][e])))
-        k3 = min(max(int(np.searchsorted(heights, ev["minimum_height"][e])), k2 + 1),
-                 len(heights) - 1)
+        e, source, picks = _event_frames(ev, heights, bursts)
+        source = source or run
         trio = []
-        for label, k in (("before the peak", max(k2 - 1, 0)), ("at the peak", k2),
-                         ("after the drop", k3)):
-            f = run.frame(k)
+        for label, k in zip(("before the peak", "at the peak", "after the drop"), picks):
+            f = source.frame(k)
             s, fnk = segments(f.contacts, f.position)
             trio.append((f"{label}: H = {f.intruder_height * MM:.1f} mm", s, fnk,
                          f.intruder_height))
