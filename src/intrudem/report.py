@@ -96,6 +96,7 @@ class ReportResults:
     cone_phase: ConePhaseResult | None = None   # per-frame cone fits by phase and H
     zones_phase: ZonePhaseResult | None = None  # zone fractions by phase and H
     friction_height: FrictionHeightResult | None = None  # mu* and sliding against H
+    vortex_heights: np.ndarray | None = None  # (T,) [m] H of the vortices' frames
 
     GROUPS = ("drag", "network", "friction", "zones", "cone", "bed")
 
@@ -148,6 +149,8 @@ class ReportResults:
                 out[name] = getattr(self, name).to_dict()
         if self.percolation:
             out["percolation"] = PercolationResult.mean(self.percolation).to_dict()
+            out["percolation"]["by_height"] = _binned(
+                self.series["frame_height"], [float(r.percolates) for r in self.percolation])
         if self.fabric:
             out["fabric"] = FabricResult.mean(self.fabric).to_dict()
         if self.vortices is not None:
@@ -158,6 +161,10 @@ class ReportResults:
                                    float(np.nanmean(np.abs(v.circulation[:, t])))
                                    if np.any(v.present[:, t]) else math.nan
                                    for t in range(len(v.tips))]}
+            if self.vortex_heights is not None and len(self.vortex_heights):
+                out["vortices"]["by_height"] = {
+                    tip: _binned(self.vortex_heights, v.present[:, t].astype(float))
+                    for t, tip in enumerate(v.tips)}
         return out
 
     def to_dict(self) -> dict:
@@ -521,7 +528,8 @@ class Report:
             contacts=contacts, percolation=chains or None, fabric=fabrics or None,
             vortices=VortexResult.concatenate(vortex_parts) if vortex_parts else None,
             phases=phases, cone_phase=cone_phase, zones_phase=zones_phase,
-            friction_height=friction_height)
+            friction_height=friction_height,
+            vortex_heights=heights[frame_ks] if vortex_parts else None)
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
@@ -581,6 +589,19 @@ SECTIONS = [
 ]
 UNIT_SHOWN = {"1": "-"}  # how a unit reads in the page: a ratio has none
 MIME = {".png": "image/png", ".gif": "image/gif", ".mp4": "video/mp4"}
+
+
+def _binned(heights, values, bins: int = 5) -> dict:
+    """The mean of per-frame values (a share of frames for 0/1 values) in `bins` height
+    bins: {"H [m]": bin centres, "value": means, "frames": counts}."""
+    from .analysis import height_bins
+
+    edges, index = height_bins(np.asarray(heights, dtype=float), bins, "report")
+    values = np.asarray(values, dtype=float)
+    count = [int(np.sum(index == b)) for b in range(bins)]
+    return {"H [m]": 0.5 * (edges[1:] + edges[:-1]),
+            "value": [float(values[index == b].mean()) if c else math.nan
+                      for b, c in enumerate(count)], "frames": count}
 
 
 def _g(v, digits: int = 3) -> str:

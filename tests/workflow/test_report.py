@@ -123,6 +123,11 @@ def test_report_writes_every_file_and_key(tmp_path):
     fitted = sum(cone[p]["frames"] for p in ("loading", "rupture", "quiet"))
     assert fitted > summary["run"]["frames"]  # 10 regular frames, 5 bursts of 5
     assert summary["units"]["cone_phase.loading.beta_deg"] == "deg"
+    # the share of frames with a chain, and with a vortex at each tip, against H
+    by_h = perc["by_height"]
+    assert len(by_h["H [m]"]) == 5 and sum(by_h["frames"]) == summary["run"]["frames"]
+    assert all(v is None or 0 <= v <= 1 for v in by_h["value"])
+    assert set(vort["by_height"]) == {"left", "right"}
     for name in figures:
         for suffix in (".png", ".svg"):
             assert (out / f"{name}{suffix}").stat().st_size > 1000, name
