@@ -89,8 +89,12 @@ def drag_force_axes(ax, result):
     ax = axes(ax, figsize=(8, 4.5))
     events, summary = result.events, result.summary
     surface, last_event = summary.get("free_surface_height"), summary.get("last_event_height")
-    ax.plot(result.height * MM, result.force, color="0.7", lw=0.6, label="recorded")
-    ax.plot(result.height * MM, result.smoothed, color="#1f4e79", lw=1.0, label="smoothed")
+    if np.array_equal(result.smoothed, result.force):  # detected on the recorded series
+        ax.plot(result.height * MM, result.force, color="#1f4e79", lw=0.6, label="recorded")
+    else:
+        ax.plot(result.height * MM, result.force, color="0.7", lw=0.6, label="recorded")
+        ax.plot(result.height * MM, result.smoothed, color="#1f4e79", lw=1.0,
+                label="smoothed")
     ax.plot(events["height"] * MM, events["peak_force"], "v", color="#c0392b", ms=4,
             label=f"{len(events['height'])} loading/rupture events")
     if last_event is not None and surface is not None:
