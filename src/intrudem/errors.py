@@ -29,16 +29,35 @@ def check_positive(name: str, value, unit: str = "") -> float:
     return float(value)
 
 
+def check_range(name: str, value, low: float = 0.0, high: float = math.inf,
+                unit: str = "") -> float:
+    """`value` as a float when it is a finite number with low <= value < high;
+    IntrudemError naming `name` (and the unit) otherwise."""
+    number = _number(value)
+    if not (math.isfinite(number) and low <= number < high):
+        bound = f"< {high:g}" if math.isfinite(high) else ""
+        raise IntrudemError(f"{name} must be finite and >= {low:g}"
+                            f"{' and ' + bound if bound else ''}"
+                            f"{' ' + unit if unit else ''}, got {value!r}")
+    return number
+
+
 def is_positive(value) -> bool:
     """True for a finite real number > 0; False for anything else (None, NaN, a bool,
     a string)."""
-    if isinstance(value, (bool, str, bytes)):  # float() would take "1" and True
-        return False
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        return False
+    number = _number(value)
     return math.isfinite(number) and number > 0
+
+
+def _number(value) -> float:
+    """value as a float, NaN for anything that is not a real number (None, a bool, a
+    string: float() would take "1" and True)."""
+    if isinstance(value, (bool, str, bytes)):
+        return math.nan
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def first_line(err: BaseException) -> str:

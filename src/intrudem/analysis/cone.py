@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..errors import IntrudemError, check_positive
+from ..errors import IntrudemError, check_positive, check_range
 from .bins import (PHASES, check_bins, check_phase_labels, groups, height_bins,
                    quartiles)
 from .drag import linear_fit
@@ -117,14 +117,8 @@ class ConeAngle:
     def __init__(self, threshold: float = 0.25, start: float = 3e-3,
                  height: float | None = None, margin: float = 3e-3):
         self.threshold = check_positive("cone: threshold", threshold, "(v*)")
-        try:
-            self.start, self.margin = float(start), float(margin)
-        except (TypeError, ValueError):
-            self.start = self.margin = math.nan
-        if not (math.isfinite(self.start) and self.start >= 0 and math.isfinite(self.margin)
-                and self.margin >= 0):
-            raise IntrudemError(f"cone: start and margin must be finite and >= 0 m, got "
-                                f"{start!r} and {margin!r}")
+        self.start = check_range("cone: start", start, unit="m")
+        self.margin = check_range("cone: margin", margin, unit="m")
         self.height = None if height is None else check_positive("cone: height", height,
                                                                   "m")
 

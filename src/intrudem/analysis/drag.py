@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ..errors import IntrudemError, check_positive
+from ..errors import IntrudemError, check_positive, check_range
 from .bins import PHASES
 from .result import Result, clean
 
@@ -194,8 +194,7 @@ class DragEvents:
         if floor is not None:
             check_positive("drag events: floor", floor, "N/m")
         for name, value in (("smoothing", smoothing), ("min_separation", min_separation)):
-            if not (math.isfinite(value) and value >= 0):
-                raise IntrudemError(f"drag events: {name} must be >= 0 [m], got {value}")
+            check_range(f"drag events: {name}", value, unit="m")
         if fit_range is not None and (len(fit_range) != 2 or not fit_range[0] < fit_range[1]):
             raise IntrudemError(f"drag events: fit_range must be (H0, H1) [m] with H0 < H1, "
                                 f"got {fit_range}")

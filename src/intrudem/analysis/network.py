@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import IntrudemError, check_positive
+from ..errors import IntrudemError, check_positive, check_range
 from ..state import Contacts
 from .contacts import fabric, loaded, segments, strong_threshold
 from .result import Result
@@ -93,10 +93,7 @@ class Percolation:
 
     def __init__(self, strong: float = 1.0, walls=("left", "right"),
                  intruder: str = "intruder"):
-        if not (_is_number(strong) and strong >= 0):
-            raise IntrudemError(f"percolation: strong must be a finite number >= 0 (times "
-                                f"<F_n>), got {strong!r}")
-        self.strong = float(strong)
+        self.strong = check_range("percolation: strong", strong, unit="(times <F_n>)")
         names = tuple(walls) if isinstance(walls, (list, tuple)) else ()
         if (len(names) != 2 or not all(isinstance(w, str) and w for w in names)
                 or names[0] == names[1]):
@@ -143,12 +140,6 @@ class Percolation:
         return PercolationResult(percolates=out["percolates_left"] or out["percolates_right"],
                                  chain_contacts=out[f"chain_contacts_{best}"],
                                  chain_length=out[f"chain_length_{best}"], **out)
-
-
-def _is_number(value) -> bool:
-    """A finite real number (not a bool, not a string)."""
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, (bool, np.bool_)) and math.isfinite(value))
 
 
 def _check_table(c: Contacts, position: np.ndarray, walls: int | None, what: str) -> int:
@@ -358,10 +349,8 @@ def intruder_regions(x_intruder: float, y_intruder: float, length: float, thickn
     length = check_positive("intruder regions: length", length, "m")
     thickness = check_positive("intruder regions: thickness", thickness, "m")
     d = check_positive("intruder regions: d_mean", d_mean, "m")
-    for name, value in (("widen", widen), ("band", band)):
-        if not (_is_number(value) and value >= 0):
-            raise IntrudemError(f"intruder regions: {name} must be a finite number >= 0, "
-                                f"got {value!r}")
+    widen = check_range("intruder regions: widen", widen, unit="(lengths)")
+    band = check_range("intruder regions: band", band, unit="(diameters)")
     x_left, x_right = (float(v) for v in cell)
     if not (x_left <= x_c - 0.5 * length and x_c + 0.5 * length <= x_right):
         raise IntrudemError(f"intruder regions: the intruder ({x_c - 0.5 * length:g} to "

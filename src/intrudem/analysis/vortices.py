@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import IntrudemError, check_positive
+from ..errors import IntrudemError, check_positive, check_range
 from .result import Result
 
 TIPS = ("left", "right")  # the intruder's tips, at x = -L/2 and +L/2, y = 0 (its frame)
@@ -113,18 +113,6 @@ def grid_spacing(coord, name: str) -> float:
     return h
 
 
-def _in_range(name: str, value, low: float, high: float, unit: str = "") -> float:
-    """value as a float when low <= value < high; IntrudemError naming it otherwise."""
-    try:
-        number = math.nan if isinstance(value, (bool, str, bytes)) else float(value)
-    except (TypeError, ValueError):
-        number = math.nan
-    if not low <= number < high:
-        raise IntrudemError(f"vortices: {name} must be >= {low:g} and < {high:g}"
-                            f"{' ' + unit if unit else ''}, got {value!r}")
-    return number
-
-
 @dataclasses.dataclass
 class VortexResult(Result):
     """The vortex at each tip (TIPS: left at x = -L/2, right at +L/2, y = 0), per frame:
@@ -215,10 +203,10 @@ class Vortices:
         self.threshold = check_positive("vortices: threshold (in units of V / d_mean)",
                                         threshold)
         self.min_area = (0.25 * math.pi * self.d_mean ** 2 if min_area is None else
-                         _in_range("min_area", min_area, 0.0, math.inf, "m^2"))
+                         check_range("vortices: min_area", min_area, unit="m^2"))
         self.search_radius = (2.0 * self.d_mean if search_radius is None else
                               check_positive("vortices: search_radius", search_radius, "m"))
-        self.phi_min = _in_range("phi_min", phi_min, 0.0, 1.0)
+        self.phi_min = check_range("vortices: phi_min", phi_min, 0.0, 1.0)
         self.speed = None if speed is None else check_positive("vortices: speed", speed,
                                                                "m/s")
 
