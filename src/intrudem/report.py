@@ -229,8 +229,8 @@ class ReportResults:
     def headline(self) -> tuple[list[str], list[tuple]]:
         """The study in a few sentences and one table: rows of (quantity, value, error,
         unit, note), lengths in mm; NaN where the run does not give the number."""
-        d, c, f, n, z, b = (self.drag.summary, self.cone, self.friction, self.network,
-                            self.zones.to_dict(), self.bed)
+        d, f, n, z, b = (self.drag.summary, self.friction, self.network,
+                         self.zones.to_dict(), self.bed)
         run, mm = self.run, 1e3
         fit = d.get("amplitude_fit") or {}
         h = self.series["frame_height"]
@@ -279,6 +279,7 @@ class ReportResults:
             rows.append(("frames with a vortex at the left / right tip",
                          v["fraction"][0], None, "1",
                          f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
+        beta, beta_err, _, beta_how = self.cone_angle()
         text = [
             f"The intruder was pulled up from H = {_g(h[0] * mm)} to {_g(h[-1] * mm)} mm at "
             f"{_g(abs(run['velocity [m/s]']) * mm)} mm/s through {run['particles']} disks "
@@ -292,9 +293,8 @@ class ReportResults:
             f"({_g(d['event_spacing_d'])} d), each dropping the force by "
             f"{_g(d['mean_drop'])} N/m on average; none in the top "
             f"{_g(d.get('top_layer_depth', math.nan) * mm)} mm.",
-            f"The mobilised cone opens at beta = {_g(self.cone_angle()[0])} +- "
-            f"{_g(self.cone_angle()[1])} deg from the horizontal "
-            f"({self.cone_angle()[3]}).",
+            f"The mobilised cone opens at beta = {_g(beta)} +- {_g(beta_err)} deg from the "
+            f"horizontal ({beta_how}).",
             (f"{_g(f.sliding_fraction * 100)} % of the contacts slide; the mean |mu*| is "
              f"{_g(f.mean_abs_mu_star_bulk)} in the bulk and {_g(f.mean_abs_mu_star_walls)} "
              "at the walls." if self.contacts else
