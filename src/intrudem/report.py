@@ -27,7 +27,8 @@ from .analysis import (BedResult, ConeAngle, ConeBins, ConeByPhase, ConePhaseRes
                        Friction, FrictionByHeight, FrictionHeightResult, FrictionResult,
                        MobilityZones, NetworkResult, Percolation, PercolationResult,
                        PhaseResult, RegionalFabric, VortexResult, Vortices, ZonePhaseResult,
-                       ZoneResult, ZonesByPhase, bed_state, intruder_regions, label_phases)
+                       ZoneResult, ZonesByPhase, bed_state, binned_mean, intruder_regions,
+                       label_phases)
 from .analysis.result import clean
 from .errors import IntrudemError, check_positive
 
@@ -149,7 +150,7 @@ class ReportResults:
                 out[name] = getattr(self, name).to_dict()
         if self.percolation:
             out["percolation"] = PercolationResult.mean(self.percolation).to_dict()
-            out["percolation"]["by_height"] = _binned(
+            out["percolation"]["by_height"] = binned_mean(
                 self.series["frame_height"], [float(r.percolates) for r in self.percolation])
         if self.fabric:
             out["fabric"] = FabricResult.mean(self.fabric).to_dict()
@@ -163,7 +164,7 @@ class ReportResults:
                                    for t in range(len(v.tips))]}
             if self.vortex_heights is not None and len(self.vortex_heights):
                 out["vortices"]["by_height"] = {
-                    tip: _binned(self.vortex_heights, v.present[:, t].astype(float))
+                    tip: binned_mean(self.vortex_heights, v.present[:, t].astype(float))
                     for t, tip in enumerate(v.tips)}
         return out
 
@@ -589,19 +590,6 @@ SECTIONS = [
 ]
 UNIT_SHOWN = {"1": "-"}  # how a unit reads in the page: a ratio has none
 MIME = {".png": "image/png", ".gif": "image/gif", ".mp4": "video/mp4"}
-
-
-def _binned(heights, values, bins: int = 5) -> dict:
-    """The mean of per-frame values (a share of frames for 0/1 values) in `bins` height
-    bins: {"H [m]": bin centres, "value": means, "frames": counts}."""
-    from .analysis import height_bins
-
-    edges, index = height_bins(np.asarray(heights, dtype=float), bins, "report")
-    values = np.asarray(values, dtype=float)
-    count = [int(np.sum(index == b)) for b in range(bins)]
-    return {"H [m]": 0.5 * (edges[1:] + edges[:-1]),
-            "value": [float(values[index == b].mean()) if c else math.nan
-                      for b, c in enumerate(count)], "frames": count}
 
 
 def _g(v, digits: int = 3) -> str:

@@ -285,3 +285,13 @@ def test_result_plots_do_not_import_pyplot():
         assert (Path(tmp) / "drag.png").stat().st_size > 1000
 
 
+
+
+def test_binned_mean_of_a_share_of_frames():
+    from intrudem.analysis import binned_mean
+
+    h = np.linspace(0.0, 0.09, 10)  # two bins of five frames
+    out = binned_mean(h, [1, 1, 0, 1, 1, 0, 0, 1, 0, 0], bins=2)
+    assert out["frames"] == [5, 5] and out["value"] == [0.8, 0.2]
+    np.testing.assert_allclose(out["H [m]"], [0.0225, 0.0675])
+    assert math.isnan(binned_mean([0.0, 0.0, 1.0], [1, 1, 1], bins=3)["value"][1])

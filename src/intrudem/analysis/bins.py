@@ -66,6 +66,18 @@ def height_bins(heights, bins, who: str) -> tuple[np.ndarray, np.ndarray]:
     return edges, index
 
 
+def binned_mean(heights, values, bins: int = 5) -> dict:
+    """The mean of per-frame values (a share of frames for 0/1 values) in `bins` equal
+    height bins: {"H [m]": bin centres (B,), "value": means (NaN for an empty bin),
+    "frames": counts}."""
+    edges, index = height_bins(heights, bins, "binned mean")
+    values = np.asarray(values, dtype=float)
+    count = [int(np.sum(index == b)) for b in range(bins)]
+    return {"H [m]": 0.5 * (edges[1:] + edges[:-1]),
+            "value": [float(values[index == b].mean()) if c else math.nan
+                      for b, c in enumerate(count)], "frames": count}
+
+
 def quartiles(values) -> tuple[float, float, float, int]:
     """(first quartile, median, third quartile, count) of the finite values; NaN and 0
     without any."""
