@@ -409,6 +409,86 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                f"{', '.join(str(p) for p in figures)}")
 
 
+# ---------------------------------------------------------------- sweeps, ensembles
+@_command(app, "sweep")
+def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
+                  None, help="the sweep file (TOML: base, overrides, [sweep])"),
+              out: Optional[Path] = typer.Option(None, "--out", help="the sweep's folder: "
+                                                 "one run folder per member"),
+              resume: Optional[Path] = typer.Option(None, "--resume", help="continue the "
+                                                    "sweep in this folder"),
+              scheduler: Optional[str] = typer.Option(
+                  None, help="address of a running Dask scheduler (tcp://host:8786); "
+                  "default a local cluster"),
+              workers: Optional[int] = typer.Option(None, help="local worker processes; "
+                                                    "default cores / threads-per-run"),
+              threads_per_run: int = typer.Option(1, help="numba threads of each run"),
+              report: bool = typer.Option(True, "--report/--no-report",
+                                          help="write each member's report (needed by "
+                                          "intrudem ensemble)"),
+              check: bool = typer.Option(False, "--check", help="validate and list the "
+                                         "members; run nothing")):
+    """Run every member of a sweep (beds, pull-offs, reports) on Dask."""
+    from . import sweep as sw
+    from .progress import SweepDisplay
+
+    if resume is not None:
+        if sweep_file is not None or out is not None:
+            raise IntrudemError("give either SWEEP_FILE --out DIR or --resume DIR")
+        plan, out = sw.from_manifest(resume), resume
+    elif sweep_file is None or (out is None and not check):
+        raise IntrudemError("give a sweep file and --out DIR (or --resume DIR)")
+    else:
+        plan = sw.load_sweep(sweep_file)
+    if check:
+        beds = plan.beds()
+        typer.echo(f"{plan.source}: {len(plan.members)} members on {len(beds)} beds")
+        for m in plan.members:
+            typer.echo(f"  {m.name}  (bed {m.bed})")
+        return
+    display = SweepDisplay(f"sweep {plan.source}: {len(plan.members)} members in {out}")
+    try:
+        states = sw.run_sweep(plan, out, scheduler=scheduler, workers=workers,
+                              threads_per_run=threads_per_run, report=report, show=display)
+    except KeyboardInterrupt:
+        display.close()
+        _fail(f"interrupted; the members resume from their checkpoints with: intrudem "
+              f"sweep --resume {out}", 130)
+    failed = [s for s in states.values() if s.status == "failed"]
+    starts = [s.start for s in states.values() if s.status == "done"]
+    how = ", ".join(f"{starts.count(k)} {k}" for k in ("started", "resumed",
+                                                       "found complete") if k in starts)
+    display.close(f"sweep in {out}: {len(states) - len(failed)} of {len(states)} members "
+                  f"complete ({how}); summarise with: intrudem ensemble {out}")
+    if failed:
+        for s in failed:
+            typer.echo(f"error: member {s.name}: {s.error}", err=True)
+        raise typer.Exit(1)
+
+
+@_command(app, "ensemble", out="folder")
+def ensemble_cmd(folder: Path = typer.Argument(..., help="a sweep's folder (or any folder "
+                                               "of run folders with reports)"),
+                 out: Optional[Path] = typer.Option(None, help="folder to write; default "
+                                                    "FOLDER/ensemble"),
+                 confidence: float = typer.Option(0.95, help="of the bootstrap interval"),
+                 resamples: int = typer.Option(9999, help="bootstrap samples"),
+                 drag_bin: float = typer.Option(1e-3, help="H bins of the F(H) curve [m]"),
+                 height_bin: float = typer.Option(1e-2, help="H bins of beta and the zone "
+                                                  "areas [m]")):
+    """Statistics over beds of every member's report: mean, std, sem, bootstrap interval."""
+    from .ensemble import Ensemble
+
+    result = Ensemble(confidence, resamples, drag_bin=drag_bin,
+                      height_bin=height_bin).compute(folder)
+    target = out if out is not None else folder / "ensemble"
+    result.write(target)
+    done, total = len(result.finished), len(result.finished) + len(result.waiting)
+    typer.echo(f"wrote {target}/ensemble.html, ensemble.nc and ensemble.json: {done} of "
+               f"{total} members" + (f" (waiting: {', '.join(result.waiting)})"
+                                     if result.waiting else ""))
+
+
 # ---------------------------------------------------------------- report
 @_command(app, "report", out="folder")
 def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),

@@ -85,3 +85,69 @@ class Reporter:
             self.bar.stop()
         if message:
             self.console.print(message, highlight=False)
+
+
+class SweepDisplay:
+    """The members of a sweep, one line each (status, progress, the run's own line with
+    H and drag force, ETA) and the Dask dashboard's address: a live table in a terminal,
+    plain lines every `every` seconds elsewhere (INTRUDEM_PROGRESS_EVERY overrides)."""
+
+    def __init__(self, title: str, every: float = 30.0):
+        self.console = Console(stderr=True)
+        self.title = title
+        self.every = _seconds(os.environ.get("INTRUDEM_PROGRESS_EVERY"), every)
+        self.t_start = time.monotonic()
+        self.t_last = -1e30
+        self.link = None
+        self.live = None
+        self.seen: dict[str, str] = {}
+        if self.console.is_terminal:
+            from rich.live import Live
+
+            self.live = Live(console=self.console, refresh_per_second=1)
+            self.live.start()
+        self.console.print(title, highlight=False)
+
+    @staticmethod
+    def _cells(s) -> tuple[str, str, str, str]:
+        share = f"{100 * min(s.done / s.total, 1):.1f} %" if s.total else ""
+        eta = s.eta()
+        return (s.status, share, s.error or s.info, "" if eta is None else _clock(eta))
+
+    def __call__(self, states: dict, link: str):
+        if link and link != self.link:
+            self.link = link
+            self.console.print(f"Dask dashboard: {link}", highlight=False)
+        done = sum(s.status == "done" for s in states.values())
+        head = (f"[{_clock(time.monotonic() - self.t_start)}] {done} of {len(states)} "
+                "members done")
+        if self.live is not None:
+            from rich.table import Table
+
+            table = Table(title=head, title_justify="left")
+            for column in ("member", "status", "progress", "now", "ETA"):
+                table.add_column(column)
+            for name, s in states.items():
+                table.add_row(name, *self._cells(s))
+            self.live.update(table)
+            return
+        now = time.monotonic()
+        finished = all(s.status in ("done", "failed") for s in states.values())
+        if now - self.t_last < self.every and not finished:
+            return
+        self.t_last = now
+        lines = []
+        for name, s in states.items():
+            status, share, text, eta = self._cells(s)
+            line = f"  {name}: {status} {share} {text}" + (f"  ETA {eta}" if eta else "")
+            if s.status in ("waiting", "done", "failed") and self.seen.get(name) == line:
+                continue  # said already
+            self.seen[name] = line
+            lines.append(line)
+        self.console.print("\n".join([head, *lines]), highlight=False, soft_wrap=True)
+
+    def close(self, message: str = ""):
+        if self.live is not None:
+            self.live.stop()
+        if message:
+            self.console.print(message, highlight=False, soft_wrap=True)

@@ -14,7 +14,6 @@ A pipeline of four stages, each a separate piece:
 """
 from __future__ import annotations
 
-import base64
 import dataclasses
 import json
 import math
@@ -31,6 +30,8 @@ from .analysis import (BedResult, ConeAngle, ConeBins, ConeByPhase, ConePhaseRes
                        label_phases)
 from .analysis.result import clean
 from .errors import IntrudemError, check_positive
+from .html import UNIT_SHOWN, embed, render
+from .html import number as _g
 
 # the per-frame quantities of bed_state, ForceNetwork and Friction kept under "series"
 BED_SERIES = ("free_surface", "solid_fraction")
@@ -123,6 +124,9 @@ class ReportResults:
         if self.phases is not None:
             out["phase"] = list(self.phases.labels)
             out["phase_event"] = self.phases.event
+        if self.cone_phase is not None:  # each frame's cone (the ensemble bins it by H)
+            out["cone_frame_height [m]"] = self.cone_phase.frame_heights
+            out["cone_frame_beta_deg"] = self.cone_phase.frame_beta_deg
         if self.percolation:
             out["percolates"] = [r.percolates for r in self.percolation]
             out["chain_contacts"] = [r.chain_contacts for r in self.percolation]
@@ -588,21 +592,6 @@ SECTIONS = [
      "the detected vortices (swirling strength above its threshold) and the tips' search "
      "circles."),
 ]
-UNIT_SHOWN = {"1": "-"}  # how a unit reads in the page: a ratio has none
-MIME = {".png": "image/png", ".gif": "image/gif", ".mp4": "video/mp4"}
-
-
-def _g(v, digits: int = 3) -> str:
-    """A number for text: `digits` significant digits, '-' when missing or NaN."""
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "-"
-    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return f"{v:.{digits}g}"
-    return str(v)
-
-
 def _key_rows(summary: dict, group: str) -> list[tuple[str, str, str]]:
     """(key, value, unit) of a summary group, nested dicts flattened, long lists left
     out (they are in summary.json)."""
@@ -627,33 +616,20 @@ def _key_rows(summary: dict, group: str) -> list[tuple[str, str, str]]:
 def render_html(results: ReportResults, out: Path) -> str:
     """report.html from templates/report.html.j2: the headline sentences and table, the
     figures of out (embedded: the page is self-contained), the key tables."""
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("intrudem", "templates"),
-                             autoescape=True, undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True)
-
-    def embed(name: str):
-        path = out / name
-        if not path.exists():
-            return None
-        return {"name": name, "mime": MIME[path.suffix],
-                "data": base64.b64encode(path.read_bytes()).decode()}
-
     summary = results.to_dict()
     text, rows = results.headline()
     sections = [{"title": title, "caption": caption,
-                 "figures": [e for e in map(embed, names) if e]} for title, names, _, caption
+                 "figures": [e for e in (embed(out / n) for n in names) if e]} for title, names, _, caption
                 in SECTIONS]
     movie = next((f for f in results.figures if f.startswith("pulloff.")), None)
     groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric", "phases",
                                                             "zones_phase", "friction_height"]
               if g in summary]  # the issue-13 groups need contact tables
-    return env.get_template("report.html.j2").render(
+    return render("report.html.j2",
         path=results.run["path"], sentences=text,
         headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note)
                   for q, v, e, u, note in rows],
-        sections=sections, movie=embed(movie) if movie else None,
+        sections=sections, movie=embed(out / movie) if movie else None,
         tables=[(g, _key_rows(summary, g)) for g in groups],
         parameters=json.dumps(summary["parameters"], indent=1))
 

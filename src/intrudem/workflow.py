@@ -28,6 +28,7 @@ from typing import Any, Callable, Protocol
 
 from .config import Config, load
 from .errors import IntrudemError, Interrupted
+from .io.files import is_run_folder
 
 
 class Bar(Protocol):
@@ -73,12 +74,6 @@ def free_folder(base: Path) -> Path:
         k += 1
         path = base.with_name(f"{base.name}-{k}")
     return path
-
-
-def is_run_folder(path: Path) -> bool:
-    """True when `path` holds a run (its run.h5 or at least its config.toml)."""
-    path = Path(path)
-    return (path / "run.h5").exists() or (path / "config.toml").exists()
 
 
 def prepare_bed(cfg: Config, out: Path, progress: Progress | None = None):

@@ -12,6 +12,7 @@ SRC = Path(__file__).parents[2] / "src" / "intrudem"
 # modules that read results and never drive a simulation: they must not reach the
 # drivers (scenarios) nor the workflow
 READERS = ("io.runfile", "io.netcdf", "io.vtk", "cg", "piv", "analysis", "plots", "report",
+           "ensemble", "html",
            "surface")
 
 

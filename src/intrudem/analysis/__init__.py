@@ -4,7 +4,7 @@ mobilised cone (the cone and zones also per loading/rupture phase, `PHASES`, and
 friction against H), the bed's surface and packing, vortices near the intruder's tips.
 Parameters go to the constructors, data to `compute`, which returns a result dataclass
 (`to_dict()` for JSON, `UNITS` per field, `plot(ax=None)` where a figure exists)."""
-from .bins import PHASES, binned_mean, height_bins
+from .bins import PHASES, binned, binned_mean, height_bins
 from .cone import (ConeAngle, ConeBins, ConeByPhase, ConeFit, ConePhaseResult,
                    ConeResult)
 from .contacts import (ForceNetwork, Friction, FrictionByHeight, FrictionHeightResult,
@@ -20,7 +20,7 @@ from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZonePhaseResult
                     ZoneResult, ZonesByPhase, bed_state, surface_profile, zone_masks,
                     zone_thresholds)
 
-__all__ = ["PHASES", "binned_mean", "height_bins", "ConeAngle", "ConeBins", "ConeByPhase", "ConeFit",
+__all__ = ["PHASES", "binned", "binned_mean", "height_bins", "ConeAngle", "ConeBins", "ConeByPhase", "ConeFit",
            "ConePhaseResult", "ConeResult", "ForceNetwork", "Friction", "FrictionByHeight",
            "FrictionHeightResult", "FrictionResult", "NetworkResult", "fabric", "segments",
            "strong_threshold",

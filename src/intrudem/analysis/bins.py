@@ -70,12 +70,21 @@ def binned_mean(heights, values, bins: int = 5) -> dict:
     """The mean of per-frame values (a share of frames for 0/1 values) in `bins` equal
     height bins: {"H [m]": bin centres (B,), "value": means (NaN for an empty bin),
     "frames": counts}."""
-    edges, index = height_bins(heights, bins, "binned mean")
+    return binned(heights, values, bins)
+
+
+def binned(heights, values, bins, statistic=np.mean) -> dict:
+    """`statistic` of the finite values (F,) in each height bin (an integer: equal bins
+    over the heights [m]; or edges [m]): {"H [m]": bin centres (B,), "value" (B,) (NaN
+    for a bin without values), "frames": the values counted per bin}."""
+    bins = check_bins(bins, "binned values")
+    edges, index = height_bins(heights, bins, "binned values")
     values = np.asarray(values, dtype=float)
-    count = [int(np.sum(index == b)) for b in range(bins)]
+    index = np.where(np.isfinite(values), index, -1)
+    count = np.bincount(index[index >= 0], minlength=len(edges) - 1)
     return {"H [m]": 0.5 * (edges[1:] + edges[:-1]),
-            "value": [float(values[index == b].mean()) if c else math.nan
-                      for b, c in enumerate(count)], "frames": count}
+            "value": [float(statistic(values[index == b])) if c else math.nan
+                      for b, c in enumerate(count)], "frames": [int(c) for c in count]}
 
 
 def quartiles(values) -> tuple[float, float, float, int]:

@@ -78,6 +78,12 @@ def copy_atomic(source: Path, target: Path):
         shutil.copyfile(source, tmp)
 
 
+def is_run_folder(path: Path) -> bool:
+    """True when `path` holds a run (its run.h5 or at least its config.toml)."""
+    path = Path(path)
+    return (path / "run.h5").exists() or (path / "config.toml").exists()
+
+
 class RunLock:
     """An exclusive lock on RUN_DIR/.lock, taken at construction (IntrudemError when
     another process holds it) and released at the end of a `with` block or when the

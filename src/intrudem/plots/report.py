@@ -226,9 +226,11 @@ def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell,
 
     fig = figure(figsize=(6, 7))
     ax = fig.subplots()
-    vs = np.ma.masked_invalid(np.where(speed_star > 0, speed_star, np.nan))
-    im = ax.pcolormesh(x * MM, y * MM, vs, cmap="Greys", shading="nearest",
-                       norm=LogNorm(vmin=1e-3, vmax=max(float(np.nanmax(vs)), 2e-3)))
+    moving = np.where(speed_star > 0, speed_star, np.nan)
+    # a frame at rest has no positive v*: the scale then spans its floor only
+    top = float(np.nanmax(moving)) if np.isfinite(moving).any() else 0.0
+    im = ax.pcolormesh(x * MM, y * MM, np.ma.masked_invalid(moving), cmap="Greys",
+                       shading="nearest", norm=LogNorm(vmin=1e-3, vmax=max(top, 2e-3)))
     lc = _network(ax, segs, fn, cmap="autumn_r")
     draw_walls(ax, walls, names, iy)
     _frame_axes(ax, cell, top, title)

@@ -1,0 +1,341 @@
+"""Running a sweep on Dask: the graph (bed preparation -> pull-off -> report), the
+tasks that run on the workers, a LocalCluster by default or any scheduler, progress
+events, and the probe that the workers see the sweep's folder.
+
+Each task is idempotent: it continues what is on disk (a finished member is skipped, a
+started one resumes from its checkpoint), so a task that Dask reruns after its worker
+died, and a sweep started again after its client died, lose at most one checkpoint
+interval of work.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from ..config import from_toml
+from ..errors import IntrudemError
+from .spec import BEDS, MANIFEST, Member, Sweep, from_manifest, same_config
+
+TOPIC = "intrudem-sweep"  # the Dask event topic of the members' progress
+
+
+# ---------------------------------------------------------------- the tasks (on workers)
+class _EventBar:
+    """A workflow progress bar that sends (member, stage, done, total, info) to the
+    client as Dask events, at most every `every` seconds."""
+
+    def __init__(self, member: str, stage: str, every: float = 2.0):
+        self.member, self.stage, self.every, self.last = member, stage, every, -1e30
+
+    def __call__(self, title: str) -> "_EventBar":
+        return self
+
+    def _send(self, **msg):
+        try:
+            from distributed import get_worker
+
+            get_worker().log_event(TOPIC, {"member": self.member, "stage": self.stage,
+                                           **msg})
+        except ValueError:  # not on a worker (called directly): nobody to tell
+            pass
+
+    def update(self, done, total, info, step=None):
+        now = time.monotonic()
+        if now - self.last >= self.every:
+            self.last = now
+            self._send(done=done, total=total, info=info)
+
+    def warn(self, message):
+        self._send(warning=message)
+
+    def close(self, message=""):
+        pass
+
+
+def prepare_task(config_toml: str, path: str) -> str:
+    """Prepare the bed `path` unless it exists; returns its path."""
+    from ..workflow import prepare_bed
+
+    bed = Path(path)
+    if not bed.exists():
+        cfg = from_toml(config_toml, f"bed {bed.name}")
+        prepare_bed(cfg, bed, progress=_EventBar(bed.stem, "bed"))
+    return path
+
+
+def pulloff_task(run_dir: str, bed: str | None) -> dict[str, Any]:
+    """Drive the member in `run_dir` to its end: start it from a copy of `bed`, or resume
+    it from its checkpoint, or nothing when it is complete. Returns {'status',
+    'start': 'started', 'resumed' or 'found complete', 'resumed_from': the samples on
+    disk before (0 for a fresh start)}."""
+    from ..io.files import copy_atomic
+    from ..workflow import resume_run, run_summary
+
+    folder = Path(run_dir)
+    bar = _EventBar(folder.name, "pull-off")
+    if (folder / "run.h5").exists():
+        info = run_summary(folder)
+        if info["status"] == "complete":
+            return {"status": "complete", "start": "found complete",
+                    "resumed_from": info["samples"]}
+        samples = info["samples"]
+    else:
+        samples = 0
+        if bed is not None and not (folder / "bed.h5").exists():
+            copy_atomic(Path(bed), folder / "bed.h5")
+    status = resume_run(folder, progress=bar)
+    if status != "complete":
+        raise IntrudemError(f"{folder}: the pull-off was interrupted ({status})")
+    return {"status": status, "start": "resumed" if samples else "started",
+            "resumed_from": samples}
+
+
+def report_task(run_dir: str, _pulloff: dict) -> str:
+    """Write RUN_DIR/report (the defaults of `intrudem report`) unless a report newer than
+    the run file is there; returns the path of its summary.json."""
+    from ..io.runfile import open_run
+    from ..report import Report
+
+    folder = Path(run_dir)
+    summary = folder / "report" / "summary.json"
+    if not (summary.exists() and
+            summary.stat().st_mtime >= (folder / "run.h5").stat().st_mtime):
+        bar = _EventBar(folder.name, "report")
+        with open_run(folder) as r:
+            Report().make(r, folder / "report",
+                          progress=lambda stage, done, total: bar.update(
+                              done, total, f"{stage} {done}/{total}"))
+    return str(summary)
+
+
+def _probe(path: str, token: str) -> str:
+    """On a worker: '' when it reads `token` from `path`, else why not."""
+    try:
+        text = Path(path).read_text()
+    except OSError as err:
+        return err.strerror or str(err)
+    return "" if text == token else "it reads another file there"
+
+
+# ---------------------------------------------------------------- the client
+@dataclass
+class MemberState:
+    """What the client knows of one member (progress from the workers' events)."""
+    name: str
+    status: str = "waiting"  # waiting, bed, pull-off, report, done, failed
+    done: float = 0.0
+    total: float | None = None
+    info: str = ""
+    error: str = ""
+    start: str = ""  # how the pull-off began: started, resumed, found complete
+    resumed_from: int | None = None
+    rate: list = field(default_factory=list)  # (time, done) of the first event of a stage
+
+    def eta(self) -> float | None:
+        """Seconds left of the current stage, from the rate since its first event."""
+        if not self.total or len(self.rate) < 1:
+            return None
+        t0, d0 = self.rate[0]
+        dt, dd = time.monotonic() - t0, self.done - d0
+        return (self.total - self.done) * dt / dd if dd > 0 and dt > 0 else None
+
+
+def prepare_folder(sweep: Sweep, out: Path, threads_per_run: int = 1) -> Sweep:
+    """Create OUT (the manifest, one run folder per member with its config.toml), or check
+    that OUT holds this very sweep. Refuses a folder holding another sweep or runs of
+    other configurations, before anything is written."""
+    from ..workflow import create_run, is_run_folder
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise IntrudemError(f"{out} exists and is not a folder")
+    members = [Member(m.name, m.seed, m.values, m.config.model_copy(update={
+        "time": m.config.time.model_copy(update={"threads": threads_per_run})}), m.bed)
+        for m in sweep.members]
+    sweep = Sweep(sweep.source, sweep.keys, sweep.seeds, sweep.mode, members, sweep.base)
+    manifest = out / MANIFEST
+    if manifest.exists():
+        old = from_manifest(out)
+        if [m.name for m in old.members] != [m.name for m in members] or not all(
+                same_config(a.config, b.config) for a, b in zip(old.members, members)):
+            raise IntrudemError(f"{out} holds another sweep (its members differ); give "
+                                "another --out, or continue it with --resume")
+    for m in members:
+        folder = out / m.name
+        if is_run_folder(folder):
+            from ..config import load as load_config
+
+            if not same_config(load_config(folder / "config.toml"), m.config):
+                raise IntrudemError(f"{folder} holds a run of another configuration; "
+                                    "move it away or give another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    if not manifest.exists():
+        from ..io.files import replacing
+
+        with replacing(manifest) as tmp:
+            tmp.write_text(json.dumps(sweep.manifest(), indent=1))
+    (out / BEDS).mkdir(exist_ok=True)
+    for m in members:
+        if not is_run_folder(out / m.name):
+            create_run(m.config, out / m.name)
+    return sweep
+
+
+def cores() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def local_cluster(workers: int, threads_per_run: int):
+    """One single-threaded worker process per run slot; numba may use `threads_per_run`
+    threads in each."""
+    import logging
+
+    from distributed import LocalCluster
+
+    env = {"NUMBA_NUM_THREADS": str(max(threads_per_run, 1)), "OMP_NUM_THREADS": "1"}
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                        silence_logs=logging.ERROR, env=env)
+
+
+def probe(client, out: Path):
+    """Refuse when a worker cannot read OUT (run folders must be on a shared file
+    system)."""
+    token = uuid.uuid4().hex
+    path = Path(out) / f".probe-{token}"
+    path.write_text(token)
+    try:
+        answers = client.run(_probe, str(path.resolve()), token)
+    finally:
+        path.unlink()
+    for worker, why in answers.items():
+        if why:
+            raise IntrudemError(f"worker {worker} cannot see {out} ({why}); the sweep's "
+                                "folder must be on a file system that every worker shares "
+                                "(docs/ensembles.md)")
+    if not answers:
+        raise IntrudemError("the Dask cluster has no workers")
+
+
+def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, dict]:
+    """The sweep's graph: one bed task per shared bed that is still needed, one pull-off
+    task per member after its bed, one report task after each pull-off. Returns
+    {member: {'pulloff': future, 'report': future or None}}."""
+    out = Path(out).resolve()
+    run_id = uuid.uuid4().hex[:6]
+    beds = {}
+    for name, m in sweep.beds().items():
+        users = [u for u in sweep.members if u.bed == name]
+        needed = any(not (out / u.name / "bed.h5").exists()
+                     and not (out / u.name / "run.h5").exists() for u in users)
+        if needed:
+            beds[name] = client.submit(prepare_task, m.config.to_toml(),
+                                       str(out / BEDS / f"{name}.h5"), pure=False,
+                                       key=f"bed-{name}-{run_id}")
+    futures = {}
+    for m in sweep.members:
+        bed = beds.get(m.bed)
+        pull = client.submit(pulloff_task, str(out / m.name), bed, pure=False,
+                             key=f"pulloff-{m.name}-{run_id}")
+        rep = (client.submit(report_task, str(out / m.name), pull, pure=False,
+                             key=f"report-{m.name}-{run_id}") if report else None)
+        futures[m.name] = {"pulloff": pull, "report": rep, "bed": bed}
+    return futures
+
+
+def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
+              workers: int | None = None, threads_per_run: int = 1, report: bool = True,
+              show: Callable[[dict[str, MemberState], str], None] | None = None,
+              every: float = 1.0) -> dict[str, MemberState]:
+    """Run every member of `sweep` under OUT to its end (and its report); returns the
+    members' final states. `scheduler`: the address of a running Dask scheduler; default
+    a LocalCluster of `workers` (default cores / threads_per_run) processes. `show` is
+    called with the states and the dashboard address every `every` seconds."""
+    from distributed import Client
+
+    from ..errors import check_positive
+
+    check_positive("threads per run", threads_per_run)
+    sweep = prepare_folder(sweep, out, threads_per_run)
+    cluster = None
+    if scheduler is None:
+        n = workers or max(cores() // threads_per_run, 1)
+        check_positive("workers", n)
+        cluster = local_cluster(n, threads_per_run)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=20)
+        except OSError as err:
+            raise IntrudemError(f"cannot reach the Dask scheduler at {scheduler}: "
+                                f"{err}") from None
+    states = {m.name: MemberState(m.name) for m in sweep.members}
+    beds_of = {m.name: m.bed for m in sweep.members}
+    try:
+        probe(client, out)
+        client.subscribe_topic(TOPIC, lambda event: _on_event(states, beds_of, event[1]))
+        futures = submit(client, sweep, out, report)
+        link = client.dashboard_link or ""
+        while True:
+            pending = _collect(states, futures)
+            if show:
+                show(states, link)
+            if not pending:
+                break
+            time.sleep(every)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return states
+
+
+def _on_event(states: dict[str, MemberState], beds_of: dict[str, str], msg: dict):
+    names = ([msg["member"]] if msg["member"] in states else
+             [n for n, b in beds_of.items() if b == msg["member"]])  # a bed's users
+    for name in names:
+        s = states[name]
+        if s.status in ("done", "failed") or "warning" in msg:
+            continue
+        if s.status != msg["stage"]:
+            s.status, s.rate = msg["stage"], []
+        s.done, s.total, s.info = msg["done"], msg["total"], msg["info"]
+        if not s.rate:
+            s.rate = [(time.monotonic(), s.done)]
+
+
+def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
+    """Update the states from the futures; returns how many members are still open."""
+    pending = 0
+    for name, f in futures.items():
+        s = states[name]
+        if s.status in ("done", "failed"):
+            continue
+        last = f["report"] or f["pulloff"]
+        for stage in ("bed", "pulloff", "report"):
+            fut = f[stage]
+            if fut is not None and fut.status == "error":
+                err = fut.exception()
+                s.status, s.error = "failed", f"{stage}: {type(err).__name__}: {err}"
+                break
+        else:
+            if f["pulloff"].status == "finished" and s.resumed_from is None:
+                outcome = f["pulloff"].result()
+                s.start, s.resumed_from = outcome["start"], outcome["resumed_from"]
+                if f["report"] is not None and s.status != "report":
+                    s.status, s.rate, s.info = "report", [], ""
+            if last.status == "finished":
+                s.status, s.done, s.total = "done", 1.0, 1.0
+                s.info = s.start + (f" from sample {s.resumed_from}"
+                                    if s.start == "resumed" else "")
+        if s.status not in ("done", "failed"):
+            pending += 1
+    return pending
