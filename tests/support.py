@@ -1,11 +1,13 @@
 """Helpers shared by the test modules: the smallest workflow's configuration, the
-`intrudem` command in a subprocess, synthetic drag forces, cones and contact tables."""
+`intrudem` command in a subprocess, the bit-for-bit comparison of two runs, synthetic
+drag forces, cones and contact tables."""
 import math
 import subprocess
 import sys
 
 import numpy as np
 
+from intrudem.io.runfile import CONTACT_FIELDS
 from intrudem.state import Contacts
 
 # a bed of 60 disks rained into a 40 mm cell: the smallest complete workflow
@@ -26,6 +28,27 @@ def intrudem(*args, **kw):
     """Run the `intrudem` command in a subprocess; returns the CompletedProcess."""
     return subprocess.run([sys.executable, "-m", "intrudem.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=600, **kw)
+
+
+def assert_identical(a, b):
+    """Two complete runs with equal time series, frames (disks, contacts, walls) and
+    final checkpoints, bit for bit (np.array_equal)."""
+    assert a.status == b.status == "complete"
+    assert a.timeseries.keys() == b.timeseries.keys()
+    for k in a.timeseries:
+        assert np.array_equal(a.timeseries[k], b.timeseries[k]), k
+    assert a.n_frames == b.n_frames
+    for k in range(a.n_frames):
+        fa, fb = a.frame(k), b.frame(k)
+        for name in ("position", "velocity", "spin"):
+            assert np.array_equal(getattr(fa, name), getattr(fb, name)), (k, name)
+        for name in CONTACT_FIELDS:
+            assert np.array_equal(getattr(fa.contacts, name), getattr(fb.contacts, name)), \
+                (k, name)
+        assert np.array_equal(fa.walls, fb.walls), k
+    ca, cb = a.checkpoint(), b.checkpoint()
+    for name in ("position", "velocity", "spin", "pair_ft", "wall_ft"):
+        assert np.array_equal(getattr(ca, name), getattr(cb, name)), name
 
 
 def saw_tooth(events_at, h, *, load=40.0, base=60.0, noise=0.0, seed=0):

@@ -17,11 +17,11 @@ import xarray as xr
 
 from intrudem import Simulation, config
 from intrudem.io.bed import Bed
-from intrudem.io.runfile import CONTACT_FIELDS, open_run
+from intrudem.io.runfile import open_run
 from intrudem.geometry import walls_for
 from intrudem.scenarios.fill import prepare
 
-from support import SMALL, intrudem
+from support import SMALL, assert_identical, intrudem
 
 
 @pytest.fixture(scope="module")
@@ -42,25 +42,6 @@ def reference(small, tmp_path_factory):
     r = intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed))
     assert r.returncode == 0, r.stderr
     return open_run(out)
-
-
-def assert_identical(a, b):
-    assert a.status == b.status == "complete"
-    assert a.timeseries.keys() == b.timeseries.keys()
-    for k in a.timeseries:
-        assert np.array_equal(a.timeseries[k], b.timeseries[k]), k
-    assert a.n_frames == b.n_frames
-    for k in range(a.n_frames):
-        fa, fb = a.frame(k), b.frame(k)
-        for name in ("position", "velocity", "spin"):
-            assert np.array_equal(getattr(fa, name), getattr(fb, name)), (k, name)
-        for name in CONTACT_FIELDS:
-            assert np.array_equal(getattr(fa.contacts, name), getattr(fb.contacts, name)), \
-                (k, name)
-        assert np.array_equal(fa.walls, fb.walls), k
-    ca, cb = a.checkpoint(), b.checkpoint()
-    for name in ("position", "velocity", "spin", "pair_ft", "wall_ft"):
-        assert np.array_equal(getattr(ca, name), getattr(cb, name)), name
 
 
 def test_run_file_is_self_describing(reference, small):

@@ -227,10 +227,14 @@ def probe(client, out: Path):
 
 def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, dict]:
     """The sweep's graph: one bed task per shared bed that is still needed, one pull-off
-    task per member after its bed, one report task after each pull-off. Returns
-    {member: {'pulloff': future, 'report': future or None}}."""
+    task per member after its bed, one report task after each pull-off. Members go in
+    their order (a free worker takes the ready task of the earliest member), so that
+    finished members come early and in order. Returns {member: {'bed', 'pulloff',
+    'report': future or None}}."""
     out = Path(out).resolve()
     run_id = uuid.uuid4().hex[:6]
+    n = len(sweep.members)
+    rank = {m.name: n - k for k, m in enumerate(sweep.members)}  # Dask: higher first
     beds = {}
     for name, m in sweep.beds().items():
         users = [u for u in sweep.members if u.bed == name]
@@ -239,14 +243,15 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, di
         if needed:
             beds[name] = client.submit(prepare_task, m.config.to_toml(),
                                        str(out / BEDS / f"{name}.h5"), pure=False,
-                                       key=f"bed-{name}-{run_id}")
+                                       key=f"bed-{name}-{run_id}", priority=rank[m.name])
     futures = {}
     for m in sweep.members:
         bed = beds.get(m.bed)
         pull = client.submit(pulloff_task, str(out / m.name), bed, pure=False,
-                             key=f"pulloff-{m.name}-{run_id}")
+                             key=f"pulloff-{m.name}-{run_id}", priority=rank[m.name])
         rep = (client.submit(report_task, str(out / m.name), pull, pure=False,
-                             key=f"report-{m.name}-{run_id}") if report else None)
+                             key=f"report-{m.name}-{run_id}", priority=rank[m.name])
+               if report else None)
         futures[m.name] = {"pulloff": pull, "report": rep, "bed": bed}
     return futures
 
@@ -327,6 +332,8 @@ def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
                 s.status, s.error = "failed", f"{stage}: {type(err).__name__}: {err}"
                 break
         else:
+            if s.status == "bed" and f["bed"] is not None and f["bed"].status == "finished":
+                s.status, s.info = "waiting", "bed ready"
             if f["pulloff"].status == "finished" and s.resumed_from is None:
                 outcome = f["pulloff"].result()
                 s.start, s.resumed_from = outcome["start"], outcome["resumed_from"]

@@ -1,0 +1,101 @@
+"""Statistics over beds: known answers for the mean, spread, standard error and the
+bootstrap interval; members grouped by their swept values; curves on common H bins."""
+import math
+
+import numpy as np
+import pytest
+
+from intrudem.ensemble import Ensemble, MemberData, bed_statistics
+
+
+def test_statistics_of_known_values():
+    x = np.arange(1.0, 9.0)  # 1 ... 8
+    s = bed_statistics(x, resamples=4999)
+    assert s["n"] == 8 and s["mean"] == 4.5
+    assert s["std"] == pytest.approx(math.sqrt(6.0), rel=1e-14)  # sum (x - 4.5)^2 / 7 = 6
+    assert s["sem"] == pytest.approx(math.sqrt(6.0 / 8.0), rel=1e-14)
+    # the 95 % interval of the mean holds it and is near mean +- 1.96 sem (the bootstrap
+    # uses the n-divided spread: 2 x 1.96 x 0.866 x sqrt(7/8) = 3.18)
+    assert s["ci_low"] < 4.5 < s["ci_high"]
+    assert 2.6 < s["ci_high"] - s["ci_low"] < 3.6
+    # seeded: the same interval every time
+    assert bed_statistics(x, resamples=4999) == s
+
+
+def test_statistics_of_few_or_equal_values():
+    one = bed_statistics([3.0, math.nan])
+    assert one["n"] == 1 and one["mean"] == 3.0 and math.isnan(one["std"])
+    assert math.isnan(one["ci_low"])
+    same = bed_statistics([2.0, 2.0, 2.0])
+    assert same["std"] == 0 and same["ci_low"] == same["ci_high"] == 2.0
+    assert bed_statistics([])["n"] == 0
+
+
+def member(name, seed, speed, drag, beta_loading, beta_rupture=80.0):
+    """A member with a constant drag force, a headline mean drag and frames whose cone
+    angle is beta_loading in loading frames and beta_rupture in rupture frames."""
+    h = np.linspace(0.0, 0.03, 301)
+    frames = np.linspace(0.0, 0.03, 31)
+    phase = ["loading" if k % 2 else "rupture" for k in range(len(frames))]
+    beta = [beta_loading if p == "loading" else beta_rupture for p in phase]
+    summary = {"headline": [{"quantity": "mean drag force <F>", "value": drag,
+                             "unit": "N/m"},
+                            {"quantity": "cone opening angle beta", "value": None,
+                             "unit": "deg"}],
+               "series": {"frame_height [m]": list(frames), "phase": phase,
+                          "cone_frame_height [m]": list(frames),
+                          "cone_frame_beta_deg": beta,
+                          "zones_slow_area": [1e-3] * len(frames)}}
+    return MemberData(name, seed, {"pulloff.velocity": speed}, summary, h,
+                      np.full_like(h, drag))
+
+
+def test_members_grouped_by_their_values():
+    members = [member("a", 1, 0.01, 10.0, 60.0), member("b", 2, 0.01, 14.0, 62.0),
+               member("c", 1, 0.02, 30.0, 70.0), member("d", 2, 0.02, 30.0, 72.0),
+               member("e", 3, 0.02, 36.0, 74.0)]
+    r = Ensemble(resamples=999, height_bin=0.01).compute_members(
+        members, ["f"], ["pulloff.velocity"], "test")
+    ds = r.dataset
+    assert list(ds["pulloff.velocity"].values) == [0.01, 0.02]
+    assert list(ds.member_point.values) == [0, 0, 1, 1, 1]
+    q = list(ds.quantity.values).index("mean drag force <F>")
+    assert ds["mean"].values[:, q].tolist() == [12.0, 32.0]
+    assert ds["n"].values[:, q].tolist() == [2, 3]
+    assert ds["std"].values[1, q] == pytest.approx(np.std([30, 30, 36], ddof=1))
+    # a number no member has stays NaN, with n = 0
+    b = list(ds.quantity.values).index("cone opening angle beta")
+    assert ds["n"].values[0, b] == 0 and math.isnan(ds["mean"].values[0, b])
+    # F(H): each member's constant on every 1 mm bin, averaged over its point's beds
+    assert np.allclose(ds["drag_force_mean"].values[0], 12.0)
+    assert np.allclose(ds["drag_force_mean"].values[1], 32.0)
+    # beta(H) takes the loading frames only (rupture frames hold 80 deg)
+    assert np.allclose(ds["beta"].values[:, 0], [60, 62, 70, 72, 74])
+    assert np.allclose(ds["beta_mean"].values[1], 72.0)
+    assert np.allclose(ds["slow_area_mean"].values, 1e-3)
+    # the summary lists the members, the waiting ones and each point's numbers
+    d = r.to_dict()
+    assert d["waiting"] == ["f"] and d["points"][1]["members"] == ["c", "d", "e"]
+    assert d["points"][0]["numbers"][q]["mean"] == 12.0
+
+
+def test_writes_netcdf_json_figures_and_html(tmp_path):
+    import xarray as xr
+
+    members = [member("a", 1, 0.01, 10.0, 60.0), member("b", 2, 0.01, 14.0, 62.0)]
+    paths = Ensemble(resamples=999).compute_members(
+        members, [], ["pulloff.velocity"]).write(tmp_path)
+    assert all(p.is_file() for p in paths)
+    ds = xr.open_dataset(tmp_path / "ensemble.nc")
+    assert ds["drag_force_mean"].attrs["units"] == "N/m" and ds.H.attrs["units"] == "m"
+    html = (tmp_path / "ensemble.html").read_text()
+    assert "2 of 2 members finished" in html and "mean drag force" in html
+
+
+@pytest.mark.parametrize("kw", [{"confidence": 1.0}, {"confidence": 0}, {"resamples": 0},
+                                {"drag_bin": -1e-3}])
+def test_bad_parameters(kw):
+    from intrudem.errors import IntrudemError
+
+    with pytest.raises(IntrudemError):
+        Ensemble(**kw)

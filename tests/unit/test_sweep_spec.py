@@ -1,0 +1,71 @@
+"""The sweep file: members of a product or a zip, seeds, which members share a bed, the
+members' full configurations."""
+import pytest
+import tomli_w
+
+from intrudem import config
+from intrudem.errors import IntrudemError
+from intrudem.sweep import load_sweep
+from intrudem.sweep.spec import same_config
+
+from support import SMALL
+
+
+def sweep_file(tmp_path, text):
+    (tmp_path / "small.toml").write_text(tomli_w.dumps(SMALL))
+    path = tmp_path / "sweep.toml"
+    path.write_text('base = "small.toml"\n' + text)
+    return path
+
+
+def test_product_of_two_keys_and_seeds(tmp_path):
+    s = load_sweep(sweep_file(tmp_path, '[sweep]\nseeds = 2\n"pulloff.velocity" = [0.01, '
+                                        '0.02]\n"particles.count" = [50, 60]\n'))
+    assert s.keys == ["pulloff.velocity", "particles.count"] and s.seeds == [3, 4]
+    assert len(s.members) == 8
+    m = s.members[0]
+    assert m.name == "pulloff.velocity=0.01_particles.count=50_seed-3"
+    assert m.config.pulloff.velocity == 0.01 and m.config.particles.count == 50
+    assert m.config.seed == 3 and m.config.cell.width == SMALL["cell"]["width"]
+    # the speed does not touch the bed, the particle count does: 2 counts x 2 seeds
+    assert sorted(s.beds()) == ["particles.count=50_seed-3", "particles.count=50_seed-4",
+                                "particles.count=60_seed-3", "particles.count=60_seed-4"]
+    same = [u for u in s.members if u.bed == m.bed]
+    assert [u.config.pulloff.velocity for u in same] == [0.01, 0.02]
+    assert all(u.config.bed_sections() == m.config.bed_sections() for u in same)
+
+
+def test_zip_nested_keys_overrides_and_a_list_of_seeds(tmp_path):
+    s = load_sweep(sweep_file(tmp_path, '[pulloff]\nstop_height = 0.02\n[sweep]\n'
+                                        'seeds = [7, 9]\nmode = "zip"\n'
+                                        '[sweep.pulloff]\nvelocity = [0.01, 0.02]\n'
+                                        '[sweep.material]\nmu = [0.3, 0.4]\n'))
+    assert s.seeds == [7, 9] and len(s.members) == 4
+    assert [(m.config.pulloff.velocity, m.config.material.mu) for m in s.members] == [
+        (0.01, 0.3), (0.01, 0.3), (0.02, 0.4), (0.02, 0.4)]
+    assert all(m.config.pulloff.stop_height == 0.02 for m in s.members)
+    # friction enters the filling: each value has its own beds
+    assert len(s.beds()) == 4
+
+
+def test_seeds_alone_and_a_preset_base(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('base = "quick"\nseed = 1\n[sweep]\nseeds = 3\n')
+    s = load_sweep(path)
+    assert [m.name for m in s.members] == ["seed-1", "seed-2", "seed-3"]
+    expected = config.load("quick").model_dump()
+    expected["seed"] = 2
+    assert s.members[1].config == config.from_dict(expected)
+
+
+def test_thread_count_does_not_make_another_configuration():
+    a = config.load("quick")
+    b = a.model_copy(update={"time": a.time.model_copy(update={"threads": 2})})
+    c = a.model_copy(update={"seed": 5})
+    assert same_config(a, b) and not same_config(a, c)
+
+
+def test_values_that_print_alike_are_refused(tmp_path):
+    with pytest.raises(IntrudemError, match="same name"):
+        load_sweep(sweep_file(tmp_path, '[sweep]\n"pulloff.velocity" = [0.0100000001, '
+                                        '0.0100000002]\n'))

@@ -1,0 +1,223 @@
+"""`intrudem sweep` and `intrudem ensemble` end to end on the smallest workflow: a sweep of
+2 seeds x 2 pull-off speeds on a LocalCluster of 2 workers gives members bit-identical to
+the same members run one by one with `intrudem run`, also when a worker is SIGKILLed in
+the middle of a pull-off; bad sweep files are refused with one line and exit 2."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomli_w
+import xarray as xr
+
+from intrudem.io.bed import Bed
+from intrudem.io.runfile import open_run
+
+from support import SMALL, assert_identical, intrudem
+
+SWEEP = """base = "small.toml"
+[sweep]
+seeds = 2
+"pulloff.velocity" = [0.02, 0.03]
+"""
+MEMBERS = ["pulloff.velocity=0.02_seed-3", "pulloff.velocity=0.02_seed-4",
+           "pulloff.velocity=0.03_seed-3", "pulloff.velocity=0.03_seed-4"]
+
+
+def write_sweep(folder: Path, text: str = SWEEP, base: dict = SMALL) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "small.toml").write_text(tomli_w.dumps(base))
+    (folder / "sweep.toml").write_text(text)
+    return folder / "sweep.toml"
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """The sweep, run with reports on 2 local workers: (folder, the command's stderr)."""
+    root = tmp_path_factory.mktemp("sweep")
+    path = write_sweep(root)
+    r = intrudem("sweep", path, "--out", root / "out", "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    return root / "out", r.stderr
+
+
+@pytest.fixture(scope="module")
+def serial(swept, tmp_path_factory):
+    """Each member's configuration run on its own with `intrudem run` (its own bed)."""
+    out = tmp_path_factory.mktemp("serial")
+    for name in MEMBERS:
+        r = intrudem("run", swept[0] / name / "config.toml", "--out", out / name)
+        assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_members_equal_serial_runs(swept, serial):
+    out, err = swept
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert [m["name"] for m in manifest["members"]] == MEMBERS
+    # members that differ only in the speed share the bed of their seed
+    assert sorted(p.name for p in (out / "beds").iterdir()) == ["seed-3.h5", "seed-4.h5"]
+    for name in MEMBERS:
+        assert_identical(open_run(out / name), open_run(serial / name))
+        a, b = Bed(out / name / "bed.h5").state, Bed(serial / name / "bed.h5").state
+        assert np.array_equal(a.position, b.position) and np.array_equal(a.velocity,
+                                                                          b.velocity)
+        assert (out / name / "report" / "summary.json").is_file()
+    assert "Dask dashboard: http" in err and "4 of 4 members complete (4 started)" in err
+
+
+def test_running_again_skips_finished_members(swept):
+    out, _ = swept
+    before = {n: (out / n / "run.h5").stat().st_mtime_ns for n in MEMBERS}
+    r = intrudem("sweep", "--resume", out, "--workers", "2", "--no-report")
+    assert r.returncode == 0, r.stderr
+    assert "4 found complete" in r.stderr
+    assert {n: (out / n / "run.h5").stat().st_mtime_ns for n in MEMBERS} == before
+
+
+def test_killed_worker_resumes_its_member(tmp_path):
+    """SIGKILL of the worker process in the middle of a pull-off: Dask starts a new
+    worker and reruns the task, which resumes the member from its checkpoint; both
+    members end bit-identical to serial runs."""
+    import psutil
+
+    # slower pull-offs (a quarter of the speed), so that one is caught in the middle
+    path = write_sweep(tmp_path, SWEEP.replace("[0.02, 0.03]", "[0.005]"))
+    out = tmp_path / "out"
+    env = dict(os.environ, INTRUDEM_PROGRESS_EVERY="0.5")
+    sweep = subprocess.Popen([sys.executable, "-m", "intrudem.cli", "sweep", str(path),
+                              "--out", str(out), "--workers", "2", "--no-report"],
+                             stderr=subprocess.PIPE, text=True, env=env)
+    target = out / "pulloff.velocity=0.005_seed-3"
+    worker = None
+    deadline = time.monotonic() + 120
+    while worker is None and time.monotonic() < deadline and sweep.poll() is None:
+        time.sleep(0.05)
+        if not (target / "run.h5").exists():
+            continue
+        for child in psutil.Process(sweep.pid).children(recursive=True):
+            try:
+                if any(f.path == str(target / ".lock") for f in child.open_files()):
+                    worker = child  # the worker that runs the member's pull-off
+            except psutil.Error:
+                continue
+    assert worker is not None, "the pull-off was not seen running"
+    time.sleep(0.5)  # well into the pull-off
+    worker.send_signal(signal.SIGKILL)
+    _, err = sweep.communicate(timeout=300)
+    assert sweep.returncode == 0, err
+    assert f"{target.name}: done 100.0 % resumed from sample" in err
+    for name in ("pulloff.velocity=0.005_seed-3", "pulloff.velocity=0.005_seed-4"):
+        r = intrudem("run", out / name / "config.toml", "--out", tmp_path / "serial" / name)
+        assert r.returncode == 0, r.stderr
+        assert_identical(open_run(out / name), open_run(tmp_path / "serial" / name))
+
+
+def test_a_member_locked_by_another_process_is_left_alone(tmp_path):
+    from intrudem.io.files import RunLock
+    from intrudem.sweep import load_sweep
+    from intrudem.sweep.cluster import prepare_folder
+
+    path = write_sweep(tmp_path, SWEEP.replace("seeds = 2", "seeds = 1"))
+    out = tmp_path / "out"
+    prepare_folder(load_sweep(path), out)  # the folders, as a sweep creates them
+    with RunLock(out / "pulloff.velocity=0.02_seed-3"):  # e.g. an `intrudem run`
+        r = intrudem("sweep", "--resume", out, "--workers", "2", "--no-report")
+    assert r.returncode == 1
+    assert "error: member pulloff.velocity=0.02_seed-3: pulloff: IntrudemError" in r.stderr
+    assert "another intrudem process is working on this run" in r.stderr
+    assert not (out / "pulloff.velocity=0.02_seed-3" / "run.h5").exists()
+    assert open_run(out / "pulloff.velocity=0.03_seed-3").status == "complete"
+
+
+def test_ensemble_of_the_sweep(swept, tmp_path):
+    out, _ = swept
+    r = intrudem("ensemble", out, "--out", tmp_path / "ens", "--resamples", "999")
+    assert r.returncode == 0, r.stderr
+    assert "4 of 4 members" in r.stdout
+    ds = xr.open_dataset(tmp_path / "ens" / "ensemble.nc")
+    assert ds.sizes["member"] == 4 and ds.sizes["point"] == 2
+    assert list(ds["pulloff.velocity"].values) == [0.02, 0.03]
+    q = list(ds.quantity.values).index("mean drag force <F>")
+    for p, speed in enumerate((0.02, 0.03)):
+        values = [next(h["value"] for h in json.loads(
+            (out / f"pulloff.velocity={speed:g}_seed-{s}" / "report" / "summary.json")
+            .read_text())["headline"] if h["quantity"] == "mean drag force <F>")
+            for s in (3, 4)]
+        assert ds["mean"].values[p, q] == pytest.approx(np.mean(values), rel=1e-12)
+        assert ds["std"].values[p, q] == pytest.approx(np.std(values, ddof=1), rel=1e-12)
+        assert ds["ci_low"].values[p, q] <= ds["mean"].values[p, q] <= \
+            ds["ci_high"].values[p, q]
+    assert ds["drag_force_mean"].dims == ("point", "H")
+    assert ds["drag_force"].attrs["units"] == "N/m"
+    html = (tmp_path / "ens" / "ensemble.html").read_text()
+    assert "4 of 4 members finished" in html and "mean drag force" in html
+    assert (tmp_path / "ens" / "against_pulloff_velocity.png").is_file()
+
+
+def test_ensemble_of_a_sweep_still_running(swept, tmp_path):
+    """Members without a report yet are counted and named, not averaged."""
+    out = tmp_path / "partial"
+    shutil.copytree(swept[0], out)
+    shutil.rmtree(out / MEMBERS[1] / "report")
+    r = intrudem("ensemble", out, "--resamples", "999")
+    assert r.returncode == 0, r.stderr
+    assert f"3 of 4 members (waiting: {MEMBERS[1]})" in r.stdout
+    ds = xr.open_dataset(out / "ensemble" / "ensemble.nc")
+    assert MEMBERS[1] not in list(ds.member.values)
+    assert list(ds["n"].values[:, 0]) == [1, 2]
+    html = (out / "ensemble" / "ensemble.html").read_text()
+    assert "3 of 4 members finished" in html and "not finished" in html
+
+
+BAD = [
+    ('"pulloff.speed" = [1.0]', "unknown key 'pulloff.speed'"),
+    ('"pulloff.velocity" = []', "pulloff.velocity: empty list"),
+    ('"pulloff.velocity" = 0.02', "pulloff.velocity: give a list of values"),
+    ('"intruder.length" = [0.01, 0.05]', "member intruder.length=0.05_seed-3: intruder "
+     "length 0.05 m is not smaller than the cell width"),
+    ('mode = "zip"\n"pulloff.velocity" = [0.01, 0.02]\n"intruder.length" = [0.01]',
+     "needs lists of one length"),
+    ('seed = [1, 2]', "sweep beds with seeds = N"),
+    ('seeds = 0', "seeds = 0: give at least 1"),
+    ('mode = "grid"', "mode = 'grid'"),
+]
+
+
+@pytest.mark.parametrize("table, message", BAD)
+def test_bad_sweep_files(tmp_path, table, message):
+    path = write_sweep(tmp_path, f'base = "small.toml"\n[sweep]\n{table}\n')
+    r = intrudem("sweep", path, "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1  # one line
+    assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[sweep]\nseeds = 2\n', "give the base configuration"),
+    ('base = "nowhere.toml"\n[sweep]\nseeds = 2\n', "nowhere.toml: no such configuration"),
+    ('base = "small.toml"\n[pulloff]\nspeed = 1.0\n[sweep]\nseeds = 2\n',
+     "unknown key 'pulloff.speed'"),
+    ('base = "small.toml"\n', "no [sweep] table"),
+    ('base = "small.toml"\n[sweep\n', "not valid TOML"),
+])
+def test_bad_sweep_file_headers(tmp_path, text, message):
+    r = intrudem("sweep", write_sweep(tmp_path, text), "--out", tmp_path / "out")
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_folder_of_another_sweep_is_refused_untouched(swept, tmp_path):
+    out, _ = swept
+    before = (out / "sweep.json").read_bytes()
+    path = write_sweep(tmp_path, SWEEP.replace("[0.02, 0.03]", "[0.02, 0.04]"))
+    r = intrudem("sweep", path, "--out", out)
+    assert r.returncode == 2 and "holds another sweep" in r.stderr
+    assert (out / "sweep.json").read_bytes() == before
+    assert not (out / "pulloff.velocity=0.04_seed-3").exists()
