@@ -111,7 +111,8 @@ class Preparation(_Section):
     max_overlap: float = Field(0.3, gt=0, description="overlap limit while filling / d [-]")
     fill_kn: Optional[float] = Field(
         None, gt=0, description="fill with this k_n [N/m] (dt = dt_c/10 of it), then "
-        "stiffen to contact.kn by factors of 2; default: fill at contact.kn")
+        "stiffen to contact.kn by factors of 2; default (or equal to contact.kn): fill at "
+        "contact.kn")
 
 
 class Intruder(_Section):
@@ -351,19 +352,26 @@ class Config(_Section):
                           mu_roll=c.mu_roll_factor * self.material.mu * d if c.rolling else 0.0)
 
     @property
+    def soft_filling(self) -> bool:
+        """True when the bed is filled with a softer k_n (preparation.fill_kn) and then
+        stiffened; a fill_kn equal to contact.kn is a plain filling at contact.kn."""
+        kn = self.preparation.fill_kn
+        return kn is not None and kn != self.law.kn
+
+    @property
     def fill_law(self) -> ContactLaw:
         """The contact law of the filling: `law`, or the same law with k_n =
         preparation.fill_kn (k_t and k_r in proportion) when a soft filling is asked."""
-        kn = self.preparation.fill_kn
         # built as `law` is, not scaled from it: a fill at fast's k_n is fast's, bit for bit
-        return self.law if kn is None else self._law(kn)
+        return self._law(self.preparation.fill_kn) if self.soft_filling else self.law
 
     @property
     def fill_time_step(self) -> float:
         """dt [s] of the filling: time_step, or dt_c/10 of preparation.fill_kn (as the
-        `fast` preset steps at k_n = 3e6 N/m)."""
-        kn = self.preparation.fill_kn
-        return self.time_step if kn is None else 0.1 * self._dt_critical(kn)
+        `fast` preset steps at k_n = 3e6 N/m) for a soft filling."""
+        if not self.soft_filling:
+            return self.time_step
+        return 0.1 * self._dt_critical(self.preparation.fill_kn)
 
     @property
     def dt_critical(self) -> float:

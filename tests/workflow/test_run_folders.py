@@ -234,6 +234,19 @@ def test_soft_filling_then_stiffening_reaches_the_stiff_bed_at_rest():
     assert ratio == pytest.approx(1 / 16, rel=0.5)
 
 
+def test_a_fill_kn_equal_to_kn_is_a_plain_filling():
+    """preparation.fill_kn = contact.kn: no stiffening stage; the bed is the plain
+    filling's bit for bit (the softest level of a stiffness study is then `fast`)."""
+    plain = config.from_dict(SMALL)
+    same = config.from_dict(dict(SMALL, preparation=dict(
+        SMALL["preparation"], fill_kn=SMALL["contact"]["kn"])))
+    assert not same.soft_filling and same.fill_time_step == plain.time_step
+    a, _ = prepare(plain)
+    b, _ = prepare(same)
+    assert a.time == b.time
+    assert np.array_equal(a.position, b.position) and np.array_equal(a.velocity, b.velocity)
+
+
 def _pull(bed_path, run_dir, **pulloff):
     from intrudem.scenarios.pulloff import PullOff
 

@@ -60,7 +60,7 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     pc = cfg.particles
     d = diameters(pc.count, pc.d_min, pc.d_max, rng, pc.distribution)
     sites = lattice_sites(cfg)
-    soft = p.fill_kn is not None
+    soft = cfg.soft_filling
     sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.fill_law,
                      dt=cfg.fill_time_step, force_dt=cfg.time.force_dt and not soft,
                      threads=cfg.threads, max_overlap=p.max_overlap)
