@@ -25,6 +25,11 @@ STIFF_DT_FRACTION = 0.1
 # many disks (a lattice row of the filling holds that many sites), exhaust memory
 MAX_PARTICLES = 10_000_000
 MAX_ACROSS = 1e6  # cell lengths in disk diameters (d_max)
+# what a prepared bed depends on (Config.bed_sections): these sections, less these keys
+BED_SECTIONS = ("seed", "cell", "particles", "material", "contact", "time", "preparation",
+                "intruder")
+NOT_BED = ("time.threads",  # results do not depend on it
+           "time.max_overlap")  # a pull-off setting
 
 
 class _Section(BaseModel):
@@ -394,10 +399,15 @@ class Config(_Section):
         """The sections a prepared bed depends on: a run may reuse a bed only when these
         agree (the pull-off, recording and checkpoint sections may differ)."""
         d = _drop_none(self.model_dump(mode="json"))
-        d["time"].pop("threads")  # results do not depend on it
-        d["time"].pop("max_overlap")  # a pull-off setting
-        return {k: d[k] for k in ("seed", "cell", "particles", "material", "contact", "time",
-                                  "preparation", "intruder")}
+        for key in NOT_BED:
+            section, name = key.split(".")
+            d[section].pop(name)
+        return {k: d[k] for k in BED_SECTIONS}
+
+    @staticmethod
+    def is_bed_key(key: str) -> bool:
+        """Whether the dotted key (e.g. 'contact.kn') is one a prepared bed depends on."""
+        return key not in NOT_BED and key.split(".")[0] in BED_SECTIONS
 
     def to_toml(self) -> str:
         """The full configuration as TOML (None values are left out: defaults apply)."""

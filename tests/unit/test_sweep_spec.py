@@ -69,3 +69,15 @@ def test_values_that_print_alike_are_refused(tmp_path):
     with pytest.raises(IntrudemError, match="same name"):
         load_sweep(sweep_file(tmp_path, '[sweep]\n"pulloff.velocity" = [0.0100000001, '
                                         '0.0100000002]\n'))
+
+
+def test_a_key_whose_base_value_is_a_default_still_makes_its_own_beds(tmp_path):
+    """contact.kn is None in `stiff` (k_n = E d_mean by default): still a bed key."""
+    path = tmp_path / "s.toml"
+    path.write_text('base = "stiff"\n[sweep]\n"contact.kn" = [3e6, 1.2e7]\n'
+                    '"pulloff.velocity" = [1e-3, 2e-3]\n')
+    s = load_sweep(path)
+    assert sorted(s.beds()) == ["contact.kn=1.2e+07_seed-0", "contact.kn=3e+06_seed-0"]
+    assert config.Config.is_bed_key("contact.kn") and config.Config.is_bed_key("seed")
+    assert not config.Config.is_bed_key("time.threads")
+    assert not config.Config.is_bed_key("pulloff.velocity")

@@ -125,7 +125,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
     else:
         points = list(itertools.product(*swept.values()))
     start_dump = start.model_dump(mode="json")
-    start_beds = start.bed_sections()
+    bed_keys = [k for k in keys if Config.is_bed_key(k)]
     members: list[Member] = []
     for point in points or [()]:
         values = dict(zip(keys, point))
@@ -138,7 +138,6 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
             name = f"{label}_seed-{seed}" if label else f"seed-{seed}"
             cfg = from_dict(data, source=f"{source}: member {name}")
             # the bed's name: the seed and the swept values that the bed depends on
-            bed_keys = [k for k in keys if _has(start_beds, k)]
             bed = "_".join([f"{k}={_text(values[k])}" for k in bed_keys] + [f"seed-{seed}"])
             members.append(Member(name, seed, values, cfg, bed))
     names = [m.name for m in members]
@@ -195,14 +194,6 @@ def _set(d: dict, key: str, value):
     for p in parents:
         d = d[p]
     d[last] = value
-
-
-def _has(d: dict, key: str) -> bool:
-    for p in key.split("."):
-        if not isinstance(d, dict) or p not in d:
-            return False
-        d = d[p]
-    return True
 
 
 def _text(value) -> str:
