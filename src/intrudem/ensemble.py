@@ -25,9 +25,10 @@ import numpy as np
 from .errors import IntrudemError, check_positive, is_positive
 
 # the curves against H: name -> (summary series of the value, of its heights, unit,
-# statistic per height bin and member, the frames it takes)
+# statistic per height bin and member, (series of the frames' phases, the phase taken))
 CURVES = {
-    "beta": ("cone_frame_beta_deg", "cone_frame_height [m]", "deg", np.median, "loading"),
+    "beta": ("cone_frame_beta_deg", "cone_frame_height [m]", "deg", np.median,
+             ("cone_frame_phase", "loading")),
     "slow_area": ("zones_slow_area", "frame_height [m]", "m^2", np.mean, None),
     "intermediate_area": ("zones_intermediate_area", "frame_height [m]", "m^2", np.mean,
                           None),
@@ -176,7 +177,8 @@ class Ensemble:
              **{name: (("member", "H_bin"), c,
                        {"units": CURVES[name][2],
                         "long_name": f"{name} per H bin ({CURVES[name][3].__name__} of "
-                                     f"the {CURVES[name][4] or 'all'} frames)"})
+                                     f"the {(CURVES[name][4] or ('', 'all'))[1]} "
+                                     "frames)"})
                 for name, c in curves.items()}},
             coords={"member": [m.name for m in members],
                     "seed": ("member", [m.seed for m in members]),
@@ -214,12 +216,13 @@ class Ensemble:
 
         value_key, height_key, _, statistic, phase = spec
         series = summary.get("series", {})
-        if value_key not in series or height_key not in series:
+        needed = [value_key, height_key] + ([phase[0]] if phase else [])
+        if any(k not in series for k in needed):  # a report of an older intrudem
             return [math.nan] * (len(edges) - 1)
         v = np.array([_number(x) for x in series[value_key]])
         h = np.array([_number(x) for x in series[height_key]])
-        if phase is not None and "phase" in series and len(series["phase"]) == len(v):
-            v = np.where(np.asarray(series["phase"]) == phase, v, math.nan)
+        if phase is not None:
+            v = np.where(np.asarray(series[phase[0]]) == phase[1], v, math.nan)
         ok = np.isfinite(h)
         return binned(h[ok], v[ok], edges, statistic)["value"]
 

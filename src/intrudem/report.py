@@ -127,6 +127,7 @@ class ReportResults:
         if self.cone_phase is not None:  # each frame's cone (the ensemble bins it by H)
             out["cone_frame_height [m]"] = self.cone_phase.frame_heights
             out["cone_frame_beta_deg"] = self.cone_phase.frame_beta_deg
+            out["cone_frame_phase"] = list(self.cone_phase.labels)
         if self.percolation:
             out["percolates"] = [r.percolates for r in self.percolation]
             out["chain_contacts"] = [r.chain_contacts for r in self.percolation]

@@ -44,7 +44,7 @@ def member(name, seed, speed, drag, beta_loading, beta_rupture=80.0):
                              "unit": "deg"}],
                "series": {"frame_height [m]": list(frames), "phase": phase,
                           "cone_frame_height [m]": list(frames),
-                          "cone_frame_beta_deg": beta,
+                          "cone_frame_beta_deg": beta, "cone_frame_phase": phase,
                           "zones_slow_area": [1e-3] * len(frames)}}
     return MemberData(name, seed, {"pulloff.velocity": speed}, summary, h,
                       np.full_like(h, drag))
