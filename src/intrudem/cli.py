@@ -460,6 +460,9 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
                                                        "found complete") if k in starts)
     display.close(f"sweep in {out}: {len(states) - len(failed)} of {len(states)} members "
                   f"complete ({how}); summarise with: intrudem ensemble {out}")
+    for s in states.values():
+        for w in s.warnings:
+            typer.echo(f"warning: member {s.name}: {w}", err=True)
     if failed:
         for s in failed:
             typer.echo(f"error: member {s.name}: {s.error}", err=True)

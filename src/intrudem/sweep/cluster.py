@@ -134,6 +134,7 @@ class MemberState:
     error: str = ""
     start: str = ""  # how the pull-off began: started, resumed, found complete
     resumed_from: int | None = None
+    warnings: list = field(default_factory=list)  # the run's warnings, once each
     rate: list = field(default_factory=list)  # (time, done) of the first event of a stage
 
     def eta(self) -> float | None:
@@ -269,38 +270,43 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
     from ..errors import check_positive
 
     check_positive("threads per run", threads_per_run)
-    sweep = prepare_folder(sweep, out, threads_per_run)
-    cluster = None
-    if scheduler is None:
-        n = workers or max(cores() // threads_per_run, 1)
-        check_positive("workers", n)
-        cluster = local_cluster(n, threads_per_run)
-        client = Client(cluster)
-    else:
+    n = workers if workers is not None else max(cores() // threads_per_run, 1)
+    check_positive("workers", n)
+    cluster = client = None
+    if scheduler is not None:  # reached before anything is written
         try:
             client = Client(scheduler, timeout=20)
-        except OSError as err:
+        except (OSError, ValueError) as err:
             raise IntrudemError(f"cannot reach the Dask scheduler at {scheduler}: "
                                 f"{err}") from None
-    states = {m.name: MemberState(m.name) for m in sweep.members}
-    beds_of = {m.name: m.bed for m in sweep.members}
     try:
-        probe(client, out)
-        client.subscribe_topic(TOPIC, lambda event: _on_event(states, beds_of, event[1]))
-        futures = submit(client, sweep, out, report)
-        link = client.dashboard_link or ""
-        while True:
-            pending = _collect(states, futures)
-            if show:
-                show(states, link)
-            if not pending:
-                break
-            time.sleep(every)
+        sweep = prepare_folder(sweep, out, threads_per_run)
+        if client is None:
+            cluster = local_cluster(n, threads_per_run)
+            client = Client(cluster)
+        return _drive(client, sweep, out, report, show, every)
     finally:
-        client.close()
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
-    return states
+
+
+def _drive(client, sweep: Sweep, out: Path, report: bool, show, every: float):
+    """Probe, submit, and follow the members to their end."""
+    states = {m.name: MemberState(m.name) for m in sweep.members}
+    beds_of = {m.name: m.bed for m in sweep.members}
+    probe(client, out)
+    client.subscribe_topic(TOPIC, lambda event: _on_event(states, beds_of, event[1]))
+    futures = submit(client, sweep, out, report)
+    link = client.dashboard_link or ""
+    while True:
+        pending = _collect(states, futures)
+        if show:
+            show(states, link)
+        if not pending:
+            return states
+        time.sleep(every)
 
 
 def _on_event(states: dict[str, MemberState], beds_of: dict[str, str], msg: dict):
@@ -308,7 +314,11 @@ def _on_event(states: dict[str, MemberState], beds_of: dict[str, str], msg: dict
              [n for n, b in beds_of.items() if b == msg["member"]])  # a bed's users
     for name in names:
         s = states[name]
-        if s.status in ("done", "failed") or "warning" in msg:
+        if "warning" in msg:
+            if msg["warning"] not in s.warnings:
+                s.warnings.append(msg["warning"])
+            continue
+        if s.status in ("done", "failed"):
             continue
         if s.status != msg["stage"]:
             s.status, s.rate = msg["stage"], []
@@ -327,9 +337,12 @@ def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
         last = f["report"] or f["pulloff"]
         for stage in ("bed", "pulloff", "report"):
             fut = f[stage]
-            if fut is not None and fut.status == "error":
-                err = fut.exception()
-                s.status, s.error = "failed", f"{stage}: {type(err).__name__}: {err}"
+            if fut is not None and fut.status in ("error", "cancelled"):
+                if fut.status == "cancelled":  # e.g. the scheduler went away
+                    s.status, s.error = "failed", f"{stage}: cancelled by Dask"
+                else:
+                    err = fut.exception()
+                    s.status, s.error = "failed", f"{stage}: {type(err).__name__}: {err}"
                 break
         else:
             if s.status == "bed" and f["bed"] is not None and f["bed"].status == "finished":
