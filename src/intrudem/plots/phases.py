@@ -43,7 +43,8 @@ def cone_phase_axes(ax, result):
     ax.set_ylabel("cone opening angle beta [deg]")
     ax.set_title("per-frame fits, sides from the tips: median and quartiles", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # a run without fitted frames has none
+        ax.legend(fontsize=8)
     return ax
 
 

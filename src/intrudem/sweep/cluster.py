@@ -95,7 +95,22 @@ def pulloff_task(run_dir: str, bed: str | None) -> dict[str, Any]:
             "resumed_from": samples}
 
 
-def report_task(run_dir: str, _pulloff: dict) -> str:
+def report_is_current(folder: Path) -> bool:
+    """True when FOLDER/report/summary.json is newer than the run file."""
+    summary, run = Path(folder) / "report" / "summary.json", Path(folder) / "run.h5"
+    return summary.exists() and run.exists() and \
+        summary.stat().st_mtime >= run.stat().st_mtime
+
+
+def run_is_complete(folder: Path) -> bool:
+    """True when FOLDER holds a complete pull-off."""
+    from ..workflow import run_summary
+
+    return (Path(folder) / "run.h5").exists() and \
+        run_summary(folder)["status"] == "complete"
+
+
+def report_task(run_dir: str, _pulloff: dict | None) -> str:
     """Write RUN_DIR/report (the defaults of `intrudem report`) unless a report newer than
     the run file is there; returns the path of its summary.json."""
     from ..io.runfile import open_run
@@ -103,8 +118,7 @@ def report_task(run_dir: str, _pulloff: dict) -> str:
 
     folder = Path(run_dir)
     summary = folder / "report" / "summary.json"
-    if not (summary.exists() and
-            summary.stat().st_mtime >= (folder / "run.h5").stat().st_mtime):
+    if not report_is_current(folder):
         bar = _EventBar(folder.name, "report")
         with open_run(folder) as r:
             Report().make(r, folder / "report",
@@ -226,34 +240,44 @@ def probe(client, out: Path):
         raise IntrudemError("the Dask cluster has no workers")
 
 
+# first estimates of the tasks' durations: with them the scheduler sees a worker busy with
+# a pull-off as busy, and sends a ready report elsewhere rather than behind it (it keeps
+# its own averages once tasks finish)
+DURATIONS = {"bed": "4m", "pulloff": "30m", "report": "2m"}
+
+
 def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, dict]:
     """The sweep's graph: one bed task per shared bed that is still needed, one pull-off
-    task per member after its bed, one report task after each pull-off. Members go in
-    their order (a free worker takes the ready task of the earliest member), so that
-    finished members come early and in order. Returns {member: {'bed', 'pulloff',
-    'report': future or None}}."""
+    task per member not yet complete (after its bed), one report task per member whose
+    report is missing or older than its run (after its pull-off). Members go in their
+    order (a free worker takes the ready task of the earliest member), so that finished
+    members come early and in order. Returns {member: {'bed', 'pulloff', 'report':
+    future or None}}."""
     out = Path(out).resolve()
     run_id = uuid.uuid4().hex[:6]
     n = len(sweep.members)
     rank = {m.name: n - k for k, m in enumerate(sweep.members)}  # Dask: higher first
+    complete = {m.name: run_is_complete(out / m.name) for m in sweep.members}
     beds = {}
     for name, m in sweep.beds().items():
         users = [u for u in sweep.members if u.bed == name]
         needed = any(not (out / u.name / "bed.h5").exists()
                      and not (out / u.name / "run.h5").exists() for u in users)
-        if needed:
+        if needed:  # keys ("bed", name, id): the dashboard groups them as "bed"
             beds[name] = client.submit(prepare_task, m.config.to_toml(),
                                        str(out / BEDS / f"{name}.h5"), pure=False,
-                                       key=f"bed-{name}-{run_id}", priority=rank[m.name])
+                                       key=("bed", name, run_id), priority=rank[m.name])
     futures = {}
     for m in sweep.members:
-        bed = beds.get(m.bed)
-        pull = client.submit(pulloff_task, str(out / m.name), bed, pure=False,
-                             key=f"pulloff-{m.name}-{run_id}", priority=rank[m.name])
-        rep = (client.submit(report_task, str(out / m.name), pull, pure=False,
-                             key=f"report-{m.name}-{run_id}", priority=rank[m.name])
-               if report else None)
-        futures[m.name] = {"pulloff": pull, "report": rep, "bed": bed}
+        folder = str(out / m.name)
+        pull = None if complete[m.name] else client.submit(
+            pulloff_task, folder, beds.get(m.bed), pure=False,
+            key=("pulloff", m.name, run_id), priority=rank[m.name])
+        rep = None
+        if report and not (complete[m.name] and report_is_current(out / m.name)):
+            rep = client.submit(report_task, folder, pull, pure=False,
+                                key=("report", m.name, run_id), priority=rank[m.name])
+        futures[m.name] = {"bed": beds.get(m.bed), "pulloff": pull, "report": rep}
     return futures
 
 
@@ -281,6 +305,11 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
                                 f"{err}") from None
     try:
         sweep = prepare_folder(sweep, out, threads_per_run)
+        import dask
+
+        durations = dask.config.get("distributed.scheduler.default-task-durations", {})
+        dask.config.set({"distributed.scheduler.default-task-durations":
+                         {**DURATIONS, **durations}})
         if client is None:
             cluster = local_cluster(n, threads_per_run)
             client = Client(cluster)
@@ -334,7 +363,6 @@ def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
         s = states[name]
         if s.status in ("done", "failed"):
             continue
-        last = f["report"] or f["pulloff"]
         for stage in ("bed", "pulloff", "report"):
             fut = f[stage]
             if fut is not None and fut.status in ("error", "cancelled"):
@@ -347,12 +375,15 @@ def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
         else:
             if s.status == "bed" and f["bed"] is not None and f["bed"].status == "finished":
                 s.status, s.info = "waiting", "bed ready"
-            if f["pulloff"].status == "finished" and s.resumed_from is None:
-                outcome = f["pulloff"].result()
+            pull = f["pulloff"]
+            if s.resumed_from is None and (pull is None or pull.status == "finished"):
+                outcome = (pull.result() if pull is not None else
+                           {"start": "found complete", "resumed_from": 0})
                 s.start, s.resumed_from = outcome["start"], outcome["resumed_from"]
                 if f["report"] is not None and s.status != "report":
-                    s.status, s.rate, s.info = "report", [], ""
-            if last.status == "finished":
+                    s.status, s.rate, s.info, s.done, s.total = "report", [], "", 0.0, None
+            last = f["report"] or pull
+            if last is None or last.status == "finished":
                 s.status, s.done, s.total = "done", 1.0, 1.0
                 s.info = s.start + (f" from sample {s.resumed_from}"
                                     if s.start == "resumed" else "")
