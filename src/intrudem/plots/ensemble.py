@@ -99,10 +99,10 @@ def members(result, path) -> list[Path]:
                             capsize=2)
         ax.set_title(f"{q[j]} [{ds.unit.values[j]}]", fontsize=7)
         ax.set_xticks(range(len(ds.point)))
-        ax.set_xticklabels([str(p) for p in range(len(ds.point))], fontsize=6)
+        ax.set_xticklabels([_label(result, p) for p in range(len(ds.point))], fontsize=5)
         ax.tick_params(labelsize=6)
     fig.suptitle(f"headline numbers per bed (dots) and their mean with its "
-                 f"{100 * ds.attrs['confidence']:g} % interval (black); x: parameter point")
+                 f"{100 * ds.attrs['confidence']:g} % interval (black)")
     return save(fig, path)
 
 
