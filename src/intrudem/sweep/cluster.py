@@ -13,6 +13,7 @@ import json
 import os
 import time
 import uuid
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -31,8 +32,12 @@ class _EventBar:
 
     def __init__(self, member: str, stage: str, every: float = 2.0):
         self.member, self.stage, self.every, self.last = member, stage, every, -1e30
+        self.task_stage = stage
 
     def __call__(self, title: str) -> "_EventBar":
+        # a pull-off task that prepares its own bed first says so
+        self.stage = "bed" if title.startswith("preparing a bed") else self.task_stage
+        self.last = -1e30
         return self
 
     def _send(self, **msg):
@@ -69,8 +74,9 @@ def prepare_task(config_toml: str, path: str) -> str:
 
 
 def pulloff_task(run_dir: str, bed: str | None) -> dict[str, Any]:
-    """Drive the member in `run_dir` to its end: start it from a copy of `bed`, or resume
-    it from its checkpoint, or nothing when it is complete. Returns {'status',
+    """Drive the member in `run_dir` to its end: start it from a copy of the shared `bed`
+    (None: from its own bed, prepared first when missing, as `intrudem run` does), or
+    resume it from its checkpoint, or nothing when it is complete. Returns {'status',
     'start': 'started', 'resumed' or 'found complete', 'resumed_from': the samples on
     disk before (0 for a fresh start)}."""
     from ..io.files import copy_atomic
@@ -217,8 +223,10 @@ def local_cluster(workers: int, threads_per_run: int):
     from distributed import LocalCluster
 
     env = {"NUMBA_NUM_THREADS": str(max(threads_per_run, 1)), "OMP_NUM_THREADS": "1"}
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                        silence_logs=logging.ERROR, env=env)
+    with warnings.catch_warnings():  # another sweep holds :8787: the address printed is
+        warnings.filterwarnings("ignore", "Port .* is already in use")  # the one in use
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            silence_logs=logging.ERROR, env=env)
 
 
 def probe(client, out: Path):
@@ -260,10 +268,13 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, di
     complete = {m.name: run_is_complete(out / m.name) for m in sweep.members}
     beds = {}
     for name, m in sweep.beds().items():
-        users = [u for u in sweep.members if u.bed == name]
-        needed = any(not (out / u.name / "bed.h5").exists()
-                     and not (out / u.name / "run.h5").exists() for u in users)
-        if needed:  # keys ("bed", name, id): the dashboard groups them as "bed"
+        waiting = [u for u in sweep.members if u.bed == name
+                   and not (out / u.name / "bed.h5").exists()
+                   and not (out / u.name / "run.h5").exists()]
+        # a bed that one member needs is prepared by that member's pull-off task; a task
+        # of its own only for a shared one (a task without inputs runs as soon as a
+        # worker is free, ahead of ready pull-offs of earlier members)
+        if len(waiting) > 1 or (waiting and (out / BEDS / f"{name}.h5").exists()):
             beds[name] = client.submit(prepare_task, m.config.to_toml(),
                                        str(out / BEDS / f"{name}.h5"), pure=False,
                                        key=("bed", name, run_id), priority=rank[m.name])
