@@ -5,7 +5,6 @@ the middle of a pull-off; bad sweep files are refused with one line and exit 2."
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
