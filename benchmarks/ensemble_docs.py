@@ -18,13 +18,10 @@ import math
 import sys
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
 
-def _g(v, digits: int = 3) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "-"
-    if isinstance(v, int):
-        return str(v)
-    return f"{v:.{digits}g}"
+from intrudem.html import number as _g  # noqa: E402
 
 
 def table(ensemble: dict, compare: dict[str, dict], point: int = 0) -> str:

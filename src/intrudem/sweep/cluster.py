@@ -155,13 +155,13 @@ class MemberState:
     start: str = ""  # how the pull-off began: started, resumed, found complete
     resumed_from: int | None = None
     warnings: list = field(default_factory=list)  # the run's warnings, once each
-    rate: list = field(default_factory=list)  # (time, done) of the first event of a stage
+    since: tuple | None = None  # (monotonic time, done) at the first event of the stage
 
     def eta(self) -> float | None:
         """Seconds left of the current stage, from the rate since its first event."""
-        if not self.total or len(self.rate) < 1:
+        if not self.total or self.since is None:
             return None
-        t0, d0 = self.rate[0]
+        t0, d0 = self.since
         dt, dd = time.monotonic() - t0, self.done - d0
         return (self.total - self.done) * dt / dd if dd > 0 and dt > 0 else None
 
@@ -361,10 +361,10 @@ def _on_event(states: dict[str, MemberState], beds_of: dict[str, str], msg: dict
         if s.status in ("done", "failed"):
             continue
         if s.status != msg["stage"]:
-            s.status, s.rate = msg["stage"], []
+            s.status, s.since = msg["stage"], None
         s.done, s.total, s.info = msg["done"], msg["total"], msg["info"]
-        if not s.rate:
-            s.rate = [(time.monotonic(), s.done)]
+        if s.since is None:
+            s.since = (time.monotonic(), s.done)
 
 
 def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
@@ -392,7 +392,7 @@ def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
                            {"start": "found complete", "resumed_from": 0})
                 s.start, s.resumed_from = outcome["start"], outcome["resumed_from"]
                 if f["report"] is not None and s.status != "report":
-                    s.status, s.rate, s.info, s.done, s.total = "report", [], "", 0.0, None
+                    s.status, s.since, s.info, s.done, s.total = "report", None, "", 0.0, None
             last = f["report"] or pull
             if last is None or last.status == "finished":
                 s.status, s.done, s.total = "done", 1.0, 1.0

@@ -27,7 +27,6 @@ from ..errors import IntrudemError
 
 MANIFEST = "sweep.json"  # DIR/sweep.json: the sweep's members, written at its start
 BEDS = "beds"  # DIR/beds/NAME.h5: the beds shared by members
-RESERVED = ("seeds", "mode")  # keys of [sweep] that are not configuration keys
 
 
 @dataclass(frozen=True)
@@ -129,7 +128,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
     members: list[Member] = []
     for point in points or [()]:
         values = dict(zip(keys, point))
-        label = "_".join(f"{k}={_text(v)}" for k, v in values.items())
+        label = _label(values, keys)
         for seed in seeds:
             data = copy.deepcopy(start_dump)
             for k, v in values.items():
@@ -138,7 +137,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
             name = f"{label}_seed-{seed}" if label else f"seed-{seed}"
             cfg = from_dict(data, source=f"{source}: member {name}")
             # the bed's name: the seed and the swept values that the bed depends on
-            bed = "_".join([f"{k}={_text(values[k])}" for k in bed_keys] + [f"seed-{seed}"])
+            bed = "_".join(filter(None, [_label(values, bed_keys), f"seed-{seed}"]))
             members.append(Member(name, seed, values, cfg, bed))
     names = [m.name for m in members]
     if len(set(names)) != len(names):
@@ -196,9 +195,12 @@ def _set(d: dict, key: str, value):
     d[last] = value
 
 
-def _text(value) -> str:
-    text = f"{value:g}" if isinstance(value, float) else str(value)
-    return text.replace("/", "-")
+def _label(values: dict[str, Any], keys: list[str]) -> str:
+    """'key=value_key=value' of `keys` (floats with 6 significant digits, no '/'), the
+    part of a member's or a bed's folder name that its swept values make."""
+    text = [f"{k}={values[k]:g}" if isinstance(values[k], float) else f"{k}={values[k]}"
+            for k in keys]
+    return "_".join(text).replace("/", "-")
 
 
 def from_manifest(out: Path) -> Sweep:
