@@ -426,6 +426,10 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
               report: bool = typer.Option(True, "--report/--no-report",
                                           help="write each member's report (needed by "
                                           "intrudem ensemble)"),
+              longest_first: bool = typer.Option(
+                  False, "--longest-first", help="start the costliest pull-offs first "
+                  "(disks x steps per metre): the shortest whole sweep when members' "
+                  "costs differ; default member order"),
               check: bool = typer.Option(False, "--check", help="validate and list the "
                                          "members; run nothing")):
     """Run every member of a sweep (beds, pull-offs, reports) on Dask."""
@@ -449,7 +453,8 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
     display = SweepDisplay(f"sweep {plan.source}: {len(plan.members)} members in {out}")
     try:
         states = sw.run_sweep(plan, out, scheduler=scheduler, workers=workers,
-                              threads_per_run=threads_per_run, report=report, show=display)
+                              threads_per_run=threads_per_run, report=report, show=display,
+                              longest_first=longest_first)
     except KeyboardInterrupt:
         display.close()
         _fail(f"interrupted; the members resume from their checkpoints with: intrudem "

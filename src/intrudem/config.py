@@ -413,6 +413,21 @@ class Config(_Section):
         """The full configuration as TOML (None values are left out: defaults apply)."""
         return tomli_w.dumps(_drop_none(self.model_dump(mode="json")))
 
+    def flat(self) -> dict[str, Any]:
+        """The full configuration as {'section.key': value} (None values left out)."""
+        return flatten(_drop_none(self.model_dump(mode="json")))
+
+
+def flatten(table: dict, prefix: str = "") -> dict[str, Any]:
+    """{'a': {'b': 1}} -> {'a.b': 1}."""
+    out = {}
+    for k, v in table.items():
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
 
 def reference_markdown() -> str:
     """Every key of the configuration as Markdown tables (docs/configuration.md)."""

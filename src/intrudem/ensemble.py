@@ -39,19 +39,21 @@ STATS = ("mean", "std", "sem", "ci_low", "ci_high", "n")
 
 @dataclasses.dataclass
 class MemberData:
-    """A finished member: its name, seed, swept values, its report's summary and its
-    drag force (intruder height H [m], F [N/m])."""
+    """A finished member: its name, seed, swept values, its report's summary, its drag
+    force (intruder height H [m], F [N/m]) and its configuration."""
     name: str
     seed: int
     values: dict[str, Any]
     summary: dict
     height: np.ndarray
     drag_force: np.ndarray
+    config: Any = None
 
 
 def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
     """(finished members, names of the unfinished ones, swept keys) of a sweep folder
     (its sweep.json), or of any folder of run folders (no swept keys)."""
+    from .config import load
     from .io.files import is_run_folder
     from .io.runfile import open_run
     from .sweep.spec import MANIFEST, from_manifest
@@ -66,8 +68,6 @@ def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
     else:
         listed, keys = [], []
         for sub in sorted(p for p in folder.iterdir() if is_run_folder(p)):
-            from .config import load
-
             listed.append((sub.name, load(sub / "config.toml").seed, {}))
     if not listed:
         raise IntrudemError(f"{folder}: no sweep.json and no run folders in it")
@@ -85,16 +85,24 @@ def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
         with open_run(folder / name) as r:
             ts = r.timeseries
             h, f = ts["intruder_height"].values, ts["drag_force"].values
-        done.append(MemberData(name, seed, values, summary, h, f))
+        done.append(MemberData(name, seed, values, summary, h, f,
+                               load(folder / name / "config.toml")))
     return done, waiting, keys
 
 
+INTERVALS = {"bootstrap": "bootstrap (BCa; percentile where BCa is undefined) of the mean "
+                          "over beds",
+             "t": "Student t interval of the mean over beds, mean +- t(n - 1) sem"}
+
+
 def bed_statistics(x, confidence: float = 0.95, resamples: int = 9999,
-                   seed: int = 0) -> dict[str, float]:
+                   seed: int = 0, interval: str = "bootstrap") -> dict[str, float]:
     """Over the finite values x (one per bed): mean, std (n - 1), sem = std / sqrt(n),
-    the `confidence` bootstrap interval of the mean (BCa; the percentile interval where
-    BCa is undefined), n. NaN where n is too small (1 value: no spread)."""
-    from scipy.stats import bootstrap
+    the `confidence` interval of the mean, n. interval: "bootstrap" (BCa; the percentile
+    interval where BCa is undefined) or "t" (Student: the one that keeps its coverage on
+    two to five beds, where a bootstrap has too few distinct resamples). NaN where n is
+    too small (1 value: no spread)."""
+    from scipy.stats import bootstrap, t
 
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
@@ -108,6 +116,10 @@ def bed_statistics(x, confidence: float = 0.95, resamples: int = 9999,
         return out
     out["std"] = float(x.std(ddof=1))
     out["sem"] = out["std"] / math.sqrt(n)
+    if interval == "t":
+        half = float(t.ppf(0.5 + confidence / 2, n - 1)) * out["sem"]
+        out["ci_low"], out["ci_high"] = out["mean"] - half, out["mean"] + half
+        return out
     if np.ptp(x) == 0:  # all beds agree: no interval to resample
         out["ci_low"] = out["ci_high"] = out["mean"]
         return out
@@ -126,10 +138,12 @@ def bed_statistics(x, confidence: float = 0.95, resamples: int = 9999,
 class Ensemble:
     """Statistics over beds. confidence: of the bootstrap interval; resamples: its
     bootstrap samples (seeded: the same numbers every time); drag_bin [m]: the H bins of
-    the mean drag force curve; height_bin [m]: those of beta and the zone areas."""
+    the mean drag force curve; height_bin [m]: those of beta and the zone areas;
+    interval: "bootstrap" or "t" (see `bed_statistics`)."""
 
     def __init__(self, confidence: float = 0.95, resamples: int = 9999, seed: int = 0,
-                 drag_bin: float = 1e-3, height_bin: float = 1e-2):
+                 drag_bin: float = 1e-3, height_bin: float = 1e-2,
+                 interval: str = "bootstrap"):
         if not (is_positive(confidence) and confidence < 1):
             raise IntrudemError(f"confidence must lie strictly between 0 and 1, got "
                                 f"{confidence!r}")
@@ -138,6 +152,10 @@ class Ensemble:
         self.seed = seed
         self.drag_bin = check_positive("drag_bin", drag_bin, "m")
         self.height_bin = check_positive("height_bin", height_bin, "m")
+        if interval not in INTERVALS:
+            raise IntrudemError(f"interval must be one of {sorted(INTERVALS)}, got "
+                                f"{interval!r}")
+        self.interval = interval
 
     def compute(self, folder: Path) -> "EnsembleResult":
         members, waiting, keys = read_members(folder)
@@ -151,11 +169,13 @@ class Ensemble:
         import xarray as xr
 
         from .analysis import binned
+        from .convergence import convergence_flags
+        from .numbers import study_numbers
 
         points = list(dict.fromkeys(tuple(m.values.get(k) for k in keys) for m in members))
         point_of = np.array([points.index(tuple(m.values.get(k) for k in keys))
                              for m in members])
-        heads = [{r["quantity"]: r for r in m.summary["headline"]} for m in members]
+        heads = [{r["quantity"]: r for r in study_numbers(m.summary)} for m in members]
         quantities = list(dict.fromkeys(q for h in heads for q in h))
         unit = [next(h[q]["unit"] for h in heads if q in h) for q in quantities]
         value = np.array([[_number(h.get(q, {}).get("value")) for q in quantities]
@@ -194,8 +214,7 @@ class Ensemble:
                    "members_waiting": len(waiting), "waiting": ", ".join(waiting),
                    "swept_keys": ", ".join(keys), "confidence": self.confidence,
                    "resamples": self.resamples,
-                   "interval": "bootstrap (BCa; percentile where BCa is undefined) of the "
-                               "mean over beds",
+                   "interval": INTERVALS[self.interval],
                    "std": "sample standard deviation over beds (n - 1)",
                    "sem": "std / sqrt(n)"})
         for name, units in [("value", None), ("drag_force", "N/m"),
@@ -208,7 +227,10 @@ class Ensemble:
                     "units": "count" if s == "n" else (units or "see the unit coordinate"),
                     "long_name": f"{s} over beds" + ("" if name == "value" else
                                                       f" of {name}")})
-        return EnsembleResult(ds, [m.name for m in members], waiting, keys)
+        flags = [convergence_flags(next(m.config for m, q in zip(members, point_of)
+                                        if q == p))
+                 if members[0].config is not None else {} for p in range(len(points))]
+        return EnsembleResult(ds, [m.name for m in members], waiting, keys, flags)
 
     def _curve(self, summary: dict, spec, edges) -> list[float]:
         """One member's curve on the common H bins (NaN where it has no frames)."""
@@ -233,7 +255,8 @@ class Ensemble:
         for p in range(points):
             block = values[point_of == p].reshape(np.sum(point_of == p), -1)
             for j in range(block.shape[1]):
-                st = bed_statistics(block[:, j], self.confidence, self.resamples, self.seed)
+                st = bed_statistics(block[:, j], self.confidence, self.resamples,
+                                    self.seed, self.interval)
                 for s in STATS:
                     out[s][p].reshape(-1)[j] = st[s]
         out["n"] = out["n"].astype(int)
@@ -247,18 +270,27 @@ def _number(v) -> float:
 @dataclasses.dataclass
 class EnsembleResult:
     """The ensemble as an xarray Dataset (see `Ensemble.compute_members`), the finished
-    and waiting members and the swept keys."""
+    and waiting members, the swept keys and, per point, the stiffness study's verdicts
+    at its k_n and dt (`convergence_flags`)."""
     dataset: Any
     finished: list[str]
     waiting: list[str]
     keys: list[str]
+    convergence: list[dict] = dataclasses.field(default_factory=list)
+
+    def flags(self, point: int) -> dict:
+        return self.convergence[point] if self.convergence else {}
 
     def table(self, point: int = 0) -> list[dict[str, Any]]:
-        """The headline numbers of one point: quantity, unit and the STATS."""
+        """The headline numbers of one point: quantity, unit, the STATS and the stiffness
+        study's verdict."""
+        from .convergence import status_of
+
         ds = self.dataset.isel(point=point)
         return [{"quantity": str(q), "unit": str(ds.unit.values[i]),
                  **{s: (int(ds[s].values[i]) if s == "n" else _clean(ds[s].values[i]))
-                    for s in STATS}}
+                    for s in STATS},
+                 "convergence": status_of(self.flags(point), str(q))}
                 for i, q in enumerate(ds.quantity.values)]
 
     def point_values(self, point: int) -> dict[str, Any]:
@@ -271,6 +303,7 @@ class EnsembleResult:
                 "waiting": self.waiting, "swept_keys": self.keys,
                 "confidence": ds.attrs["confidence"], "interval": ds.attrs["interval"],
                 "points": [{"values": self.point_values(p), "numbers": self.table(p),
+                            "convergence": self.flags(p),
                             "members": [str(m) for m in ds.member.values[
                                 ds.member_point.values == p]]}
                            for p in range(len(ds.point))],
@@ -300,6 +333,7 @@ class EnsembleResult:
                 out / "ensemble.html"]
 
     def page(self, out: Path, figures: list[Path]) -> dict:
+        from .convergence import FLAGGED
         from .html import UNIT_SHOWN, embed, number
 
         ds = self.dataset
@@ -311,12 +345,13 @@ class EnsembleResult:
             rows = [(r["quantity"], number(r["mean"]),
                      f"{number(r['ci_low'])} to {number(r['ci_high'])}",
                      number(r["std"], 2), number(r["sem"], 2), r["n"],
-                     UNIT_SHOWN.get(r["unit"], r["unit"])) for r in self.table(p)]
-            points.append({"label": label, "rows": rows})
+                     UNIT_SHOWN.get(r["unit"], r["unit"]), r["convergence"])
+                    for r in self.table(p)]
+            points.append({"label": label, "rows": rows, "convergence": self.flags(p)})
         return {"source": ds.attrs["source"], "finished": len(self.finished),
                 "total": len(self.finished) + len(self.waiting),
                 "waiting": self.waiting, "confidence": conf, "points": points,
-                "interval": ds.attrs["interval"],
+                "interval": ds.attrs["interval"], "flagged": FLAGGED,
                 "figures": [e for e in map(embed, figures) if e]}
 
 

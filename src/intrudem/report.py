@@ -32,6 +32,8 @@ from .analysis.result import clean
 from .errors import IntrudemError, check_positive
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
+from .convergence import FLAGGED, convergence_flags, status_of
+from .numbers import derived_rows
 
 # the per-frame quantities of bed_state, ForceNetwork and Friction kept under "series"
 BED_SERIES = ("free_surface", "solid_fraction")
@@ -99,6 +101,8 @@ class ReportResults:
     zones_phase: ZonePhaseResult | None = None  # zone fractions by phase and H
     friction_height: FrictionHeightResult | None = None  # mu* and sliding against H
     vortex_heights: np.ndarray | None = None  # (T,) [m] H of the vortices' frames
+    # the stiffness study's verdicts at the run's k_n and dt (convergence_flags)
+    convergence: dict | None = None
 
     GROUPS = ("drag", "network", "friction", "zones", "cone", "bed")
 
@@ -187,10 +191,13 @@ class ReportResults:
                   "cone_beta_error_deg": self.cone.bin_beta_error_deg,
                   **self.extra_series()}
         snap = self.maps.snapshot
+        flags = self.convergence or {}
         return clean({
             "run": self.run, "parameters": self.parameters,
-            "headline": [dict(zip(("quantity", "value", "error", "unit", "note"), r))
+            "headline": [{**dict(zip(("quantity", "value", "error", "unit", "note"), r)),
+                          "convergence": status_of(flags, r[0])}
                          for r in self.headline()[1]],
+            "convergence": flags,
             "drag": self.drag.to_dict(),
             "network": {"snapshot_height": self.series["frame_height"][snap],
                         **self.network.to_dict()},
@@ -206,7 +213,9 @@ class ReportResults:
                       "dilatancy": "phi_start / phi_end - 1: relative growth of the bed's "
                                    "volume below its free surface",
                       "headline": "values in the units shown (lengths in mm); error: the "
-                                  "spread or fit error named in note"}})
+                                  "spread or fit error named in note; convergence: the "
+                                  "stiffness study's verdict at this run's k_n and dt "
+                                  "(docs/validation.md)"}})
 
     def cone_angle(self) -> tuple[float, float, float, str]:
         """The study's beta [deg], its error [deg], H_beta [m] and how they were
@@ -285,6 +294,7 @@ class ReportResults:
             rows.append(("frames with a vortex at the left / right tip",
                          v["fraction"][0], None, "1",
                          f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
+        rows += derived_rows({"drag": d, **extra})
         beta, beta_err, _, beta_how = self.cone_angle()
         text = [
             f"The intruder was pulled up from H = {_g(h[0] * mm)} to {_g(h[-1] * mm)} mm at "
@@ -535,7 +545,8 @@ class Report:
             vortices=VortexResult.concatenate(vortex_parts) if vortex_parts else None,
             phases=phases, cone_phase=cone_phase, zones_phase=zones_phase,
             friction_height=friction_height,
-            vortex_heights=heights[frame_ks] if vortex_parts else None)
+            vortex_heights=heights[frame_ks] if vortex_parts else None,
+            convergence=convergence_flags(cfg))
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
@@ -619,6 +630,7 @@ def render_html(results: ReportResults, out: Path) -> str:
     figures of out (embedded: the page is self-contained), the key tables."""
     summary = results.to_dict()
     text, rows = results.headline()
+    flags = results.convergence or {}
     sections = [{"title": title, "caption": caption,
                  "figures": [e for e in (embed(out / n) for n in names) if e]} for title, names, _, caption
                 in SECTIONS]
@@ -628,8 +640,9 @@ def render_html(results: ReportResults, out: Path) -> str:
               if g in summary]  # the issue-13 groups need contact tables
     return render("report.html.j2",
         path=results.run["path"], sentences=text,
-        headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note)
-                  for q, v, e, u, note in rows],
+        headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note,
+                   status_of(flags, q)) for q, v, e, u, note in rows],
+        convergence=flags, flagged=FLAGGED,
         sections=sections, movie=embed(out / movie) if movie else None,
         tables=[(g, _key_rows(summary, g)) for g in groups],
         parameters=json.dumps(summary["parameters"], indent=1))

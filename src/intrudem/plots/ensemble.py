@@ -112,6 +112,8 @@ def against(result, key: str, path) -> list[Path]:
     q = ds.quantity.values
     x = np.asarray(ds[key].values)
     numeric = np.issubdtype(x.dtype, np.number)
+    # a parameter over decades (a stiffness) reads on a log axis
+    log = numeric and np.all(x > 0) and x.max() > 10 * x.min()
     fig, axs = _grid(len(q))
     others = [k for k in result.keys if k != key]
     groups = {}
@@ -132,6 +134,8 @@ def against(result, key: str, path) -> list[Path]:
                 ax.set_xticklabels([str(x[p]) for p in ps], fontsize=6)
         ax.set_title(f"{q[j]} [{ds.unit.values[j]}]", fontsize=7)
         ax.tick_params(labelsize=6)
+        if log:
+            ax.set_xscale("log")
     axs[0].set_xlabel(key, fontsize=7)
     if others:
         axs[0].legend(fontsize=5)

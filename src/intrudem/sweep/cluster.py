@@ -254,20 +254,22 @@ def probe(client, out: Path):
 DURATIONS = {"bed": "4m", "pulloff": "30m", "report": "2m"}
 
 
-def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, dict]:
+def submit(client, sweep: Sweep, out: Path, report: bool = True,
+           longest_first: bool = False) -> dict[str, dict]:
     """The sweep's graph: one bed task per shared bed that is still needed, one pull-off
     task per member not yet complete (after its bed), one report task per member whose
     report is missing or older than its run (after its pull-off). Members go in their
     order (a free worker takes the ready task of the earliest member), so that finished
-    members come early and in order. Returns {member: {'bed', 'pulloff', 'report':
-    future or None}}."""
+    members come early and in order; with `longest_first`, in the order of their cost
+    (`Member.cost`), which makes the whole sweep shortest when costs differ. Returns
+    {member: {'bed', 'pulloff', 'report': future or None}}."""
     out = Path(out).resolve()
     run_id = uuid.uuid4().hex[:6]
-    n = len(sweep.members)
-    rank = {m.name: n - k for k, m in enumerate(sweep.members)}  # Dask: higher first
-    complete = {m.name: run_is_complete(out / m.name) for m in sweep.members}
-    beds = {}
-    for name, m in sweep.beds().items():
+    # sorted is stable: members of equal cost keep their order
+    order = sorted(sweep.members, key=lambda m: -m.cost) if longest_first else sweep.members
+    rank = {m.name: len(order) - k for k, m in enumerate(order)}  # Dask: higher first
+    shared = set()
+    for name in sweep.beds():
         waiting = [u for u in sweep.members if u.bed == name
                    and not (out / u.name / "bed.h5").exists()
                    and not (out / u.name / "run.h5").exists()]
@@ -275,31 +277,37 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True) -> dict[str, di
         # of its own only for a shared one (a task without inputs runs as soon as a
         # worker is free, ahead of ready pull-offs of earlier members)
         if len(waiting) > 1 or (waiting and (out / BEDS / f"{name}.h5").exists()):
-            beds[name] = client.submit(prepare_task, m.config.to_toml(),
-                                       str(out / BEDS / f"{name}.h5"), pure=False,
-                                       key=("bed", name, run_id), priority=rank[m.name])
-    futures = {}
-    for m in sweep.members:
+            shared.add(name)
+    # submitted in priority order: a task that finds a worker idle starts at once, before
+    # the scheduler has seen the later, higher-priority ones
+    beds, futures = {}, {}
+    for m in order:
+        if m.bed in shared and m.bed not in beds:
+            beds[m.bed] = client.submit(prepare_task, m.config.to_toml(),
+                                        str(out / BEDS / f"{m.bed}.h5"), pure=False,
+                                        key=("bed", m.bed, run_id), priority=rank[m.name])
         folder = str(out / m.name)
-        pull = None if complete[m.name] else client.submit(
+        complete = run_is_complete(out / m.name)
+        pull = None if complete else client.submit(
             pulloff_task, folder, beds.get(m.bed), pure=False,
             key=("pulloff", m.name, run_id), priority=rank[m.name])
         rep = None
-        if report and not (complete[m.name] and report_is_current(out / m.name)):
+        if report and not (complete and report_is_current(out / m.name)):
             rep = client.submit(report_task, folder, pull, pure=False,
                                 key=("report", m.name, run_id), priority=rank[m.name])
         futures[m.name] = {"bed": beds.get(m.bed), "pulloff": pull, "report": rep}
-    return futures
+    return {m.name: futures[m.name] for m in sweep.members}
 
 
 def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
               workers: int | None = None, threads_per_run: int = 1, report: bool = True,
               show: Callable[[dict[str, MemberState], str], None] | None = None,
-              every: float = 1.0) -> dict[str, MemberState]:
+              every: float = 1.0, longest_first: bool = False) -> dict[str, MemberState]:
     """Run every member of `sweep` under OUT to its end (and its report); returns the
     members' final states. `scheduler`: the address of a running Dask scheduler; default
     a LocalCluster of `workers` (default cores / threads_per_run) processes. `show` is
-    called with the states and the dashboard address every `every` seconds."""
+    called with the states and the dashboard address every `every` seconds.
+    `longest_first`: start the costliest pull-offs first (see `submit`)."""
     from distributed import Client
 
     from ..errors import check_positive
@@ -324,7 +332,7 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
         if client is None:
             cluster = local_cluster(n, threads_per_run)
             client = Client(cluster)
-        return _drive(client, sweep, out, report, show, every)
+        return _drive(client, sweep, out, report, show, every, longest_first)
     finally:
         if client is not None:
             client.close()
@@ -332,13 +340,14 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
             cluster.close()
 
 
-def _drive(client, sweep: Sweep, out: Path, report: bool, show, every: float):
+def _drive(client, sweep: Sweep, out: Path, report: bool, show, every: float,
+           longest_first: bool):
     """Probe, submit, and follow the members to their end."""
     states = {m.name: MemberState(m.name) for m in sweep.members}
     beds_of = {m.name: m.bed for m in sweep.members}
     probe(client, out)
     client.subscribe_topic(TOPIC, lambda event: _on_event(states, beds_of, event[1]))
-    futures = submit(client, sweep, out, report)
+    futures = submit(client, sweep, out, report, longest_first)
     link = client.dashboard_link or ""
     while True:
         pending = _collect(states, futures)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..config import Config, from_dict, from_toml, load
+from ..config import Config, flatten, from_dict, from_toml, load
 from ..errors import IntrudemError
 
 MANIFEST = "sweep.json"  # DIR/sweep.json: the sweep's members, written at its start
@@ -38,6 +38,13 @@ class Member:
     values: dict[str, Any]
     config: Config
     bed: str
+
+    @property
+    def cost(self) -> float:
+        """The pull-off's relative cost: disks x time steps per metre of travel
+        [1/m]; it orders members longest first (`intrudem sweep --longest-first`)."""
+        c = self.config
+        return c.particles.count / (c.time_step * abs(c.pulloff.velocity))
 
 
 @dataclass
@@ -101,7 +108,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
     if mode not in ("product", "zip"):
         raise IntrudemError(f"{source}: [sweep] mode = {mode!r}: give \"product\" or "
                             "\"zip\"")
-    swept = _flatten(table)
+    swept = flatten(table)  # {'pulloff': {'velocity': ..}} and {'pulloff.velocity': ..} alike
     fields = _leaf_keys(start.model_dump(mode="json"))
     for key, values in swept.items():
         if key == "seed":
@@ -167,17 +174,6 @@ def _merge(base: dict, over: dict) -> dict:
     for k, v in over.items():
         out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
             else v
-    return out
-
-
-def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
-    """{'pulloff': {'velocity': [...]}} and {'pulloff.velocity': [...]} alike."""
-    out = {}
-    for k, v in table.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
     return out
 
 

@@ -1,0 +1,307 @@
+"""The stiffness study (docs/validation.md): every number of the report, over beds, at
+several contact stiffnesses k_n, against the stiffest level, and the verdicts that the
+package ships (data/convergence.json) so that every report and ensemble flags the
+numbers whose convergence the study did not show at the run's k_n and dt.
+
+    result = Convergence().compute(["runs/convergence", "runs/ensemble-fast"])
+    result.markdown()                    # the table of docs/validation.md
+    result.write("docs/convergence")     # ensemble files, figures, convergence.json
+    convergence_flags(config)            # {quantity: {"status", "note"}} for one run
+
+A level is the members' k_n; members of several folders (sweeps, or folders of run
+folders) are pooled when their configurations agree apart from the seed, the threads
+and k_n, and a seed that two folders both ran at one level counts once (the runs are
+bit-identical).
+
+At each level: the mean over beds and its Student t interval (`confidence`, 95 %; the
+bootstrap undercovers on three beds). Against the reference (the stiffest level), the
+difference in units of the combined interval, z = (m - m_ref) / sqrt(h^2 + h_ref^2), h
+the half-widths. Verdict: "converged" when the difference and its combined interval lie
+within `tolerance` (10 %) of the reference, |m - m_ref| + sqrt(h^2 + h_ref^2) <= tol
+|m_ref|; "not converged" when |z| > 1; "not shown" otherwise (too few beds, or intervals
+too wide to tell).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .ensemble import _clean
+from .errors import IntrudemError, is_positive
+
+KEY = "contact.kn"  # the study's level
+VERDICTS = ("converged", "not converged", "not shown")
+FLAGGED = ("not converged", "not shown", "not studied")  # flagged in reports
+SHIPPED = "convergence.json"  # intrudem/data/: the verdicts of the study
+# the parts of a configuration that make the study's system (a run of another system
+# gets the verdicts with a note)
+SYSTEM = ("particles", "cell", "material", "intruder", "pulloff")
+
+
+class Convergence:
+    """The study over levels of k_n. confidence: of the intervals; tolerance: the
+    relative difference from the reference accepted as converged; drag_bin, height_bin
+    [m]: the H bins of the curves (as in `Ensemble`)."""
+
+    def __init__(self, confidence: float = 0.95, tolerance: float = 0.1,
+                 drag_bin: float = 1e-3, height_bin: float = 1e-2):
+        from .ensemble import Ensemble
+
+        if not is_positive(tolerance):
+            raise IntrudemError(f"tolerance must be > 0, got {tolerance!r}")
+        self.tolerance = float(tolerance)
+        self.ensemble = Ensemble(confidence=confidence, drag_bin=drag_bin,
+                                 height_bin=height_bin, interval="t")
+
+    def compute(self, folders: list[Path]) -> "ConvergenceResult":
+        members, waiting, pooled, planned = gather(folders)
+        if not members:
+            raise IntrudemError(f"{', '.join(map(str, folders))}: no finished member yet "
+                                f"({len(waiting)} waiting)")
+        ens = self.ensemble.compute_members(members, waiting, [KEY],
+                                            ", ".join(map(str, folders)))
+        return ConvergenceResult(ens, self.tolerance, pooled, members[0].config, planned)
+
+
+def gather(folders: list[Path]):
+    """(members sorted by k_n and seed, with values {KEY: k_n}; names waiting; names
+    left out as duplicates of a seed already counted at their level; the levels planned,
+    finished or not)."""
+    from .ensemble import read_members
+    from .sweep.spec import MANIFEST, from_manifest
+
+    members, waiting, pooled, seen, planned = [], [], [], {}, set()
+    reference = None
+    for folder in map(Path, folders):
+        done, wait, _ = read_members(folder)
+        waiting += [f"{folder.name}/{w}" for w in wait]
+        if (folder / MANIFEST).exists():
+            planned |= {m.config.law.kn for m in from_manifest(folder).members}
+        for m in done:
+            cfg = m.config
+            sig = signature(cfg)
+            if reference is None:
+                reference = (f"{folder.name}/{m.name}", sig)
+            elif sig != reference[1]:
+                key = next(k for k in sorted(set(sig) | set(reference[1]))
+                           if sig.get(k) != reference[1].get(k))
+                raise IntrudemError(
+                    f"{folder.name}/{m.name} differs from {reference[0]} in {key} "
+                    f"({sig.get(key)!r} against {reference[1].get(key)!r}); the study "
+                    "pools only members that differ in seed, threads and contact.kn")
+            kn = cfg.law.kn
+            if (kn, m.seed) in seen:
+                pooled.append(f"{folder.name}/{m.name} (as {seen[kn, m.seed]})")
+                continue
+            seen[kn, m.seed] = f"{folder.name}/{m.name}"
+            members.append(dataclasses.replace(m, values={KEY: kn}))
+            planned.add(kn)
+    members.sort(key=lambda m: (m.values[KEY], m.seed))
+    return members, waiting, pooled, sorted(planned)
+
+
+def signature(cfg) -> dict[str, Any]:
+    """The configuration as flat keys, without what the study varies or ignores: seed,
+    time.threads, contact.kn; the filling's k_n as the one used (a plain filling at
+    3e6 N/m and a soft one at 3e6 N/m are the same bed)."""
+    flat = cfg.flat()
+    for k in ("seed", "time.threads", KEY):
+        flat.pop(k, None)
+    flat["preparation.fill_kn"] = cfg.fill_law.kn
+    return flat
+
+
+@dataclasses.dataclass
+class ConvergenceResult:
+    """The ensemble over levels (points: k_n ascending, t intervals) and the comparison
+    with the stiffest level: diff, z, verdict (point, quantity). Until the stiffest
+    planned level has a finished bed there is no reference: every verdict is "not
+    shown"."""
+    ensemble: Any
+    tolerance: float
+    pooled: list[str]
+    config: Any  # the first member's: the study's system and time-step rule
+    planned: list[float] = dataclasses.field(default_factory=list)
+
+    def __post_init__(self):
+        ds = self.ensemble.dataset
+        mean, lo, hi = (ds[s].values for s in ("mean", "ci_low", "ci_high"))
+        half = 0.5 * (hi - lo)
+        ref = self.reference
+        self.diff = mean - mean[ref]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            combined = np.hypot(half, half[ref])
+            self.z = self.diff / combined
+        verdict = np.full(mean.shape, "not shown", dtype=object)
+        verdict[np.abs(self.z) > 1] = "not converged"
+        verdict[np.abs(self.diff) + combined <= self.tolerance * np.abs(mean[ref])] = \
+            "converged"
+        verdict[ref] = "reference"
+        if not self.has_reference:
+            verdict[:] = "not shown"
+        self.verdict = verdict
+
+    @property
+    def has_reference(self) -> bool:
+        """Whether the stiffest planned level has a finished bed."""
+        return not self.planned or max(self.levels) >= max(self.planned)
+
+    @property
+    def levels(self) -> list[float]:
+        return [float(v) for v in self.ensemble.dataset[KEY].values]
+
+    @property
+    def reference(self) -> int:
+        return int(np.argmax(self.levels))
+
+    def rows(self) -> list[dict]:
+        """Per quantity: unit, and per level n, mean, ci_low, ci_high, z, verdict."""
+        ds = self.ensemble.dataset
+        out = []
+        for j, q in enumerate(ds.quantity.values):
+            out.append({"quantity": str(q), "unit": str(ds.unit.values[j]), "levels": [
+                {KEY: kn, "n": int(ds["n"].values[p, j]),
+                 **{s: _clean(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
+                 "z": _clean(self.z[p, j]), "verdict": str(self.verdict[p, j])}
+                for p, kn in enumerate(self.levels)]})
+        return out
+
+    def beds(self) -> list[int]:
+        """The number of finished beds at each level."""
+        ds = self.ensemble.dataset
+        return [int(np.sum(ds.member_point.values == p)) for p in range(len(self.levels))]
+
+    def markdown(self) -> str:
+        """The table: a row per number, a column per level with mean +- half-width of
+        the interval, z and the verdict."""
+        from .html import UNIT_SHOWN, number
+
+        beds = self.beds()
+        head = ["quantity", "unit"] + [
+            f"k_n = {kn:.3g} N/m ({b} beds)"
+            f"{' reference' if p == self.reference and self.has_reference else ''}"
+            for p, (kn, b) in enumerate(zip(self.levels, beds))]
+        lines = [] if self.has_reference else [
+            f"No reference yet: the stiffest planned level, {max(self.planned):.3g} N/m, "
+            "has no finished bed; every verdict is \"not shown\".\n"]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in self.rows():
+            cells = [r["quantity"].replace("|", "\\|"), UNIT_SHOWN.get(r["unit"], r["unit"])]
+            for lv in r["levels"]:
+                if lv["mean"] is None:
+                    cells.append("")
+                    continue
+                half = (None if lv["ci_low"] is None else
+                        0.5 * (lv["ci_high"] - lv["ci_low"]))
+                text = number(lv["mean"]) + ("" if half is None else f" ± {number(half, 2)}")
+                if lv["verdict"] != "reference":
+                    z = "" if lv["z"] is None else f"z = {lv['z']:+.1f}, "
+                    text += f"; {z}{lv['verdict']}"
+                cells.append(text)
+            lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
+    def verdicts(self) -> dict:
+        """The shipped table (data/convergence.json): the levels, the study's system and
+        time-step rule, and per quantity its verdict at each level."""
+        ds = self.ensemble.dataset
+        first = ds.member.values[0]
+        return {"format": 1, "source": ds.attrs["source"], "key": KEY,
+                "levels [N/m]": self.levels, "planned [N/m]": self.planned,
+                "reference [N/m]": (self.levels[self.reference] if self.has_reference
+                                    else None),
+                "beds": self.beds(), "members_waiting": len(self.ensemble.waiting),
+                "confidence": ds.attrs["confidence"], "tolerance": self.tolerance,
+                "dt_fraction": self.config.time_step / self.config.dt_critical,
+                "system": _system(self.config), "first_member": str(first),
+                "numbers": {r["quantity"]: {"unit": r["unit"],
+                                            "verdicts": [lv["verdict"] for lv in r["levels"]]}
+                            for r in self.rows()}}
+
+    def to_dict(self) -> dict:
+        return {**self.verdicts(), "rows": self.rows(), "pooled": self.pooled,
+                "waiting": self.ensemble.waiting}
+
+    def write(self, out: Path) -> list[Path]:
+        """OUT/: the ensemble's files and figures (ensemble.nc, .json, .html, PNG) and
+        convergence.json (the table and the verdicts) and convergence.md (the table)."""
+        from .io.files import replacing
+
+        out = Path(out)
+        paths = self.ensemble.write(out)
+        with replacing(out / "convergence.json") as tmp:
+            tmp.write_text(json.dumps(self.to_dict(), indent=1))
+        with replacing(out / "convergence.md") as tmp:
+            tmp.write_text(self.markdown())
+        return paths + [out / "convergence.json", out / "convergence.md"]
+
+
+def shipped() -> dict | None:
+    """The verdicts shipped with the package (None before the study has any)."""
+    path = resources.files("intrudem") / "data" / SHIPPED
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def convergence_flags(cfg, verdicts: dict | None = None) -> dict:
+    """For a run of configuration `cfg`: {"study", "k_n [N/m]", "dt / dt_c", "level
+    [N/m]", "note", "numbers": {quantity: status}} with status "converged", "reference"
+    (at or above the study's stiffest level), "not converged", "not shown" (the study
+    has no verdict at a level at or below this k_n with this dt) or "not studied".
+    verdicts: the study's table (default the shipped one)."""
+    study = verdicts if verdicts is not None else shipped()
+    kn, dt_frac = cfg.law.kn, cfg.time_step / cfg.dt_critical
+    out = {"k_n [N/m]": kn, "dt / dt_c": dt_frac}
+    if not study:
+        return {**out, "study": None, "level [N/m]": None, "numbers": {},
+                "note": "no stiffness study shipped with this intrudem"}
+    levels = study["levels [N/m]"]
+    notes = []
+    if dt_frac > study["dt_fraction"] * (1 + 1e-9):
+        level, notes = None, [f"dt = {dt_frac:.3g} dt_c is coarser than the study's "
+                              f"{study['dt_fraction']:g} dt_c"]
+    elif kn < levels[0] * (1 - 1e-9):
+        level, notes = None, [f"k_n = {kn:.3g} N/m is softer than the study's softest "
+                              f"level, {levels[0]:.3g} N/m"]
+    else:
+        level = max(k for k in levels if k <= kn * (1 + 1e-9))
+    differs = [k for k, v in _system(cfg).items() if study["system"].get(k) != v]
+    if differs:
+        notes.append(f"the study's system differs in {', '.join(differs[:3])}"
+                     + (" and more" if len(differs) > 3 else "")
+                     + ": its verdicts are those of the paper's bed")
+    if study.get("members_waiting"):
+        notes.append(f"the study is incomplete ({study['members_waiting']} members "
+                     "waiting): provisional verdicts")
+    numbers = {}
+    for q, entry in study["numbers"].items():
+        if level is None:
+            numbers[q] = "not shown"
+        else:
+            numbers[q] = entry["verdicts"][levels.index(level)]
+    return {**out, "study": study["source"], "level [N/m]": level, "numbers": numbers,
+            "note": "; ".join(notes)}
+
+
+def status_of(flags: dict, quantity: str) -> str:
+    """The status of one quantity ("not studied" when the study has no verdict)."""
+    if not flags.get("study"):
+        return "not studied"
+    return flags["numbers"].get(quantity, "not studied")
+
+
+def _system(cfg) -> dict:
+    """The study's system as flat keys: particles, cell, material, intruder, pull-off."""
+    flat = cfg.flat()
+    return {k: v for k, v in flat.items() if k.split(".")[0] in SYSTEM}
+
+
+__all__ = ["Convergence", "ConvergenceResult", "convergence_flags", "gather", "shipped",
+           "signature", "status_of"]

@@ -1,0 +1,153 @@
+"""The stiffness study: Student t intervals, verdicts against the stiffest level, the
+flags a run gets from a verdict table, and the numbers read from the report's groups."""
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from intrudem import config
+from intrudem.convergence import (ConvergenceResult, convergence_flags, signature,
+                                  status_of)
+from intrudem.ensemble import Ensemble, MemberData, bed_statistics
+from intrudem.numbers import derived_rows, percolation_height, study_numbers
+
+
+def test_t_interval_is_students():
+    x = np.array([3.0, 5.0, 4.0])
+    s = bed_statistics(x, interval="t")
+    lo, hi = stats.t.interval(0.95, 2, loc=4.0, scale=1.0 / math.sqrt(3))  # std = 1
+    assert s["ci_low"] == pytest.approx(lo, rel=1e-12)
+    assert s["ci_high"] == pytest.approx(hi, rel=1e-12)
+    # on 3 beds the t interval is wider than 1.96 sem by t(0.975, 2) / 1.96 = 2.19
+    assert (s["ci_high"] - s["ci_low"]) / (2 * 1.96 * s["sem"]) == pytest.approx(
+        4.3027 / 1.96, rel=1e-4)
+
+
+def member(seed, kn, values):
+    """A member at stiffness kn [N/m] with the headline numbers `values`."""
+    h = np.linspace(0.0, 0.03, 31)
+    summary = {"headline": [{"quantity": q, "value": v, "unit": "1"}
+                            for q, v in values.items()], "series": {}}
+    return MemberData(f"kn{kn:g}_{seed}", seed, {"contact.kn": kn}, summary, h,
+                      np.full_like(h, values["a"]), config.preset("fast"))
+
+
+def study(tolerance=0.1, planned=None):
+    """Three levels of three beds: a agrees everywhere within 1 %; b is 50 % off at the
+    softest level; c spreads by 100 % between beds."""
+    rng = np.random.default_rng(3)
+    members = []
+    for kn, b in [(3e6, 15.0), (1.2e7, 10.2), (1.92e8, 10.0)]:
+        for seed, eps in enumerate([-0.01, 0.0, 0.01]):
+            members.append(member(seed, kn, {"a": 10.0 * (1 + eps), "b": b * (1 + eps),
+                                             "c": 10.0 * rng.uniform(0.2, 1.8)}))
+    ens = Ensemble(interval="t").compute_members(members, [], ["contact.kn"], "test")
+    return ConvergenceResult(ens, tolerance, [], members[0].config, planned or [])
+
+
+def verdict(result, quantity, level):
+    q = list(result.ensemble.dataset.quantity.values).index(quantity)
+    return result.verdict[level, q]
+
+
+def test_verdicts_against_the_stiffest_level():
+    r = study()
+    assert r.levels == [3e6, 1.2e7, 1.92e8] and r.reference == 2
+    # a: means equal, half-widths 4.3 x 0.1 / sqrt(3) = 0.25 each: |0| + 0.35 <= 1
+    assert verdict(r, "a", 0) == verdict(r, "a", 1) == "converged"
+    # b: 15 against 10, z = 5 / (0.37 x sqrt 2) >> 1
+    assert verdict(r, "b", 0) == "not converged"
+    q = list(r.ensemble.dataset.quantity.values).index("b")
+    assert r.z[0, q] > 1
+    # b at 1.2e7: 2 % off, within the 10 % tolerance with its interval
+    assert verdict(r, "b", 1) == "converged"
+    # c: intervals wider than the tolerance and no significant difference
+    assert verdict(r, "c", 0) == "not shown"
+    assert verdict(r, "a", 2) == "reference"
+    # a tighter tolerance turns "converged" into "not shown", never into "not converged"
+    tight = study(tolerance=0.01)
+    assert verdict(tight, "a", 0) == "not shown"
+    # without the stiffest planned level there is no reference: nothing is shown
+    early = study(planned=[3e6, 1.2e7, 1.92e8, 7.68e8])
+    assert set(early.verdict.ravel()) == {"not shown"}
+    assert "No reference yet" in early.markdown()
+    table = r.markdown()
+    assert "| b | - |" in table and "not converged" in table
+
+
+def test_flags_follow_the_level_below_the_runs_stiffness():
+    v = study().verdicts()
+    assert v["numbers"]["b"]["verdicts"] == ["not converged", "converged", "reference"]
+    fast = config.preset("fast")  # k_n = 3e6, dt = dt_c / 10
+    f = convergence_flags(fast, v)
+    assert f["level [N/m]"] == 3e6 and f["numbers"]["b"] == "not converged"
+    assert status_of(f, "a") == "converged" and status_of(f, "z") == "not studied"
+    # between levels: the softer level's verdict
+    mid = config.from_dict({**_dict(fast), "contact": {"kn": 2e7}})
+    assert convergence_flags(mid, v)["level [N/m]"] == 1.2e7
+    stiff = config.preset("stiff")
+    assert set(convergence_flags(stiff, v)["numbers"].values()) == {"reference"}
+    # softer than the study, or a coarser time step: nothing shown
+    soft = config.from_dict({**_dict(fast), "contact": {"kn": 1e6}})
+    assert set(convergence_flags(soft, v)["numbers"].values()) == {"not shown"}
+    coarse = config.from_dict({**_dict(fast), "time": {"dt_fraction": 0.2}})
+    f = convergence_flags(coarse, v)
+    assert set(f["numbers"].values()) == {"not shown"} and "coarser" in f["note"]
+    # another system keeps the verdicts, with a note
+    quick = config.from_dict({**_dict(fast), "particles": {"count": 400}})
+    f = convergence_flags(quick, v)
+    assert f["numbers"]["b"] == "not converged" and "particles.count" in f["note"]
+    # no study shipped: every number "not studied"
+    assert status_of(convergence_flags(fast, {}), "a") == "not studied"
+
+
+def _dict(cfg):
+    return cfg.model_dump(mode="json")
+
+
+def test_fast_is_the_studys_softest_level():
+    """The study pools the `fast` beds with its own at 3e6 N/m: the configurations must
+    be the same system (only seed, threads and the way k_n is given differ)."""
+    fast = config.preset("fast")
+    study_member = config.from_dict({**_dict(config.preset("stiff")),
+                                     "contact": {**_dict(config.preset("stiff"))["contact"],
+                                                 "kn": 3e6}})
+    assert signature(fast) == signature(study_member)
+    slower = config.from_dict({**_dict(fast), "pulloff": {"velocity": 6e-4}})
+    assert signature(slower) != signature(fast)
+
+
+def test_percolation_height_interpolates_the_half_crossing():
+    by = {"H [m]": [0.01, 0.03, 0.05, 0.07], "value": [1.0, 0.9, 0.3, 0.0]}
+    # falls through 1/2 between 0.03 (0.9) and 0.05 (0.3): 0.03 + 0.4 / 0.6 x 0.02
+    assert percolation_height(by) == pytest.approx(0.03 + 0.02 * 0.4 / 0.6, rel=1e-12)
+    assert math.isnan(percolation_height({"H [m]": [0.01, 0.02], "value": [1.0, 0.8]}))
+    # the last crossing counts
+    by = {"H [m]": [0.01, 0.02, 0.03, 0.04], "value": [0.4, 1.0, 0.0, 0.0]}
+    assert percolation_height(by) == pytest.approx(0.025)
+
+
+def test_derived_rows_from_the_groups():
+    groups = {
+        "drag": {"top_layer_fit": {"slope": 2000.0, "slope_error": 100.0}},
+        "friction_height": {"bin_heights": [0.01, 0.03, 0.05], "H_beta": 0.04,
+                            "frames": [1, 3, 2],
+                            "mean_abs_mu_star_bulk": [0.5, 0.3, 0.1],
+                            "mean_abs_mu_star_walls": [0.2, 0.2, None]},
+        "zones_phase": {"loading": {"slow_area": 2e-3, "intermediate_area": 1e-3,
+                                    "fast_area": 5e-4, "frames": 4}}}
+    rows = {r[0]: r for r in derived_rows(groups)}
+    assert rows["force-depth slope of the top layer"][1:4] == (2.0, 0.1, "N/m per mm")
+    # below H_beta: bins 0.01 and 0.03 weighted 1 : 3
+    assert rows["mean |mu*| in the bulk below H_beta"][1] == pytest.approx(0.35)
+    assert rows["mean |mu*| in the bulk above H_beta"][1] == pytest.approx(0.1)
+    assert math.isnan(rows["mean |mu*| at the walls above H_beta"][1])
+    assert rows["slow (v* < 0.25) zone area, loading frames"][1] == pytest.approx(20.0)
+    assert not any("rupture" in q for q in rows)  # a phase without frames: no rows
+    # an older summary gets them added once, after its own headline
+    summary = {"headline": [{"quantity": "force-depth slope of the top layer",
+                             "value": 9.0}], **groups}
+    numbers = study_numbers(summary)
+    assert [r["value"] for r in numbers if r["quantity"].startswith("force-depth")] == [9.0]
+    assert len(numbers) == len(rows)
