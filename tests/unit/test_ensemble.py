@@ -77,6 +77,8 @@ def test_members_grouped_by_their_values():
     d = r.to_dict()
     assert d["waiting"] == ["f"] and d["points"][1]["members"] == ["c", "d", "e"]
     assert d["points"][0]["numbers"][q]["mean"] == 12.0
+    # members without a configuration: no stiffness verdict for them
+    assert d["points"][0]["numbers"][q]["convergence"] == "not studied"
 
 
 def test_writes_netcdf_json_figures_and_html(tmp_path):

@@ -81,3 +81,37 @@ def test_a_key_whose_base_value_is_a_default_still_makes_its_own_beds(tmp_path):
     assert config.Config.is_bed_key("contact.kn") and config.Config.is_bed_key("seed")
     assert not config.Config.is_bed_key("time.threads")
     assert not config.Config.is_bed_key("pulloff.velocity")
+
+
+class RecordingClient:
+    """Stands in for a Dask client: records each submitted task's key and priority."""
+
+    def __init__(self):
+        self.calls = []
+
+    def submit(self, fn, *args, pure, key, priority):
+        self.calls.append((key[0], key[1], priority))
+        return key
+
+
+def test_longest_first_orders_members_by_their_cost(tmp_path):
+    """A member's cost is disks x steps per metre: at 16 times the stiffness the time
+    step is 4 times shorter. --longest-first submits the stiff members first, at the
+    top priorities; reports go above every pull-off."""
+    from intrudem.sweep.cluster import submit
+
+    s = load_sweep(sweep_file(tmp_path, '[sweep]\nseeds = 2\n"contact.kn" = [1e6, 1.6e7]\n'))
+    soft, stiff = s.members[0], s.members[2]
+    assert stiff.config.contact.kn == 1.6e7
+    assert stiff.cost / soft.cost == pytest.approx(4.0, rel=1e-12)
+    for longest_first, first in ((False, soft), (True, stiff)):
+        client = RecordingClient()
+        submit(client, s, tmp_path / "out", longest_first=longest_first)
+        pulls = [(name, p) for stage, name, p in client.calls if stage == "pulloff"]
+        assert pulls[0][0] == first.name
+        assert [p for _, p in pulls] == sorted((p for _, p in pulls), reverse=True)
+        reports = [p for stage, _, p in client.calls if stage == "report"]
+        assert min(reports) > max(p for _, p in pulls)
+    # in cost order, members of equal cost keep theirs (the seeds)
+    assert [n for n, _ in pulls] == [m.name for m in (s.members[2], s.members[3],
+                                                       s.members[0], s.members[1])]

@@ -72,6 +72,39 @@ def test_report_template_renders_the_headline_first(tmp_path):
     assert "24 loading/rupture events" in page  # the sentences
     assert "amplitude_fit.slope_error" in page[page.index('id="tables"'):]  # keys last
     assert "data:image/png" not in page
+    # no stiffness study given: every number "not studied", and flagged
+    assert {r["convergence"] for r in summary["headline"]} == {"not studied"}
+
+
+def test_report_flags_the_numbers_the_study_did_not_show(tmp_path):
+    """With a verdict table: the rows whose convergence was not shown at the run's k_n
+    are marked in summary.json and shaded in the page; converged rows are not."""
+    from intrudem import config
+    from intrudem.convergence import convergence_flags
+    from intrudem.report import render_html
+
+    fast = config.preset("fast")
+    study = {"source": "test", "levels [N/m]": [3e6, 1.92e8], "dt_fraction": 0.1,
+             "system": {}, "members_waiting": 0,
+             "numbers": {"mean drag force <F>": {"verdicts": ["converged", "reference"]},
+                         "loading/rupture events": {"verdicts": ["not converged",
+                                                                 "reference"]}}}
+    results = synthetic_results()
+    results.convergence = convergence_flags(fast, study)
+    summary = json.loads(json.dumps(results.to_dict()))
+    rows = {r["quantity"]: r["convergence"] for r in summary["headline"]}
+    assert rows["mean drag force <F>"] == "converged"
+    assert rows["loading/rupture events"] == "not converged"
+    assert rows["event spacing"] == "not studied"
+    assert summary["convergence"]["level [N/m]"] == 3e6
+    page = render_html(results, tmp_path)
+    table = page[page.index('<table class="headline">'):]
+    table = table[:table.index("</table>")]
+    line = {q: next(t for t in table.split("<tr") if f"<td>{q}</td>" in t)
+            for q in ("mean drag force &lt;F&gt;", "loading/rupture events")}
+    assert 'class="flagged"' not in line["mean drag force &lt;F&gt;"]
+    assert 'class="flagged"' in line["loading/rupture events"]
+    assert "the verdicts are the study's at k_n = 3e+06 N/m" in page
 
 
 # ------------------------------------------------------------------ the report
@@ -141,6 +174,11 @@ def test_report_writes_every_file_and_key(tmp_path):
     assert headline < page.index("data:image/png") < page.index('id="tables"')
     assert "<td>N/m</td>" in page[headline:page.index("</table>", headline)]
     assert summary["headline"][0]["unit"] == "N/m"
+    # every number has the stiffness study's status at this run's k_n and dt
+    assert summary["convergence"]["k_n [N/m]"] > 0
+    assert {r["convergence"] for r in summary["headline"]} <= {
+        "converged", "not converged", "not shown", "not studied", "reference"}
+    assert any(r["quantity"] == "percolation height" for r in summary["headline"])
     n = summary["run"]["frames"]
     assert len(summary["series"]["coordination"]) == n
     r = intrudem("report", tmp_path / "nothing")

@@ -293,8 +293,10 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
             key=("pulloff", m.name, run_id), priority=rank[m.name])
         rep = None
         if report and not (complete and report_is_current(out / m.name)):
+            # above every pull-off: a short task that makes a finished member usable
             rep = client.submit(report_task, folder, pull, pure=False,
-                                key=("report", m.name, run_id), priority=rank[m.name])
+                                key=("report", m.name, run_id),
+                                priority=len(order) + rank[m.name])
         futures[m.name] = {"bed": beds.get(m.bed), "pulloff": pull, "report": rep}
     return {m.name: futures[m.name] for m in sweep.members}
 
