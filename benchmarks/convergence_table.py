@@ -25,6 +25,41 @@ from intrudem.convergence import Convergence  # noqa: E402
 
 BEGIN, END = "<!-- convergence-table -->", "<!-- /convergence-table -->"
 FILLING = "<!-- filling-table -->", "<!-- /filling-table -->"
+COST = "<!-- convergence-cost -->", "<!-- /convergence-cost -->"
+
+
+def cost_table(folders: list[Path]) -> str:
+    """Wall time per level, from the run files' own records (stepping, recording and
+    writing, summed over sessions) and the beds' (filling and stiffening), over the
+    finished members of `folders`; and the whole study's core-hours."""
+    import h5py
+
+    from intrudem.ensemble import read_members
+    from intrudem.io.runfile import open_run
+
+    levels: dict[tuple, list] = {}
+    for folder in folders:
+        done, _, _ = read_members(folder)
+        for m in done:
+            with open_run(folder / m.name) as r:
+                pull = sum(v for k, v in r.attrs.items() if k.startswith("wall_time_"))
+                step = r.timeseries["step"].values
+                steps = float(step[-1] - step[0])
+            with h5py.File(folder / m.name / "bed.h5", "r") as f:
+                bed = float(f.attrs["wall_time"])
+            key = (m.config.law.kn, m.config.preparation.fill_kn or m.config.law.kn)
+            levels.setdefault(key, []).append((pull, bed, steps))
+    lines = ["| k_n [N/m] | filled at [N/m] | runs | pull-off [min] | filling + "
+             "stiffening [min] | steps | steps/s |", "|---|---|---|---|---|---|---|"]
+    total = 0.0
+    for (kn, fill), rows in sorted(levels.items()):
+        pull, bed, steps = (sum(r[i] for r in rows) / len(rows) for i in range(3))
+        total += sum(r[0] + r[1] for r in rows)
+        lines.append(f"| {kn:.3g} | {fill:.3g} | {len(rows)} | {pull / 60:.0f} | "
+                     f"{bed / 60:.1f} | {steps:.3g} | {steps / pull:,.0f} |")
+    return ("\n".join(lines) + f"\n\nThe finished runs above took **{total / 3600:.1f} "
+            "core-hours** in all (one thread each, two runs side by side on the two "
+            "cores).\n")
 
 
 def filling_table(result, folder: Path) -> str:
@@ -117,6 +152,11 @@ def main() -> None:
     if args.direct is not None:
         text = replace_block(text, FILLING, filling_table(result, args.direct))
     args.docs.write_text(text)
+    perf = ROOT / "docs" / "performance.md"
+    timed = [f for f in args.folders if (f / "sweep.json").exists()
+             and "convergence" in json.loads((f / "sweep.json").read_text())["source"]]
+    perf.write_text(replace_block(perf.read_text(), COST, cost_table(
+        timed + ([args.direct] if args.direct else []))))
     print(f"{len(paths)} files in {args.out}, figures in {args.figures}; table in "
           f"{args.docs}; verdicts in "
           f"{args.ship}; {state}")

@@ -479,16 +479,18 @@ def ensemble_cmd(folder: Path = typer.Argument(..., help="a sweep's folder (or a
                                                "of run folders with reports)"),
                  out: Optional[Path] = typer.Option(None, help="folder to write; default "
                                                     "FOLDER/ensemble"),
-                 confidence: float = typer.Option(0.95, help="of the bootstrap interval"),
+                 confidence: float = typer.Option(0.95, help="of the interval"),
                  resamples: int = typer.Option(9999, help="bootstrap samples"),
+                 interval: str = typer.Option("bootstrap", help="bootstrap (BCa) or t "
+                                              "(Student: for two to five beds a point)"),
                  drag_bin: float = typer.Option(1e-3, help="H bins of the F(H) curve [m]"),
                  height_bin: float = typer.Option(1e-2, help="H bins of beta and the zone "
                                                   "areas [m]")):
-    """Statistics over beds of every member's report: mean, std, sem, bootstrap interval."""
+    """Statistics over beds of every member's report: mean, std, sem, interval."""
     from .ensemble import Ensemble
 
-    result = Ensemble(confidence, resamples, drag_bin=drag_bin,
-                      height_bin=height_bin).compute(folder)
+    result = Ensemble(confidence, resamples, drag_bin=drag_bin, height_bin=height_bin,
+                      interval=interval).compute(folder)
     target = out if out is not None else folder / "ensemble"
     result.write(target)
     done, total = len(result.finished), len(result.finished) + len(result.waiting)

@@ -226,6 +226,18 @@ def test_ensemble_of_the_sweep(swept, tmp_path):
     html = (tmp_path / "ens" / "ensemble.html").read_text()
     assert "4 of 4 members finished" in html and "mean drag force" in html
     assert (tmp_path / "ens" / "against_pulloff_velocity.png").is_file()
+    # every row carries the stiffness study's status, in ensemble.json and the page
+    points = json.loads((tmp_path / "ens" / "ensemble.json").read_text())["points"]
+    assert all(r["convergence"] for r in points[0]["numbers"])
+    assert "<th>in k_n</th>" in html
+    # Student intervals on two beds: mean +- t(0.975, 1) sem, t = 12.706
+    r = intrudem("ensemble", out, "--out", tmp_path / "ens-t", "--interval", "t")
+    assert r.returncode == 0, r.stderr
+    t = xr.open_dataset(tmp_path / "ens-t" / "ensemble.nc")
+    assert float(t["ci_high"][0, q] - t["mean"][0, q]) == pytest.approx(
+        12.7062 * float(t["sem"][0, q]), rel=1e-4)
+    r = intrudem("ensemble", out, "--interval", "normal")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
 
 def test_ensemble_of_a_sweep_still_running(swept, tmp_path):
