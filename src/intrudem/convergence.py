@@ -6,7 +6,8 @@ numbers whose convergence the study did not show at the run's k_n and dt.
     result = Convergence().compute(["runs/convergence", "runs/ensemble-fast"])
     result.markdown()                    # the table of docs/validation.md
     result.write("docs/convergence")     # ensemble files, figures, convergence.json
-    convergence_flags(config)            # {quantity: {"status", "note"}} for one run
+    convergence_flags(config)            # one run's k_n and dt: {"numbers": {quantity:
+                                         # status}, "level [N/m]", "note", ...}
 
 A level is the members' k_n; members of several folders (sweeps, or folders of run
 folders) are pooled when their configurations agree apart from the seed, the threads
@@ -31,13 +32,18 @@ from typing import Any
 
 import numpy as np
 
-from .ensemble import _clean
+from .ensemble import finite_or_none
 from .errors import IntrudemError, is_positive
 
 KEY = "contact.kn"  # the study's level
-VERDICTS = ("converged", "not converged", "not shown")
 FLAGGED = ("not converged", "not shown", "not studied")  # flagged in reports
 SHIPPED = "convergence.json"  # intrudem/data/: the verdicts of the study
+# the numbers users most need (drag force, zones, cone, friction): `fast` is the cheapest
+# level at which all of them are converged (docs/validation.md)
+KEY_NUMBERS = ("mean drag force <F>", "initial peak force", "cone opening angle beta",
+               "cone truncated by the walls above H_beta", "slow (v* < 0.25) zone",
+               "intermediate (0.25-0.75) zone", "fast (v* > 0.75) zone",
+               "sliding contacts", "mean |mu*| in the bulk", "mean |mu*| at the walls")
 # the parts of a configuration that make the study's system (a run of another system
 # gets the verdicts with a note)
 SYSTEM = ("particles", "cell", "material", "intruder", "pulloff")
@@ -166,10 +172,23 @@ class ConvergenceResult:
         for j, q in enumerate(ds.quantity.values):
             out.append({"quantity": str(q), "unit": str(ds.unit.values[j]), "levels": [
                 {KEY: kn, "n": int(ds["n"].values[p, j]),
-                 **{s: _clean(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
-                 "z": _clean(self.z[p, j]), "verdict": str(self.verdict[p, j])}
+                 **{s: finite_or_none(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
+                 "z": finite_or_none(self.z[p, j]), "verdict": str(self.verdict[p, j])}
                 for p, kn in enumerate(self.levels)]})
         return out
+
+    def cheapest(self, quantities=KEY_NUMBERS) -> float | None:
+        """The softest level [N/m] at which every one of `quantities` is converged (and
+        at every stiffer level), or None."""
+        q = [list(self.ensemble.dataset.quantity.values).index(x) for x in quantities]
+        ok = [all(v in ("converged", "reference") for v in self.verdict[p, q])
+              for p in range(len(self.levels))]
+        if not self.has_reference:
+            return None
+        for p in range(len(ok)):
+            if all(ok[p:]):
+                return self.levels[p]
+        return None
 
     def beds(self) -> list[int]:
         """The number of finished beds at each level."""

@@ -74,6 +74,9 @@ def test_verdicts_against_the_stiffest_level():
     assert "No reference yet" in early.markdown()
     table = r.markdown()
     assert "| b | - |" in table and "not converged" in table
+    # the cheapest level at which all of some numbers are converged
+    assert r.cheapest(["a"]) == 3e6 and r.cheapest(["a", "b"]) == 1.2e7
+    assert r.cheapest(["c"]) == 1.92e8 and early.cheapest(["a"]) is None
 
 
 def test_flags_follow_the_level_below_the_runs_stiffness():
