@@ -26,3 +26,13 @@ def fast_bed(path, cfg):
     bed = Bed(path)
     bed.check_compatible(cfg)
     return bed
+
+
+def replace_block(text: str, begin: str, end: str, body: str) -> str:
+    """`text` with `body` between the markers `begin` and `end` (appended with them the
+    first time): the generated part of a doc page, the rest written by hand."""
+    block = f"{begin}\n{body}{end}"
+    if begin in text and end in text:
+        head, rest = text.split(begin, 1)
+        return head + block + rest.split(end, 1)[1]
+    return text.rstrip() + "\n\n" + block + "\n"

@@ -20,6 +20,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _common import replace_block  # noqa: E402
 
 from intrudem.convergence import Convergence  # noqa: E402
 
@@ -47,7 +50,7 @@ def cost_table(folders: list[Path]) -> str:
                 steps = float(step[-1] - step[0])
             with h5py.File(folder / m.name / "bed.h5", "r") as f:
                 bed = float(f.attrs["wall_time"])
-            key = (m.config.law.kn, m.config.preparation.fill_kn or m.config.law.kn)
+            key = (m.config.law.kn, m.config.fill_law.kn)
             levels.setdefault(key, []).append((pull, bed, steps))
     lines = ["| k_n [N/m] | filled at [N/m] | runs | pull-off [min] | filling + "
              "stiffening [min] | steps | steps/s |", "|---|---|---|---|---|---|---|"]
@@ -106,14 +109,6 @@ def filling_table(result, folder: Path) -> str:
     return "\n".join(out) + "\n"
 
 
-def replace_block(text: str, marks: tuple[str, str], body: str) -> str:
-    begin, end = marks
-    block = f"{begin}\n{body}{end}"
-    if begin in text and end in text:
-        return text[:text.index(begin)] + block + text[text.index(end) + len(end):]
-    return text + "\n" + block + "\n"
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", type=Path, help="sweep folders of the study")
@@ -152,14 +147,14 @@ def main() -> None:
             "The softest level at which the drag force, the cone, the zones and the "
             "friction (`convergence.KEY_NUMBERS`) are all converged: "
             f"**{'none yet' if cheapest is None else f'{cheapest:.3g} N/m'}**.\n")
-    text = replace_block(args.docs.read_text(), (BEGIN, END), body)
+    text = replace_block(args.docs.read_text(), BEGIN, END, body)
     if args.direct is not None:
-        text = replace_block(text, FILLING, filling_table(result, args.direct))
+        text = replace_block(text, *FILLING, filling_table(result, args.direct))
     args.docs.write_text(text)
     perf = ROOT / "docs" / "performance.md"
     timed = [f for f in args.folders if (f / "sweep.json").exists()
              and "convergence" in json.loads((f / "sweep.json").read_text())["source"]]
-    perf.write_text(replace_block(perf.read_text(), COST, cost_table(
+    perf.write_text(replace_block(perf.read_text(), *COST, cost_table(
         timed + ([args.direct] if args.direct else []))))
     print(f"{len(paths)} files in {args.out}, figures in {args.figures}; table in "
           f"{args.docs}; verdicts in "

@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from .ensemble import finite_or_none
+from .analysis.result import clean
+from .analysis.zones import zone_labels
 from .errors import IntrudemError, is_positive
 
 KEY = "contact.kn"  # the study's level
@@ -41,8 +42,8 @@ SHIPPED = "convergence.json"  # intrudem/data/: the verdicts of the study
 # the numbers users most need (drag force, zones, cone, friction): `fast` is the cheapest
 # level at which all of them are converged (docs/validation.md)
 KEY_NUMBERS = ("mean drag force <F>", "initial peak force", "cone opening angle beta",
-               "cone truncated by the walls above H_beta", "slow (v* < 0.25) zone",
-               "intermediate (0.25-0.75) zone", "fast (v* > 0.75) zone",
+               "cone truncated by the walls above H_beta",
+               *(f"{label} zone" for label in zone_labels().values()),
                "sliding contacts", "mean |mu*| in the bulk", "mean |mu*| at the walls")
 # the parts of a configuration that make the study's system (a run of another system
 # gets the verdicts with a note)
@@ -148,8 +149,9 @@ class ConvergenceResult:
         verdict[np.abs(self.diff) + combined <= self.tolerance * np.abs(mean[ref])] = \
             "converged"
         verdict[ref] = "reference"
-        if not self.has_reference:
+        if not self.has_reference:  # no reference: no difference to show either
             verdict[:] = "not shown"
+            self.diff[:] = self.z[:] = np.nan
         self.verdict = verdict
 
     @property
@@ -172,15 +174,19 @@ class ConvergenceResult:
         for j, q in enumerate(ds.quantity.values):
             out.append({"quantity": str(q), "unit": str(ds.unit.values[j]), "levels": [
                 {KEY: kn, "n": int(ds["n"].values[p, j]),
-                 **{s: finite_or_none(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
-                 "z": finite_or_none(self.z[p, j]), "verdict": str(self.verdict[p, j])}
+                 **{s: clean(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
+                 "z": clean(self.z[p, j]), "verdict": str(self.verdict[p, j])}
                 for p, kn in enumerate(self.levels)]})
         return out
 
     def cheapest(self, quantities=KEY_NUMBERS) -> float | None:
         """The softest level [N/m] at which every one of `quantities` is converged (and
-        at every stiffer level), or None."""
-        q = [list(self.ensemble.dataset.quantity.values).index(x) for x in quantities]
+        at every stiffer level), or None; a quantity the runs lack (zones of other
+        thresholds) counts as not converged."""
+        have = list(self.ensemble.dataset.quantity.values)
+        if any(x not in have for x in quantities):
+            return None
+        q = [have.index(x) for x in quantities]
         ok = [all(v in ("converged", "reference") for v in self.verdict[p, q])
               for p in range(len(self.levels))]
         if not self.has_reference:

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .analysis.result import clean
 from .errors import IntrudemError, check_positive, is_positive
 
 # the curves against H: name -> (summary series of the value, of its heights, unit,
@@ -288,7 +289,7 @@ class EnsembleResult:
 
         ds = self.dataset.isel(point=point)
         return [{"quantity": str(q), "unit": str(ds.unit.values[i]),
-                 **{s: (int(ds[s].values[i]) if s == "n" else finite_or_none(ds[s].values[i]))
+                 **{s: (int(ds[s].values[i]) if s == "n" else clean(ds[s].values[i]))
                     for s in STATS},
                  "convergence": status_of(self.flags(point), str(q))}
                 for i, q in enumerate(ds.quantity.values)]
@@ -308,7 +309,7 @@ class EnsembleResult:
                                 ds.member_point.values == p]]}
                            for p in range(len(ds.point))],
                 "members": {str(m): {"seed": int(ds.seed.values[i]),
-                                     "values": {str(q): finite_or_none(ds.value.values[i, j])
+                                     "values": {str(q): clean(ds.value.values[i, j])
                                                 for j, q in enumerate(ds.quantity.values)}}
                             for i, m in enumerate(ds.member.values)}}
 
@@ -353,12 +354,6 @@ class EnsembleResult:
                 "waiting": self.waiting, "confidence": conf, "points": points,
                 "interval": ds.attrs["interval"], "flagged": FLAGGED,
                 "figures": [e for e in map(embed, figures) if e]}
-
-
-def finite_or_none(v) -> float | None:
-    """A float, or None where it is NaN or infinite (JSON has no NaN)."""
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 __all__ = ["Ensemble", "EnsembleResult", "MemberData", "bed_statistics", "read_members"]

@@ -1,12 +1,14 @@
 """The study's numbers that are not single analysis results but read from the report's
 groups: the force-depth slope of the top layer, the zone areas by phase, the friction
-below and above H_beta, the percolation height (docs/validation.md).
+with the intruder deeper and shallower than H_beta, the percolation height
+(docs/validation.md).
 
-`derived_rows(groups)` takes summary.json's groups (drag, zones_phase, friction_height,
-percolation) and gives headline rows (quantity, value, error, unit, note), lengths in
-mm; the report appends them to its headline, and `study_numbers(summary)` adds them to
-the headline of a summary.json written before they were there, so that the ensemble
-and the stiffness study read every run alike.
+`derived_rows(groups, thresholds)` takes summary.json's groups (drag, zones_phase,
+friction_height, percolation) and gives headline rows (quantity, value, error, unit,
+note), lengths in mm; the report appends them to its headline, and
+`study_numbers(summary)` adds them to the headline of a summary.json written before
+they were there, so that the ensemble and the stiffness study read every run alike (a
+group the older summary lacks gives no row).
 """
 from __future__ import annotations
 
@@ -14,14 +16,14 @@ import math
 
 import numpy as np
 
-PHASES = ("loading", "rupture", "quiet")
-ZONES = {"slow": "slow (v* < 0.25)", "intermediate": "intermediate (0.25-0.75)",
-         "fast": "fast (v* > 0.75)"}
+from .analysis.bins import PHASES
+from .analysis.zones import THRESHOLDS, zone_labels
 
 
-def derived_rows(groups: dict) -> list[tuple]:
+def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
     """Rows of the numbers read from `groups` (summary.json's dict or the report's own
-    groups); a group that is missing (no contacts, no frames) gives no rows."""
+    groups); a group that is missing (no contacts, no frames) gives no rows, a phase
+    without frames NaN. thresholds: the zones' v* limits, for their labels."""
     rows = []
     fit = (groups.get("drag") or {}).get("top_layer_fit") or {}
     if fit:
@@ -30,21 +32,24 @@ def derived_rows(groups: dict) -> list[tuple]:
                      "F against depth below the surface above the last event; error: fit"))
     zp = groups.get("zones_phase") or {}
     for phase in PHASES:
-        for zone, label in ZONES.items():
+        for zone, label in zone_labels(thresholds).items():
             if phase in zp:
                 rows.append((f"{label} zone area, {phase} frames",
                              _get(zp[phase], f"{zone}_area") * 1e4, None, "cm^2",
                              f"mean over the {zp[phase].get('frames', 0)} {phase} frames"))
     fh = groups.get("friction_height") or {}
     if fh:
-        h_beta = _get(fh, "H_beta")
+        # H_beta is a depth: the cone reaches the walls while the intruder lies deeper
+        # than H_beta below the surface, i.e. below H = cone_surface_height
+        split = _get(fh, "cone_surface_height")
         for where, label in (("bulk", "in the bulk"), ("walls", "at the walls")):
-            for side, below in (("below", True), ("above", False)):
-                rows.append((f"mean |mu*| {label} {side} H_beta",
-                             _split_mean(fh, f"mean_abs_mu_star_{where}", h_beta, below),
+            for side, deeper in (("deeper", True), ("shallower", False)):
+                rows.append((f"mean |mu*| {label}, intruder {side} than H_beta",
+                             _split_mean(fh, f"mean_abs_mu_star_{where}", split, deeper),
                              None, "1",
-                             f"height bins {side} H_beta = {_mm(h_beta)} mm, weighted by "
-                             "frames"))
+                             f"height bins {'below' if deeper else 'above'} H = "
+                             f"{_mm(split)} mm (H_beta = {_mm(_get(fh, 'H_beta'))} mm "
+                             "below the surface), weighted by frames"))
     by = (groups.get("percolation") or {}).get("by_height")
     if by:
         rows.append(("percolation height", percolation_height(by) * 1e3, None, "mm",
@@ -58,8 +63,10 @@ def study_numbers(summary: dict) -> list[dict]:
     with the derived rows that an older summary lacks."""
     rows = list(summary.get("headline", []))
     have = {r["quantity"] for r in rows}
+    thresholds = ((summary.get("parameters") or {}).get("zones") or {}).get(
+        "thresholds [v*]", THRESHOLDS)
     rows += [dict(zip(("quantity", "value", "error", "unit", "note"), r))
-             for r in derived_rows(summary) if r[0] not in have]
+             for r in derived_rows(summary, thresholds) if r[0] not in have]
     return rows
 
 
@@ -78,12 +85,13 @@ def percolation_height(by_height: dict) -> float:
     return float(h[k] + (p[k] - 0.5) / (p[k] - p[k + 1]) * (h[k + 1] - h[k]))
 
 
-def _split_mean(fh: dict, key: str, h_beta: float, below: bool) -> float:
-    """Frame-weighted mean of the height bins of `key` below (or above) H_beta."""
+def _split_mean(fh: dict, key: str, split: float, below: bool) -> float:
+    """Frame-weighted mean of the height bins of `key` whose centre lies below (or at
+    and above) H = split [m]; NaN where none does."""
     h = np.asarray(fh["bin_heights"], dtype=float)
     v = np.asarray([math.nan if x is None else x for x in fh[key]], dtype=float)
     w = np.asarray(fh["frames"], dtype=float)
-    sel = ((h < h_beta) if below else (h >= h_beta)) & np.isfinite(v) & (w > 0)
+    sel = ((h < split) if below else (h >= split)) & np.isfinite(v) & (w > 0)
     return float(np.sum(v[sel] * w[sel]) / np.sum(w[sel])) if sel.any() else math.nan
 
 

@@ -294,7 +294,7 @@ class ReportResults:
             rows.append(("frames with a vortex at the left / right tip",
                          v["fraction"][0], None, "1",
                          f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
-        rows += derived_rows({"drag": d, **extra})
+        rows += derived_rows({"drag": d, **extra}, self.zones.thresholds)
         beta, beta_err, _, beta_how = self.cone_angle()
         text = [
             f"The intruder was pulled up from H = {_g(h[0] * mm)} to {_g(h[-1] * mm)} mm at "

@@ -134,20 +134,31 @@ def test_percolation_height_interpolates_the_half_crossing():
 def test_derived_rows_from_the_groups():
     groups = {
         "drag": {"top_layer_fit": {"slope": 2000.0, "slope_error": 100.0}},
-        "friction_height": {"bin_heights": [0.01, 0.03, 0.05], "H_beta": 0.04,
-                            "frames": [1, 3, 2],
+        # H_beta = 0.1 m below a surface at 0.145 m, top face 0.005 m above H: the cone
+        # reaches the walls while H < 0.04 m
+        "friction_height": {"bin_heights": [0.01, 0.03, 0.05], "H_beta": 0.1,
+                            "cone_surface_height": 0.04, "frames": [1, 3, 2],
                             "mean_abs_mu_star_bulk": [0.5, 0.3, 0.1],
                             "mean_abs_mu_star_walls": [0.2, 0.2, None]},
         "zones_phase": {"loading": {"slow_area": 2e-3, "intermediate_area": 1e-3,
-                                    "fast_area": 5e-4, "frames": 4}}}
+                                    "fast_area": 5e-4, "frames": 4},
+                        "rupture": {"slow_area": None, "intermediate_area": None,
+                                    "fast_area": None, "frames": 0}}}
     rows = {r[0]: r for r in derived_rows(groups)}
     assert rows["force-depth slope of the top layer"][1:4] == (2.0, 0.1, "N/m per mm")
-    # below H_beta: bins 0.01 and 0.03 weighted 1 : 3
-    assert rows["mean |mu*| in the bulk below H_beta"][1] == pytest.approx(0.35)
-    assert rows["mean |mu*| in the bulk above H_beta"][1] == pytest.approx(0.1)
-    assert math.isnan(rows["mean |mu*| at the walls above H_beta"][1])
+    # deeper than H_beta: bins 0.01 and 0.03 weighted 1 : 3
+    assert rows["mean |mu*| in the bulk, intruder deeper than H_beta"][1] == \
+        pytest.approx(0.35)
+    assert rows["mean |mu*| in the bulk, intruder shallower than H_beta"][1] == \
+        pytest.approx(0.1)
+    assert math.isnan(rows["mean |mu*| at the walls, intruder shallower than H_beta"][1])
     assert rows["slow (v* < 0.25) zone area, loading frames"][1] == pytest.approx(20.0)
-    assert not any("rupture" in q for q in rows)  # a phase without frames: no rows
+    # a phase without frames gives NaN, a phase missing from the group no row
+    assert math.isnan(rows["fast (v* > 0.75) zone area, rupture frames"][1])
+    assert not any("quiet" in q for q in rows)
+    # other zone thresholds, other labels
+    assert "slow (v* < 0.3) zone area, loading frames" in {
+        r[0] for r in derived_rows(groups, (0.3, 0.7))}
     # an older summary gets them added once, after its own headline
     summary = {"headline": [{"quantity": "force-depth slope of the top layer",
                              "value": 9.0}], **groups}

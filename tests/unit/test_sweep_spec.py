@@ -115,3 +115,30 @@ def test_longest_first_orders_members_by_their_cost(tmp_path):
     # in cost order, members of equal cost keep theirs (the seeds)
     assert [n for n, _ in pulls] == [m.name for m in (s.members[2], s.members[3],
                                                        s.members[0], s.members[1])]
+
+
+def test_finished_members_reports_and_shared_beds_come_first(tmp_path, monkeypatch):
+    """A member already complete but without its report: its report is the first task,
+    above every pull-off. A bed two members share: one task, submitted just before the
+    first pull-off that needs it, at that member's priority."""
+    from intrudem.sweep import cluster
+
+    s = load_sweep(sweep_file(tmp_path, '[sweep]\nseeds = 2\n"pulloff.velocity" = [0.01, '
+                                        '0.02]\n'))
+    done = s.members[3]
+    monkeypatch.setattr(cluster, "run_is_complete", lambda f: f.name == done.name)
+    monkeypatch.setattr(cluster, "report_is_current", lambda f: False)
+    client = RecordingClient()
+    futures = cluster.submit(client, s, tmp_path / "out")
+    assert client.calls[0][:2] == ("report", done.name)
+    assert futures[done.name]["pulloff"] is None
+    stages = [(stage, name) for stage, name, _ in client.calls]
+    beds = [name for stage, name in stages if stage == "bed"]
+    assert len(beds) == len(set(beds)) == 2  # one bed per seed, shared by two speeds
+    for bed in beds:
+        first = next(k for k, m in enumerate(s.members) if m.bed == bed)
+        k = stages.index(("bed", bed))
+        assert stages[k + 1] == ("pulloff", s.members[first].name)
+        assert client.calls[k][2] == client.calls[k + 1][2]
+    pulls = [p for stage, _, p in client.calls if stage == "pulloff"]
+    assert client.calls[0][2] > max(pulls)

@@ -8,6 +8,7 @@ import tomli_w
 
 from intrudem.analysis import (BedResult, ConeBins, DragEvents, ForceNetwork, Friction,
                                FrictionResult, MobilityZones, NetworkResult)
+from intrudem.analysis.result import clean
 
 from support import SMALL, contact_table, intrudem, saw_tooth, wedge
 
@@ -74,6 +75,7 @@ def test_report_template_renders_the_headline_first(tmp_path):
     assert "data:image/png" not in page
     # no stiffness study given: every number "not studied", and flagged
     assert {r["convergence"] for r in summary["headline"]} == {"not studied"}
+    assert table.count('class="flagged"') == len(summary["headline"])
 
 
 def test_report_flags_the_numbers_the_study_did_not_show(tmp_path):
@@ -175,9 +177,13 @@ def test_report_writes_every_file_and_key(tmp_path):
     assert "<td>N/m</td>" in page[headline:page.index("</table>", headline)]
     assert summary["headline"][0]["unit"] == "N/m"
     # every number has the stiffness study's status at this run's k_n and dt
-    assert summary["convergence"]["k_n [N/m]"] > 0
-    assert {r["convergence"] for r in summary["headline"]} <= {
-        "converged", "not converged", "not shown", "not studied", "reference"}
+    from intrudem.config import load
+    from intrudem.convergence import convergence_flags, status_of
+
+    flags = json.loads(json.dumps(clean(convergence_flags(load(cfg)))))
+    assert summary["convergence"] == flags
+    assert [r["convergence"] for r in summary["headline"]] == [
+        status_of(flags, r["quantity"]) for r in summary["headline"]]
     assert any(r["quantity"] == "percolation height" for r in summary["headline"])
     n = summary["run"]["frames"]
     assert len(summary["series"]["coordination"]) == n

@@ -15,6 +15,7 @@ import pytest
 import tomli_w
 import xarray as xr
 
+from intrudem.config import load
 from intrudem.io.bed import Bed
 from intrudem.io.runfile import open_run
 
@@ -228,7 +229,12 @@ def test_ensemble_of_the_sweep(swept, tmp_path):
     assert (tmp_path / "ens" / "against_pulloff_velocity.png").is_file()
     # every row carries the stiffness study's status, in ensemble.json and the page
     points = json.loads((tmp_path / "ens" / "ensemble.json").read_text())["points"]
-    assert all(r["convergence"] for r in points[0]["numbers"])
+    from intrudem.convergence import status_of
+
+    flags = points[0]["convergence"]
+    assert flags["k_n [N/m]"] == load(out / MEMBERS[0] / "config.toml").law.kn
+    assert [r["convergence"] for r in points[0]["numbers"]] == [
+        status_of(flags, r["quantity"]) for r in points[0]["numbers"]]
     assert "<th>in k_n</th>" in html
     # Student intervals on two beds: mean +- t(0.975, 1) sem, t = 12.706
     r = intrudem("ensemble", out, "--out", tmp_path / "ens-t", "--interval", "t")

@@ -16,7 +16,7 @@ from .network import (FabricResult, Percolation, PercolationResult, RegionalFabr
 from .result import Result
 from .vortices import (TIPS, Gradient, VortexResult, Vortices, q_criterion,
                        swirling_strength, velocity_gradient, vorticity)
-from .zones import (THRESHOLDS, ZONES, BedResult, MobilityZones, ZonePhaseResult,
+from .zones import (THRESHOLDS, ZONES, BedResult, zone_labels, MobilityZones, ZonePhaseResult,
                     ZoneResult, ZonesByPhase, bed_state, surface_profile, zone_masks,
                     zone_thresholds)
 
@@ -27,7 +27,7 @@ __all__ = ["PHASES", "binned", "binned_mean", "height_bins", "ConeAngle", "ConeB
            "FabricResult", "Percolation", "PercolationResult", "RegionalFabric",
            "RegionFabric", "intruder_regions", "plot_fabric", "plot_percolation",
            "DragEvents", "PhaseResult", "Sensitivity", "label_phases",
-           "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES",
+           "DragResult", "linear_fit", "smooth", "Result", "THRESHOLDS", "ZONES", "zone_labels",
            "BedResult", "MobilityZones", "ZonePhaseResult", "ZoneResult", "ZonesByPhase",
            "bed_state", "surface_profile",
            "zone_masks", "zone_thresholds", "TIPS", "Gradient", "VortexResult", "Vortices",

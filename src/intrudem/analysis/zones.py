@@ -30,6 +30,13 @@ def zone_thresholds(thresholds=THRESHOLDS, who: str = "zones") -> tuple[float, f
     return low, high
 
 
+def zone_labels(thresholds=THRESHOLDS) -> dict[str, str]:
+    """Each zone's name with its v* range: {"slow": "slow (v* < 0.25)", ...}."""
+    low, high = thresholds
+    return {"slow": f"slow (v* < {low:g})", "intermediate": f"intermediate ({low:g}-"
+            f"{high:g})", "fast": f"fast (v* > {high:g})"}
+
+
 def zone_masks(v_star: np.ndarray, thresholds=THRESHOLDS) -> dict[str, np.ndarray]:
     """Boolean maps of v* < low, low <= v* <= high and v* > high (NaN in none)."""
     low, high = zone_thresholds(thresholds)
@@ -69,9 +76,7 @@ class ZoneResult(Result):
 
     def labels(self) -> dict[str, str]:
         """Each zone's name with its v* range, for legends."""
-        low, high = self.thresholds
-        return {"slow": f"slow (v* < {low:g})", "intermediate": f"intermediate ({low:g}-"
-                f"{high:g})", "fast": f"fast (v* > {high:g})"}
+        return zone_labels(self.thresholds)
 
     def plot(self, ax=None, height=None):
         """The zones' shares of the bed's area against H [mm] (height (n,) [m]; the frame

@@ -279,25 +279,32 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
         if len(waiting) > 1 or (waiting and (out / BEDS / f"{name}.h5").exists()):
             shared.add(name)
     # submitted in priority order: a task that finds a worker idle starts at once, before
-    # the scheduler has seen the later, higher-priority ones
-    beds, futures = {}, {}
+    # the scheduler has seen the later, higher-priority ones. Reports rank above every
+    # pull-off (short tasks that make a finished member usable), so the reports of
+    # members already complete go first.
+    complete = {m.name: run_is_complete(out / m.name) for m in order}
+    futures = {m.name: {"bed": None, "pulloff": None, "report": None} for m in order}
+
+    def report_of(m, pull):
+        return client.submit(report_task, str(out / m.name), pull, pure=False,
+                             key=("report", m.name, run_id),
+                             priority=len(order) + rank[m.name])
+
     for m in order:
+        if report and complete[m.name] and not report_is_current(out / m.name):
+            futures[m.name]["report"] = report_of(m, None)
+    beds = {}
+    for m in order:
+        if complete[m.name]:
+            continue
         if m.bed in shared and m.bed not in beds:
             beds[m.bed] = client.submit(prepare_task, m.config.to_toml(),
                                         str(out / BEDS / f"{m.bed}.h5"), pure=False,
                                         key=("bed", m.bed, run_id), priority=rank[m.name])
-        folder = str(out / m.name)
-        complete = run_is_complete(out / m.name)
-        pull = None if complete else client.submit(
-            pulloff_task, folder, beds.get(m.bed), pure=False,
-            key=("pulloff", m.name, run_id), priority=rank[m.name])
-        rep = None
-        if report and not (complete and report_is_current(out / m.name)):
-            # above every pull-off: a short task that makes a finished member usable
-            rep = client.submit(report_task, folder, pull, pure=False,
-                                key=("report", m.name, run_id),
-                                priority=len(order) + rank[m.name])
-        futures[m.name] = {"bed": beds.get(m.bed), "pulloff": pull, "report": rep}
+        pull = client.submit(pulloff_task, str(out / m.name), beds.get(m.bed), pure=False,
+                             key=("pulloff", m.name, run_id), priority=rank[m.name])
+        futures[m.name].update(bed=beds.get(m.bed), pulloff=pull,
+                               report=report_of(m, pull) if report else None)
     return {m.name: futures[m.name] for m in sweep.members}
 
 
