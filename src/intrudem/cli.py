@@ -80,6 +80,10 @@ def _main():
     signal.signal(signal.SIGTERM, signal.default_int_handler)
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _load(config: str):
     from . import config as cfgmod
 
@@ -446,11 +450,13 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
         plan = sw.load_sweep(sweep_file)
     if check:
         beds = plan.beds()
-        typer.echo(f"{plan.source}: {len(plan.members)} members on {len(beds)} beds")
+        typer.echo(f"{plan.source}: {_count(len(plan.members), 'member')} on "
+                   f"{_count(len(beds), 'bed')}")
         for m in plan.members:
             typer.echo(f"  {m.name}  (bed {m.bed})")
         return
-    display = SweepDisplay(f"sweep {plan.source}: {len(plan.members)} members in {out}")
+    display = SweepDisplay(f"sweep {plan.source}: {_count(len(plan.members), 'member')} in "
+                           f"{out}")
     try:
         states = sw.run_sweep(plan, out, scheduler=scheduler, workers=workers,
                               threads_per_run=threads_per_run, report=report, show=display,
