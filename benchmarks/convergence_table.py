@@ -18,6 +18,8 @@ import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -67,42 +69,56 @@ def cost_table(folders: list[Path]) -> str:
 
 def filling_table(result, folder: Path) -> str:
     """The beds filled directly at their k_n (benchmarks/convergence_direct.toml) against
-    the study's bed of the same seed and level, filled softly and stiffened: each number,
-    the difference and z = difference / (sqrt 2 x the std over the level's beds), the
-    difference two beds show by chance being about sqrt 2 std."""
+    the study's bed of the same seed and level, filled softly and stiffened: the beds'
+    height, clogs, packing and filling time, then, once both pull-offs are finished,
+    each number, the difference and z = difference / (sqrt 2 x the std over the level's
+    beds), the difference two beds show by chance being about sqrt 2 std."""
     from intrudem.ensemble import read_members
     from intrudem.html import UNIT_SHOWN, number
+    from intrudem.io.bed import Bed
     from intrudem.numbers import study_numbers
+    from intrudem.sweep.spec import from_manifest
 
     ds = result.ensemble.dataset
-    done, waiting, _ = read_members(folder)
-    if not done:
-        return f"_No bed filled directly has finished yet ({', '.join(waiting)})._\n"
+    study = Path(ds.attrs["source"].split(", ")[0])
+    done = {m.name: m for m in read_members(folder)[0]}
     out = []
-    quantities = [str(q) for q in ds.quantity.values]
-    for m in done:
+    for m in from_manifest(folder).members:
         kn = m.config.law.kn
-        if kn not in result.levels:
-            continue
-        p = result.levels.index(kn)
-        twin = [k for k, (s, q) in enumerate(zip(ds.seed.values, ds.member_point.values))
-                if s == m.seed and q == p]
-        if not twin:
-            out.append(f"_{m.name}: the study has no bed of seed {m.seed} at {kn:.3g} N/m "
+        twin = next((t for t in from_manifest(study).members
+                     if t.seed == m.seed and t.config.law.kn == kn), None)
+        beds = [folder / m.name / "bed.h5"] + ([study / twin.name / "bed.h5"] if twin else [])
+        if twin is None or not all(b.exists() for b in beds):
+            out.append(f"_{m.name}: no bed of seed {m.seed} at {kn:.3g} N/m on both sides "
                        "yet._\n")
             continue
-        direct = {r["quantity"]: r["value"] for r in study_numbers(m.summary)}
+        direct, soft = Bed(beds[0]), Bed(beds[1])
+        width = m.config.cell.width
         out += [f"Seed {m.seed} at k_n = {kn:.3g} N/m: filled softly and stiffened "
-                f"({ds.member.values[twin[0]]}) against filled directly ({m.name}).\n",
-                "| quantity | unit | stiffened | direct | difference | z |",
+                f"({twin.name}) against filled directly ({m.name}).\n",
+                "| bed | height [mm] | clogs cleared | packing (disk area / W h) | "
+                "filling [min] |", "|---|---|---|---|---|"]
+        for label, bed in (("stiffened", soft), ("direct", direct)):
+            area = float(np.sum(np.pi * bed.state.diameter ** 2 / 4))
+            out.append(f"| {label} | {bed.bed_height * 1e3:.2f} | {bed.clogs} | "
+                       f"{area / (width * bed.bed_height):.4f} | {bed.wall_time / 60:.1f} |")
+        out.append("")
+        p = result.levels.index(kn) if kn in result.levels else None
+        k = [i for i, (s, q) in enumerate(zip(ds.seed.values, ds.member_point.values))
+             if s == m.seed and q == p]
+        if m.name not in done or not k:
+            out.append("_The pull-offs of both beds are not finished yet._\n")
+            continue
+        numbers = {r["quantity"]: r["value"] for r in study_numbers(done[m.name].summary)}
+        out += ["| quantity | unit | stiffened | direct | difference | z |",
                 "|---|---|---|---|---|---|"]
-        for j, q in enumerate(quantities):
-            a, b = ds.value.values[twin[0], j], direct.get(q)
+        for j, q in enumerate(str(x) for x in ds.quantity.values):
+            a, b = ds.value.values[k[0], j], numbers.get(q)
             b = float("nan") if b is None else float(b)
             std = ds["std"].values[p, j]
             z = (b - a) / (2 ** 0.5 * std) if std > 0 else float("nan")
-            out.append(f"| {q.replace('|', chr(92) + '|')} | "
-                       f"{UNIT_SHOWN.get(str(ds.unit.values[j]), str(ds.unit.values[j]))} | "
+            unit = str(ds.unit.values[j])
+            out.append(f"| {q.replace('|', chr(92) + '|')} | {UNIT_SHOWN.get(unit, unit)} | "
                        f"{number(a)} | {number(b)} | {number(b - a, 2)} | "
                        f"{'' if z != z else f'{z:+.1f}'} |")
         out.append("")
