@@ -74,3 +74,25 @@ def test_point_velocity_is_v_plus_omega_cross_r():
 
     fd = (end(dt) - end(-dt)) / (2 * dt)
     assert point_velocity(end(0.0), x0, v, omega) == pytest.approx(tuple(fd), rel=1e-8)
+
+
+def test_motions_of_a_body():
+    from intrudem.trajectories import (AngleProgram, ConstantVelocity, Cyclic, Rotating,
+                                       Superposed, pose)
+
+    blade = Rotating((0.05, 0.04), omega=2.0, angle0=0.1, t0=1.0)
+    assert pose(blade, 0.5) == (0.05, 0.04, 0.1)  # not started
+    assert pose(blade, 2.0) == pytest.approx((0.05, 0.04, 2.1))
+    prog = AngleProgram((0.0, 0.0), (0.0, 1.0, 3.0), (0.0, 1.0, 0.0))
+    assert [pose(prog, t)[2] for t in (-1.0, 0.5, 2.0, 5.0)] == [0.0, 0.5, 0.5, 0.0]
+    with pytest.raises(ValueError):
+        AngleProgram((0.0, 0.0), (1.0, 1.0), (0.0, 1.0))
+    # a translation turns by nothing; a pull-off with an oscillation and a turn on top
+    pull = ConstantVelocity((0.05, 0.0015), (0.0, 1.2e-3))
+    assert pose(pull, 10.0) == pytest.approx((0.05, 0.0135, 0.0))
+    both = Superposed(pull, (Cyclic((0.0, 0.0), 1e-3, 2.0), blade))
+    # at 2.5 s: 3 mm pulled, the oscillation at its crest (+1 mm), turned by 2 x 1.5 rad
+    assert pose(both, 2.5) == pytest.approx((0.05, 0.0015 + 3e-3 + 1e-3, 3.0))
+    assert pose(lambda t: (t, 2 * t), 1.0) == (1.0, 2.0, 0.0)  # a Python function
+    with pytest.raises(ValueError):
+        pose(lambda t: (t,), 1.0)
