@@ -6,6 +6,7 @@ several calls is bit-identical to one call. Each call of the kernel is one jitte
 """
 from __future__ import annotations
 
+import math
 import time as _time
 from typing import Callable, Mapping
 
@@ -73,6 +74,7 @@ class Simulation:
             wc_p=np.zeros(wall_cap, np.int64), wc_w=np.zeros(wall_cap, np.int64),
             wstart=np.zeros(n + 1, np.int64), wall_ft=np.zeros((n, nw)),
             wall_mr=np.zeros((n, nw)), wall_fn=np.zeros((n, nw)), counters=counters,
+            wall_spin=np.zeros((nw, 3)), wall_swept=np.zeros(nw),
             law=law, wall_names=wall_names, dt=dt, skin=skin,
             motion_chunk=int(motion_chunk), density=float(particles.density))
         self._setup(motions)
@@ -289,7 +291,11 @@ class Simulation:
             a = trajectory(t0)
             b = trajectory(t1)
             if st.step == k0:  # on a chunk boundary the line sits exactly on the path
-                st.walls[w, 0], st.walls[w, 1] = a
+                if st.wall_spin[w, 0] != 0.0:  # a turning line: the path is its pivot's
+                    st.walls[w, 0:2] += np.asarray(a) - st.wall_spin[w, 1:3]
+                    st.wall_spin[w, 1:3] = a
+                else:
+                    st.walls[w, 0], st.walls[w, 1] = a
             st.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
             st.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
 
@@ -344,6 +350,27 @@ class Simulation:
         st.walls[w, 0:2] = centre
         st.walls[w, 6:8] = 0.0
         st.counters[2] = 1
+
+    def turn(self, name: str, omega: float, pivot: tuple[float, float] | None = None):
+        """Turn sphero-line `name` at `omega` [rad/s] (counter-clockwise) about `pivot`
+        [m] (default its centre) from now on; 0 stops it. The pivot moves with the line's
+        velocity: the trajectory of a driven line that turns is its pivot's path (drive
+        it after turn(), with a path that starts at the pivot). A disk touching the line
+        meets its material velocity v + omega x r."""
+        w = self.wall_index(name)
+        if not math.isfinite(omega):
+            raise IntrudemError(f"sphero-line {name!r}: omega must be finite, got {omega!r}")
+        st = self.state
+        centre = st.walls[w, 0:2]
+        p = centre if pivot is None else np.asarray(pivot, dtype=float)
+        if not np.all(np.isfinite(p)):
+            raise IntrudemError(f"sphero-line {name!r}: the pivot must be finite")
+        st.wall_spin[w] = (float(omega), float(p[0]), float(p[1]))
+        st.counters[2] = 1
+
+    def wall_axis(self, name: str) -> np.ndarray:
+        """Unit vector (u_x, u_y) along a sphero-line's axis now."""
+        return self.state.walls[self.wall_index(name), 2:4].copy()
 
     def sort_spatially(self) -> np.ndarray:
         """Renumber the disks by height, then x, keeping every contact and its history.

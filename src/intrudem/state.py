@@ -288,7 +288,8 @@ class Contacts:
 
 # ------------------------------------------------------------------ the engine's state
 STATE_FORMAT = "intrudem-engine-state"
-STATE_VERSION = 2  # 1: the attribute dump of earlier versions (read, never written)
+STATE_VERSION = 3  # 1: the attribute dump of earlier versions (read, never written);
+# 2: without the sphero-lines' turning (wall_spin, wall_swept: read as zeros)
 
 # array fields of EngineState: name -> units (those a user may want to read; "1" for the
 # lists, whose layout is in kernels/neighbours.py)
@@ -310,7 +311,13 @@ STATE_ARRAYS = {
     "wall_mr": "N", "wall_fn": "N/m",
     # [pairs, wall candidates, rebuild flag, rebuilds, capacity needed]
     "counters": "1",
+    # sphero-lines turning about a pivot (omega, pivot x, y) and the angle each has
+    # swept since the last build of the lists
+    "wall_spin": "rad/s, m, m", "wall_swept": "rad",
 }
+# arrays a state of an earlier format lacks: name -> (format that added it, shape of
+# its zeros from the number of sphero-lines)
+ADDED = {"wall_spin": (3, lambda nw: (nw, 3)), "wall_swept": (3, lambda nw: (nw,))}
 STATE_SCALARS = {"step": "1", "t0": "s", "step0": "1", "dt": "s", "steps_in_mean": "1",
                  "skin": "m", "motion_chunk": "1", "density": "kg/m^3"}
 
@@ -320,7 +327,7 @@ class EngineState:
     """Everything that makes a Simulation continue bit for bit, and nothing else.
 
     Arrays (STATE_ARRAYS, with units): the disks (N, 2)/(N,), the sphero-line rows
-    (W, 8) and loads, the kernel parameters, both neighbour lists with their contact
+    (W, 8), loads and turning (W, 3) with the angle swept (W,), the kernel parameters, both neighbour lists with their contact
     histories, the list counters. Scalars: the step count, the clock (time = t0 +
     (step - step0) dt [s]), the steps summed in the mean loads, the skin [m], the motion
     chunk, the density [kg/m^3]. Plus the contact law and the sphero-lines' names.
@@ -356,6 +363,8 @@ class EngineState:
     wall_mr: np.ndarray
     wall_fn: np.ndarray
     counters: np.ndarray
+    wall_spin: np.ndarray
+    wall_swept: np.ndarray
     law: ContactLaw
     wall_names: list[str]
     step: int = 0
@@ -392,13 +401,18 @@ class EngineState:
         `format_version`) is read too; any other version, or a missing array, is an
         IntrudemError naming `where`."""
         version = int(arrays["format_version"][()]) if "format_version" in arrays else 1
-        if version not in (1, STATE_VERSION):
+        if not 1 <= version <= STATE_VERSION:
             raise IntrudemError(f"{where}: engine state format {version} is not one this "
-                                f"intrudem reads (1 or {STATE_VERSION}); use the intrudem "
+                                f"intrudem reads (1 to {STATE_VERSION}); use the intrudem "
                                 "version that wrote it")
         old = {"t0": "_t0", "step0": "_step0", "steps_in_mean": "_steps_in_mean"}
         try:
-            values = {k: np.array(arrays[k][()]) for k in STATE_ARRAYS}
+            values = {k: np.array(arrays[k][()]) for k in STATE_ARRAYS
+                      if not (k in ADDED and version < ADDED[k][0])}
+            nw = values["walls"].shape[0]
+            for k, (since, shape) in ADDED.items():
+                if version < since:  # an older run: nothing turns
+                    values[k] = np.zeros(shape(nw))
             for k in STATE_SCALARS:
                 name = old.get(k, k) if version == 1 else k
                 values[k] = arrays[name][()].item()

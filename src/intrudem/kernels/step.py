@@ -47,7 +47,7 @@ PairList = namedtuple("PairList", (
     "cell_head", "cell_next"))
 WallList = namedtuple("WallList", (
     "walls", "wall_build", "wc_p", "wc_w", "wstart", "wc_buf", "wall_ft", "wall_mr",
-    "wall_fn", "wall_force", "wall_force_sum"))
+    "wall_fn", "wall_force", "wall_force_sum", "wall_spin", "wall_swept"))
 Control = namedtuple("Control", ("params", "counters", "flags", "status"))
 # indices in the hot loops are made unsigned: numba then skips the wraparound of negative
 # indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
@@ -116,8 +116,28 @@ def _kick_drift(pos, vel, omega, force, torque, inv_mass, inv_inertia, dt):
 
 
 @njit(**KW)
-def _drift_walls(walls, dt):
+def _drift_walls(walls, wall_spin, wall_swept, dt):
+    """Drift of the sphero-lines: a turning one (wall_spin: omega [rad/s], pivot x, y
+    [m]) first turns by omega dt about its pivot, which then moves with it; every line
+    moves with its velocity (walls[:, 6:8], the pivot's for a turning one). A line that
+    does not turn takes the translation alone, with the arithmetic it always had."""
     for w in range(walls.shape[0]):
+        om = wall_spin[w, 0]
+        if om != 0.0:
+            a = om * dt
+            c = math.cos(a)
+            sn = math.sin(a)
+            rx = walls[w, 0] - wall_spin[w, 1]
+            ry = walls[w, 1] - wall_spin[w, 2]
+            walls[w, 0] = wall_spin[w, 1] + (c * rx - sn * ry)
+            walls[w, 1] = wall_spin[w, 2] + (sn * rx + c * ry)
+            ux = walls[w, 2]
+            uy = walls[w, 3]
+            walls[w, 2] = c * ux - sn * uy
+            walls[w, 3] = sn * ux + c * uy
+            wall_swept[w] += abs(a)
+            wall_spin[w, 1] += dt * walls[w, 6]
+            wall_spin[w, 2] += dt * walls[w, 7]
         walls[w, 0] += dt * walls[w, 6]
         walls[w, 1] += dt * walls[w, 7]
 
@@ -287,8 +307,8 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
 
 @njit(**KW)
 def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, force,
-               torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build, wc_w,
-               wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, flags):
+               torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, wall_spin,
+               pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, flags):
     """Disks p0..p1-1: the stored pairs cross[u0:u1] with higher pair domains added to
     their pair forces (a team; they end each disk's row, in increasing pair index), the
     sphero-line contacts and their reactions, gravity, the second half kick, and the
@@ -334,8 +354,16 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
                 wc_buf[c, 2] = 0.0
                 continue
             arm = ri + 0.5 * overlap
-            dvx = vx - walls[w, 6]
-            dvy = vy - walls[w, 7]
+            # the line's material velocity at the contact point: v + omega x r about
+            # its pivot (a line that does not turn: v, the arithmetic it always had)
+            wvx = walls[w, 6]
+            wvy = walls[w, 7]
+            om_w = wall_spin[w, 0]
+            if om_w != 0.0:
+                wvx -= om_w * (py - arm * ny - wall_spin[w, 2])
+                wvy += om_w * (px - arm * nx - wall_spin[w, 1])
+            dvx = vx - wvx
+            dvy = vy - wvy
             vn = dvx * nx + dvy * ny
             vt = dvy * nx - dvx * ny - arm * om
             fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
@@ -391,7 +419,8 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
 
 
 @njit(**KW)
-def _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params, counters):
+def _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, wall_spin,
+                wall_swept, params, counters):
     """Must the lists be rebuilt before the first step of a call? (The caller may have
     moved things or changed wall velocities since the last call.)"""
     if counters[2] != 0:
@@ -404,21 +433,31 @@ def _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, params,
         qy = pos[p, 1] + dt * (vel[p, 1] + half * force[p, 1] * inv_mass[p]) - pos_build[p, 1]
         if qx * qx + qy * qy > lim2:
             return True
-    return _walls_moved(walls, wall_build, params)
+    return _walls_moved(walls, wall_build, wall_spin, wall_swept, params)
 
 
 @njit(**KW)
-def _walls_moved(walls, wall_build, params):
-    """Will a sphero-line be more than skin/2 from its build position after the next
-    drift?"""
+def _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
+    """Will a point of a sphero-line be more than skin/2 from where it was at the last
+    build after the next drift? The centre's translation, and for a line that turns a
+    bound on the rest: its points lie within half_length + |centre - pivot| of the pivot,
+    so the turn since the build moves them by at most that times the angle swept."""
     dt = params[P_DT]
     lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
     moved = False
     for w in range(walls.shape[0]):
         qx = walls[w, 0] + dt * walls[w, 6] - wall_build[w, 0]
         qy = walls[w, 1] + dt * walls[w, 7] - wall_build[w, 1]
-        if qx * qx + qy * qy > lim2:
-            moved = True
+        swept = wall_swept[w] + abs(wall_spin[w, 0] * dt)
+        if swept == 0.0:
+            if qx * qx + qy * qy > lim2:
+                moved = True
+        else:
+            reach = walls[w, 4] + math.hypot(walls[w, 0] - wall_spin[w, 1],
+                                             walls[w, 1] - wall_spin[w, 2])
+            bound = math.sqrt(qx * qx + qy * qy) + swept * reach
+            if bound * bound > lim2:
+                moved = True
     return moved
 
 
@@ -465,12 +504,16 @@ def _wall_sums_close(s, wall_force, wall_force_sum, status):
 def _rebuild(disks, pairs, wl, ctl):
     """neighbours.rebuild on the groups: returns OK or an overflow code."""
     p = ctl.params
-    return rebuild(disks.position, disks.radius, disks.mass, wl.walls, p[P_SKIN], p[P_ZETA],
+    code = rebuild(disks.position, disks.radius, disks.mass, wl.walls, p[P_SKIN], p[P_ZETA],
                    p[P_KN], pairs.pair_i, pairs.pair_j, pairs.pair_cn, pairs.pair_ft,
                    pairs.pair_mr, pairs.pair_fn, pairs.istart, pairs.jstart, pairs.jpairs,
                    pairs.old_j, pairs.old_ft, pairs.old_mr, pairs.old_fn, pairs.old_istart,
                    pairs.cell_head, pairs.cell_next, wl.wc_p, wl.wc_w, wl.wstart,
                    pairs.pos_build, wl.wall_build, ctl.counters)
+    if code == OK:  # the lines' turn is counted from this build on
+        for w in range(wl.wall_swept.shape[0]):
+            wl.wall_swept[w] = 0.0
+    return code
 
 
 @njit(**KW)
@@ -533,7 +576,8 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
         stale = counters[2] != 0
     else:
         stale = _list_stale(disks.position, disks.velocity, disks.force, disks.inv_mass,
-                            wl.walls, pairs.pos_build, wl.wall_build, params, counters)
+                            wl.walls, pairs.pos_build, wl.wall_build, wl.wall_spin,
+                            wl.wall_swept, params, counters)
     if stale:
         code = _rebuild(disks, pairs, wl, ctl)
         if code != OK:
@@ -543,7 +587,7 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
     if not drifted and n_steps > 0:
         _kick_drift(disks.position, disks.velocity, disks.spin, disks.force, disks.torque,
                     disks.inv_mass, disks.inv_inertia, params[P_DT])
-        _drift_walls(wl.walls, params[P_DT])
+        _drift_walls(wl.walls, wl.wall_spin, wl.wall_swept, params[P_DT])
     return OK
 
 
@@ -558,7 +602,7 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
      jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
-     wall_force_sum) = wl
+     wall_force_sum, wall_spin, wall_swept) = wl
     params, counters, flags, status = ctl
     n = pos.shape[0]
     dt = params[P_DT]
@@ -572,14 +616,14 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
                     pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
         # no stored cross pairs on one thread: an empty range (pair_i stands in for cross)
         _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
-                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, pos_build,
-                   wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
-        if _walls_moved(walls, wall_build, params):
+                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, wall_spin,
+                   pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
+        if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
             fl[3] = 1
         _wall_sum_range(0, counters[1], True, wc_w, wc_buf, wall_force)
         _wall_sums_close(s, wall_force, wall_force_sum, status)
         if fuse:
-            _drift_walls(walls, dt)
+            _drift_walls(walls, wall_spin, wall_swept, dt)
         if fl[0] | fl[1] | fl[2] | fl[3]:
             code = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
             for f in range(4):
@@ -615,7 +659,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
      jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
-     wall_force_sum) = wl
+     wall_force_sum, wall_spin, wall_swept) = wl
     params, counters, flags, status = ctl
     dt = params[P_DT]
     for r in range(SYNC_SIZE):
@@ -643,13 +687,13 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             c0 = cycles()
             _particles(bounds[1, t], bounds[1, t + 1], fuse, bounds[3, t], bounds[3, t + 1],
                        cross, pair_i, pair_buf, pos, vel, omega, force, torque, radius, mass,
-                       inv_mass, inv_inertia, cn_wall, walls, pos_build, wc_w, wstart,
-                       wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
+                       inv_mass, inv_inertia, cn_wall, walls, wall_spin, pos_build, wc_w,
+                       wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
             c1 = cycles()
             clock[1, t] += c1 - c0
             last = t == team - 1  # does the serial work: its data are at hand
             if t == 0:
-                if _walls_moved(walls, wall_build, params):
+                if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
                     fl[3] = 1
                 _wall_sum_part(0, wc_w, wc_buf, wall_force, wstart, bounds, counters)
             if not barrier(sync, team):
@@ -662,7 +706,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
                     _wall_sum_part(1, wc_w, wc_buf, wall_force, wstart, bounds, counters)
                 _wall_sums_close(s, wall_force, wall_force_sum, status)
                 if fuse:
-                    _drift_walls(walls, dt)
+                    _drift_walls(walls, wall_spin, wall_swept, dt)
             if slow:
                 if last:
                     end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
