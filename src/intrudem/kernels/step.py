@@ -307,8 +307,9 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
 
 @njit(**KW)
 def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, force,
-               torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, wall_spin,
-               pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, flags):
+               torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
+               wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
+               params, flags):
     """Disks p0..p1-1: the stored pairs cross[u0:u1] with higher pair domains added to
     their pair forces (a team; they end each disk's row, in increasing pair index), the
     sphero-line contacts and their reactions, gravity, the second half kick, and the
@@ -358,8 +359,8 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
             # its pivot (a line that does not turn: v, the arithmetic it always had)
             wvx = walls[w, 6]
             wvy = walls[w, 7]
-            om_w = wall_spin[w, 0]
-            if om_w != 0.0:
+            if turning:  # fixed for the call: the common loop never reads wall_spin
+                om_w = wall_spin[w, 0]
                 wvx -= om_w * (py - arm * ny - wall_spin[w, 2])
                 wvy += om_w * (px - arm * nx - wall_spin[w, 1])
             dvx = vx - wvx
@@ -416,6 +417,15 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
             omega[p] = om + half * tq * inv_inertia[p]
             pos[p, 0] = qx
             pos[p, 1] = qy
+
+
+@njit(**KW)
+def _turning(wall_spin):
+    """Does any sphero-line turn? (omega is fixed during a call.)"""
+    for w in range(wall_spin.shape[0]):
+        if wall_spin[w, 0] != 0.0:
+            return True
+    return False
 
 
 @njit(**KW)
@@ -606,6 +616,7 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     params, counters, flags, status = ctl
     n = pos.shape[0]
     dt = params[P_DT]
+    turning = _turning(wall_spin)
     if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
         return
     fl = flags[:4]
@@ -616,8 +627,9 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
                     pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
         # no stored cross pairs on one thread: an empty range (pair_i stands in for cross)
         _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
-                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, wall_spin,
-                   pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
+                   torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
+                   wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
+                   params, fl)
         if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
             fl[3] = 1
         _wall_sum_range(0, counters[1], True, wc_w, wc_buf, wall_force)
@@ -662,6 +674,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
      wall_force_sum, wall_spin, wall_swept) = wl
     params, counters, flags, status = ctl
     dt = params[P_DT]
+    turning = _turning(wall_spin)
     for r in range(SYNC_SIZE):
         sync[r] = 0
     if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
@@ -687,8 +700,9 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             c0 = cycles()
             _particles(bounds[1, t], bounds[1, t + 1], fuse, bounds[3, t], bounds[3, t + 1],
                        cross, pair_i, pair_buf, pos, vel, omega, force, torque, radius, mass,
-                       inv_mass, inv_inertia, cn_wall, walls, wall_spin, pos_build, wc_w,
-                       wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, fl)
+                       inv_mass, inv_inertia, cn_wall, walls, turning, wall_spin,
+                       pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params,
+                       fl)
             c1 = cycles()
             clock[1, t] += c1 - c0
             last = t == team - 1  # does the serial work: its data are at hand
