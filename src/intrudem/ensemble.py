@@ -137,8 +137,8 @@ def bed_statistics(x, confidence: float = 0.95, resamples: int = 9999,
 
 
 class Ensemble:
-    """Statistics over beds. confidence: of the bootstrap interval; resamples: its
-    bootstrap samples (seeded: the same numbers every time); drag_bin [m]: the H bins of
+    """Statistics over beds. confidence: of the interval; resamples: the bootstrap's
+    samples (seeded: the same numbers every time); drag_bin [m]: the H bins of
     the mean drag force curve; height_bin [m]: those of beta and the zone areas;
     interval: "bootstrap" or "t" (see `bed_statistics`)."""
 
