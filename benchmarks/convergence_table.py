@@ -83,9 +83,10 @@ def filling_table(result, folder: Path) -> str:
     study = Path(ds.attrs["source"].split(", ")[0])
     done = {m.name: m for m in read_members(folder)[0]}
     out = []
+    study_members = from_manifest(study).members  # read once, not per direct member
     for m in from_manifest(folder).members:
         kn = m.config.law.kn
-        twin = next((t for t in from_manifest(study).members
+        twin = next((t for t in study_members
                      if t.seed == m.seed and t.config.law.kn == kn), None)
         beds = [folder / m.name / "bed.h5"] + ([study / twin.name / "bed.h5"] if twin else [])
         if twin is None or not all(b.exists() for b in beds):
