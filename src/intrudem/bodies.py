@@ -8,9 +8,9 @@ its own frame, each swept by a disk of its rounding radius (a sphero-polygon).
 
 A body's frame has its origin at the reference point about which its torque is taken and
 about which it turns. Shapes: `plate`, `disk`, `polygon`, `tee`, `cross`, and `Body`
-itself for a free list of segments. The engine drives these sphero-lines (a later step
-of issue 16 wires rotation and several bodies into it); the single-segment `plate` at
-angle 0 is `state.intruder`.
+itself for a free list of segments. The engine drives a body as one
+(`Simulation.drive_body`) or pulls it through a spring (`Simulation.spring_drive`); the
+single-segment `plate` at angle 0 is `state.intruder`.
 """
 from __future__ import annotations
 
@@ -59,6 +59,19 @@ class Body:
         c, s = math.cos(angle), math.sin(angle)
         rot = np.array([[c, -s], [s, c]])
         return self.array @ rot.T + np.asarray(position, dtype=float)
+
+    def rows(self, position, angle: float) -> np.ndarray:
+        """(K, 6) the kernel's rows of the lines (centre x, y [m], unit axis x, y, half
+        length [m], radius [m]) with the reference point at `position` and the body
+        turned by `angle` [rad]; a zero-length line's axis is the body's x axis."""
+        seg = self.world(position, angle)
+        d = seg[:, 1] - seg[:, 0]
+        length = np.hypot(d[:, 0], d[:, 1])
+        axis = np.tile([math.cos(angle), math.sin(angle)], (len(seg), 1))
+        long = length > 0
+        axis[long] = d[long] / length[long, None]
+        return np.column_stack([0.5 * (seg[:, 0] + seg[:, 1]), axis, 0.5 * length,
+                                np.full(len(seg), self.radius)])
 
     def place(self, position, angle: float = 0.0) -> list[SpheroLine]:
         """The body's sphero-lines in the cell (see `world`)."""

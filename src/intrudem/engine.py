@@ -16,6 +16,7 @@ import numpy as np
 from .errors import IntrudemError, SimulationError, check_positive
 from .kernels import neighbours, step as kstep
 from .kernels.contact import wall_geometry
+from .trajectories import pose
 from .state import (STATE_ARRAYS, ContactLaw, Contacts, EngineState, Particles, SpheroLine,
                     check_time_step, critical_time_step, disk_inertia, disk_mass)
 
@@ -32,7 +33,9 @@ class Simulation:
     contact law; dt [s] or dt_fraction of dt_c = sqrt(m_min/k_n) (one of the two);
     gravity [m/s^2]; skin [m] of the Verlet lists (default 0.1 mean diameter);
     threads: 1 for the serial kernel, more for numba threads (same results bit for bit);
-    motions: {wall name: trajectory(t) -> centre (x, y) [m]}; force_dt: accept
+    motions: {wall name: trajectory(t) -> centre (x, y) [m]}; rigid bodies of several
+    lines are driven with `drive_body`, spring-driven ones set up with `spring_drive`
+    (docs/bodies.md); force_dt: accept
     dt > 0.2 dt_c; max_overlap: stop when an overlap exceeds this fraction of a diameter.
     """
 
@@ -75,19 +78,22 @@ class Simulation:
             wstart=np.zeros(n + 1, np.int64), wall_ft=np.zeros((n, nw)),
             wall_mr=np.zeros((n, nw)), wall_fn=np.zeros((n, nw)), counters=counters,
             wall_spin=np.zeros((nw, 3)), wall_swept=np.zeros(nw),
-            law=law, wall_names=wall_names, dt=dt, skin=skin,
+            body=np.zeros((0, kstep.N_BODY)), wall_body=np.zeros(nw, np.int64), law=law, wall_names=wall_names, dt=dt, skin=skin,
             motion_chunk=int(motion_chunk), density=float(particles.density))
         self._setup(motions)
         self._advance(0)  # builds the lists and the forces of the initial state
         self._evaluate_initial_forces()
 
-    def _setup(self, motions: Mapping[str, Trajectory] | None):
+    def _setup(self, motions: Mapping[str, Trajectory] | None, bodies=None):
         """What follows from the state: the derived per-disk arrays, the scratch, the
         motions (their velocities set for the current chunk)."""
         st = self.state
         self.motions = dict(motions or {})
         for name in self.motions:
             self.wall_index(name)  # a one-line error for an unknown name
+        self.body_motions: dict = {}  # name -> (Body, pose motion, line indices)
+        for name, (body, motion) in dict(bodies or {}).items():
+            self.body_motions[name] = (body, motion, self._body_lines(body.name, body))
         mass = disk_mass(st.diameter, st.density)
         # derived from the state, and the kernels' scratch, by the names of the kernel
         # groups (kernels/step.py)
@@ -156,6 +162,7 @@ class Simulation:
         """Make sphero-line `name` follow trajectory(t) -> centre (x, y) [m] from now on
         (None: hold it still). The motion chunks restart at the current step."""
         w = self.wall_index(name)
+        self._refuse_driven([w], name)
         st = self.state
         st.t0, st.step0 = self.time, st.step
         if trajectory is None:
@@ -275,12 +282,20 @@ class Simulation:
         finally:
             st.params[kstep.P_DT] = st.dt
         st.step -= 1
-        st.wall_force_sum[:] = 0.0
-        st.steps_in_mean = 0
+        self._clear_means()
         st.counters[2] = 1  # rebuild with the real dt's prediction on the next call
 
+    def _clear_means(self):
+        """Start the means of the loads (and of the spring forces) afresh."""
+        st = self.state
+        st.wall_force_sum[:] = 0.0
+        st.body[:, kstep.B_SUM_X:kstep.B_SUM_Y + 1] = 0.0
+        st.steps_in_mean = 0
+
     def _set_motion_velocities(self):
-        """Velocity of each driven line over the current motion chunk [m/s]."""
+        """Velocity of each driven line over the current motion chunk [m/s], and each
+        driven body's velocity and angular velocity [rad/s]: on a chunk boundary its
+        lines are put exactly where its pose motion has them."""
         st = self.state
         c = st.motion_chunk
         k0 = st.step0 + ((st.step - st.step0) // c) * c
@@ -298,6 +313,15 @@ class Simulation:
                     st.walls[w, 0], st.walls[w, 1] = a
             st.walls[w, 6] = (b[0] - a[0]) / (t1 - t0)
             st.walls[w, 7] = (b[1] - a[1]) / (t1 - t0)
+        for name, (body, motion, idx) in self.body_motions.items():
+            a, b = pose(motion, t0), pose(motion, t1)
+            if st.step == k0:
+                st.walls[idx, 0:6] = body.rows(a[:2], a[2])
+                st.wall_spin[idx, 1] = a[0]
+                st.wall_spin[idx, 2] = a[1]
+            st.wall_spin[idx, 0] = (b[2] - a[2]) / (t1 - t0)
+            st.walls[idx, 6] = (b[0] - a[0]) / (t1 - t0)
+            st.walls[idx, 7] = (b[1] - a[1]) / (t1 - t0)
 
     def adapt_threads(self, every: float = 60.0, probe: float = 0.005) -> "Simulation":
         """From now on run on `threads` threads or on one, whichever is faster at the
@@ -328,13 +352,13 @@ class Simulation:
         """run() on the current thread count."""
         st = self.state
         if not keep_mean:
-            st.wall_force_sum[:] = 0.0
-            st.steps_in_mean = 0
+            self._clear_means()
         remaining = int(n_steps)
         while remaining > 0:
             self._set_motion_velocities()
             to_boundary = st.motion_chunk - (st.step - st.step0) % st.motion_chunk
-            n = min(remaining, to_boundary) if self.motions else remaining
+            driven = self.motions or self.body_motions
+            n = min(remaining, to_boundary) if driven else remaining
             self._advance(n)
             remaining -= n
         self._set_motion_velocities()
@@ -371,6 +395,164 @@ class Simulation:
     def wall_axis(self, name: str) -> np.ndarray:
         """Unit vector (u_x, u_y) along a sphero-line's axis now."""
         return self.state.walls[self.wall_index(name), 2:4].copy()
+
+    # ---------------------------------------------------------------- bodies (issue 16)
+    def _body_lines(self, name: str, body=None) -> np.ndarray:
+        """Indices of body `name`'s sphero-lines: the line called `name`, or those called
+        `name:0`, `name:1`, ... (as Body.place names them; as many as `body` has)."""
+        names = self.wall_names
+        idx = [k for k, n in enumerate(names) if n == name or n.rsplit(":", 1)[0] == name]
+        if not idx:
+            raise IntrudemError(f"no body or sphero-line called {name!r}; known: {names}")
+        if body is not None and len(idx) != len(body.segments):
+            raise IntrudemError(f"body {name!r} has {len(body.segments)} segments but the "
+                                f"cell has {len(idx)} sphero-lines of that name")
+        return np.array(idx, dtype=np.int64)
+
+    def _refuse_driven(self, idx, name: str):
+        """A one-line error when a line of `idx` is already driven some other way."""
+        st = self.state
+        for w in idx:
+            if st.wall_body[w] != 0:
+                raise IntrudemError(f"{name!r}: sphero-line {st.wall_names[w]!r} is driven "
+                                    "by a spring")
+            if any(w in lines for _, _, lines in self.body_motions.values()):
+                raise IntrudemError(f"{name!r}: sphero-line {st.wall_names[w]!r} belongs "
+                                    "to a driven body")
+
+    def drive_body(self, body, motion):
+        """Drive rigid body `body` (bodies.Body; its lines in the cell as `body.place`
+        names them) along motion(t) -> (x, y[, angle]) [m, rad], the pose of its
+        reference point (trajectories.pose; None: hold it still where it is). On each
+        motion chunk its lines translate and turn about the reference point at the
+        chunk's mean rates, so the pose is exact at the chunk boundaries; the disks
+        meet the material velocity v + omega x r."""
+        idx = self._body_lines(body.name, body)
+        st = self.state
+        self.body_motions.pop(body.name, None)
+        self._refuse_driven(idx, body.name)
+        for w in idx:
+            self.motions.pop(st.wall_names[w], None)
+        if motion is None:
+            st.walls[idx, 6:8] = 0.0
+            st.wall_spin[idx, 0] = 0.0
+        else:
+            pose(motion, self.time)  # a one-line error for a motion of the wrong kind
+            self.body_motions[body.name] = (body, motion, idx)
+        st.t0, st.step0 = self.time, st.step
+        self._set_motion_velocities()
+        st.counters[2] = 1
+
+    def spring_drive(self, name: str, mass: float, stiffness: float,
+                     anchor_velocity: tuple[float, float], damping: float = 0.0,
+                     free: tuple[bool, bool] = (False, True), reference=None):
+        """Make body `name` (its sphero-lines; see `drive_body`) a rigid body of `mass`
+        [kg/m] integrated with the disks, pulled by a linear spring of `stiffness` K
+        [N/m per m of depth, N/m^2] (with a dashpot `damping` [N s/m^2]) whose far end
+        starts at the reference point (the spring relaxed) and moves at
+        `anchor_velocity` [m/s]. `free` (x, y): the directions integrated; a locked one
+        moves with the anchor. The body does not turn. Reference point: `reference`
+        [m], default the centre of its first line."""
+        idx = self._body_lines(name)
+        self._refuse_driven(idx, name)
+        st = self.state
+        if any(st.wall_names[w] in self.motions or st.wall_spin[w, 0] != 0.0 for w in idx):
+            raise IntrudemError(f"body {name!r} is driven or turning; a spring-driven body "
+                                "must be neither")
+        check_positive(f"body {name!r}: mass", mass, "kg/m")
+        for what, v in (("stiffness", stiffness), ("damping", damping)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise IntrudemError(f"body {name!r}: {what} must be >= 0, got {v!r}")
+        va = np.asarray(anchor_velocity, dtype=float)
+        ref = (st.walls[idx[0], 0:2] if reference is None
+               else np.asarray(reference, dtype=float))
+        if va.shape != (2,) or ref.shape != (2,) or not np.all(np.isfinite([*va, *ref])):
+            raise IntrudemError(f"body {name!r}: anchor_velocity and reference must be "
+                                "finite (x, y) pairs")
+        row = np.zeros(kstep.N_BODY)
+        row[kstep.B_MASS], row[kstep.B_K], row[kstep.B_C] = mass, stiffness, damping
+        row[kstep.B_X:kstep.B_Y + 1] = ref
+        row[kstep.B_AX:kstep.B_AY + 1] = ref
+        row[kstep.B_AVX:kstep.B_AVY + 1] = va
+        row[kstep.B_FREE_X], row[kstep.B_FREE_Y] = float(free[0]), float(free[1])
+        # starts at rest in its free directions, with the anchor in the locked ones
+        row[kstep.B_VX] = 0.0 if free[0] else va[0]
+        row[kstep.B_VY] = 0.0 if free[1] else va[1]
+        st.body = np.vstack([st.body, row])
+        st.wall_body[idx] = len(st.body)
+        st.walls[idx, 6:8] = row[kstep.B_VX:kstep.B_VY + 1]
+        st.counters[2] = 1
+
+    def _spring_index(self, name: str) -> int:
+        idx = self._body_lines(name)
+        b = int(self.state.wall_body[idx[0]])
+        if b == 0:
+            raise IntrudemError(f"body {name!r} is not spring-driven")
+        return b - 1
+
+    def body_names(self) -> list[str]:
+        """The bodies in the cell: each line's name up to a final ':k' (a plain line is
+        a body of its own)."""
+        return list(dict.fromkeys(n.rsplit(":", 1)[0] if n.rsplit(":", 1)[-1].isdigit()
+                                  else n for n in self.wall_names))
+
+    def body_pose(self, name: str) -> np.ndarray:
+        """(x [m], y [m], angle [rad]) of body `name`'s reference point now: a driven
+        body's from its motion (the angle unwrapped), a spring-driven one's from its
+        integration, another's at the centre of its first line (its axis angle)."""
+        st = self.state
+        if name in self.body_motions:
+            return np.array(pose(self.body_motions[name][1], self.time))
+        idx = self._body_lines(name)
+        if st.wall_body[idx[0]] != 0:
+            ref = st.body[st.wall_body[idx[0]] - 1, kstep.B_X:kstep.B_Y + 1]
+        elif st.wall_spin[idx[0], 0] != 0.0 or len(idx) > 1:
+            ref = st.wall_spin[idx[0], 1:3] if st.wall_spin[idx[0], 0] != 0.0 else \
+                st.walls[idx, 0:2].mean(axis=0)
+        else:
+            ref = st.walls[idx[0], 0:2]
+        u = st.walls[idx[0], 2:4]
+        return np.array([ref[0], ref[1], math.atan2(u[1], u[0])])
+
+    def body_load(self, name: str, mean: bool = True) -> np.ndarray:
+        """(F_x [N/m], F_y [N/m], torque [N] about the body's reference point) of the disks
+        on body `name`: the mean over the last `run` call (mean) or the last step. A
+        mean's torque takes each line's lever arm now: exact for a body that does not
+        turn or whose lines are centred on the reference, otherwise off by about
+        (lever arm) x omega x (the call's duration) relative."""
+        st = self.state
+        idx = self._body_lines(name)
+        f = (st.wall_force_sum[idx] / max(st.steps_in_mean, 1) if mean
+             else st.wall_force[idx])
+        arm = st.walls[idx, 0:2] - self.body_pose(name)[:2]
+        torque = f[:, 2].sum() + (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0]).sum()
+        return np.array([f[:, 0].sum(), f[:, 1].sum(), torque])
+
+    def spring_force(self, name: str, mean: bool = True) -> np.ndarray:
+        """(F_x, F_y) [N/m] of the spring (and dashpot) on spring-driven body `name`: the
+        mean over the last `run` call, or at the last step."""
+        st = self.state
+        row = st.body[self._spring_index(name)]
+        if mean:
+            return row[kstep.B_SUM_X:kstep.B_SUM_Y + 1] / max(st.steps_in_mean, 1)
+        return row[kstep.B_FX:kstep.B_FY + 1].copy()
+
+    def body_velocity(self, name: str) -> np.ndarray:
+        """(v_x, v_y) [m/s] of body `name`'s reference point (a spring-driven body's at
+        the last half step, as the leapfrog keeps it) and omega [rad/s]."""
+        st = self.state
+        idx = self._body_lines(name)
+        w = idx[0]
+        if st.wall_body[w] != 0:
+            v = st.body[st.wall_body[w] - 1, kstep.B_VX:kstep.B_VY + 1]
+        else:
+            v = st.walls[w, 6:8]
+        return np.array([v[0], v[1], st.wall_spin[w, 0]])
+
+    def anchor_position(self, name: str) -> np.ndarray:
+        """(x, y) [m] of the far end of spring-driven body `name`'s spring."""
+        row = self.state.body[self._spring_index(name)]
+        return row[kstep.B_AX:kstep.B_AY + 1].copy()
 
     def sort_spatially(self) -> np.ndarray:
         """Renumber the disks by height, then x, keeping every contact and its history.
@@ -427,16 +609,17 @@ class Simulation:
     @classmethod
     def from_state(cls, state: EngineState, *,
                    motions: Mapping[str, Trajectory] | None = None,
-                   threads: int = 1) -> "Simulation":
+                   threads: int = 1, bodies=None) -> "Simulation":
         """A Simulation that continues exactly from `state` (a copy is taken; motions:
-        the trajectories of the driven lines, as they were)."""
+        the trajectories of the driven lines, as they were; bodies: {name: (Body, pose
+        motion)} of the driven bodies, as they were; spring-driven bodies are state)."""
         if not isinstance(state, EngineState):
             raise IntrudemError(f"from_state needs an EngineState, got {type(state).__name__}")
         sim = cls.__new__(cls)
         sim.threads = cls._checked_threads(threads)
         sim.state = state.copy()
         # motions attached here keep the driven lines where the state has them
-        sim._setup(motions)
+        sim._setup(motions, bodies)
         return sim
 
     # ---------------------------------------------------------------- read back

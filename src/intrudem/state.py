@@ -288,8 +288,9 @@ class Contacts:
 
 # ------------------------------------------------------------------ the engine's state
 STATE_FORMAT = "intrudem-engine-state"
-STATE_VERSION = 3  # 1: the attribute dump of earlier versions (read, never written);
-# 2: without the sphero-lines' turning (wall_spin, wall_swept: read as zeros)
+STATE_VERSION = 4  # 1: the attribute dump of earlier versions (read, never written);
+# 2: without the sphero-lines' turning (wall_spin, wall_swept: read as zeros); 3: without
+# spring-driven bodies (body, wall_body: read as none)
 
 # array fields of EngineState: name -> units (those a user may want to read; "1" for the
 # lists, whose layout is in kernels/neighbours.py)
@@ -314,10 +315,18 @@ STATE_ARRAYS = {
     # sphero-lines turning about a pivot (omega, pivot x, y) and the angle each has
     # swept since the last build of the lists
     "wall_spin": "rad/s, m, m", "wall_swept": "rad",
+    # spring-driven rigid bodies (B, 19), columns in kernels/step.py (B_*), and the body
+    # of each sphero-line (W,): b + 1, 0 for none
+    "body": "kg/m, N/m^2, N s/m^2, m, m, m/s, m/s, m, m, m/s, m/s, 1, 1, N/m, N/m, m, m, "
+            "N/m, N/m",
+    "wall_body": "1",
 }
-# arrays a state of an earlier format lacks: name -> (format that added it, shape of
-# its zeros from the number of sphero-lines)
-ADDED = {"wall_spin": (3, lambda nw: (nw, 3)), "wall_swept": (3, lambda nw: (nw,))}
+# arrays a state of an earlier format lacks: name -> (format that added it, its value
+# there from the number of sphero-lines)
+ADDED = {"wall_spin": (3, lambda nw: np.zeros((nw, 3))),
+         "wall_swept": (3, lambda nw: np.zeros(nw)),
+         "body": (4, lambda nw: np.zeros((0, 19))),
+         "wall_body": (4, lambda nw: np.zeros(nw, np.int64))}
 STATE_SCALARS = {"step": "1", "t0": "s", "step0": "1", "dt": "s", "steps_in_mean": "1",
                  "skin": "m", "motion_chunk": "1", "density": "kg/m^3"}
 
@@ -327,8 +336,9 @@ class EngineState:
     """Everything that makes a Simulation continue bit for bit, and nothing else.
 
     Arrays (STATE_ARRAYS, with units): the disks (N, 2)/(N,), the sphero-line rows
-    (W, 8), loads and turning (W, 3) with the angle swept (W,), the kernel parameters, both neighbour lists with their contact
-    histories, the list counters. Scalars: the step count, the clock (time = t0 +
+    (W, 8), loads and turning (W, 3) with the angle swept (W,), the spring-driven bodies
+    (B, 19) and each line's body (W,), the kernel parameters, both neighbour lists with
+    their contact histories, the list counters. Scalars: the step count, the clock (time = t0 +
     (step - step0) dt [s]), the steps summed in the mean loads, the skin [m], the motion
     chunk, the density [kg/m^3]. Plus the contact law and the sphero-lines' names.
     Quantities that follow from these (masses, radii, wall damping) and the kernels'
@@ -365,6 +375,8 @@ class EngineState:
     counters: np.ndarray
     wall_spin: np.ndarray
     wall_swept: np.ndarray
+    body: np.ndarray
+    wall_body: np.ndarray
     law: ContactLaw
     wall_names: list[str]
     step: int = 0
@@ -410,9 +422,9 @@ class EngineState:
             values = {k: np.array(arrays[k][()]) for k in STATE_ARRAYS
                       if not (k in ADDED and version < ADDED[k][0])}
             nw = values["walls"].shape[0]
-            for k, (since, shape) in ADDED.items():
-                if version < since:  # an older run: nothing turns
-                    values[k] = np.zeros(shape(nw))
+            for k, (since, value) in ADDED.items():
+                if version < since:  # an older run: nothing turns, no spring bodies
+                    values[k] = value(nw)
             for k in STATE_SCALARS:
                 name = old.get(k, k) if version == 1 else k
                 values[k] = arrays[name][()].item()

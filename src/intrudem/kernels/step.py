@@ -47,8 +47,19 @@ PairList = namedtuple("PairList", (
     "cell_head", "cell_next"))
 WallList = namedtuple("WallList", (
     "walls", "wall_build", "wc_p", "wc_w", "wstart", "wc_buf", "wall_ft", "wall_mr",
-    "wall_fn", "wall_force", "wall_force_sum", "wall_spin", "wall_swept"))
+    "wall_fn", "wall_force", "wall_force_sum", "wall_spin", "wall_swept", "body",
+    "wall_body"))
 Control = namedtuple("Control", ("params", "counters", "flags", "status"))
+# columns of `body` (B, N_BODY): the spring-driven rigid bodies (issue 16), each made of
+# the sphero-lines w with wall_body[w] = b + 1 (0: a line of no such body). Mass [kg/m];
+# spring stiffness K [N/m^2] and dashpot [N s/m^2]; the reference point [m] and its
+# velocity at the half step [m/s]; the spring's far end (the anchor) [m] and its
+# prescribed velocity [m/s]; free x, free y (1: integrated, 0: moves with the anchor);
+# the spring force at the last step [N/m]; the anchor's offset from the reference point
+# at zero spring force [m]; the spring force summed over the steps of the mean [N/m]
+(B_MASS, B_K, B_C, B_X, B_Y, B_VX, B_VY, B_AX, B_AY, B_AVX, B_AVY, B_FREE_X, B_FREE_Y,
+ B_FX, B_FY, B_OX, B_OY, B_SUM_X, B_SUM_Y) = range(19)
+N_BODY = 19
 # indices in the hot loops are made unsigned: numba then skips the wraparound of negative
 # indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
 U = np.uint64
@@ -116,7 +127,7 @@ def _kick_drift(pos, vel, omega, force, torque, inv_mass, inv_inertia, dt):
 
 
 @njit(**KW)
-def _drift_walls(walls, wall_spin, wall_swept, dt):
+def _drift_walls(walls, wall_spin, wall_swept, body, dt):
     """Drift of the sphero-lines: a turning one (wall_spin: omega [rad/s], pivot x, y
     [m]) first turns by omega dt about its pivot, which then moves with it; every line
     moves with its velocity (walls[:, 6:8], the pivot's for a turning one). A line that
@@ -140,6 +151,51 @@ def _drift_walls(walls, wall_spin, wall_swept, dt):
             wall_spin[w, 2] += dt * walls[w, 7]
         walls[w, 0] += dt * walls[w, 6]
         walls[w, 1] += dt * walls[w, 7]
+    for b in range(body.shape[0]):  # a spring-driven body's reference point and anchor
+        body[b, B_X] += dt * body[b, B_VX]
+        body[b, B_Y] += dt * body[b, B_VY]
+        body[b, B_AX] += dt * body[b, B_AVX]
+        body[b, B_AY] += dt * body[b, B_AVY]
+
+
+@njit(**KW)
+def _spring_bodies(body, wall_body, walls, wall_force, params):
+    """The kick of each spring-driven body at the end of a step (leapfrog: its velocity
+    at the next half step): the disks' reactions on its lines (this step's wall_force),
+    the spring K (anchor - reference - offset) plus its dashpot, and gravity. A locked
+    direction moves with the anchor. Its lines then take its velocity for the next
+    drift (they do not turn)."""
+    dt = params[P_DT]
+    for b in range(body.shape[0]):
+        fx = 0.0
+        fy = 0.0
+        for w in range(wall_body.shape[0]):
+            if wall_body[w] == b + 1:
+                fx += wall_force[w, 0]
+                fy += wall_force[w, 1]
+        k = body[b, B_K]
+        c = body[b, B_C]
+        sx = k * (body[b, B_AX] - body[b, B_X] - body[b, B_OX]) + c * (
+            body[b, B_AVX] - body[b, B_VX])
+        sy = k * (body[b, B_AY] - body[b, B_Y] - body[b, B_OY]) + c * (
+            body[b, B_AVY] - body[b, B_VY])
+        body[b, B_FX] = sx
+        body[b, B_FY] = sy
+        body[b, B_SUM_X] += sx
+        body[b, B_SUM_Y] += sy
+        m = body[b, B_MASS]
+        if body[b, B_FREE_X] != 0.0:
+            body[b, B_VX] += dt * (fx + sx + m * params[P_GX]) / m
+        else:
+            body[b, B_VX] = body[b, B_AVX]
+        if body[b, B_FREE_Y] != 0.0:
+            body[b, B_VY] += dt * (fy + sy + m * params[P_GY]) / m
+        else:
+            body[b, B_VY] = body[b, B_AVY]
+        for w in range(wall_body.shape[0]):
+            if wall_body[w] == b + 1:
+                walls[w, 6] = body[b, B_VX]
+                walls[w, 7] = body[b, B_VY]
 
 
 @njit(**KW)
@@ -597,7 +653,7 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
     if not drifted and n_steps > 0:
         _kick_drift(disks.position, disks.velocity, disks.spin, disks.force, disks.torque,
                     disks.inv_mass, disks.inv_inertia, params[P_DT])
-        _drift_walls(wl.walls, wl.wall_spin, wl.wall_swept, params[P_DT])
+        _drift_walls(wl.walls, wl.wall_spin, wl.wall_swept, wl.body, params[P_DT])
     return OK
 
 
@@ -612,11 +668,12 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
      jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
-     wall_force_sum, wall_spin, wall_swept) = wl
+     wall_force_sum, wall_spin, wall_swept, body, wall_body) = wl
     params, counters, flags, status = ctl
     n = pos.shape[0]
     dt = params[P_DT]
     turning = _turning(wall_spin)
+    bodies = body.shape[0] > 0
     if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
         return
     fl = flags[:4]
@@ -630,12 +687,14 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
                    wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
                    params, fl)
-        if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
-            fl[3] = 1
         _wall_sum_range(0, counters[1], True, wc_w, wc_buf, wall_force)
         _wall_sums_close(s, wall_force, wall_force_sum, status)
+        if bodies:  # their kick needs this step's reactions, the rebuild test its result
+            _spring_bodies(body, wall_body, walls, wall_force, params)
+        if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
+            fl[3] = 1
         if fuse:
-            _drift_walls(walls, wall_spin, wall_swept, dt)
+            _drift_walls(walls, wall_spin, wall_swept, body, dt)
         if fl[0] | fl[1] | fl[2] | fl[3]:
             code = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
             for f in range(4):
@@ -671,10 +730,11 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
      jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
-     wall_force_sum, wall_spin, wall_swept) = wl
+     wall_force_sum, wall_spin, wall_swept, body, wall_body) = wl
     params, counters, flags, status = ctl
     dt = params[P_DT]
     turning = _turning(wall_spin)
+    bodies = body.shape[0] > 0
     for r in range(SYNC_SIZE):
         sync[r] = 0
     if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
@@ -707,20 +767,28 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             clock[1, t] += c1 - c0
             last = t == team - 1  # does the serial work: its data are at hand
             if t == 0:
-                if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
+                # with spring-driven bodies the test waits for their kick (below)
+                if not bodies and _walls_moved(walls, wall_build, wall_spin, wall_swept,
+                                               params):
                     fl[3] = 1
                 _wall_sum_part(0, wc_w, wc_buf, wall_force, wstart, bounds, counters)
             if not barrier(sync, team):
                 break
             # these flags are written only before the barrier above and cleared only
-            # after the one below: every thread reads the same and takes the same path
-            slow = (fl[0] | fl[1] | fl[2] | fl[3]) != 0
+            # after the one below: every thread reads the same and takes the same path.
+            # Spring-driven bodies take the slow path every step: their kick and the
+            # rebuild test that follows it are done by `last`, before the third barrier
+            slow = bodies or (fl[0] | fl[1] | fl[2] | fl[3]) != 0
             if last:  # meanwhile the others go on with the next step's pairs
                 if team > 1:
                     _wall_sum_part(1, wc_w, wc_buf, wall_force, wstart, bounds, counters)
                 _wall_sums_close(s, wall_force, wall_force_sum, status)
+                if bodies:
+                    _spring_bodies(body, wall_body, walls, wall_force, params)
+                    if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
+                        fl[3] = 1
                 if fuse:
-                    _drift_walls(walls, wall_spin, wall_swept, dt)
+                    _drift_walls(walls, wall_spin, wall_swept, body, dt)
             if slow:
                 if last:
                     end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
