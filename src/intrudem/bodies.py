@@ -74,9 +74,16 @@ class Body:
                                 np.full(len(seg), self.radius)])
 
     def place(self, position, angle: float = 0.0) -> list[SpheroLine]:
-        """The body's sphero-lines in the cell (see `world`)."""
-        return [SpheroLine(tuple(p1), tuple(p2), 2.0 * self.radius, f"{self.name}:{k}")
-                for k, (p1, p2) in enumerate(self.world(position, angle))]
+        """The body's sphero-lines in the cell (see `world`), named NAME:0, NAME:1, ...
+        (a body of one line: NAME)."""
+        seg = self.world(position, angle)
+        names = [self.name] if len(seg) == 1 else [f"{self.name}:{k}" for k in range(len(seg))]
+        return [SpheroLine(tuple(p1), tuple(p2), 2.0 * self.radius, name)
+                for name, (p1, p2) in zip(names, seg)]
+
+    def turned(self, angle: float) -> "Body":
+        """The same body with its segments turned by `angle` [rad] in its own frame."""
+        return Body(tuple(map(tuple, self.world((0.0, 0.0), angle))), self.radius, self.name)
 
     def extent(self) -> tuple[float, float, float, float]:
         """(x_min, x_max, y_min, y_max) [m] of the body in its frame, rounding included."""

@@ -6,6 +6,7 @@ IntrudemError with one line that names the problem. See docs/configuration.md.
 """
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from typing import Any, Literal, Optional
@@ -121,15 +122,38 @@ class Preparation(_Section):
 
 
 class Intruder(_Section):
-    length: float = Field(0.010, gt=0, description="L, caps included [m]")
-    thickness: float = Field(0.002, gt=0, description="D [m]")
+    shape: Literal["plate", "disk", "polygon", "tee", "cross", "segments"] = Field(
+        "plate", description="a rigid body of sphero-lines (intrudem.bodies, "
+        "docs/bodies.md)")
+    length: float = Field(0.010, gt=0, description="L, caps included [m] (plate, cross; "
+                          "a tee's bar; a disk's diameter)")
+    thickness: float = Field(0.002, gt=0, description="D [m], the sphero-lines' diameter")
+    height: Optional[float] = Field(None, gt=0, description="tee: the stem's height, "
+                                    "rounded end included [m]; default L")
+    angle: float = Field(0.0, description="the body's angle at the start, counter-clockwise "
+                         "[deg] (a plate's inclination)")
+    vertices: Optional[list[list[float]]] = Field(
+        None, description="polygon: [[x, y], ...] [m]; segments: [[x1, y1, x2, y2], ...] "
+        "[m], in the body frame (its origin the reference point)")
     x: Optional[float] = Field(None, description="centre x [m]; default Lc/2")
     start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default D/2+0.5mm")
 
 
 class PullOff(_Section):
-    motion: Literal["constant", "cyclic"] = Field(
-        "constant", description="constant velocity, or a vertical oscillation")
+    motion: Literal["constant", "cyclic", "rotate"] = Field(
+        "constant", description="constant velocity, a vertical oscillation, or turning in "
+        "place at `omega` (a blade)")
+    omega: float = Field(0.0, description="angular velocity about the reference point "
+                         "[rad/s], counter-clockwise, added to the motion")
+    drive: Literal["prescribed", "spring"] = Field(
+        "prescribed", description="the motion imposed, or the intruder pulled through a "
+        "spring whose far end moves at `velocity` (docs/bodies.md)")
+    spring_stiffness: Optional[float] = Field(
+        None, gt=0, description="spring: K [N/m per m of depth, N/m^2]")
+    spring_damping: float = Field(0.0, ge=0, description="spring: dashpot [N s/m^2]")
+    intruder_mass: Optional[float] = Field(
+        None, gt=0, description="spring: the intruder's mass [kg/m]; default its area "
+        "times particles.density")
     velocity: float = Field(1.2e-3, description="V [m/s]; > 0 pull-off, < 0 penetration")
     amplitude: float = Field(0.005, gt=0, description="cyclic: amplitude [m]")
     period: float = Field(2.0, gt=0, description="cyclic: period [s]")
@@ -212,9 +236,9 @@ class Config(_Section):
             raise ValueError(f"hopper outlet {prep.outlet} m is not wider than d_max = "
                              f"{self.particles.d_max} m: it would never discharge")
         self._check_trajectory()
-        if self.recording.frame_every == "height" and self.pulloff.motion == "cyclic":
+        if self.recording.frame_every == "height" and self.pulloff.motion != "constant":
             raise ValueError("frames by height need monotone motion; use frame_every = "
-                             "'time' with cyclic motion")
+                             f"'time' with {self.pulloff.motion} motion")
         lattice_sites(self)  # the disks must fit below preparation.top
         if prep.fill_kn is not None and prep.fill_kn > self.law.kn:
             raise ValueError(f"preparation.fill_kn = {prep.fill_kn:g} N/m is stiffer than "
@@ -264,10 +288,10 @@ class Config(_Section):
         if rec.burst_every is not None and rec.burst_heights is not None:
             raise ValueError("give recording.burst_every or recording.burst_heights, "
                              "not both")
-        if self.pulloff.motion == "cyclic":
+        if self.pulloff.motion != "constant":
             raise ValueError("bursts follow the intruder's travel and need monotone "
                              "motion; leave recording.burst_every and burst_heights unset "
-                             "with cyclic motion")
+                             f"with {self.pulloff.motion} motion")
         if rec.burst_interval < rec.interval * (1 - 1e-9):
             raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is "
                              f"shorter than recording.interval = {rec.interval:g} s; "
@@ -282,6 +306,18 @@ class Config(_Section):
         the top of the side walls."""
         p, h0 = self.pulloff, self.intruder_start_height
         low, high = 0.5 * self.intruder.thickness, max(self.preparation.top, self.cell.height)
+        if p.drive == "spring":
+            if p.spring_stiffness is None:
+                raise ValueError("pulloff.spring_stiffness is required with drive = "
+                                 "'spring'")
+            if p.motion != "constant" or p.omega != 0.0:
+                raise ValueError("a spring-driven intruder needs motion = 'constant' and "
+                                 "omega = 0 (the spring's far end moves at velocity)")
+        if p.motion == "rotate":
+            if p.duration is None or p.omega == 0.0:
+                raise ValueError("motion = 'rotate' needs pulloff.omega != 0 and "
+                                 "pulloff.duration")
+            return
         if p.motion == "cyclic":
             if p.duration is None:
                 raise ValueError("pulloff.duration is required for cyclic motion")
@@ -332,6 +368,34 @@ class Config(_Section):
     def intruder_x(self) -> float:
         """Intruder centre x [m]."""
         return self.cell.width / 2 if self.intruder.x is None else self.intruder.x
+
+    def intruder_body(self):
+        """The intruder as a rigid body (bodies.Body named 'intruder'), its reference
+        point at the body frame's origin."""
+        from . import bodies
+
+        i = self.intruder
+        if i.shape == "plate":
+            return bodies.plate(i.length, i.thickness, i.angle, "intruder")
+        if i.shape == "disk":
+            return bodies.disk(i.length, "intruder")
+        if i.shape in ("polygon", "segments"):
+            v = i.vertices
+            if not v:
+                raise IntrudemError(f"intruder.shape = '{i.shape}' needs intruder.vertices")
+            if i.shape == "polygon":
+                body = bodies.polygon(v, 0.5 * i.thickness, "intruder")
+            else:
+                if any(len(seg) != 4 for seg in v):
+                    raise IntrudemError("intruder.vertices: each segment is [x1, y1, x2, "
+                                        "y2] [m]")
+                body = bodies.Body([((a, b), (c, d)) for a, b, c, d in v],
+                                   0.5 * i.thickness, "intruder")
+        elif i.shape == "tee":
+            body = bodies.tee(i.length, i.height or i.length, i.thickness, "intruder")
+        else:
+            body = bodies.cross(i.length, i.thickness, "intruder")
+        return body.turned(math.radians(i.angle)) if i.angle else body
 
     @property
     def intruder_start_height(self) -> float:

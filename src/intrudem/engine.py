@@ -483,6 +483,10 @@ class Simulation:
         st.walls[idx, 6:8] = row[kstep.B_VX:kstep.B_VY + 1]
         st.counters[2] = 1
 
+    def is_spring_driven(self, name: str) -> bool:
+        """Is body `name` pulled through a spring (spring_drive)?"""
+        return bool(self.state.wall_body[self._body_lines(name)[0]] != 0)
+
     def _spring_index(self, name: str) -> int:
         idx = self._body_lines(name)
         b = int(self.state.wall_body[idx[0]])

@@ -46,7 +46,11 @@ def walls_for(cfg: Config) -> list[SpheroLine]:
                              "hopper_right"),
                   SpheroLine((x0, p.outlet_height), (x1, p.outlet_height), 0.0, "gate")]
     i = cfg.intruder
-    walls.append(intruder(cfg.intruder_x, cfg.intruder_start_height, i.length, i.thickness))
+    if i.shape == "plate" and i.angle == 0.0:  # the paper's, as it always was built
+        walls.append(intruder(cfg.intruder_x, cfg.intruder_start_height, i.length,
+                              i.thickness))
+    else:
+        walls += cfg.intruder_body().place((cfg.intruder_x, cfg.intruder_start_height))
     return walls
 
 

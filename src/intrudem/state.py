@@ -277,6 +277,16 @@ class Contacts:
         d[disk] = np.minimum(d[disk], diameter[self.j[disk]])
         return -self.overlap / d
 
+    def with_body(self, name: str) -> np.ndarray:
+        """Boolean mask of the contacts with body `name`: its line `name`, or its lines
+        `name:0`, `name:1`, ..."""
+        members = [-1 - k for k, n in enumerate(self.wall_names)
+                   if n == name or n.rsplit(":", 1)[0] == name]
+        if not members:
+            raise IntrudemError(f"no body or sphero-line called {name!r}; known: "
+                                f"{', '.join(self.wall_names)}")
+        return np.isin(self.j, members)
+
     def with_wall(self, name: str) -> np.ndarray:
         """Boolean mask of the contacts with the sphero-line called `name`."""
         names = list(self.wall_names)

@@ -10,7 +10,6 @@ import pytest
 from intrudem import ConstantVelocity, ContactLaw, Particles, Simulation, cell_walls
 from intrudem.bodies import cross, disk, plate, tee
 from intrudem.scenarios.deposit import triangular_lattice
-from intrudem.state import EngineState
 from intrudem.trajectories import Rotating, Superposed
 
 
@@ -115,7 +114,7 @@ def test_a_free_spring_mass_body_oscillates_at_sqrt_k_over_m(damping):
     # the spring's force is -K y at the last step (no dashpot) and the line moved along
     if damping == 0.0:
         assert sim.spring_force("bob", mean=False)[1] == pytest.approx(-k * y[-1], rel=1e-9)
-    assert sim.wall_position("bob:0")[1] - 0.1 == pytest.approx(y[-1], abs=1e-15)
+    assert sim.wall_position("bob")[1] - 0.1 == pytest.approx(y[-1], abs=1e-15)
 
 
 def spring_bed(threads, n=240):

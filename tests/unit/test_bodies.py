@@ -14,7 +14,7 @@ def test_a_horizontal_plate_is_the_papers_intruder():
     line = plate(0.010, 0.002, name="intruder").place((0.05, 0.0015))[0]
     ref = intruder(0.05, 0.0015, 0.010, 0.002)
     assert (line.p1, line.p2, line.thickness) == (ref.p1, ref.p2, ref.thickness)
-    assert line.name == "intruder:0"
+    assert line.name == "intruder"  # a body of one line takes its name
 
 
 def test_placing_turns_about_the_reference_point():

@@ -34,11 +34,22 @@ TIMESERIES = {  # name: (units, description)
                             "interval on"),
     "intruder_velocity_y": ("m/s", "velocity of the intruder (+y, upward) from the end of "
                             "the interval on"),
+    "intruder_angle": ("rad", "angle of the intruder at the end of the interval, counter-"
+                       "clockwise: a prescribed turn since the start (unwrapped), else "
+                       "the axis angle of its first sphero-line"),
+    "intruder_omega": ("rad/s", "angular velocity of the intruder from the end of the "
+                       "interval on"),
+    "spring_force": ("N/m", "spring-driven intruder: vertical force of the spring (and "
+                     "dashpot) on it, upward positive, mean over the interval; NaN "
+                     "otherwise"),
+    "anchor_height": ("m", "spring-driven intruder: height of the spring's far end at the "
+                      "end of the interval; NaN otherwise"),
     "drag_force": ("N/m", "vertical force of the disks on the intruder, downward "
                    "positive (resists a pull-off), mean over the interval, per metre of depth"),
     "horizontal_force": ("N/m", "horizontal force of the disks on the intruder (+x), mean "
                          "over the interval"),
-    "torque": ("N", "torque of the disks on the intruder about its centre (counter-"
+    "torque": ("N", "torque of the disks on the intruder about its reference point (the "
+               "centre of the paper's plate; counter-"
                "clockwise positive), N m per metre of depth, mean over the interval"),
     "kinetic_energy": ("J/m", "kinetic energy of the disks at the end of the interval"),
     "potential_energy": ("J/m", "gravitational potential energy of the disks, -sum m g.r, "
@@ -408,7 +419,10 @@ class Run:
         return x, frame.intruder_height, 0.0, vy
 
     def wall_index(self, name: str) -> int:
-        """Index of sphero-line `name` in /walls (contact member j = -1 - index)."""
+        """Index of sphero-line `name` in /walls (contact member j = -1 - index); for a
+        body of several lines (NAME:0, NAME:1, ...), its first."""
+        if name not in self.wall_names and f"{name}:0" in self.wall_names:
+            name = f"{name}:0"
         if name not in self.wall_names:
             raise IntrudemError(f"{self.path}: no sphero-line called {name!r}; known: "
                                 f"{self.wall_names}")

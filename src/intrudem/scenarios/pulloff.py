@@ -25,7 +25,7 @@ from ..errors import IntrudemError, SimulationError
 from ..io.bed import Bed
 from ..io.files import fault_point
 from ..io.runfile import CONTACT_FIELDS, RunWriter, open_run, run_file
-from ..trajectories import ConstantVelocity, Cyclic
+from ..trajectories import ConstantVelocity, Cyclic, Rotating, Superposed
 
 INTRUDER = "intruder"
 
@@ -37,6 +37,41 @@ def trajectory(cfg: Config, start: tuple[float, float], t0: float) -> Trajectory
     if p.motion == "constant":
         return ConstantVelocity(tuple(start), (0.0, p.velocity), t0=t0)
     return _Shifted(Cyclic(tuple(start), p.amplitude, p.period), t0)
+
+
+def drives(cfg: Config, driver: dict[str, Any]) -> tuple[dict, dict]:
+    """(motions, bodies) for Simulation.from_state: the intruder's prescribed motion
+    from the driver's start, as a line trajectory (the paper's plate, not turning) or
+    as a body's pose motion (any other shape, or turning at pulloff.omega about its
+    reference point from t0 on). A spring-driven intruder has neither: its spring is
+    part of the engine state."""
+    p, start, t0 = cfg.pulloff, tuple(driver["start"]), driver["t0"]
+    if p.drive == "spring":
+        return {}, {}
+    turn = Rotating((0.0, 0.0), p.omega, t0=t0)
+    if p.motion == "rotate":
+        motion = Superposed(Rotating(start, 0.0), (turn,))
+    else:
+        motion = trajectory(cfg, start, t0)
+        if cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0 and p.omega == 0.0:
+            return {INTRUDER: motion}, {}
+        if p.omega != 0.0:
+            motion = Superposed(motion, (turn,))
+    return {}, {INTRUDER: (cfg.intruder_body(), motion)}
+
+
+def intruder_mass(cfg: Config) -> float:
+    """The spring-driven intruder's mass [kg/m]: pulloff.intruder_mass, or its area
+    (each sphero-line a capsule; overlaps of a polygon's corners counted twice) times
+    particles.density."""
+    if cfg.pulloff.intruder_mass is not None:
+        return cfg.pulloff.intruder_mass
+    body = cfg.intruder_body()
+    seg = body.array
+    lengths = np.hypot(*(seg[:, 1] - seg[:, 0]).T)
+    r = body.radius
+    area = float(np.sum(2 * r * lengths)) + len(seg) * math.pi * r * r
+    return area * cfg.particles.density
 
 
 @dataclass(frozen=True)
@@ -72,12 +107,17 @@ class TimeSeriesRecorder:
         return index > 0
 
     def record(self, sim: Simulation) -> dict:
-        fx, fy, torque = sim.mean_wall_force(INTRUDER)
+        fx, fy, torque = sim.body_load(INTRUDER)
         c = sim.contacts()
-        vx, vy = sim.wall_velocity(INTRUDER)
+        vx, vy, omega = sim.body_velocity(INTRUDER)
+        x, y, angle = sim.body_pose(INTRUDER)
+        spring = (float(sim.spring_force(INTRUDER)[1]), float(sim.anchor_position(INTRUDER)[1])
+                  ) if sim.is_spring_driven(INTRUDER) else (math.nan, math.nan)
         return {"time": sim.time, "step": sim.step,
-                "intruder_height": float(sim.wall_position(INTRUDER)[1]),
+                "intruder_height": float(y), "intruder_angle": float(angle),
                 "intruder_velocity_x": float(vx), "intruder_velocity_y": float(vy),
+                "intruder_omega": float(omega),
+                "spring_force": spring[0], "anchor_height": spring[1],
                 "drag_force": -float(fy),
                 "horizontal_force": float(fx), "torque": float(torque),
                 "kinetic_energy": sim.kinetic_energy,
@@ -85,7 +125,7 @@ class TimeSeriesRecorder:
                 "elastic_energy": sim.elastic_energy(c),
                 "max_overlap": float(c.relative_overlap(sim.diameter).max(initial=0.0)),
                 "intruder_contacts": int(np.count_nonzero(
-                    c.with_wall(INTRUDER) & (c.normal_force > 0.0)))}
+                    c.with_body(INTRUDER) & (c.normal_force > 0.0)))}
 
 
 class FrameRecorder:
@@ -125,7 +165,7 @@ class FrameRecorder:
             c = sim.contacts()
             table = {name: getattr(c, name) for name in CONTACT_FIELDS}
         return {"time": sim.time, "step": sim.step,
-                "intruder_height": float(sim.wall_position(INTRUDER)[1]),
+                "intruder_height": float(sim.body_pose(INTRUDER)[1]),
                 "position": sim.position.copy(), "velocity": sim.velocity.copy(),
                 "spin": sim.spin.copy(), "walls": sim.walls, "burst": self._burst,
                 "contacts": table}
@@ -141,7 +181,7 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
     else:
         frame_time = rec.frame_interval
     every = max(int(round(frame_time / (n_ts * dt))), 1)
-    start = [float(v) for v in sim.wall_position(INTRUDER)]
+    start = [float(v) for v in sim.body_pose(INTRUDER)[:2]]
     p = cfg.pulloff
     stop = cfg.stop_height(bed_top)
     if stop is not None and (stop - start[1]) * p.velocity <= 0:
@@ -222,7 +262,16 @@ class PullOff:
         sim = Simulation.from_state(bed.state, threads=cfg.threads)
         sim.max_overlap = cfg.time.max_overlap
         driver = plan(cfg, sim, bed.bed_top)
-        sim.drive(INTRUDER, trajectory(cfg, tuple(driver["start"]), driver["t0"]))
+        motions, bodies = drives(cfg, driver)
+        for name, motion in motions.items():
+            sim.drive(name, motion)
+        for body, motion in bodies.values():
+            sim.drive_body(body, motion)
+        p = cfg.pulloff
+        if p.drive == "spring":
+            sim.spring_drive(INTRUDER, intruder_mass(cfg), p.spring_stiffness,
+                             (0.0, p.velocity), p.spring_damping,
+                             reference=driver["start"])
         header = {"bed_file": str(bed.path), "bed_method": bed.method, "bed_clogs": bed.clogs,
                   "bed_height": bed.bed_height, "bed_top": bed.bed_top,
                   "bed_height_units": "m", "bed_top_units": "m", "dt": sim.dt,
@@ -248,8 +297,9 @@ class PullOff:
         if status == "failed":
             raise IntrudemError(f"{path}: the run failed and cannot be resumed: "
                                 f"{attrs.get('error', 'unknown error')}")
-        motions = {INTRUDER: trajectory(cfg, tuple(driver["start"]), driver["t0"])}
-        sim = Simulation.from_state(state, motions=motions, threads=cfg.threads)
+        motions, bodies = drives(cfg, driver)
+        sim = Simulation.from_state(state, motions=motions, bodies=bodies,
+                                    threads=cfg.threads)
         writer = RunWriter(path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
         run = cls(cfg, sim, writer, driver)
         for k in run.timing:  # the time spent before the stop counts too
@@ -274,7 +324,7 @@ class PullOff:
         d, sim = self.driver, self.sim
         if d["end_time"] is not None and sim.time >= d["end_time"] - 0.5 * sim.dt:
             return True
-        h = float(sim.wall_position(INTRUDER)[1])
+        h = float(sim.body_pose(INTRUDER)[1])
         stop = d["stop_height"]
         if stop is None:
             return False
