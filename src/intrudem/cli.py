@@ -552,6 +552,13 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     summary = rep.make(
         r, target, progress=lambda stage, done, total: bar.update(
             done, total, f"{stage} {done}/{total}"))
+    if "drag" not in summary:  # an intruder turning in place: the torque alone
+        t = summary["blade"]
+        bar.close(f"wrote {target}/report.html, summary.json and "
+                  f"{len(summary['figures'])} figures: mean torque "
+                  f"{(t['mean_torque'] or float('nan')) * 1e3:.3g} mN m/m over "
+                  f"{t['turns']:.2f} turns")
+        return
     d = summary["drag"]
     beta = next(r["value"] for r in summary["headline"]
                 if r["quantity"] == "cone opening angle beta")

@@ -33,6 +33,7 @@ from .errors import IntrudemError, check_positive
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
 from .convergence import FLAGGED, convergence_flags, status_of
+from .intruder_report import CAPTION, FIGURES, IntruderAnalysis, IntruderResult, applies
 from .numbers import derived_rows
 
 # the per-frame quantities of bed_state, ForceNetwork and Friction kept under "series"
@@ -103,6 +104,8 @@ class ReportResults:
     vortex_heights: np.ndarray | None = None  # (T,) [m] H of the vortices' frames
     # the stiffness study's verdicts at the run's k_n and dt (convergence_flags)
     convergence: dict | None = None
+    # a turning or spring-driven intruder's torque and stick-slip (intruder_report)
+    intruder: IntruderResult | None = None
 
     GROUPS = ("drag", "network", "friction", "zones", "cone", "bed")
 
@@ -119,6 +122,8 @@ class ReportResults:
         for region in (self.fabric[0].regions if self.fabric else ()):
             out.update({f"fabric.{region}.{k}": u for k, u in FabricResult.UNITS.items()})
         out.update({f"vortices.{k}": u for k, u in VortexResult.UNITS.items()})
+        if self.intruder is not None:
+            out.update(self.intruder.units)
         return out
 
     def extra_series(self) -> dict:
@@ -151,7 +156,7 @@ class ReportResults:
         """summary.json's groups of the issue-13 analyses: percolation (fractions of
         frames; chains: means over the frames that have one), fabric (per region, means
         over frames), vortices (per tip)."""
-        out = {}
+        out = dict(self.intruder.groups) if self.intruder is not None else {}
         if self.phases is not None:
             out["phases"] = {"frames": dict(self.phases.counts)}
         for name in ("cone_phase", "zones_phase", "friction_height"):
@@ -243,7 +248,8 @@ class ReportResults:
 
     def headline(self) -> tuple[list[str], list[tuple]]:
         """The study in a few sentences and one table: rows of (quantity, value, error,
-        unit, note), lengths in mm; NaN where the run does not give the number."""
+        unit, note), lengths in mm; NaN where the run does not give the number (a
+        turning or spring-driven intruder's rows at the end)."""
         d, f, n, z, b = (self.drag.summary, self.friction, self.network,
                          self.zones.to_dict(), self.bed)
         run, mm = self.run, 1e3
@@ -295,6 +301,8 @@ class ReportResults:
                          v["fraction"][0], None, "1",
                          f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
         rows += derived_rows({"drag": d, **extra}, self.zones.thresholds)
+        if self.intruder is not None:
+            rows += self.intruder.rows
         beta, beta_err, _, beta_how = self.cone_angle()
         text = [
             f"The intruder was pulled up from H = {_g(h[0] * mm)} to {_g(h[-1] * mm)} mm at "
@@ -334,15 +342,19 @@ class Report:
     the intruder's frame for the cone; animation_frames: frames of the movie (0: none);
     percolation, fabric: the strong-network and regional-fabric analyses of each frame;
     vortex_options: keyword arguments of analysis.Vortices (threshold, min_area,
-    search_radius, phi_min), applied to the intruder-frame fields of the cone's bins."""
+    search_radius, phi_min), applied to the intruder-frame fields of the cone's bins;
+    intruder: the torque and stick-slip analyses of a turning or spring-driven
+    intruder (intruder_report; an intruder turning in place gets only those)."""
 
     def __init__(self, *, drag: DragEvents | None = None, network: ForceNetwork | None = None,
                  friction: Friction | None = None, zones: MobilityZones | None = None,
                  cone: ConeAngle | None = None, dx: float | None = None,
                  snapshot_height: float | None = None, heights: int = 5, cone_bins: int = 5,
                  animation_frames: int = 40, percolation: Percolation | None = None,
-                 fabric: RegionalFabric | None = None, vortex_options: dict | None = None):
+                 fabric: RegionalFabric | None = None, vortex_options: dict | None = None,
+                 intruder: IntruderAnalysis | None = None):
         self.drag = drag or DragEvents()
+        self.intruder = intruder or IntruderAnalysis()
         self.percolation = percolation or Percolation()
         self.fabric = fabric or RegionalFabric()
         # Vortices needs the intruder's length and d_mean, known only from the run
@@ -379,10 +391,15 @@ class Report:
                                 "walls": list(self.percolation.walls)},
                 "fabric": {"by": self.fabric.by, "regions": "top, left, right "
                            "(analysis.intruder_regions)"},
-                "vortices": self.vortex_options or "analysis.Vortices defaults"}
+                "vortices": self.vortex_options or "analysis.Vortices defaults",
+                "intruder": {"bins": self.intruder.bins,
+                             "min_drop [<spring force>]": self.intruder.min_drop}}
 
     def make(self, run, out_dir, progress=None) -> dict:
-        """compute, then write: the whole report of `run` into out_dir; the summary."""
+        """compute, then write: the whole report of `run` into out_dir; the summary. An
+        intruder turning in place gets the intruder analyses alone."""
+        if run.config.pulloff.motion == "rotate":
+            return self.intruder.write_alone(run, out_dir)
         return self.write(self.compute(run, progress), run, out_dir, progress)
 
     # ----------------------------------------------------------------- analyses
@@ -546,7 +563,8 @@ class Report:
             phases=phases, cone_phase=cone_phase, zones_phase=zones_phase,
             friction_height=friction_height,
             vortex_heights=heights[frame_ks] if vortex_parts else None,
-            convergence=convergence_flags(cfg))
+            convergence=convergence_flags(cfg),
+            intruder=self.intruder.compute(run) if applies(cfg) else None)
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
@@ -562,6 +580,8 @@ class Report:
         out.mkdir(parents=True, exist_ok=True)
         paths = draw(results, run, out, animation_frames=self.animation_frames,
                      progress=progress, bursts=bursts)
+        if results.intruder is not None:
+            paths += self.intruder.figures(results.intruder, out)
         results.figures = [p.name for p in paths]
         summary = results.to_dict()
         with replacing(out / "summary.json") as tmp:
@@ -603,6 +623,7 @@ SECTIONS = [
      "Vorticity in the intruder's frame at the frame of the strongest tip vortex, with "
      "the detected vortices (swirling strength above its threshold) and the tips' search "
      "circles."),
+    ("Intruder: torque and stick-slip", list(FIGURES), "stick_slip", CAPTION),
 ]
 def _key_rows(summary: dict, group: str) -> list[tuple[str, str, str]]:
     """(key, value, unit) of a summary group, nested dicts flattened, long lists left
@@ -636,7 +657,8 @@ def render_html(results: ReportResults, out: Path) -> str:
                 in SECTIONS]
     movie = next((f for f in results.figures if f.startswith("pulloff.")), None)
     groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric", "phases",
-                                                            "zones_phase", "friction_height"]
+                                                            "zones_phase", "friction_height",
+                                                            "blade"]
               if g in summary]  # the issue-13 groups need contact tables
     return render("report.html.j2",
         path=results.run["path"], sentences=text,
