@@ -445,14 +445,16 @@ class Simulation:
 
     def spring_drive(self, name: str, mass: float, stiffness: float,
                      anchor_velocity: tuple[float, float], damping: float = 0.0,
-                     free: tuple[bool, bool] = (False, True), reference=None):
+                     free: tuple[bool, bool] = (False, True), reference=None,
+                     preload: tuple[float, float] = (0.0, 0.0)):
         """Make body `name` (its sphero-lines; see `drive_body`) a rigid body of `mass`
         [kg/m] integrated with the disks, pulled by a linear spring of `stiffness` K
         [N/m per m of depth, N/m^2] (with a dashpot `damping` [N s/m^2]) whose far end
         starts at the reference point (the spring relaxed) and moves at
         `anchor_velocity` [m/s]. `free` (x, y): the directions integrated; a locked one
         moves with the anchor. The body does not turn. Reference point: `reference`
-        [m], default the centre of its first line."""
+        [m], default the centre of its first line. preload (x, y) [N/m]: the spring's
+        force at the start (e.g. the body's weight, so that it hangs still on it)."""
         idx = self._body_lines(name)
         self._refuse_driven(idx, name)
         st = self.state
@@ -464,6 +466,10 @@ class Simulation:
             if not (math.isfinite(v) and v >= 0.0):
                 raise IntrudemError(f"body {name!r}: {what} must be >= 0, got {v!r}")
         va = np.asarray(anchor_velocity, dtype=float)
+        f0 = np.asarray(preload, dtype=float)
+        if f0.shape != (2,) or not np.all(np.isfinite(f0)) or (stiffness == 0 and f0.any()):
+            raise IntrudemError(f"body {name!r}: preload must be a finite (x, y) pair, "
+                                "zero without a spring")
         ref = (st.walls[idx[0], 0:2] if reference is None
                else np.asarray(reference, dtype=float))
         if va.shape != (2,) or ref.shape != (2,) or not np.all(np.isfinite([*va, *ref])):
@@ -474,6 +480,8 @@ class Simulation:
         row[kstep.B_X:kstep.B_Y + 1] = ref
         row[kstep.B_AX:kstep.B_AY + 1] = ref
         row[kstep.B_AVX:kstep.B_AVY + 1] = va
+        if stiffness > 0:  # the anchor's offset at zero force: K (0 - offset) = preload
+            row[kstep.B_OX:kstep.B_OY + 1] = -f0 / stiffness
         row[kstep.B_FREE_X], row[kstep.B_FREE_Y] = float(free[0]), float(free[1])
         # starts at rest in its free directions, with the anchor in the locked ones
         row[kstep.B_VX] = 0.0 if free[0] else va[0]

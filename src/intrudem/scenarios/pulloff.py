@@ -269,9 +269,15 @@ class PullOff:
             sim.drive_body(body, motion)
         p = cfg.pulloff
         if p.drive == "spring":
-            sim.spring_drive(INTRUDER, intruder_mass(cfg), p.spring_stiffness,
-                             (0.0, p.velocity), p.spring_damping,
-                             reference=driver["start"])
+            # the spring takes over from the holder of the filling: it starts with the
+            # force that held the intruder still, its weight and the bed's load on it,
+            # so that nothing moves until its far end does (the floor does not touch it)
+            mass = intruder_mass(cfg)
+            load = sim.body_load(INTRUDER, mean=False)
+            sim.spring_drive(INTRUDER, mass, p.spring_stiffness, (0.0, p.velocity),
+                             p.spring_damping, reference=driver["start"],
+                             preload=(-mass * sim.gravity[0] - load[0],
+                                      -mass * sim.gravity[1] - load[1]))
         header = {"bed_file": str(bed.path), "bed_method": bed.method, "bed_clogs": bed.clogs,
                   "bed_height": bed.bed_height, "bed_top": bed.bed_top,
                   "bed_height_units": "m", "bed_top_units": "m", "dt": sim.dt,
