@@ -136,7 +136,8 @@ class Intruder(_Section):
         None, description="polygon: [[x, y], ...] [m]; segments: [[x1, y1, x2, y2], ...] "
         "[m], in the body frame (its origin the reference point)")
     x: Optional[float] = Field(None, description="centre x [m]; default Lc/2")
-    start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default D/2+0.5mm")
+    start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default: the "
+                                          "body's lowest point 0.5 mm above the floor")
 
 
 class PullOff(_Section):
@@ -216,6 +217,13 @@ class Config(_Section):
             raise ValueError(f"intruder thickness {intr.thickness} m exceeds its length "
                              f"{intr.length} m")
         x = self.intruder_x
+        if intr.shape != "plate" or intr.angle != 0.0:  # any other body must fit too
+            x0, x1, y0, _ = self.intruder_body().extent()
+            if not (0.0 <= x + x0 and x + x1 <= cell.width
+                    and self.intruder_start_height + y0 >= 0.0):
+                raise ValueError(f"the intruder ({intr.shape}) at x = {x} m, H0 = "
+                                 f"{self.intruder_start_height} m does not fit inside the "
+                                 f"cell [0, {cell.width}] m above the floor")
         if not (0.5 * intr.length <= x <= cell.width - 0.5 * intr.length):
             raise ValueError(f"intruder at x = {x} m does not fit inside the cell "
                              f"[0, {cell.width}] m")
@@ -399,9 +407,14 @@ class Config(_Section):
 
     @property
     def intruder_start_height(self) -> float:
-        """H0 [m]: the axis height where the intruder rests before the filling."""
-        h0 = self.intruder.start_height
-        return self.intruder.thickness / 2 + 0.5e-3 if h0 is None else h0
+        """H0 [m]: the height of the intruder's axis (its reference point) where it rests
+        before the filling; default: its lowest point 0.5 mm above the floor."""
+        i = self.intruder
+        if i.start_height is not None:
+            return i.start_height
+        if i.shape == "plate" and i.angle == 0.0:
+            return i.thickness / 2 + 0.5e-3
+        return 0.5e-3 - self.intruder_body().extent()[2]
 
     @property
     def law(self) -> ContactLaw:
@@ -532,6 +545,23 @@ PRESETS: dict[str, dict[str, Any]] = {
     # and stiffened (docs/configuration.md)
     "stiff": {"time": {"dt_fraction": STIFF_DT_FRACTION, "threads": 2},
               "preparation": {"fill_kn": 3e6}, "recording": {"burst_every": BURST_EVERY}},
+    # a blade (the paper's plate) turning about its centre at 1 rad/s, 4 cm deep in a
+    # bed of 1500 disks, two turns: its torque against angle (docs/bodies.md)
+    "blade": {"particles": {"count": 1500}, "contact": {"kn": 1e6},
+              "time": {"dt_fraction": 0.1, "threads": 1},
+              "preparation": {"method": "rain", "relax_time": 2.0},
+              "intruder": {"start_height": 0.04},
+              "pulloff": {"motion": "rotate", "omega": 1.0, "duration": 4 * math.pi},
+              "recording": {"interval": 0.01, "frame_every": "time",
+                            "frame_interval": 0.25}},
+    # the paper's plate pulled at the paper's speed through a spring of K = 2000 N/m^2
+    # from the bottom of a bed of 1500 disks: stick-slip (docs/bodies.md)
+    "stick-slip": {"particles": {"count": 1500}, "contact": {"kn": 1e6},
+                   "time": {"dt_fraction": 0.1, "threads": 1},
+                   "preparation": {"method": "rain", "relax_time": 2.0},
+                   "pulloff": {"drive": "spring", "spring_stiffness": 2000.0},
+                   "recording": {"interval": 0.01, "frame_every": "time",
+                                 "frame_interval": 0.5}},
     # demonstration: 400 disks rained around the intruder, pulled through a ~4 cm bed
     "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
               "time": {"dt_fraction": 0.1},
@@ -542,7 +572,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 
 def preset(name: str) -> Config:
-    """A built-in configuration by name: 'paper', 'stiff', 'fast' or 'quick'."""
+    """A built-in configuration by name: 'paper', 'stiff', 'fast', 'quick', 'blade' or
+    'stick-slip'."""
     if name not in PRESETS:
         raise IntrudemError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
     return from_dict(PRESETS[name], source=f"preset {name}")

@@ -70,6 +70,44 @@ def test_strict_types_and_assignment():
         config.from_dict({"pulloff": {"motion": "cyclic"}, "recording": {"frame_every": "time"}})
 
 
+@pytest.mark.parametrize("data, message", [
+    ({"pulloff": {"drive": "spring"}}, "spring_stiffness is required"),
+    ({"pulloff": {"drive": "spring", "spring_stiffness": 100.0, "omega": 1.0}},
+     "needs motion = 'constant' and omega = 0"),
+    ({"pulloff": {"motion": "rotate", "omega": 1.0}, "recording": {"frame_every": "time"}},
+     "needs pulloff.omega != 0 and pulloff.duration"),
+    ({"pulloff": {"motion": "rotate", "omega": 1.0, "duration": 2.0}},
+     "frames by height need monotone motion"),
+    ({"intruder": {"shape": "polygon"}}, "needs intruder.vertices"),
+    ({"intruder": {"shape": "segments", "vertices": [[0.0, 0.0, 0.01]]}},
+     r"each segment is \[x1, y1, x2, y2\]"),
+    ({"intruder": {"shape": "cross", "length": 0.02, "x": 0.005}}, "does not fit inside"),
+    ({"intruder": {"shape": "hexagon"}}, "intruder.shape"),
+])
+def test_bad_intruders_and_drives_are_refused_in_one_line(data, message):
+    with pytest.raises(IntrudemError, match=message) as err:
+        config.from_dict(data)
+    assert "\n" not in str(err.value)
+
+
+def test_every_shape_builds_its_body():
+    """Each shape's body from TOML keys: its segment count and rounding radius (D/2; a
+    disk's L/2), its default H0 putting its lowest point 0.5 mm above the floor."""
+    shapes = {"plate": (1, 0.001), "disk": (1, 0.005), "tee": (2, 0.001),
+              "cross": (2, 0.001)}
+    for shape, (k, radius) in shapes.items():
+        cfg = config.from_dict({"intruder": {"shape": shape}})
+        body = cfg.intruder_body()
+        assert len(body.segments) == k and body.radius == radius
+        assert cfg.intruder_start_height + body.extent()[2] == pytest.approx(5e-4)
+    square = [[-0.003, -0.003], [0.003, -0.003], [0.003, 0.003], [-0.003, 0.003]]
+    body = config.from_dict({"intruder": {"shape": "polygon", "vertices": square,
+                                          "angle": 45.0}}).intruder_body()
+    assert len(body.segments) == 4
+    # turned by 45 deg: the first corner now lies on the -y axis
+    assert body.segments[0][0] == pytest.approx((0.0, -0.003 * 2 ** 0.5), abs=1e-15)
+
+
 def test_docs_list_every_key():
     text = (Path(__file__).parents[2] / "docs" / "configuration.md").read_text()
     assert config.reference_markdown() in text
