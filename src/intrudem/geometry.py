@@ -63,8 +63,10 @@ def lattice_sites(cfg: Config) -> np.ndarray:
     top = max(p.top, c.height)
     if p.method == "hopper":
         y0 = p.outlet_height
-    else:
+    elif cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0:
         y0 = cfg.intruder_start_height + 0.5 * cfg.intruder.thickness
+    else:  # above the body's highest point
+        y0 = cfg.intruder_start_height + cfg.intruder_body().extent()[3]
     hopper = walls_for(cfg)[3:5] if p.method == "hopper" else []
     rows, count, r = [], 0, 0
     while count < n:  # row by row, so that tiny disks cannot exhaust memory

@@ -1,0 +1,71 @@
+"""Intruders beyond the paper's from TOML, end to end (issue 16): a blade turning in a
+small bed and a plate pulled through a spring, each run, killed and resumed, and
+reported with its torque curve or its slips."""
+import json
+import os
+
+import numpy as np
+import pytest
+import tomli_w
+
+from intrudem.io.runfile import open_run
+
+from support import SMALL, intrudem
+
+
+def small(**changes):
+    cfg = json.loads(json.dumps(SMALL))
+    cfg["particles"]["count"] = 150
+    cfg["recording"] = {"interval": 0.004, "frame_every": "time", "frame_interval": 0.05}
+    for section, values in changes.items():
+        cfg.setdefault(section, {}).update(values)
+    return cfg
+
+
+BLADE = small(intruder={"shape": "cross", "length": 0.012, "start_height": 0.012},
+              pulloff={"motion": "rotate", "omega": 8.0, "duration": 0.5,
+                       "velocity": 0.02, "stop_height": None})
+SPRING = small(pulloff={"drive": "spring", "spring_stiffness": 3000.0, "velocity": 0.02,
+                        "stop_height": 0.012})
+for cfg in (BLADE, SPRING):
+    cfg["pulloff"] = {k: v for k, v in cfg["pulloff"].items() if v is not None}
+
+
+@pytest.mark.parametrize("name, cfg", [("blade", BLADE), ("spring", SPRING)])
+def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, cfg):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(tomli_w.dumps(cfg))
+    whole = intrudem("run", path, "--out", tmp_path / "whole")
+    assert whole.returncode == 0, whole.stderr
+    # killed at the 20th sample's checkpoint, then resumed: the same series bit for bit
+    cut = intrudem("run", path, "--out", tmp_path / "cut", "--bed",
+                   tmp_path / "whole" / "bed.h5", env=dict(os.environ, INTRUDEM_FAULT="step:20"))
+    assert cut.returncode != 0
+    again = intrudem("resume", tmp_path / "cut")
+    assert again.returncode == 0, again.stderr
+    with open_run(tmp_path / "whole") as a, open_run(tmp_path / "cut") as b:
+        for key in ("intruder_height", "intruder_angle", "torque", "drag_force",
+                    "spring_force"):
+            assert np.array_equal(a.timeseries[key].values, b.timeseries[key].values,
+                                  equal_nan=True), key
+        ts = a.timeseries
+    rep = intrudem("report", tmp_path / "whole", "--animation-frames", "0")
+    assert rep.returncode == 0, rep.stderr
+    out = tmp_path / "whole" / "report"
+    summary = json.loads((out / "summary.json").read_text())
+    page = (out / "report.html").read_text()
+    if name == "blade":
+        # the cross turned 8 rad/s x 0.5 s = 4 rad, and its angle is recorded as such
+        assert ts.intruder_angle.values[-1] == pytest.approx(8.0 * 0.5, rel=0.02)
+        assert summary["blade"]["turns"] == pytest.approx(4.0 / (2 * np.pi), rel=0.02)
+        assert summary["blade"]["period"] == 90.0  # a cross repeats every quarter turn
+        assert summary["blade"]["mean_torque"] < 0  # the disks resist the turn
+        assert (out / "torque_angle.png").stat().st_size > 1000
+        assert "mean torque on the blade" in page
+    else:
+        assert np.all(np.isfinite(ts.spring_force.values))
+        group = summary["stick_slip"]
+        assert group["stiffness"] == 3000.0 and group["regime"] in ("stick-slip",
+                                                                    "steady sliding")
+        assert (out / "stick_slip.png").stat().st_size > 1000
+        assert "slips" in page and "drag" in summary  # the pull-off's analyses too
