@@ -546,12 +546,12 @@ PRESETS: dict[str, dict[str, Any]] = {
     "stiff": {"time": {"dt_fraction": STIFF_DT_FRACTION, "threads": 2},
               "preparation": {"fill_kn": 3e6}, "recording": {"burst_every": BURST_EVERY}},
     # a blade (the paper's plate) turning about its centre at 1 rad/s, 4 cm deep in a
-    # bed of 1500 disks, two turns: its torque against angle (docs/bodies.md)
+    # bed of 1500 disks, four turns: its torque against angle (docs/bodies.md)
     "blade": {"particles": {"count": 1500}, "contact": {"kn": 1e6},
               "time": {"dt_fraction": 0.1, "threads": 1},
               "preparation": {"method": "rain", "relax_time": 2.0},
               "intruder": {"start_height": 0.04},
-              "pulloff": {"motion": "rotate", "omega": 1.0, "duration": 4 * math.pi},
+              "pulloff": {"motion": "rotate", "omega": 1.0, "duration": 8 * math.pi},
               "recording": {"interval": 0.01, "frame_every": "time",
                             "frame_interval": 0.25}},
     # the paper's plate pulled at the paper's speed through a spring of K = 2000 N/m^2

@@ -60,7 +60,7 @@ class TorqueCurve(Result):
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = total / count
             std = np.sqrt(np.maximum(square / count - mean * mean, 0.0))
-        whole = int(span // self.period)
+        whole = int(span / self.period + 1e-3)  # the last sample may fall just short
         travelled = np.abs(a - a[0])
         inside = travelled <= whole * self.period
         mean_torque = float(tq[inside].mean()) if whole else math.nan
