@@ -39,8 +39,11 @@ class CoarseGraining:
     d_mean [m]: mean diameter, the unit of the defaults; w [m]: kernel width (default
     1.5 d_mean); cutoff [m]: kernel support (default 4 w); dx [m]: grid spacing (default
     d_mean / 8); domain (x0, x1, y0, y1) [m]: the grid covers it node to node;
-    frame: 'lab', or 'intruder' (positions relative to the intruder's centre and
-    velocities minus its velocity, given to `compute`)."""
+    frame: 'lab', 'intruder' (positions relative to the intruder's centre and
+    velocities minus its velocity, given to `compute`), or 'body' (a turning intruder's
+    frame: positions about its reference point and velocities relative to its rigid
+    motion, v - v_ref - omega x r, both turned by -angle so that the body stands
+    still; stresses turned with them)."""
 
     def __init__(self, d_mean: float, domain: tuple[float, float, float, float], *,
                  w: float | None = None, cutoff: float | None = None,
@@ -54,9 +57,9 @@ class CoarseGraining:
         x0, x1, y0, y1 = (float(v) for v in domain)
         if not (x1 > x0 and y1 > y0):
             raise IntrudemError(f"coarse graining: empty domain {domain}")
-        if frame not in ("lab", "intruder"):
-            raise IntrudemError(f"coarse graining: frame must be 'lab' or 'intruder', "
-                                f"got {frame!r}")
+        if frame not in ("lab", "intruder", "body"):
+            raise IntrudemError(f"coarse graining: frame must be 'lab', 'intruder' or "
+                                f"'body', got {frame!r}")
         self.frame = frame
         self.domain = (x0, x1, y0, y1)
         self.x = x0 + self.dx * np.arange(int(math.floor((x1 - x0) / self.dx + 1e-9)) + 1)
@@ -82,8 +85,9 @@ class CoarseGraining:
         [kg/m^3] (disk mass rho pi d^2 / 4 per metre of depth); contacts: the contact
         table (a `Contacts`, as Simulation.contacts() or a run's frame gives) for the
         stresses, which are left out without it; intruder: (x, y, vx, vy) [m, m/s] of its
-        centre, needed for frame='intruder'; intruder_speed [m/s] for v_star (default |v|
-        of the intruder, if given)."""
+        centre, needed for frame='intruder'; for frame='body' (x, y, vx, vy, angle,
+        omega) [m, m/s, rad, rad/s] of its reference point; intruder_speed [m/s] for
+        v_star (default |v| of the intruder, if given)."""
         import xarray as xr
 
         pos = np.ascontiguousarray(position, dtype=float)
@@ -99,7 +103,19 @@ class CoarseGraining:
                                     "intruder's (x, y, vx, vy)")
             shift = np.array(intruder[:2], dtype=float)
             pos = pos - shift
-            vel = vel - np.array(intruder[2:])
+            vel = vel - np.array(intruder[2:4])
+        elif self.frame == "body":
+            if intruder is None or len(intruder) != 6:
+                raise IntrudemError("coarse graining in the body frame needs the body's "
+                                    "(x, y, vx, vy, angle, omega)")
+            x0, y0, vx0, vy0, angle, omega = (float(v) for v in intruder)
+            r = pos - (x0, y0)
+            rel = vel - (vx0, vy0) - omega * np.column_stack([-r[:, 1], r[:, 0]])
+            turn = _rotation(-angle)
+            pos, vel = r @ turn.T, rel @ turn.T
+            if contacts is not None:  # the same turn for the branch vectors and forces
+                contacts = _TurnedContacts(contacts, (x0, y0), turn)
+            intruder = None  # v_star is relative to intruder_speed only
         area = 0.25 * math.pi * d ** 2
         m = density * area
         vx, vy = vel[:, 0], vel[:, 1]
@@ -166,6 +182,22 @@ class CoarseGraining:
         return dict(zip(COMPONENTS, out))
 
 
+def _rotation(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+class _TurnedContacts:
+    """What _contact_stress reads of a contact table, in a turned frame: contact points
+    about `origin` [m] and forces turned by the matrix `turn`."""
+
+    def __init__(self, contacts, origin, turn):
+        self.i, self.j = contacts.i, contacts.j
+        point = np.asarray(contacts.point, dtype=float).reshape(-1, 2) - origin
+        self.point = point @ turn.T
+        self.force = np.asarray(contacts.force, dtype=float).reshape(-1, 2) @ turn.T
+
+
 def default_domain(run, frame: str = "lab") -> tuple[float, float, float, float]:
     """The default domain (x0, x1, y0, y1) [m] of a run's fields: the cell up to the bed
     top and one d_max (frame 'lab'), or -Lc/2, Lc/2, -4L, 8L about the intruder (frame
@@ -174,6 +206,10 @@ def default_domain(run, frame: str = "lab") -> tuple[float, float, float, float]
     if frame == "intruder":
         length = cfg.intruder.length
         return (-cfg.cell.width / 2, cfg.cell.width / 2, -4 * length, 8 * length)
+    if frame == "body":  # a square of three body sizes about the reference point
+        x0, x1, y0, y1 = cfg.intruder_body().extent()
+        reach = 1.5 * max(abs(x0), abs(x1), abs(y0), abs(y1)) + 2 * cfg.particles.d_max
+        return (-reach, reach, -reach, reach)
     return (0.0, cfg.cell.width, 0.0,
             float(run.attrs.get("bed_top", cfg.cell.height)) + cfg.particles.d_max)
 
@@ -193,10 +229,24 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     if not frames:
         raise IntrudemError(f"{run.path}: no frames selected")
     density = run.config.particles.density
-    speed = abs(run.config.pulloff.velocity) if run.config.pulloff.motion == "constant" else None
+    p = run.config.pulloff
+    speed = abs(p.velocity) if p.motion == "constant" else None
+    if cg.frame == "body":  # v_star relative to the body's farthest point's speed
+        x0, x1, y0, y1 = run.config.intruder_body().extent()
+        speed = abs(p.omega) * max(abs(x0), abs(x1), abs(y0), abs(y1)) or speed
 
     def one(k):
         f = run.frame(k)
+        if cg.frame == "body":
+            pose = run.intruder_pose(f)
+            ds = cg.compute(f.position, f.velocity, run.diameter, density,
+                            contacts=f.contacts if stresses else None, intruder=pose,
+                            intruder_speed=speed)
+            return ds.expand_dims(time=[f.time]).assign_coords(
+                intruder_angle=("time", [pose[4]], {"units": "rad"}),
+                intruder_height=("time", [pose[1]], {"units": "m"}),
+                intruder_velocity_x=("time", [pose[2]], {"units": "m/s"}),
+                intruder_velocity_y=("time", [pose[3]], {"units": "m/s"}))
         intruder = run.intruder_motion(f)
         ds = cg.compute(f.position, f.velocity, run.diameter, density,
                         contacts=f.contacts if stresses else None,
@@ -217,7 +267,8 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     ds.time.attrs["units"] = "s"
     if average:
         means = {name: ("time", [float(ds[name].mean())], ds[name].attrs)
-                 for name in ("intruder_height", "intruder_velocity_x", "intruder_velocity_y")}
+                 for name in ("intruder_height", "intruder_velocity_x", "intruder_velocity_y",
+                              "intruder_angle") if name in ds.coords}
         mean_time = float(ds.time.mean())
         ds = ds.mean("time", keep_attrs=True).expand_dims(time=[mean_time])
         ds = ds.assign_coords(means)

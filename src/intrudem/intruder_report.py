@@ -23,9 +23,11 @@ from .plots.common import save
 # the angle over which each shape repeats itself [deg] (a plate turned by half a turn
 # is the same plate)
 SYMMETRY = {"plate": 180.0, "cross": 90.0}
-FIGURES = ("torque_angle.png", "torque_series.png", "stick_slip.png", "slip_sizes.png")
+FIGURES = ("torque_angle.png", "torque_series.png", "body_flow.png", "stick_slip.png",
+           "slip_sizes.png")
 CAPTION = ("A turning intruder: the disks' torque about its reference point against the "
-           "angle (mean and one standard deviation over the turns) and against time. A "
+           "angle (mean and one standard deviation over the turns) and against time, and "
+           "the flow in its own frame (coarse-grained, mean over the frames). A "
            "spring-driven one: the spring force with the slips marked, the intruder's and "
            "the spring's far end's heights, and the distribution of slip sizes.")
 
@@ -49,14 +51,17 @@ class IntruderResult:
     torque: TorqueCurve | None
     slips: StickSlip | None
     series: dict
+    flow: object = None
+    body: object = None  # the intruder's Body, drawn in the flow figure
 
 
 class IntruderAnalysis:
     """bins: of the torque curve over the shape's period (SYMMETRY, else 360 deg);
-    min_drop: StickSlip's least slip, as a fraction of the mean spring force."""
+    min_drop: StickSlip's least slip, as a fraction of the mean spring force; dx [m]:
+    the grid of the flow in a turning body's frame (default d_mean / 4)."""
 
-    def __init__(self, bins: int = 36, min_drop: float = 0.05):
-        self.bins, self.min_drop = int(bins), float(min_drop)
+    def __init__(self, bins: int = 36, min_drop: float = 0.05, dx: float | None = None):
+        self.bins, self.min_drop, self.dx = int(bins), float(min_drop), dx
         StickSlip(min_drop=self.min_drop)  # a one-line error for a bad value now
 
     def compute(self, run) -> IntruderResult:
@@ -70,7 +75,7 @@ class IntruderAnalysis:
             "time", "intruder_angle", "torque", "spring_force", "intruder_height",
             "anchor_height", "drag_force")}
         groups, units, rows = {}, {}, []
-        torque = slips = None
+        torque = slips = flow = None
         if p.motion == "rotate" or p.omega != 0.0:
             period = SYMMETRY.get(cfg.intruder.shape, 360.0)
             torque = TorqueCurve(period=period, bins=self.bins).compute(
@@ -91,6 +96,7 @@ class IntruderAnalysis:
                 ("power to turn the blade", power, None, "W/m",
                  f"-<torque> omega at omega = {p.omega:g} rad/s"),
                 ("turns", torque.turns, None, "1", "")]
+            flow = self._flow(run)
         if p.drive == "spring":
             slips = StickSlip(min_drop=self.min_drop).compute(
                 series["time"], series["spring_force"], series["intruder_height"],
@@ -110,7 +116,17 @@ class IntruderAnalysis:
                 ("mean spring force", slips.mean_force, None, "N/m",
                  f"K = {p.spring_stiffness:g} N/m^2, loading rate K V = "
                  f"{_g(slips.loading_rate)} N/m/s")]
-        return IntruderResult(groups, units, rows, torque, slips, series)
+        return IntruderResult(groups, units, rows, torque, slips, series, flow,
+                              cfg.intruder_body())
+
+    def _flow(self, run):
+        """The mean coarse-grained fields over the frames in the turning body's frame."""
+        from .cg import CoarseGraining, default_domain, fields_from_run
+
+        d = run.config.particles.d_mean
+        cg = CoarseGraining(d, default_domain(run, "body"), dx=self.dx or d / 4,
+                            frame="body")
+        return fields_from_run(run, cg, stresses=False, average=True)
 
     def figures(self, result: IntruderResult, out) -> list[Path]:
         """The figures of FIGURES that apply, into out; their paths."""
@@ -129,6 +145,7 @@ class IntruderAnalysis:
             ax.set_title(f"turning at {result.groups['blade']['omega']:g} rad/s",
                          fontsize=9)
             paths += save(fig, out / "torque_series")
+            paths += save(_flow_figure(result), out / "body_flow")
         if result.slips is not None:
             fig = Figure(figsize=(7, 5.2), layout="constrained")
             a, b = fig.subplots(2, 1, sharex=True)
@@ -192,3 +209,27 @@ class IntruderAnalysis:
         with replacing(out / "report.html") as tmp:
             tmp.write_text(html)
         return summary
+
+
+def _flow_figure(result: IntruderResult):
+    """v* (the speed over the body's farthest point's) and the streamlines in the
+    turning body's frame, the body drawn at rest in it."""
+    from matplotlib.figure import Figure
+
+    ds = result.flow.isel(time=0)
+    x, y = ds.x.values * 1e3, ds.y.values * 1e3
+    fig = Figure(figsize=(5.2, 4.4), layout="constrained")
+    ax = fig.add_subplot()
+    im = ax.pcolormesh(x, y, ds.v_star.values, cmap="magma", shading="auto")
+    fig.colorbar(im, ax=ax, label="v* in the body's frame")
+    u, v = ds.velocity_x.values, ds.velocity_y.values
+    ax.streamplot(x, y, np.nan_to_num(u), np.nan_to_num(v), color="w", linewidth=0.5,
+                  density=1.2, arrowsize=0.6)
+    body = result.body
+    for (x0, y0), (x1, y1) in body.array * 1e3:
+        ax.plot([x0, x1], [y0, y1], color="#4daf4a", lw=2 * body.radius * 1e3 * 2.8,
+                solid_capstyle="round")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x in the body's frame [mm]")
+    ax.set_ylabel("y in the body's frame [mm]")
+    return fig

@@ -143,3 +143,28 @@ def test_static_bed_stress_divergence_balances_the_weight():
     assert np.sqrt(np.mean(div_x[inner] ** 2)) < 0.01 * weight.mean()
     # compression positive: the vertical stress grows with depth
     assert np.all(ds.stress_yy.values[inner] > 0)
+
+
+def test_the_body_frame_turns_a_rigidly_rotating_bed_back_to_rest():
+    """Disks turning rigidly with a body (v = v_ref + omega x r) at angle 0.7 rad: in
+    the body's frame their velocity field vanishes (to 1e-12 m/s) and their density is
+    the one of the unturned disks in a frame centred on the reference point (to 1e-9
+    relative)."""
+    from intrudem.cg import CoarseGraining
+
+    rng = np.random.default_rng(5)
+    base = rng.uniform(-0.01, 0.01, (60, 2))
+    d = rng.uniform(2e-3, 3e-3, 60)
+    angle, omega, ref, v_ref = 0.7, 3.0, np.array([0.05, 0.04]), np.array([1e-3, 2e-3])
+    c, s = np.cos(angle), np.sin(angle)
+    turned = base @ np.array([[c, -s], [s, c]]).T
+    pos = ref + turned
+    vel = v_ref + omega * np.column_stack([-turned[:, 1], turned[:, 0]])
+    body = CoarseGraining(2.5e-3, (-0.01, 0.01, -0.01, 0.01), dx=1e-3, frame="body")
+    lab = CoarseGraining(2.5e-3, (-0.01, 0.01, -0.01, 0.01), dx=1e-3)
+    a = body.compute(pos, vel, d, 2500.0, intruder=(*ref, *v_ref, angle, omega),
+                     intruder_speed=1.0)
+    b = lab.compute(base, np.zeros_like(base), d, 2500.0)
+    assert np.nanmax(np.abs(a.velocity_x.values)) < 1e-12
+    assert np.nanmax(np.abs(a.velocity_y.values)) < 1e-12
+    assert np.allclose(a.density.values, b.density.values, rtol=1e-9, atol=1e-9)

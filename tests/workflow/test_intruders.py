@@ -61,6 +61,7 @@ def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, c
         assert summary["blade"]["period"] == 90.0  # a cross repeats every quarter turn
         assert summary["blade"]["mean_torque"] < 0  # the disks resist the turn
         assert (out / "torque_angle.png").stat().st_size > 1000
+        assert (out / "body_flow.png").stat().st_size > 1000  # cg in its own frame
         assert "mean torque on the blade" in page
     else:
         assert np.all(np.isfinite(ts.spring_force.values))

@@ -8,6 +8,7 @@ process dies.
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -417,6 +418,30 @@ class Run:
         vy = float((self.frame_height[k + 1] - self.frame_height[k])
                    / (self.frame_time[k + 1] - self.frame_time[k])) if self.n_frames > 1 else 0.0
         return x, frame.intruder_height, 0.0, vy
+
+    def intruder_pose(self, frame: Frame, name: str = "intruder"
+                      ) -> tuple[float, float, float, float, float, float]:
+        """(x, y [m], v_x, v_y [m/s], angle [rad], omega [rad/s]) of body `name`'s
+        reference point at `frame`: the angle its first line has turned since the
+        start (from the frame's and the start's axes), the reference point from that
+        line's centre and its place in the body frame (config's intruder body), omega
+        from the time series at the frame's time. Needs frames with walls (intrudem >=
+        0.2)."""
+        if frame.walls is None:
+            raise IntrudemError(f"{self.path}: the frames lack the sphero-lines' rows")
+        w = self.wall_index(name)
+        row, start = frame.walls[w], self.walls[w]
+        angle = math.atan2(row[3], row[2]) - math.atan2(start[3], start[2])
+        seg = self.config.intruder_body().array[0]
+        c, s = math.cos(angle), math.sin(angle)
+        mid = 0.5 * (seg[0] + seg[1])  # the line's centre in the body frame
+        x = row[0] - (c * mid[0] - s * mid[1])
+        y = row[1] - (s * mid[0] + c * mid[1])
+        ts = self.timeseries
+        omega = (float(np.interp(frame.time, ts["time"].values, ts["intruder_omega"].values))
+                 if "intruder_omega" in ts else 0.0)
+        # a turning line's row holds its pivot's velocity: the reference point's
+        return (float(x), float(y), float(row[6]), float(row[7]), float(angle), omega)
 
     def wall_index(self, name: str) -> int:
         """Index of sphero-line `name` in /walls (contact member j = -1 - index); for a
