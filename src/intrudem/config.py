@@ -28,7 +28,7 @@ MAX_PARTICLES = 10_000_000
 MAX_ACROSS = 1e6  # cell lengths in disk diameters (d_max)
 # what a prepared bed depends on (Config.bed_sections): these sections, less these keys
 BED_SECTIONS = ("seed", "cell", "particles", "material", "contact", "time", "preparation",
-                "intruder")
+                "intruder", "bodies")
 NOT_BED = ("time.threads",  # results do not depend on it
            "time.max_overlap")  # a pull-off setting
 
@@ -121,7 +121,8 @@ class Preparation(_Section):
         "contact.kn")
 
 
-class Intruder(_Section):
+class Shape(_Section):
+    """A rigid body of sphero-lines (intrudem.bodies, docs/bodies.md)."""
     shape: Literal["plate", "disk", "polygon", "tee", "cross", "segments"] = Field(
         "plate", description="a rigid body of sphero-lines (intrudem.bodies, "
         "docs/bodies.md)")
@@ -135,9 +136,54 @@ class Intruder(_Section):
     vertices: Optional[list[list[float]]] = Field(
         None, description="polygon: [[x, y], ...] [m]; segments: [[x1, y1, x2, y2], ...] "
         "[m], in the body frame (its origin the reference point)")
+
+    def body(self, name: str):
+        """The bodies.Body of these keys, named `name`, its reference point at the body
+        frame's origin."""
+        from . import bodies
+
+        if self.shape == "plate":
+            return bodies.plate(self.length, self.thickness, self.angle, name)
+        if self.shape == "disk":
+            return bodies.disk(self.length, name)
+        if self.shape in ("polygon", "segments"):
+            v = self.vertices
+            if not v:
+                raise IntrudemError(f"{name}.shape = '{self.shape}' needs {name}.vertices")
+            if self.shape == "polygon":
+                body = bodies.polygon(v, 0.5 * self.thickness, name)
+            else:
+                if any(len(seg) != 4 for seg in v):
+                    raise IntrudemError(f"{name}.vertices: each segment is [x1, y1, x2, "
+                                        "y2] [m]")
+                body = bodies.Body([((a, b), (c, d)) for a, b, c, d in v],
+                                   0.5 * self.thickness, name)
+        elif self.shape == "tee":
+            body = bodies.tee(self.length, self.height or self.length, self.thickness, name)
+        else:
+            body = bodies.cross(self.length, self.thickness, name)
+        return body.turned(math.radians(self.angle)) if self.angle else body
+
+
+class Intruder(Shape):
     x: Optional[float] = Field(None, description="centre x [m]; default Lc/2")
     start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default: the "
                                           "body's lowest point 0.5 mm above the floor")
+
+
+class BodySpec(Shape):
+    """A further body in the cell ([[bodies]]): in place during the filling, then still,
+    turning in place or moving at constant velocity from the pull-off's start."""
+    name: str = Field(..., min_length=1, description="its name: its lines are NAME or "
+                      "NAME:0, NAME:1, ...; its records /bodies/NAME in the run file")
+    x: float = Field(..., description="reference point x [m]")
+    y: float = Field(..., description="reference point y [m]")
+    motion: Literal["fixed", "rotate", "constant"] = Field(
+        "fixed", description="from the pull-off's start: still, turning at omega in "
+        "place, or moving at velocity (turning at omega too)")
+    omega: float = Field(0.0, description="[rad/s], counter-clockwise")
+    velocity: list[float] = Field([0.0, 0.0], min_length=2, max_length=2,
+                                  description="(v_x, v_y) [m/s] for motion = 'constant'")
 
 
 class PullOff(_Section):
@@ -193,6 +239,8 @@ class Config(_Section):
     time: Time = Time()
     preparation: Preparation = Preparation()
     intruder: Intruder = Intruder()
+    bodies: list[BodySpec] = Field([], description="further bodies in the cell "
+                                   "([[bodies]] tables, docs/bodies.md)")
     pulloff: PullOff = PullOff()
     recording: Recording = Recording()
     checkpoint: Checkpoint = Checkpoint()
@@ -224,6 +272,16 @@ class Config(_Section):
                 raise ValueError(f"the intruder ({intr.shape}) at x = {x} m, H0 = "
                                  f"{self.intruder_start_height} m does not fit inside the "
                                  f"cell [0, {cell.width}] m above the floor")
+        names = {"left", "right", "bottom", "hopper_left", "hopper_right", "gate",
+                 "intruder"}
+        for spec in self.bodies:
+            if spec.name in names or ":" in spec.name:
+                raise ValueError(f"bodies: the name {spec.name!r} is taken or has a ':'")
+            names.add(spec.name)
+            x0, x1, y0, y1 = spec.body(spec.name).extent()
+            if not (0.0 <= spec.x + x0 and spec.x + x1 <= cell.width and spec.y + y0 >= 0.0):
+                raise ValueError(f"body {spec.name!r} at ({spec.x}, {spec.y}) m does not "
+                                 f"fit inside the cell [0, {cell.width}] m above the floor")
         if not (0.5 * intr.length <= x <= cell.width - 0.5 * intr.length):
             raise ValueError(f"intruder at x = {x} m does not fit inside the cell "
                              f"[0, {cell.width}] m")
@@ -380,30 +438,7 @@ class Config(_Section):
     def intruder_body(self):
         """The intruder as a rigid body (bodies.Body named 'intruder'), its reference
         point at the body frame's origin."""
-        from . import bodies
-
-        i = self.intruder
-        if i.shape == "plate":
-            return bodies.plate(i.length, i.thickness, i.angle, "intruder")
-        if i.shape == "disk":
-            return bodies.disk(i.length, "intruder")
-        if i.shape in ("polygon", "segments"):
-            v = i.vertices
-            if not v:
-                raise IntrudemError(f"intruder.shape = '{i.shape}' needs intruder.vertices")
-            if i.shape == "polygon":
-                body = bodies.polygon(v, 0.5 * i.thickness, "intruder")
-            else:
-                if any(len(seg) != 4 for seg in v):
-                    raise IntrudemError("intruder.vertices: each segment is [x1, y1, x2, "
-                                        "y2] [m]")
-                body = bodies.Body([((a, b), (c, d)) for a, b, c, d in v],
-                                   0.5 * i.thickness, "intruder")
-        elif i.shape == "tee":
-            body = bodies.tee(i.length, i.height or i.length, i.thickness, "intruder")
-        else:
-            body = bodies.cross(i.length, i.thickness, "intruder")
-        return body.turned(math.radians(i.angle)) if i.angle else body
+        return self.intruder.body("intruder")
 
     @property
     def intruder_start_height(self) -> float:
@@ -510,22 +545,32 @@ def reference_markdown() -> str:
     """Every key of the configuration as Markdown tables (docs/configuration.md)."""
     out = []
     top = [(n, f) for n, f in Config.model_fields.items()
-           if not isinstance(f.default, BaseModel)]
+           if not isinstance(f.default, (BaseModel, list))]
     sections = [(n, f) for n, f in Config.model_fields.items()
                 if isinstance(f.default, BaseModel)]
     for title, fields in [("top level", top)] + [
             (f"[{n}]", list(type(f.default).model_fields.items())) for n, f in sections]:
         out += [f"### {title}", "", "| key | default | meaning |", "|---|---|---|"]
         for name, f in fields:
-            default = "none" if f.default is None else repr(f.default)
+            default = ("required" if f.is_required() else "none" if f.default is None
+                       else repr(f.default))
             out.append(f"| `{name}` | {default} | {f.description or ''} |")
         out.append("")
+    out += ["### [[bodies]]", "", "Further bodies, one table each; the shape keys as in "
+            "[intruder].", "", "| key | default | meaning |", "|---|---|---|"]
+    for name, f in BodySpec.model_fields.items():
+        default = ("required" if f.is_required() else "none" if f.default is None
+                   else repr(f.default))
+        out.append(f"| `{name}` | {default} | {f.description or ''} |")
+    out.append("")
     return "\n".join(out)
 
 
 def _drop_none(d):
     if isinstance(d, dict):
         return {k: _drop_none(v) for k, v in d.items() if v is not None}
+    if isinstance(d, list):  # the tables of [[bodies]]
+        return [_drop_none(v) for v in d]
     return d
 
 

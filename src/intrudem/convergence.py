@@ -47,7 +47,7 @@ KEY_NUMBERS = ("mean drag force <F>", "initial peak force", "cone opening angle 
                "sliding contacts", "mean |mu*| in the bulk", "mean |mu*| at the walls")
 # the parts of a configuration that make the study's system (a run of another system
 # gets the verdicts with a note)
-SYSTEM = ("particles", "cell", "material", "intruder", "pulloff")
+SYSTEM = ("particles", "cell", "material", "intruder", "bodies", "pulloff")
 
 
 class Convergence:

@@ -103,7 +103,8 @@ class Simulation:
                       "cell_head": np.zeros(4 * len(mass) + 64, np.int64),
                       "cell_next": np.zeros(len(mass), np.int64),
                       "flags": np.zeros(8, np.int64),  # four per step parity (the team)
-                      "status": np.zeros(4, np.int64)}
+                      # [code, steps done, disk, partner, drifted] (kernels/step.py)
+                      "status": np.zeros(5, np.int64)}
         self._alloc_scratch()
         self._sync = np.zeros(kstep.SYNC_SIZE, np.int64)  # the thread team's barrier
         self._shares: dict = {}  # the team's load balance, by team size
@@ -229,7 +230,7 @@ class Simulation:
             else:
                 kstep.run_steps(remaining, drifted, *groups)
             status = self._work["status"]
-            drifted = bool(status[3])
+            drifted = bool(status[4])
             code, done = int(status[0]), int(status[1])
             st.step += done
             st.steps_in_mean += done

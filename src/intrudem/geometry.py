@@ -31,7 +31,8 @@ def lattice_row(r: int, x0: float, x1: float, y0: float, spacing: float) -> np.n
 
 def walls_for(cfg: Config) -> list[SpheroLine]:
     """Side walls up to preparation.top, bottom, the hopper's two inclined walls and its
-    gate (hopper filling only), and the intruder, in this order."""
+    gate (hopper filling only), the intruder and the further bodies ([[bodies]]), in
+    this order."""
     c, p = cfg.cell, cfg.preparation
     top = max(p.top, c.height)
     walls = [SpheroLine((0.0, 0.0), (0.0, top), 0.0, "left"),
@@ -51,6 +52,8 @@ def walls_for(cfg: Config) -> list[SpheroLine]:
                               i.thickness))
     else:
         walls += cfg.intruder_body().place((cfg.intruder_x, cfg.intruder_start_height))
+    for spec in cfg.bodies:  # further bodies, after the intruder
+        walls += spec.body(spec.name).place((spec.x, spec.y))
     return walls
 
 
@@ -68,6 +71,8 @@ def lattice_sites(cfg: Config) -> np.ndarray:
     else:  # above the body's highest point
         y0 = cfg.intruder_start_height + cfg.intruder_body().extent()[3]
     hopper = walls_for(cfg)[3:5] if p.method == "hopper" else []
+    # the further bodies: no site within half a spacing of them
+    lines = [line for b in cfg.bodies for line in b.body(b.name).place((b.x, b.y))]
     rows, count, r = [], 0, 0
     while count < n:  # row by row, so that tiny disks cannot exhaust memory
         row = lattice_row(r, 0.0, c.width, y0, spacing)
@@ -76,6 +81,8 @@ def lattice_sites(cfg: Config) -> np.ndarray:
         keep = np.ones(len(row), bool)
         for wall in hopper:
             keep &= _above(row, wall, 0.5 * spacing)
+        for line in lines:
+            keep &= _clear_of(row, line, 0.5 * spacing)
         rows.append(row[keep])
         count += int(keep.sum())
         r += 1
@@ -86,6 +93,15 @@ def lattice_sites(cfg: Config) -> np.ndarray:
                             f"{cfg.particles.d_max} m; raise preparation.top or lower "
                             f"particles.count")
     return sites[:n]
+
+
+def _clear_of(sites: np.ndarray, line: SpheroLine, clearance: float) -> np.ndarray:
+    """Sites at least `clearance` [m] from the sphero-line's surface."""
+    p1, p2 = np.asarray(line.p1), np.asarray(line.p2)
+    d = p2 - p1
+    t = np.clip((sites - p1) @ d / max(d @ d, 1e-300), 0.0, 1.0)
+    gap = np.hypot(*(sites - (p1 + t[:, None] * d)).T) - 0.5 * line.thickness
+    return gap >= clearance
 
 
 def _above(sites: np.ndarray, wall: SpheroLine, clearance: float) -> np.ndarray:

@@ -408,3 +408,16 @@ def test_particles_follow_the_state():
     assert np.array_equal(p.position, a.position) and np.array_equal(p.velocity, a.velocity)
     a.velocity = 0.0  # a setter writes into the state's own array
     assert not np.any(a.state.velocity)
+
+
+def test_a_deep_overlap_with_a_sphero_line_names_that_line():
+    """A disk 40 % of its diameter into the fourth line of the cell: the error names
+    that line (the kernel once overwrote the partner's index with its drift flag)."""
+    from intrudem import ContactLaw, Particles, Simulation, SpheroLine, cell_walls
+    from intrudem.errors import SimulationError
+
+    shelf = SpheroLine((0.01, 0.02), (0.03, 0.02), 0.002, "shelf")
+    law = ContactLaw(kn=1e5, kt=5e4, restitution=0.5, mu=0.5, kr=0.0, mu_roll=0.0)
+    disk = Particles([[0.02, 0.02 + 0.001 + 0.001 - 0.0008]], [2e-3])
+    with pytest.raises(SimulationError, match="sphero-line 'shelf'"):
+        Simulation(disk, cell_walls(0.04, 0.1) + [shelf], law, dt_fraction=0.1)

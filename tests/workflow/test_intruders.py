@@ -27,11 +27,18 @@ BLADE = small(intruder={"shape": "cross", "length": 0.012, "start_height": 0.012
                        "velocity": 0.02, "stop_height": None})
 SPRING = small(pulloff={"drive": "spring", "spring_stiffness": 3000.0, "velocity": 0.02,
                         "stop_height": 0.012})
-for cfg in (BLADE, SPRING):
+# the paper's plate pulled up past a tee turning beside it and a fixed disk
+BODIES = small()
+BODIES["bodies"] = [
+    {"name": "paddle", "shape": "tee", "length": 0.008, "height": 0.006, "x": 0.03,
+     "y": 0.008, "motion": "rotate", "omega": 6.0},
+    {"name": "post", "shape": "disk", "length": 0.004, "x": 0.008, "y": 0.006}]
+for cfg in (BLADE, SPRING, BODIES):
     cfg["pulloff"] = {k: v for k, v in cfg["pulloff"].items() if v is not None}
 
 
-@pytest.mark.parametrize("name, cfg", [("blade", BLADE), ("spring", SPRING)])
+@pytest.mark.parametrize("name, cfg", [("blade", BLADE), ("spring", SPRING),
+                                       ("bodies", BODIES)])
 def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, cfg):
     path = tmp_path / f"{name}.toml"
     path.write_text(tomli_w.dumps(cfg))
@@ -49,6 +56,10 @@ def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, c
             assert np.array_equal(a.timeseries[key].values, b.timeseries[key].values,
                                   equal_nan=True), key
         ts = a.timeseries
+        bodies = {k: v.copy() for k, v in a.bodies.items()}
+        for k in bodies:
+            for col in bodies[k]:
+                assert np.array_equal(bodies[k][col].values, b.bodies[k][col].values), col
     rep = intrudem("report", tmp_path / "whole", "--animation-frames", "0")
     assert rep.returncode == 0, rep.stderr
     out = tmp_path / "whole" / "report"
@@ -63,6 +74,16 @@ def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, c
         assert (out / "torque_angle.png").stat().st_size > 1000
         assert (out / "body_flow.png").stat().st_size > 1000  # cg in its own frame
         assert "mean torque on the blade" in page
+    elif name == "bodies":
+        paddle, post = bodies["paddle"], bodies["post"]
+        assert len(paddle.time) == len(ts.time) and paddle.torque.attrs["units"] == "N"
+        # the tee turned in place at 6 rad/s from the pull-off's start; the post stayed
+        assert paddle.angle.values[-1] == pytest.approx(6.0 * (ts.time.values[-1]
+                                                               - ts.time.values[0] + 0.004),
+                                                        rel=0.02)
+        assert np.allclose(paddle.x.values, 0.03) and np.allclose(post.y.values, 0.006)
+        assert np.abs(paddle.torque.values).max() > 0  # the disks pushed on it
+        assert np.all(post.angle.values == 0.0)
     else:
         assert np.all(np.isfinite(ts.spring_force.values))
         group = summary["stick_slip"]

@@ -62,6 +62,16 @@ TIMESERIES = {  # name: (units, description)
     "intruder_contacts": ("1", "number of disks touching the intruder at the end of the "
                           "interval"),
 }
+BODY_COLUMNS = {  # /bodies/NAME/...: one row per time-series row (issue 16)
+    "time": ("s", "simulated time at the end of the interval"),
+    "x": ("m", "the body's reference point at the end of the interval"),
+    "y": ("m", "the body's reference point at the end of the interval"),
+    "angle": ("rad", "the body's turn since the start (counter-clockwise)"),
+    "force_x": ("N/m", "force of the disks on the body, mean over the interval"),
+    "force_y": ("N/m", "force of the disks on the body, mean over the interval"),
+    "torque": ("N", "torque of the disks about the body's reference point, mean over "
+               "the interval (counter-clockwise positive)"),
+}
 FRAME_SCALARS = {"time": "s", "step": "1", "intruder_height": "m",
                  "contact_start": "1", "contact_count": "1",
                  "burst": "1 (index of the burst the frame belongs to, -1: a regular frame)"}
@@ -114,6 +124,7 @@ class RunWriter:
         self._layout = (diameter, wall_names, walls, header)
         self.rows: list[dict[str, float]] = []
         self.frames: list[dict[str, np.ndarray]] = []
+        self.body_rows: list[dict[str, dict[str, float]]] = []
 
     def _create(self, f: h5py.File, diameter, wall_names, walls, header):
         f.attrs["format"] = "intrudem-run"
@@ -157,8 +168,10 @@ class RunWriter:
             _resizable(c, name, (cols,) if cols else (), dtype, units)
 
     def add(self, group: str, data: dict):
-        """Buffer a time-series row (group 'timeseries') or a frame ('frames')."""
-        {"timeseries": self.rows, "frames": self.frames}[group].append(data)
+        """Buffer a time-series row (group 'timeseries'), a frame ('frames') or the
+        further bodies' rows ('bodies': {name: {column: value}})."""
+        {"timeseries": self.rows, "frames": self.frames,
+         "bodies": self.body_rows}[group].append(data)
 
     def flush(self, checkpoint: EngineState, driver: dict[str, Any], status: str,
               timing: dict[str, float] | None = None, error: str | None = None):
@@ -175,6 +188,12 @@ class RunWriter:
             for name in TIMESERIES:
                 if name in ts:  # a run begun by an older version lacks later columns
                     _append(ts[name], np.array([r[name] for r in self.rows]))
+            for name in (self.body_rows[0] if self.body_rows else ()):
+                g = f.require_group(f"bodies/{name}")
+                for col, (units, text) in BODY_COLUMNS.items():
+                    if col not in g:
+                        _resizable(g, col, (), np.float64, units, text)
+                    _append(g[col], np.array([r[name][col] for r in self.body_rows]))
             fr = f["frames"]
             start = int(fr["contacts/i"].shape[0])
             for k, frame in enumerate(self.frames):
@@ -211,6 +230,7 @@ class RunWriter:
             f.attrs["updated"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         self.rows.clear()
         self.frames.clear()
+        self.body_rows.clear()
 
 
 def run_file(path: Path) -> Path:
@@ -273,6 +293,8 @@ class Run:
             self.wall_names = [s.decode() if isinstance(s, bytes) else str(s)
                                for s in f["walls/name"][()]]
             self.timeseries = self._timeseries(f["timeseries"])
+            self.bodies = {name: self._body_series(g) for name, g in
+                           (f["bodies"].items() if "bodies" in f else ())}
             fr = f["frames"]
             self.frame_time = fr["time"][()]
             self.frame_height = fr["intruder_height"][()]
@@ -292,6 +314,16 @@ class Run:
         except (KeyError, OSError, TypeError, json.JSONDecodeError) as err:
             self.close()
             raise IntrudemError(f"{self.path}: incomplete run file ({err})") from None
+
+    def _body_series(self, group: h5py.Group):
+        """A further body's records as an xarray Dataset (dim time, units attached)."""
+        import xarray as xr
+
+        return xr.Dataset(
+            {k: ("time", group[k][()], {"units": group[k].attrs.get("units", ""),
+                                        "description": group[k].attrs.get("description", "")})
+             for k in group if k != "time"},
+            coords={"time": ("time", group["time"][()], {"units": "s"})})
 
     def _timeseries(self, group: h5py.Group):
         """The time series as an xarray Dataset: dim time, units and descriptions as

@@ -636,6 +636,7 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
     status[0] = OK
     status[1] = 0
     status[3] = 0
+    status[4] = 0
     for f in range(flags.shape[0]):
         flags[f] = 0
     if drifted:
@@ -648,7 +649,7 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
         code = _rebuild(disks, pairs, wl, ctl)
         if code != OK:
             status[0] = code
-            status[3] = 1 if drifted else 0
+            status[4] = 1 if drifted else 0
             return code
     if not drifted and n_steps > 0:
         _kick_drift(disks.position, disks.velocity, disks.spin, disks.force, disks.torque,
@@ -662,7 +663,7 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     """Advance n_steps on one thread (see the module docstring for the order of a step).
     disks, pairs, wl, ctl: the Disks, PairList, WallList and Control groups.
     drifted: the previous call ended on a list overflow after the next drift.
-    status on return: [code, steps done, particle, partner]; status[3] = 1 with an
+    status on return: [code, steps done, particle, partner, drifted]; status[4] = 1 with an
     overflow code: the positions were already drifted into the next step."""
     pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
@@ -701,7 +702,7 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
                 fl[f] = 0
             if code != OK:
                 status[0] = code
-                status[3] = 1 if fuse else 0
+                status[4] = 1 if fuse else 0
                 return
 
 
@@ -794,7 +795,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
                     end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
                     if end != OK:
                         status[0] = end
-                        status[3] = 1 if fuse else 0
+                        status[4] = 1 if fuse else 0
                         sync[STOP] = 1
                     elif fl[3]:
                         _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart,

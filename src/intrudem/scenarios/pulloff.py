@@ -43,21 +43,27 @@ def drives(cfg: Config, driver: dict[str, Any]) -> tuple[dict, dict]:
     """(motions, bodies) for Simulation.from_state: the intruder's prescribed motion
     from the driver's start, as a line trajectory (the paper's plate, not turning) or
     as a body's pose motion (any other shape, or turning at pulloff.omega about its
-    reference point from t0 on). A spring-driven intruder has neither: its spring is
-    part of the engine state."""
+    reference point from t0 on), and each further body's ([[bodies]]: still, turning
+    in place or moving from t0 on). A spring-driven intruder has no motion: its spring
+    is part of the engine state."""
     p, start, t0 = cfg.pulloff, tuple(driver["start"]), driver["t0"]
+    others = {b.name: (b.body(b.name), Superposed(
+        ConstantVelocity((b.x, b.y), tuple(b.velocity) if b.motion == "constant"
+                         else (0.0, 0.0), t0=t0),
+        (Rotating((0.0, 0.0), 0.0 if b.motion == "fixed" else b.omega, t0=t0),)))
+        for b in cfg.bodies}  # a fixed one too: its pose is then its reference point
     if p.drive == "spring":
-        return {}, {}
+        return {}, others
     turn = Rotating((0.0, 0.0), p.omega, t0=t0)
     if p.motion == "rotate":
         motion = Superposed(Rotating(start, 0.0), (turn,))
     else:
         motion = trajectory(cfg, start, t0)
         if cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0 and p.omega == 0.0:
-            return {INTRUDER: motion}, {}
+            return {INTRUDER: motion}, others
         if p.omega != 0.0:
             motion = Superposed(motion, (turn,))
-    return {}, {INTRUDER: (cfg.intruder_body(), motion)}
+    return {}, {INTRUDER: (cfg.intruder_body(), motion), **others}
 
 
 def intruder_mass(cfg: Config) -> float:
@@ -126,6 +132,29 @@ class TimeSeriesRecorder:
                 "max_overlap": float(c.relative_overlap(sim.diameter).max(initial=0.0)),
                 "intruder_contacts": int(np.count_nonzero(
                     c.with_body(INTRUDER) & (c.normal_force > 0.0)))}
+
+
+class BodyRecorder:
+    """One row per interval for each further body ([[bodies]]): its pose, and the
+    disks' force and torque about its reference point averaged over the interval."""
+
+    group = "bodies"
+
+    def __init__(self, names: list[str]):
+        self.names = list(names)
+
+    def wants(self, index: int, final: bool) -> bool:
+        return index > 0 and bool(self.names)
+
+    def record(self, sim: Simulation) -> dict:
+        out = {}
+        for name in self.names:
+            x, y, angle = sim.body_pose(name)
+            fx, fy, torque = sim.body_load(name)
+            out[name] = {"time": sim.time, "x": float(x), "y": float(y),
+                         "angle": float(angle), "force_x": float(fx),
+                         "force_y": float(fy), "torque": float(torque)}
+        return out
 
 
 class FrameRecorder:
@@ -246,7 +275,8 @@ class PullOff:
             TimeSeriesRecorder(),
             FrameRecorder(driver["frame_every"], cfg.recording.contacts,
                           driver.get("bursts", []), driver.get("burst_step", 1),
-                          driver.get("burst_length", 0))]  # runs begun before bursts
+                          driver.get("burst_length", 0)),  # runs begun before bursts
+            BodyRecorder([b.name for b in cfg.bodies])]
         sim.adapt_threads()  # the faster of cfg.threads and one: results do not change
         self.stop_requested = False
         self.last_row: dict = {}
