@@ -600,8 +600,9 @@ PRESETS: dict[str, dict[str, Any]] = {
               "recording": {"interval": 0.01, "frame_every": "time",
                             "frame_interval": 0.25}},
     # the paper's plate pulled at the paper's speed through a spring of K = 2000 N/m^2
-    # from the bottom of a bed of 1500 disks: stick-slip (docs/bodies.md)
-    "stick-slip": {"particles": {"count": 1500}, "contact": {"kn": 1e6},
+    # from the bottom of a bed of 1000 disks: stick-slip (docs/bodies.md); k_n = 3e6 N/m
+    # (`fast`'s) keeps the overlaps small under the breakout's load, about 90 N/m
+    "stick-slip": {"particles": {"count": 1000}, "contact": {"kn": 3e6},
                    "time": {"dt_fraction": 0.1, "threads": 1},
                    "preparation": {"method": "rain", "relax_time": 2.0},
                    "pulloff": {"drive": "spring", "spring_stiffness": 2000.0},
