@@ -550,20 +550,20 @@ def reference_markdown() -> str:
                 if isinstance(f.default, BaseModel)]
     for title, fields in [("top level", top)] + [
             (f"[{n}]", list(type(f.default).model_fields.items())) for n, f in sections]:
-        out += [f"### {title}", "", "| key | default | meaning |", "|---|---|---|"]
-        for name, f in fields:
-            default = ("required" if f.is_required() else "none" if f.default is None
-                       else repr(f.default))
-            out.append(f"| `{name}` | {default} | {f.description or ''} |")
-        out.append("")
+        out += [f"### {title}", ""] + _key_table(fields)
     out += ["### [[bodies]]", "", "Further bodies, one table each; the shape keys as in "
-            "[intruder].", "", "| key | default | meaning |", "|---|---|---|"]
-    for name, f in BodySpec.model_fields.items():
+            "[intruder].", ""] + _key_table(BodySpec.model_fields.items())
+    return "\n".join(out)
+
+
+def _key_table(fields) -> list[str]:
+    """The Markdown rows of (name, pydantic field) pairs: key, default, meaning."""
+    out = ["| key | default | meaning |", "|---|---|---|"]
+    for name, f in fields:
         default = ("required" if f.is_required() else "none" if f.default is None
                    else repr(f.default))
         out.append(f"| `{name}` | {default} | {f.description or ''} |")
-    out.append("")
-    return "\n".join(out)
+    return out + [""]
 
 
 def _drop_none(d):
