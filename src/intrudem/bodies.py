@@ -85,6 +85,11 @@ class Body:
         """The same body with its segments turned by `angle` [rad] in its own frame."""
         return Body(tuple(map(tuple, self.world((0.0, 0.0), angle))), self.radius, self.name)
 
+    def reach(self) -> float:
+        """[m] the farthest any point of the body lies from its reference point (the
+        radius of the circle a turn sweeps)."""
+        return float(np.hypot(*self.array.reshape(-1, 2).T).max()) + self.radius
+
     def extent(self) -> tuple[float, float, float, float]:
         """(x_min, x_max, y_min, y_max) [m] of the body in its frame, rounding included."""
         pts = self.array.reshape(-1, 2)

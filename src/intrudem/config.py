@@ -31,6 +31,7 @@ BED_SECTIONS = ("seed", "cell", "particles", "material", "contact", "time", "pre
                 "intruder", "bodies")
 NOT_BED = ("time.threads",  # results do not depend on it
            "time.max_overlap")  # a pull-off setting
+BODY_MOTION = ("motion", "omega", "velocity")  # of a [[bodies]] table: not the bed's
 
 
 class _Section(BaseModel):
@@ -150,12 +151,14 @@ class Shape(_Section):
             v = self.vertices
             if not v:
                 raise IntrudemError(f"{name}.shape = '{self.shape}' needs {name}.vertices")
+            size = 2 if self.shape == "polygon" else 4
+            if any(len(p) != size for p in v):
+                raise IntrudemError(f"{name}.vertices: each entry is "
+                                    + ("[x, y]" if size == 2 else "[x1, y1, x2, y2]")
+                                    + " [m]")
             if self.shape == "polygon":
                 body = bodies.polygon(v, 0.5 * self.thickness, name)
             else:
-                if any(len(seg) != 4 for seg in v):
-                    raise IntrudemError(f"{name}.vertices: each segment is [x1, y1, x2, "
-                                        "y2] [m]")
                 body = bodies.Body([((a, b), (c, d)) for a, b, c, d in v],
                                    0.5 * self.thickness, name)
         elif self.shape == "tee":
@@ -166,7 +169,8 @@ class Shape(_Section):
 
 
 class Intruder(Shape):
-    x: Optional[float] = Field(None, description="centre x [m]; default Lc/2")
+    x: Optional[float] = Field(None, description="reference point x [m] (the paper's "
+                               "plate: its centre); default Lc/2")
     start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default: the "
                                           "body's lowest point 0.5 mm above the floor")
 
@@ -174,7 +178,8 @@ class Intruder(Shape):
 class BodySpec(Shape):
     """A further body in the cell ([[bodies]]): in place during the filling, then still,
     turning in place or moving at constant velocity from the pull-off's start."""
-    name: str = Field(..., min_length=1, description="its name: its lines are NAME or "
+    name: str = Field(..., pattern=r"^[A-Za-z][A-Za-z0-9_-]*$",
+                      description="its name (letters, digits, _ and -): its lines are NAME or "
                       "NAME:0, NAME:1, ...; its records /bodies/NAME in the run file")
     x: float = Field(..., description="reference point x [m]")
     y: float = Field(..., description="reference point y [m]")
@@ -368,10 +373,11 @@ class Config(_Section):
                              f"{rec.burst_interval:g} s")
 
     def _check_trajectory(self):
-        """The intruder must stay inside the cell: above the floor (H >= D/2) and below
-        the top of the side walls."""
+        """The intruder must stay inside the cell: above the floor (H >= its depth below
+        its reference point, D/2 for the paper's plate) and below the top of the side
+        walls; a turning one's reach, all round, too."""
         p, h0 = self.pulloff, self.intruder_start_height
-        low, high = 0.5 * self.intruder.thickness, max(self.preparation.top, self.cell.height)
+        low, high = self.intruder_below, max(self.preparation.top, self.cell.height)
         if p.drive == "spring":
             if p.spring_stiffness is None:
                 raise ValueError("pulloff.spring_stiffness is required with drive = "
@@ -379,10 +385,16 @@ class Config(_Section):
             if p.motion != "constant" or p.omega != 0.0:
                 raise ValueError("a spring-driven intruder needs motion = 'constant' and "
                                  "omega = 0 (the spring's far end moves at velocity)")
+        if p.motion == "rotate" and (p.duration is None or p.omega == 0.0):
+            raise ValueError("motion = 'rotate' needs pulloff.omega != 0 and "
+                             "pulloff.duration")
+        if p.motion == "rotate" or p.omega != 0.0:
+            reach, x = self.intruder_body().reach(), self.intruder_x
+            if h0 - reach < 0.0 or x - reach < 0.0 or x + reach > self.cell.width:
+                raise ValueError(f"the turning intruder reaches {reach:.4g} m from its "
+                                 f"reference point at ({x:.4g}, {h0:.4g}) m: it would leave "
+                                 "the cell; raise intruder.start_height or move intruder.x")
         if p.motion == "rotate":
-            if p.duration is None or p.omega == 0.0:
-                raise ValueError("motion = 'rotate' needs pulloff.omega != 0 and "
-                                 "pulloff.duration")
             return
         if p.motion == "cyclic":
             if p.duration is None:
@@ -408,18 +420,28 @@ class Config(_Section):
     def stop_height(self, bed_top: float | None) -> float | None:
         """Where a constant-velocity run stops [m]: pulloff.stop_height, or by default a
         pull-off ends with the intruder's bottom d_max above `bed_top` (it has left the
-        bed) and a penetration at H = D/2 + d_min. None for cyclic motion (or a pull-off
-        when bed_top is not known yet)."""
+        bed) and a penetration at H = D/2 + d_min (its lowest point d_min above the floor,
+        for any shape). None for cyclic motion (or a pull-off when bed_top is not known
+        yet)."""
         p = self.pulloff
         if p.motion != "constant":
             return None
         if p.stop_height is not None:
             return p.stop_height
         if p.velocity < 0:
-            return 0.5 * self.intruder.thickness + self.particles.d_min
+            return self.intruder_below + self.particles.d_min
         if bed_top is None:
             return None
-        return bed_top + self.particles.d_max + 0.5 * self.intruder.thickness
+        return bed_top + self.particles.d_max + self.intruder_below
+
+    @property
+    def intruder_below(self) -> float:
+        """[m] how far the intruder reaches below its reference point (D/2 for the
+        paper's plate)."""
+        i = self.intruder
+        if i.shape == "plate" and i.angle == 0.0:
+            return 0.5 * i.thickness
+        return -self.intruder_body().extent()[2]
 
     # ------------------------------------------------------------ derived values
     @property
@@ -514,6 +536,9 @@ class Config(_Section):
         for key in NOT_BED:
             section, name = key.split(".")
             d[section].pop(name)
+        for body in d["bodies"]:  # a body's motion begins with the pull-off
+            for name in BODY_MOTION:
+                body.pop(name, None)
         return {k: d[k] for k in BED_SECTIONS}
 
     @staticmethod

@@ -18,7 +18,7 @@ from .kernels import neighbours, step as kstep
 from .kernels.contact import wall_geometry
 from .trajectories import pose
 from .state import (STATE_ARRAYS, ContactLaw, Contacts, EngineState, Particles, SpheroLine,
-                    check_time_step, critical_time_step, disk_inertia, disk_mass)
+                    body_of, check_time_step, critical_time_step, disk_inertia, disk_mass)
 
 Trajectory = Callable[[float], tuple[float, float]]
 
@@ -93,7 +93,9 @@ class Simulation:
             self.wall_index(name)  # a one-line error for an unknown name
         self.body_motions: dict = {}  # name -> (Body, pose motion, line indices)
         for name, (body, motion) in dict(bodies or {}).items():
-            self.body_motions[name] = (body, motion, self._body_lines(body.name, body))
+            idx = self._body_lines(body.name, body)
+            self._refuse_driven(idx, body.name)
+            self.body_motions[name] = (body, motion, idx)
         mass = disk_mass(st.diameter, st.density)
         # derived from the state, and the kernels' scratch, by the names of the kernel
         # groups (kernels/step.py)
@@ -371,6 +373,7 @@ class Simulation:
         w = self.wall_index(name)
         if name in self.motions:
             raise IntrudemError(f"sphero-line {name!r} is driven; use drive() instead")
+        self._refuse_driven([w], name)
         st = self.state
         st.walls[w, 0:2] = centre
         st.walls[w, 6:8] = 0.0
@@ -383,6 +386,7 @@ class Simulation:
         it after turn(), with a path that starts at the pivot). A disk touching the line
         meets its material velocity v + omega x r."""
         w = self.wall_index(name)
+        self._refuse_driven([w], name)
         if not math.isfinite(omega):
             raise IntrudemError(f"sphero-line {name!r}: omega must be finite, got {omega!r}")
         st = self.state
@@ -402,7 +406,7 @@ class Simulation:
         """Indices of body `name`'s sphero-lines: the line called `name`, or those called
         `name:0`, `name:1`, ... (as Body.place names them; as many as `body` has)."""
         names = self.wall_names
-        idx = [k for k, n in enumerate(names) if n == name or n.rsplit(":", 1)[0] == name]
+        idx = [k for k, n in enumerate(names) if body_of(n) == name]
         if not idx:
             raise IntrudemError(f"no body or sphero-line called {name!r}; known: {names}")
         if body is not None and len(idx) != len(body.segments):
@@ -430,15 +434,21 @@ class Simulation:
         meet the material velocity v + omega x r."""
         idx = self._body_lines(body.name, body)
         st = self.state
-        self.body_motions.pop(body.name, None)
-        self._refuse_driven(idx, body.name)
+        previous = self.body_motions.pop(body.name, None)
+        try:
+            self._refuse_driven(idx, body.name)
+            if motion is not None:
+                pose(motion, self.time)
+        except (TypeError, ValueError, IntrudemError) as err:
+            if previous is not None:
+                self.body_motions[body.name] = previous
+            raise IntrudemError(f"body {body.name!r}: {err}") from None
         for w in idx:
             self.motions.pop(st.wall_names[w], None)
         if motion is None:
             st.walls[idx, 6:8] = 0.0
             st.wall_spin[idx, 0] = 0.0
         else:
-            pose(motion, self.time)  # a one-line error for a motion of the wrong kind
             self.body_motions[body.name] = (body, motion, idx)
         st.t0, st.step0 = self.time, st.step
         self._set_motion_velocities()
@@ -451,7 +461,7 @@ class Simulation:
         """Make body `name` (its sphero-lines; see `drive_body`) a rigid body of `mass`
         [kg/m] integrated with the disks, pulled by a linear spring of `stiffness` K
         [N/m per m of depth, N/m^2] (with a dashpot `damping` [N s/m^2]) whose far end
-        starts at the reference point (the spring relaxed) and moves at
+        starts at the reference point (the spring relaxed unless preloaded) and moves at
         `anchor_velocity` [m/s]. `free` (x, y): the directions integrated; a locked one
         moves with the anchor. The body does not turn. Reference point: `reference`
         [m], default the centre of its first line. preload (x, y) [N/m]: the spring's
@@ -463,6 +473,13 @@ class Simulation:
             raise IntrudemError(f"body {name!r} is driven or turning; a spring-driven body "
                                 "must be neither")
         check_positive(f"body {name!r}: mass", mass, "kg/m")
+        # the body's own stability: its contacts' and its spring's periods resolved
+        dt_body = min(math.sqrt(mass / st.law.kn),
+                      math.sqrt(mass / stiffness) if stiffness > 0 else math.inf)
+        if st.dt > 0.2 * dt_body:
+            raise IntrudemError(f"body {name!r}: dt = {st.dt:.3g} s exceeds 0.2 "
+                                f"sqrt(m / k) = {0.2 * dt_body:.3g} s for its mass {mass:g} "
+                                "kg/m; give it more mass or a softer spring")
         for what, v in (("stiffness", stiffness), ("damping", damping)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise IntrudemError(f"body {name!r}: {what} must be >= 0, got {v!r}")
@@ -506,20 +523,23 @@ class Simulation:
     def body_names(self) -> list[str]:
         """The bodies in the cell: each line's name up to a final ':k' (a plain line is
         a body of its own)."""
-        return list(dict.fromkeys(n.rsplit(":", 1)[0] if n.rsplit(":", 1)[-1].isdigit()
-                                  else n for n in self.wall_names))
+        return list(dict.fromkeys(body_of(n) for n in self.wall_names))
 
     def body_pose(self, name: str) -> np.ndarray:
         """(x [m], y [m], angle [rad]) of body `name`'s reference point now: a driven
-        body's from its motion (the angle unwrapped), a spring-driven one's from its
-        integration, another's at the centre of its first line (its axis angle)."""
+        body's from its motion (the angle its turn since the start, unwrapped), a
+        spring-driven one's from its integration (angle 0: it does not turn). Any other
+        has no reference point of its own: a turning line's pivot, a still line's centre,
+        the mean of several lines' centres, with the first line's axis angle (drive the
+        body, even with a still motion, to have its own)."""
         st = self.state
         if name in self.body_motions:
             return np.array(pose(self.body_motions[name][1], self.time))
         idx = self._body_lines(name)
-        if st.wall_body[idx[0]] != 0:
+        if st.wall_body[idx[0]] != 0:  # it does not turn: its angle stays 0
             ref = st.body[st.wall_body[idx[0]] - 1, kstep.B_X:kstep.B_Y + 1]
-        elif st.wall_spin[idx[0], 0] != 0.0 or len(idx) > 1:
+            return np.array([ref[0], ref[1], 0.0])
+        if st.wall_spin[idx[0], 0] != 0.0 or len(idx) > 1:
             ref = st.wall_spin[idx[0], 1:3] if st.wall_spin[idx[0], 0] != 0.0 else \
                 st.walls[idx, 0:2].mean(axis=0)
         else:

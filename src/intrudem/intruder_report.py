@@ -25,11 +25,13 @@ from .plots.common import save
 SYMMETRY = {"plate": 180.0, "cross": 90.0}
 FIGURES = ("torque_angle.png", "torque_series.png", "body_flow.png", "stick_slip.png",
            "slip_sizes.png")
-CAPTION = ("A turning intruder: the disks' torque about its reference point against the "
-           "angle (mean and one standard deviation over the turns) and against time, and "
-           "the flow in its own frame (coarse-grained, mean over the frames). A "
-           "spring-driven one: the spring force with the slips marked, the intruder's and "
-           "the spring's far end's heights, and the distribution of slip sizes.")
+CAPTION_TURN = ("A turning intruder: the disks' torque about its reference point against "
+                "the angle (mean and one standard deviation over the turns) and against "
+                "time, and the flow in its own frame (coarse-grained, mean over the "
+                "frames).")
+CAPTION = CAPTION_TURN + (" A spring-driven one: the spring force with the slips marked, "
+                          "the intruder's and the spring's far end's heights, and the "
+                          "distribution of slip sizes.")
 
 
 def applies(cfg) -> bool:
@@ -196,13 +198,14 @@ class IntruderAnalysis:
         html = render(
             "report.html.j2", path=str(run.path),
             sentences=[f"A {cfg.intruder.shape} turning in place at {cfg.pulloff.omega:g} "
-                       f"rad/s for {cfg.pulloff.duration:g} s in a bed of "
-                       f"{len(run.diameter)} disks."],
+                       f"rad/s for {_g(cfg.pulloff.duration)} s ({_g(result.torque.turns)} "
+                       f"turns) in a bed of {len(run.diameter)} disks: the disks' mean "
+                       f"torque on it is {_g(result.torque.mean_torque * 1e3)} mN m/m."],
             headline=[(q, _g(v), "", UNIT_SHOWN.get(u, u), note, "")
                       for q, v, _, u, note in result.rows],
             convergence={"note": "No stiffness study covers a turning intruder."},
             flagged=FLAGGED,
-            sections=[{"title": "Intruder: torque", "caption": CAPTION,
+            sections=[{"title": "Intruder: torque", "caption": CAPTION_TURN,
                        "figures": [e for e in (embed(p) for p in paths
                                                if p.suffix == ".png") if e]}],
             movie=None, tables=tables, parameters=json.dumps(summary["parameters"]))

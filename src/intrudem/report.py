@@ -424,7 +424,7 @@ class Report:
         length, thick = cfg.intruder.length, cfg.intruder.thickness
         cell = (0.0, cfg.cell.width)
         speed = abs(cfg.pulloff.velocity)
-        x_i = float(run.walls[run.wall_names.index("intruder"), 0])
+        x_i = float(run.walls[run.wall_index("intruder"), 0])
         heights = np.asarray(run.frame_height, dtype=float)
         dx = self.dx or d / 4
 

@@ -184,6 +184,13 @@ class Particles:
         return disk_inertia(self.mass, self.diameter)
 
 
+def body_of(line: str) -> str:
+    """The body a sphero-line belongs to: NAME for the lines NAME:0, NAME:1, ... (as
+    bodies.Body.place names them); any other line is a body of its own."""
+    head, _, tail = line.rpartition(":")
+    return head if head and tail.isdigit() else line
+
+
 @dataclass
 class SpheroLine:
     """A segment p1-p2 [m] swept by a disk of diameter `thickness` [m] (a 2D capsule).
@@ -280,8 +287,7 @@ class Contacts:
     def with_body(self, name: str) -> np.ndarray:
         """Boolean mask of the contacts with body `name`: its line `name`, or its lines
         `name:0`, `name:1`, ..."""
-        members = [-1 - k for k, n in enumerate(self.wall_names)
-                   if n == name or n.rsplit(":", 1)[0] == name]
+        members = [-1 - k for k, n in enumerate(self.wall_names) if body_of(n) == name]
         if not members:
             raise IntrudemError(f"no body or sphero-line called {name!r}; known: "
                                 f"{', '.join(self.wall_names)}")

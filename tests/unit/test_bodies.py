@@ -96,3 +96,22 @@ def test_motions_of_a_body():
     assert pose(lambda t: (t, 2 * t), 1.0) == (1.0, 2.0, 0.0)  # a Python function
     with pytest.raises(ValueError):
         pose(lambda t: (t,), 1.0)
+
+
+def test_the_spring_driven_intruders_default_mass_is_its_area_times_the_density():
+    """A 10 mm square rounded by 1 mm: (1e-4 + 4e-2 x 1e-3 + pi 1e-6) m^2; the paper's
+    plate: a capsule 8 mm long, 2 mm thick; both times 2500 kg/m^3, to 1e-12."""
+    import math
+
+    from intrudem.config import from_dict
+    from intrudem.scenarios.pulloff import intruder_mass
+
+    square = [[-0.005, -0.005], [0.005, -0.005], [0.005, 0.005], [-0.005, 0.005]]
+    spring = {"drive": "spring", "spring_stiffness": 100.0}
+    cfg = from_dict({"intruder": {"shape": "polygon", "vertices": square,
+                                  "start_height": 0.02}, "pulloff": spring})
+    assert intruder_mass(cfg) == pytest.approx(
+        (1e-4 + 0.04 * 1e-3 + math.pi * 1e-6) * 2500, rel=1e-12)
+    plain = from_dict({"pulloff": spring})
+    assert intruder_mass(plain) == pytest.approx((2e-3 * 8e-3 + math.pi * 1e-6) * 2500,
+                                                 rel=1e-12)

@@ -76,11 +76,16 @@ def test_strict_types_and_assignment():
      "needs motion = 'constant' and omega = 0"),
     ({"pulloff": {"motion": "rotate", "omega": 1.0}, "recording": {"frame_every": "time"}},
      "needs pulloff.omega != 0 and pulloff.duration"),
-    ({"pulloff": {"motion": "rotate", "omega": 1.0, "duration": 2.0}},
-     "frames by height need monotone motion"),
+    ({"pulloff": {"motion": "rotate", "omega": 1.0, "duration": 2.0},
+      "intruder": {"start_height": 0.03}}, "frames by height need monotone motion"),
     ({"intruder": {"shape": "polygon"}}, "needs intruder.vertices"),
     ({"intruder": {"shape": "segments", "vertices": [[0.0, 0.0, 0.01]]}},
-     r"each segment is \[x1, y1, x2, y2\]"),
+     r"each entry is \[x1, y1, x2, y2\]"),
+    ({"intruder": {"shape": "polygon", "vertices": [[0.0, 0.0], [0.01, 0.0], [0.0]]}},
+     r"each entry is \[x, y\]"),
+    ({"pulloff": {"motion": "rotate", "omega": 1.0, "duration": 1.0},
+      "recording": {"frame_every": "time"}}, "the turning intruder reaches"),
+    ({"bodies": [{"name": "a/b", "x": 0.05, "y": 0.05}]}, "bodies.0.name"),
     ({"intruder": {"shape": "cross", "length": 0.02, "x": 0.005}}, "does not fit inside"),
     ({"intruder": {"shape": "hexagon"}}, "intruder.shape"),
 ])
@@ -88,6 +93,16 @@ def test_bad_intruders_and_drives_are_refused_in_one_line(data, message):
     with pytest.raises(IntrudemError, match=message) as err:
         config.from_dict(data)
     assert "\n" not in str(err.value)
+
+
+def test_a_bodys_motion_is_not_part_of_its_bed():
+    """A further body's motion begins with the pull-off: beds with bodies that turn
+    differently are the same bed; a body moved elsewhere is another."""
+    body = {"name": "paddle", "shape": "cross", "x": 0.05, "y": 0.05}
+    a = config.from_dict({"bodies": [dict(body, motion="rotate", omega=2.0)]})
+    b = config.from_dict({"bodies": [body]})
+    c = config.from_dict({"bodies": [dict(body, x=0.04)]})
+    assert a.bed_sections() == b.bed_sections() != c.bed_sections()
 
 
 def test_every_shape_builds_its_body():

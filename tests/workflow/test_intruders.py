@@ -33,12 +33,14 @@ BODIES["bodies"] = [
     {"name": "paddle", "shape": "tee", "length": 0.008, "height": 0.006, "x": 0.03,
      "y": 0.008, "motion": "rotate", "omega": 6.0},
     {"name": "post", "shape": "disk", "length": 0.004, "x": 0.008, "y": 0.006}]
-for cfg in (BLADE, SPRING, BODIES):
+# a tee pulled up: a body of two lines through the pull-off's whole report
+TEE = small(intruder={"shape": "tee", "length": 0.01, "height": 0.006})
+for cfg in (BLADE, SPRING, BODIES, TEE):
     cfg["pulloff"] = {k: v for k, v in cfg["pulloff"].items() if v is not None}
 
 
 @pytest.mark.parametrize("name, cfg", [("blade", BLADE), ("spring", SPRING),
-                                       ("bodies", BODIES)])
+                                       ("bodies", BODIES), ("tee", TEE)])
 def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, cfg):
     path = tmp_path / f"{name}.toml"
     path.write_text(tomli_w.dumps(cfg))
@@ -74,6 +76,10 @@ def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, c
         assert (out / "torque_angle.png").stat().st_size > 1000
         assert (out / "body_flow.png").stat().st_size > 1000  # cg in its own frame
         assert "mean torque on the blade" in page
+    elif name == "tee":
+        assert "drag" in summary and (out / "force_network.png").stat().st_size > 1000
+        # the tee's contacts count as the intruder's, both lines
+        assert ts.intruder_contacts.values.max() > 0
     elif name == "bodies":
         paddle, post = bodies["paddle"], bodies["post"]
         assert len(paddle.time) == len(ts.time) and paddle.torque.attrs["units"] == "N"

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
-from ..state import Contacts
+from ..state import Contacts, body_of
 from .bins import check_bins, height_bins
 from .result import Result
 
@@ -40,7 +40,7 @@ def segments(contacts: Contacts, position: np.ndarray):
 def kinds(contacts: Contacts, wall_names) -> np.ndarray:
     """'bulk' (disk-disk), 'intruder' or 'wall' for each row."""
     j = np.asarray(contacts.j).astype(int)
-    names = np.array(list(wall_names) + ["bulk"])
+    names = np.array([body_of(n) for n in wall_names] + ["bulk"])  # intruder:k: intruder
     out = np.where(j >= 0, "bulk", names[np.clip(-1 - j, 0, len(names) - 1)]).astype(object)
     out[(out != "bulk") & (out != "intruder")] = "wall"
     return out

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IntrudemError, check_positive, check_range
-from ..state import Contacts
+from ..state import Contacts, body_of
 from .contacts import fabric, loaded, segments, strong_threshold
 from .result import Result
 
@@ -108,7 +108,9 @@ class Percolation:
         """The chains of one frame: contacts, its contact table (wall_names must name the
         walls and the intruder); position (N, 2) [m] of the disks' centres."""
         position = np.asarray(position, dtype=float)
-        names = list(contacts.wall_names)
+        # a body of several lines (intruder:0, intruder:1, ...) is one node: its first line's
+        names = [body_of(w) for w in contacts.wall_names]
+        node = np.array([names.index(w) for w in names], dtype=int)
         missing = [w for w in (*self.walls, self.intruder) if w not in names]
         if missing:
             raise IntrudemError(f"percolation: no sphero-line called {missing[0]!r} in the "
@@ -121,7 +123,7 @@ class Percolation:
         strong = fn > threshold
         a = c.i.astype(int)[strong]
         j = c.j.astype(int)[strong]
-        b = np.where(j >= 0, j, n - 1 - j)  # sphero-line w is node n + w
+        b = np.where(j >= 0, j, n + node[np.maximum(-1 - j, 0)])  # line w: n + its body
         branch = branch[strong]
         source = n + names.index(self.intruder)
         disk = j >= 0

@@ -4,10 +4,12 @@ PNG and SVG, or (`*_axes`) draws into given axes for a result's `plot(ax=None)`.
 are shown in mm. No pyplot: figures are matplotlib.figure.Figure objects."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
+from ..state import body_of
 from .common import axes, figure, save
 
 ZONE_COLOURS = ("#2c3e73", "#3aa0a0", "#f2c14e")  # slow, intermediate, fast
@@ -39,14 +41,29 @@ def draw_walls(ax, walls, names, intruder_y=None):
     x, y, axis x, y, half length, radius (run file). Returns the artists."""
     from matplotlib.patches import Rectangle
 
+    from matplotlib.patches import Polygon
+
     out = []
-    for row, name in zip(np.asarray(walls), names):
+    rows = np.asarray(walls)
+    mine = [k for k, name in enumerate(names) if body_of(name) == "intruder"]
+    # another shape moves as a whole: by its first line's shift to intruder_y
+    dy = 0.0 if intruder_y is None or not mine else intruder_y - rows[mine[0], 1]
+    for row, name in zip(rows, names):
         cx, cy, ax_x, ax_y, half, radius = row[:6]
-        if name == "intruder":
+        if name == "intruder" and ax_y == 0.0:  # the paper's plate
             cy = cy if intruder_y is None else intruder_y
             out.append(ax.add_patch(Rectangle(((cx - half - radius) * MM, (cy - radius) * MM),
                                               2 * (half + radius) * MM, 2 * radius * MM,
                                               color="#b03a2e", zorder=3)))
+            continue
+        if body_of(name) == "intruder":  # a capsule of any angle
+            a = math.atan2(ax_y, ax_x)
+            t = np.linspace(a - math.pi / 2, a + math.pi / 2, 10)
+            ends = [(cx + s * half * ax_x, cy + dy + s * half * ax_y) for s in (1, -1)]
+            xy = np.concatenate([np.column_stack([x + radius * np.cos(t + k * math.pi),
+                                                  y + radius * np.sin(t + k * math.pi)])
+                                 for k, (x, y) in enumerate(ends)]) * MM
+            out.append(ax.add_patch(Polygon(xy, color="#b03a2e", zorder=3)))
             continue
         if abs(cx) > 10 or abs(cy) > 10:  # parked out of the way (the opened gate)
             continue
@@ -436,7 +453,7 @@ def draw(results, run, out, animation_frames: int = 40, progress=None,
     cell = (0.0, cfg.cell.width)
     speed = abs(cfg.pulloff.velocity)
     heights, surface = ser["frame_height"], results.bed.free_surface
-    x_i = float(walls[names.index("intruder"), 0])
+    x_i = float(walls[run.wall_index("intruder"), 0])
     f0, fs = run.frame(0), run.frame(m.snapshot)
     at = f"H = {fs.intruder_height * MM:.1f} mm"
     view = m.top + 5e-3

@@ -68,15 +68,20 @@ def drives(cfg: Config, driver: dict[str, Any]) -> tuple[dict, dict]:
 
 def intruder_mass(cfg: Config) -> float:
     """The spring-driven intruder's mass [kg/m]: pulloff.intruder_mass, or its area
-    (each sphero-line a capsule; overlaps of a polygon's corners counted twice) times
-    particles.density."""
+    times particles.density: a polygon's solid area grown by the rounding, A + P r +
+    pi r^2; any other body's capsules (2 r l + pi r^2 each; where two cross, counted
+    twice)."""
     if cfg.pulloff.intruder_mass is not None:
         return cfg.pulloff.intruder_mass
     body = cfg.intruder_body()
-    seg = body.array
+    seg, r = body.array, body.radius
     lengths = np.hypot(*(seg[:, 1] - seg[:, 0]).T)
-    r = body.radius
-    area = float(np.sum(2 * r * lengths)) + len(seg) * math.pi * r * r
+    if cfg.intruder.shape == "polygon":
+        x, y = seg[:, 0, 0], seg[:, 0, 1]
+        inside = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+        area = inside + float(lengths.sum()) * r + math.pi * r * r
+    else:
+        area = float(np.sum(2 * r * lengths)) + len(seg) * math.pi * r * r
     return area * cfg.particles.density
 
 
@@ -210,7 +215,11 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
     else:
         frame_time = rec.frame_interval
     every = max(int(round(frame_time / (n_ts * dt))), 1)
-    start = [float(v) for v in sim.body_pose(INTRUDER)[:2]]
+    i = cfg.intruder
+    if i.shape == "plate" and i.angle == 0.0:  # the paper's plate: where its line is
+        start = [float(v) for v in sim.wall_position(INTRUDER)]
+    else:  # any other body: its reference point, where the filling held it
+        start = [cfg.intruder_x, cfg.intruder_start_height]
     p = cfg.pulloff
     stop = cfg.stop_height(bed_top)
     if stop is not None and (stop - start[1]) * p.velocity <= 0:
