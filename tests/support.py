@@ -36,7 +36,7 @@ def assert_identical(a, b):
     assert a.status == b.status == "complete"
     assert a.timeseries.keys() == b.timeseries.keys()
     for k in a.timeseries:
-        assert np.array_equal(a.timeseries[k], b.timeseries[k]), k
+        assert np.array_equal(a.timeseries[k], b.timeseries[k], equal_nan=True), k
     assert a.n_frames == b.n_frames
     for k in range(a.n_frames):
         fa, fb = a.frame(k), b.frame(k)

@@ -615,9 +615,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     # and stiffened (docs/configuration.md)
     "stiff": {"time": {"dt_fraction": STIFF_DT_FRACTION, "threads": 2},
               "preparation": {"fill_kn": 3e6}, "recording": {"burst_every": BURST_EVERY}},
-    # a blade (the paper's plate) turning about its centre at 1 rad/s, 4 cm deep in a
-    # bed of 1500 disks, four turns: its torque against angle (docs/bodies.md)
-    "blade": {"particles": {"count": 1500}, "contact": {"kn": 1e6},
+    # a blade (the paper's plate) turning about its centre at 1 rad/s, 40 mm deep in a
+    # bed of 1000 disks, four turns: its torque against angle (docs/bodies.md); k_n =
+    # 3e6 N/m (`fast`'s): at 1e6 N/m a disk jammed against the blade overlapped it by 5 %
+    "blade": {"particles": {"count": 1000}, "contact": {"kn": 3e6},
               "time": {"dt_fraction": 0.1, "threads": 1},
               "preparation": {"method": "rain", "relax_time": 2.0},
               "intruder": {"start_height": 0.04},

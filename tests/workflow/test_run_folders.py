@@ -131,7 +131,7 @@ def test_ctrl_c_writes_a_checkpoint_and_resumes_exactly(small, reference, tmp_pa
     assert r.returncode == 0, r.stderr
     b = open_run(out)
     for k in reference.timeseries:
-        assert np.array_equal(b.timeseries[k], reference.timeseries[k])
+        assert np.array_equal(b.timeseries[k], reference.timeseries[k], equal_nan=True)
     assert b.n_frames == reference.n_frames
 
 
@@ -334,7 +334,7 @@ class _Bars:
 
 def _same_run(a, b):
     for k in b.timeseries:
-        assert np.array_equal(a.timeseries[k], b.timeseries[k]), k
+        assert np.array_equal(a.timeseries[k], b.timeseries[k], equal_nan=True), k
     assert a.n_frames == b.n_frames
     assert np.array_equal(a.frame(-1).position, b.frame(-1).position)
 
@@ -503,7 +503,7 @@ def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, ref
     r = runs["whole"]
     assert_identical(runs["killed"], r)
     for k in reference.timeseries:
-        assert np.array_equal(r.timeseries[k], reference.timeseries[k]), k
+        assert np.array_equal(r.timeseries[k], reference.timeseries[k], equal_nan=True), k
     regular = r.frames(r.regular_frames)
     assert regular.n_frames == reference.n_frames
     for k in range(reference.n_frames):
