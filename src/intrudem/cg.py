@@ -231,9 +231,9 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     density = run.config.particles.density
     p = run.config.pulloff
     speed = abs(p.velocity) if p.motion == "constant" else None
-    if cg.frame == "body":  # v_star relative to the body's farthest point's speed
-        x0, x1, y0, y1 = run.config.intruder_body().extent()
-        speed = abs(p.omega) * max(abs(x0), abs(x1), abs(y0), abs(y1)) or speed
+    if cg.frame == "body":  # v_star relative to the body's farthest point's top speed
+        omega = np.abs(run.timeseries["intruder_omega"].values)
+        speed = float(np.nanmax(omega)) * run.config.intruder_body().reach() or speed
 
     def one(k):
         f = run.frame(k)

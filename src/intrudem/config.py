@@ -197,6 +197,9 @@ class PullOff(_Section):
         "place at `omega` (a blade)")
     omega: float = Field(0.0, description="angular velocity about the reference point "
                          "[rad/s], counter-clockwise, added to the motion")
+    angle_program: Optional[list[list[float]]] = Field(
+        None, description="or: the turn as [[time [s] from the start, angle [deg]], ...], "
+        "linear between the points, held after the last (instead of omega)")
     drive: Literal["prescribed", "spring"] = Field(
         "prescribed", description="the motion imposed, or the intruder pulled through a "
         "spring whose far end moves at `velocity` (docs/bodies.md)")
@@ -385,10 +388,21 @@ class Config(_Section):
             if p.motion != "constant" or p.omega != 0.0:
                 raise ValueError("a spring-driven intruder needs motion = 'constant' and "
                                  "omega = 0 (the spring's far end moves at velocity)")
-        if p.motion == "rotate" and (p.duration is None or p.omega == 0.0):
-            raise ValueError("motion = 'rotate' needs pulloff.omega != 0 and "
-                             "pulloff.duration")
-        if p.motion == "rotate" or p.omega != 0.0:
+        program = p.angle_program
+        if program is not None:
+            if (len(program) < 2 or any(len(q) != 2 for q in program)
+                    or any(b[0] <= a[0] for a, b in zip(program, program[1:]))
+                    or program[0][0] != 0.0):
+                raise ValueError("pulloff.angle_program: at least two [time, angle] "
+                                 "points, the first at time 0, times increasing")
+            if p.omega != 0.0 or p.drive == "spring":
+                raise ValueError("pulloff.angle_program replaces omega (leave it 0) and "
+                                 "needs a prescribed drive")
+        turns = p.omega != 0.0 or program is not None
+        if p.motion == "rotate" and (p.duration is None or not turns):
+            raise ValueError("motion = 'rotate' needs pulloff.omega != 0 (or an "
+                             "angle_program) and pulloff.duration")
+        if p.motion == "rotate" or turns:
             reach, x = self.intruder_body().reach(), self.intruder_x
             if h0 - reach < 0.0 or x - reach < 0.0 or x + reach > self.cell.width:
                 raise ValueError(f"the turning intruder reaches {reach:.4g} m from its "

@@ -37,7 +37,8 @@ CAPTION = CAPTION_TURN + (" A spring-driven one: the spring force with the slips
 def applies(cfg) -> bool:
     """Does the run have an intruder these analyses are for (turning or sprung)?"""
     p = cfg.pulloff
-    return p.motion == "rotate" or p.omega != 0.0 or p.drive == "spring"
+    return (p.motion == "rotate" or p.omega != 0.0 or p.angle_program is not None
+            or p.drive == "spring")
 
 
 @dataclasses.dataclass
@@ -74,15 +75,16 @@ class IntruderAnalysis:
             raise IntrudemError(f"{run.path}: the run predates turning and spring-driven "
                                 "intruders (no intruder_angle in its time series)")
         series = {k: np.asarray(ts[k].values, dtype=float) for k in (
-            "time", "intruder_angle", "torque", "spring_force", "intruder_height",
-            "anchor_height", "drag_force")}
+            "time", "intruder_angle", "intruder_omega", "torque", "spring_force",
+            "intruder_height", "anchor_height", "drag_force")}
         groups, units, rows = {}, {}, []
         torque = slips = flow = None
-        if p.motion == "rotate" or p.omega != 0.0:
+        if p.motion == "rotate" or p.omega != 0.0 or p.angle_program is not None:
             period = SYMMETRY.get(cfg.intruder.shape, 360.0)
             torque = TorqueCurve(period=period, bins=self.bins).compute(
                 series["intruder_angle"], series["torque"])
-            power = -torque.mean_torque * p.omega
+            # the work done against the disks per unit time, over the samples
+            power = -float(np.nanmean(series["torque"] * series["intruder_omega"]))
             groups["blade"] = {**torque.to_dict(), "omega": p.omega, "power": power,
                                "torque_amplitude": float(np.nanmax(torque.torque)
                                                          - np.nanmin(torque.torque))}
@@ -96,7 +98,8 @@ class IntruderAnalysis:
                 ("torque swing over the angle", groups["blade"]["torque_amplitude"] * 1e3,
                  None, "mN m/m", "largest minus smallest bin mean"),
                 ("power to turn the blade", power, None, "W/m",
-                 f"-<torque> omega at omega = {p.omega:g} rad/s"),
+                 "-<torque x omega> over the samples" + (
+                     f", omega = {p.omega:g} rad/s" if p.omega else ", the angle program")),
                 ("turns", torque.turns, None, "1", "")]
             flow = self._flow(run)
         if p.drive == "spring":

@@ -2,6 +2,7 @@
 small bed and a plate pulled through a spring, each run, killed and resumed, and
 reported with its torque curve or its slips."""
 import json
+import math
 import os
 
 import numpy as np
@@ -97,3 +98,32 @@ def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, c
                                                                     "steady sliding")
         assert (out / "stick_slip.png").stat().st_size > 1000
         assert "slips" in page and "drag" in summary  # the pull-off's analyses too
+
+
+def test_an_angle_program_turns_the_blade_through_its_points(tmp_path):
+    """A plate turned by 90 deg in 0.2 s, then held: the plate's axis in every frame
+    (the engine's line, not the program read back) has turned as the program says, to
+    1e-9 rad away from the kink and 0.02 rad in the motion chunk (9 ms) across it, where
+    the line turns at the chunk's mean rate; omega is 90 deg / 0.2 s before it."""
+    cfg = json.loads(json.dumps(BLADE))
+    cfg["intruder"] = {"start_height": 0.012}
+    cfg["pulloff"] = {"motion": "rotate", "angle_program": [[0.0, 0.0], [0.2, 90.0]],
+                      "duration": 0.3}
+    path = tmp_path / "program.toml"
+    path.write_text(tomli_w.dumps(cfg))
+    run = intrudem("run", path, "--out", tmp_path / "run")
+    assert run.returncode == 0, run.stderr
+    with open_run(tmp_path / "run") as r:
+        t0 = r.driver["t0"]
+        t = r.frame_time - t0
+        turned = np.array([r.intruder_pose(r.frame(k))[4] for k in range(r.n_frames)])
+        expect = np.radians(np.interp(t, [0.0, 0.2], [0.0, 90.0]))
+        far = np.abs(t - 0.2) > 0.01
+        assert np.abs(turned - expect)[far].max() < 1e-9
+        assert np.abs(turned - expect).max() < 0.02
+        assert turned[-1] == pytest.approx(math.pi / 2, abs=1e-9)
+        ts = r.timeseries
+        early = ts.time.values - t0 < 0.19
+        assert ts.intruder_omega.values[early] == pytest.approx(math.pi / 2 / 0.2)
+    rep = intrudem("report", tmp_path / "run", "--animation-frames", "0")
+    assert rep.returncode == 0, rep.stderr

@@ -25,7 +25,7 @@ from ..errors import IntrudemError, SimulationError
 from ..io.bed import Bed
 from ..io.files import fault_point
 from ..io.runfile import CONTACT_FIELDS, RunWriter, open_run, run_file
-from ..trajectories import ConstantVelocity, Cyclic, Rotating, Superposed
+from ..trajectories import AngleProgram, ConstantVelocity, Cyclic, Rotating, Superposed
 
 INTRUDER = "intruder"
 
@@ -55,13 +55,17 @@ def drives(cfg: Config, driver: dict[str, Any]) -> tuple[dict, dict]:
     if p.drive == "spring":
         return {}, others
     turn = Rotating((0.0, 0.0), p.omega, t0=t0)
+    if p.angle_program is not None:  # its times from the pull-off's start
+        turn = AngleProgram((0.0, 0.0), tuple(t0 + q[0] for q in p.angle_program),
+                            tuple(math.radians(q[1]) for q in p.angle_program))
     if p.motion == "rotate":
         motion = Superposed(Rotating(start, 0.0), (turn,))
     else:
         motion = trajectory(cfg, start, t0)
-        if cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0 and p.omega == 0.0:
+        turns = p.omega != 0.0 or p.angle_program is not None
+        if cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0 and not turns:
             return {INTRUDER: motion}, others
-        if p.omega != 0.0:
+        if turns:
             motion = Superposed(motion, (turn,))
     return {}, {INTRUDER: (cfg.intruder_body(), motion), **others}
 
