@@ -30,7 +30,8 @@ FORMAT_VERSION = 2
 TIMESERIES = {  # name: (units, description)
     "time": ("s", "simulated time at the end of the interval"),
     "step": ("1", "time step count at the end of the interval"),
-    "intruder_height": ("m", "height H of the intruder axis above the cell bottom"),
+    "intruder_height": ("m", "height H of the intruder's reference point (the paper's "
+                        "plate: its axis) above the cell bottom"),
     "intruder_velocity_x": ("m/s", "velocity of the intruder (+x) from the end of the "
                             "interval on"),
     "intruder_velocity_y": ("m/s", "velocity of the intruder (+y, upward) from the end of "
