@@ -208,7 +208,7 @@ class ConvergenceResult:
 
         beds = self.beds()
         head = ["quantity", "unit"] + [
-            f"k_n = {kn:.3g} N/m ({b} beds)"
+            f"k_n = {kn:.3g} N/m ({b} bed{'s' if b != 1 else ''})"
             f"{' reference' if p == self.reference and self.has_reference else ''}"
             for p, (kn, b) in enumerate(zip(self.levels, beds))]
         lines = [] if self.has_reference else [
