@@ -24,21 +24,22 @@ from .plots.common import save
 # is the same plate)
 SYMMETRY = {"plate": 180.0, "cross": 90.0}
 FIGURES = ("torque_angle.png", "torque_series.png", "body_flow.png", "stick_slip.png",
-           "slip_sizes.png")
+           "slip_sizes.png", "bodies.png")
 CAPTION_TURN = ("A turning intruder: the disks' torque about its reference point against "
                 "the angle (mean and one standard deviation over the turns) and against "
                 "time, and the flow in its own frame (coarse-grained, mean over the "
                 "frames).")
 CAPTION = CAPTION_TURN + (" A spring-driven one: the spring force with the slips marked, "
                           "the intruder's and the spring's far end's heights, and the "
-                          "distribution of slip sizes.")
+                          "distribution of slip sizes. Further bodies: the disks' force "
+                          "on each and their torque about its reference point.")
 
 
 def applies(cfg) -> bool:
     """Does the run have an intruder these analyses are for (turning or sprung)?"""
     p = cfg.pulloff
     return (p.motion == "rotate" or p.omega != 0.0 or p.angle_program is not None
-            or p.drive == "spring")
+            or p.drive == "spring" or bool(cfg.bodies))
 
 
 @dataclasses.dataclass
@@ -56,6 +57,7 @@ class IntruderResult:
     series: dict
     flow: object = None
     body: object = None  # the intruder's Body, drawn in the flow figure
+    bodies: dict = dataclasses.field(default_factory=dict)  # name -> {column: (K,)}
 
 
 class IntruderAnalysis:
@@ -76,7 +78,7 @@ class IntruderAnalysis:
                                 "intruders (no intruder_angle in its time series)")
         series = {k: np.asarray(ts[k].values, dtype=float) for k in (
             "time", "intruder_angle", "intruder_omega", "torque", "spring_force",
-            "intruder_height", "anchor_height", "drag_force")}
+            "intruder_height", "intruder_velocity_y", "anchor_height", "drag_force")}
         groups, units, rows = {}, {}, []
         torque = slips = flow = None
         if p.motion == "rotate" or p.omega != 0.0 or p.angle_program is not None:
@@ -105,7 +107,8 @@ class IntruderAnalysis:
         if p.drive == "spring":
             slips = StickSlip(min_drop=self.min_drop).compute(
                 series["time"], series["spring_force"], series["intruder_height"],
-                stiffness=p.spring_stiffness, velocity=p.velocity)
+                stiffness=p.spring_stiffness, velocity=p.velocity,
+                intruder_velocity=series["intruder_velocity_y"])
             groups["stick_slip"] = {k: v for k, v in slips.to_dict().items()
                                     if k != "events"}
             groups["stick_slip"]["events"] = {
@@ -115,14 +118,29 @@ class IntruderAnalysis:
                 ("slips", slips.slips, None, "count",
                  f"drops of the spring force > {self.min_drop:g} of its mean; "
                  f"{slips.regime}"),
+                ("time stuck", slips.stick_fraction, None, "1",
+                 f"share of samples with the intruder slower than {slips.stuck:g} V"),
                 ("stick-slip period", slips.period, None, "s", "mean time between slips"),
                 ("slip size", slips.size_mean, None, "N/m",
                  f"mean force drop; coefficient of variation {_g(slips.size_cv)}"),
                 ("mean spring force", slips.mean_force, None, "N/m",
                  f"K = {p.spring_stiffness:g} N/m^2, loading rate K V = "
                  f"{_g(slips.loading_rate)} N/m/s")]
+        bodies = {name: {k: np.asarray(ds[k].values if k != "time" else ds.time.values)
+                         for k in ("time", "force_x", "force_y", "torque", "angle")}
+                  for name, ds in run.bodies.items()}
+        if bodies:
+            groups["bodies"] = {name: {
+                "mean_force_x": float(np.mean(b["force_x"])),
+                "mean_force_y": float(np.mean(b["force_y"])),
+                "mean_torque": float(np.mean(b["torque"])),
+                "turns": float(np.ptp(b["angle"]) / (2 * np.pi))} for name, b in bodies.items()}
+            for name in bodies:
+                units.update({f"bodies.{name}.mean_force_x": "N/m",
+                              f"bodies.{name}.mean_force_y": "N/m",
+                              f"bodies.{name}.mean_torque": "N", f"bodies.{name}.turns": "1"})
         return IntruderResult(groups, units, rows, torque, slips, series, flow,
-                              cfg.intruder_body())
+                              cfg.intruder_body(), bodies)
 
     def _flow(self, run):
         """The mean coarse-grained fields over the frames in the turning body's frame."""
@@ -167,6 +185,19 @@ class IntruderAnalysis:
             fig = Figure(figsize=(4.5, 3.4), layout="constrained")
             result.slips.plot_sizes(fig.add_subplot())
             paths += save(fig, out / "slip_sizes")
+        if result.bodies:
+            fig = Figure(figsize=(7, 5.2), layout="constrained")
+            a, b = fig.subplots(2, 1, sharex=True)
+            for name, series in result.bodies.items():
+                line, = a.plot(series["time"], series["force_y"], lw=0.8, label=name)
+                a.plot(series["time"], series["force_x"], lw=0.6, ls="--",
+                       color=line.get_color())
+                b.plot(series["time"], series["torque"] * 1e3, lw=0.8, label=name)
+            a.set_ylabel("force of the disks [N/m]\n(solid: y, dashed: x)")
+            b.set_ylabel("torque [mN m/m]")
+            b.set_xlabel("time [s]")
+            a.legend(frameon=False, fontsize=8)
+            paths += save(fig, out / "bodies")
         return paths
 
     def write_alone(self, run, out_dir) -> dict:

@@ -67,3 +67,18 @@ def test_steady_sliding_has_no_slips_above_the_noise():
 def test_stick_slip_needs_a_spring_force():
     with pytest.raises(IntrudemError, match="spring-driven"):
         StickSlip().compute(np.arange(5.0), np.full(5, np.nan))
+
+
+def test_stuck_most_of_the_time_is_stick_slip_moving_on_is_steady_sliding():
+    """The same sawtooth force: an intruder at rest but for the drops (stuck 75 % of
+    the time) is stick-slip; one moving at 0.8 V throughout is steady sliding, however
+    its force drops (the bed's own ruptures)."""
+    t, f = sawtooth()
+    v_stuck = np.where(np.mod(t, 2.0) < 1.5, 0.0, 4.8e-3)
+    stuck = StickSlip().compute(t, f, velocity=1.2e-3, intruder_velocity=v_stuck)
+    assert stuck.stick_fraction == pytest.approx(0.75, abs=0.01)
+    assert stuck.regime == "stick-slip"
+    moving = StickSlip().compute(t, f, velocity=1.2e-3,
+                                 intruder_velocity=np.full(len(t), 0.96e-3))
+    assert moving.stick_fraction == 0.0 and moving.regime == "steady sliding"
+    assert moving.slips == stuck.slips == 10

@@ -91,11 +91,17 @@ def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, c
         assert np.allclose(paddle.x.values, 0.03) and np.allclose(post.y.values, 0.006)
         assert np.abs(paddle.torque.values).max() > 0  # the disks pushed on it
         assert np.all(post.angle.values == 0.0)
+        # the report: each body's force and torque
+        assert summary["bodies"]["paddle"]["mean_torque"] == pytest.approx(
+            float(paddle.torque.mean()))
+        assert summary["units"]["bodies.paddle.mean_torque"] == "N"
+        assert (out / "bodies.png").stat().st_size > 1000
     else:
         assert np.all(np.isfinite(ts.spring_force.values))
         group = summary["stick_slip"]
         assert group["stiffness"] == 3000.0 and group["regime"] in ("stick-slip",
                                                                     "steady sliding")
+        assert 0.0 <= group["stick_fraction"] <= 1.0
         assert (out / "stick_slip.png").stat().st_size > 1000
         assert "slips" in page and "drag" in summary  # the pull-off's analyses too
 

@@ -96,34 +96,42 @@ class StickSlip(Result):
     events: time [s] and force [N/m] at the start of each slip, its size (the force
     drop) [N/m], its duration [s] and the intruder's slip distance [m] (when heights are
     given); period [s]: the mean time between slip starts (NaN below two); size_mean,
-    size_cv [1] (the coefficient of variation: small for periodic stick-slip); regime:
-    'stick-slip' (at least three slips, the force dropping by more than min_drop), else
-    'steady sliding'; the spring stiffness K [N/m^2] and the loading rate K V [N/m/s]
-    when given."""
+    size_cv [1] (the coefficient of variation: small for periodic stick-slip);
+    stick_fraction [1]: the share of samples at which the intruder moves slower than
+    `stuck` times the far end's speed V (when its velocity is given); regime:
+    'stick-slip' when it is stuck most of the time (stick_fraction > 1/2) and slips at
+    least three times, else 'steady sliding' (it moves on, the force fluctuating with the
+    bed's own loading and ruptures); without velocities, three slips make it stick-slip.
+    The spring stiffness K [N/m^2] and the loading rate K V [N/m/s] when given."""
 
     min_drop: float = 0.05
+    stuck: float = 0.1
     events: dict = None
     slips: int = 0
     period: float = math.nan
     size_mean: float = math.nan
     size_cv: float = math.nan
     mean_force: float = math.nan
+    stick_fraction: float = math.nan
     regime: str = ""
     stiffness: float = math.nan
     loading_rate: float = math.nan
 
-    UNITS = {"min_drop": "1 (of the mean spring force)", "events": "s, N/m, N/m, s, m",
+    UNITS = {"min_drop": "1 (of the mean spring force)", "stuck": "1 (of V)",
+             "stick_fraction": "1", "events": "s, N/m, N/m, s, m",
              "slips": "count", "period": "s", "size_mean": "N/m", "size_cv": "1",
              "mean_force": "N/m", "regime": "text", "stiffness": "N/m^2",
              "loading_rate": "N/m/s"}
 
     def __post_init__(self):
         check_positive("StickSlip: min_drop", self.min_drop, "1")
+        check_positive("StickSlip: stuck", self.stuck, "1")
 
     def compute(self, time, force, height=None, stiffness: float | None = None,
-                velocity: float | None = None) -> "StickSlip":
+                velocity: float | None = None, intruder_velocity=None) -> "StickSlip":
         """time (T,) [s], spring force (T,) [N/m], the intruder's height (T,) [m]
-        optional; stiffness K [N/m^2] and the far end's velocity V [m/s] optional."""
+        optional; stiffness K [N/m^2] and the far end's velocity V [m/s] optional;
+        intruder_velocity (T,) [m/s] along the pull, optional (with V: stick_fraction)."""
         from scipy.signal import find_peaks
 
         t = np.asarray(time, dtype=float)
@@ -134,6 +142,10 @@ class StickSlip(Result):
                                 "intruder spring-driven?)")
         t, f = t[ok], f[ok]
         h = None if height is None else np.asarray(height, dtype=float)[ok]
+        stick = math.nan
+        if intruder_velocity is not None and velocity:
+            v = np.asarray(intruder_velocity, dtype=float)[ok]
+            stick = float(np.mean(np.abs(v) < self.stuck * abs(velocity)))
         mean = float(f.mean())
         drop = self.min_drop * abs(mean)
         peaks, _ = find_peaks(f, prominence=max(drop, 1e-300))
@@ -158,7 +170,8 @@ class StickSlip(Result):
             self, events=events, slips=n, period=period,
             size_mean=float(size.mean()) if n else math.nan,
             size_cv=float(size.std() / size.mean()) if n >= 2 else math.nan,
-            mean_force=mean, regime="stick-slip" if n >= 3 else "steady sliding",
+            mean_force=mean, stick_fraction=stick,
+            regime="stick-slip" if n >= 3 and not stick <= 0.5 else "steady sliding",
             stiffness=k, loading_rate=k * velocity if velocity is not None else math.nan)
 
     def plot(self, time, force, ax=None):
