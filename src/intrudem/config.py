@@ -169,6 +169,12 @@ class Shape(_Section):
 
 
 class Intruder(Shape):
+    @property
+    def papers_plate(self) -> bool:
+        """The paper's horizontal plate: built, placed and driven exactly as before
+        shapes existed, so that its runs are the same bit for bit."""
+        return self.shape == "plate" and self.angle == 0.0
+
     x: Optional[float] = Field(None, description="reference point x [m] (the paper's "
                                "plate: its centre); default Lc/2")
     start_height: Optional[float] = Field(None, gt=0, description="H0 [m]; default: the "
@@ -206,6 +212,11 @@ class PullOff(_Section):
     spring_stiffness: Optional[float] = Field(
         None, gt=0, description="spring: K [N/m per m of depth, N/m^2]")
     spring_damping: float = Field(0.0, ge=0, description="spring: dashpot [N s/m^2]")
+    @property
+    def turns(self) -> bool:
+        """Does the intruder turn (omega or an angle program)?"""
+        return self.omega != 0.0 or self.angle_program is not None
+
     intruder_mass: Optional[float] = Field(
         None, gt=0, description="spring: the intruder's mass [kg/m]; default its area "
         "times particles.density")
@@ -273,7 +284,7 @@ class Config(_Section):
             raise ValueError(f"intruder thickness {intr.thickness} m exceeds its length "
                              f"{intr.length} m")
         x = self.intruder_x
-        if intr.shape != "plate" or intr.angle != 0.0:  # any other body must fit too
+        if not intr.papers_plate:  # any other body must fit too
             x0, x1, y0, _ = self.intruder_body().extent()
             if not (0.0 <= x + x0 and x + x1 <= cell.width
                     and self.intruder_start_height + y0 >= 0.0):
@@ -398,11 +409,10 @@ class Config(_Section):
             if p.omega != 0.0 or p.drive == "spring":
                 raise ValueError("pulloff.angle_program replaces omega (leave it 0) and "
                                  "needs a prescribed drive")
-        turns = p.omega != 0.0 or program is not None
-        if p.motion == "rotate" and (p.duration is None or not turns):
+        if p.motion == "rotate" and (p.duration is None or not p.turns):
             raise ValueError("motion = 'rotate' needs pulloff.omega != 0 (or an "
                              "angle_program) and pulloff.duration")
-        if p.motion == "rotate" or turns:
+        if p.motion == "rotate" or p.turns:
             reach, x = self.intruder_body().reach(), self.intruder_x
             if h0 - reach < 0.0 or x - reach < 0.0 or x + reach > self.cell.width:
                 raise ValueError(f"the turning intruder reaches {reach:.4g} m from its "
@@ -453,7 +463,7 @@ class Config(_Section):
         """[m] how far the intruder reaches below its reference point (D/2 for the
         paper's plate)."""
         i = self.intruder
-        if i.shape == "plate" and i.angle == 0.0:
+        if i.papers_plate:
             return 0.5 * i.thickness
         return -self.intruder_body().extent()[2]
 
@@ -483,7 +493,7 @@ class Config(_Section):
         i = self.intruder
         if i.start_height is not None:
             return i.start_height
-        if i.shape == "plate" and i.angle == 0.0:
+        if i.papers_plate:
             return i.thickness / 2 + 0.5e-3
         return 0.5e-3 - self.intruder_body().extent()[2]
 

@@ -47,7 +47,7 @@ def walls_for(cfg: Config) -> list[SpheroLine]:
                              "hopper_right"),
                   SpheroLine((x0, p.outlet_height), (x1, p.outlet_height), 0.0, "gate")]
     i = cfg.intruder
-    if i.shape == "plate" and i.angle == 0.0:  # the paper's, as it always was built
+    if i.papers_plate:  # as it always was built
         walls.append(intruder(cfg.intruder_x, cfg.intruder_start_height, i.length,
                               i.thickness))
     else:
@@ -66,7 +66,7 @@ def lattice_sites(cfg: Config) -> np.ndarray:
     top = max(p.top, c.height)
     if p.method == "hopper":
         y0 = p.outlet_height
-    elif cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0:
+    elif cfg.intruder.papers_plate:
         y0 = cfg.intruder_start_height + 0.5 * cfg.intruder.thickness
     else:  # above the body's highest point
         y0 = cfg.intruder_start_height + cfg.intruder_body().extent()[3]

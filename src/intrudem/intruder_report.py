@@ -38,8 +38,7 @@ CAPTION = CAPTION_TURN + (" A spring-driven one: the spring force with the slips
 def applies(cfg) -> bool:
     """Does the run have an intruder these analyses are for (turning or sprung)?"""
     p = cfg.pulloff
-    return (p.motion == "rotate" or p.omega != 0.0 or p.angle_program is not None
-            or p.drive == "spring" or bool(cfg.bodies))
+    return p.motion == "rotate" or p.turns or p.drive == "spring" or bool(cfg.bodies)
 
 
 @dataclasses.dataclass
@@ -81,7 +80,7 @@ class IntruderAnalysis:
             "intruder_height", "intruder_velocity_y", "anchor_height", "drag_force")}
         groups, units, rows = {}, {}, []
         torque = slips = flow = None
-        if p.motion == "rotate" or p.omega != 0.0 or p.angle_program is not None:
+        if p.motion == "rotate" or p.turns:
             period = SYMMETRY.get(cfg.intruder.shape, 360.0)
             torque = TorqueCurve(period=period, bins=self.bins).compute(
                 series["intruder_angle"], series["torque"])

@@ -62,10 +62,9 @@ def drives(cfg: Config, driver: dict[str, Any]) -> tuple[dict, dict]:
         motion = Superposed(Rotating(start, 0.0), (turn,))
     else:
         motion = trajectory(cfg, start, t0)
-        turns = p.omega != 0.0 or p.angle_program is not None
-        if cfg.intruder.shape == "plate" and cfg.intruder.angle == 0.0 and not turns:
+        if cfg.intruder.papers_plate and not p.turns:
             return {INTRUDER: motion}, others
-        if turns:
+        if p.turns:
             motion = Superposed(motion, (turn,))
     return {}, {INTRUDER: (cfg.intruder_body(), motion), **others}
 
@@ -219,8 +218,7 @@ def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
     else:
         frame_time = rec.frame_interval
     every = max(int(round(frame_time / (n_ts * dt))), 1)
-    i = cfg.intruder
-    if i.shape == "plate" and i.angle == 0.0:  # the paper's plate: where its line is
+    if cfg.intruder.papers_plate:  # where its line is
         start = [float(v) for v in sim.wall_position(INTRUDER)]
     else:  # any other body: its reference point, where the filling held it
         start = [cfg.intruder_x, cfg.intruder_start_height]
