@@ -473,6 +473,9 @@ class Simulation:
             raise IntrudemError(f"body {name!r} is driven or turning; a spring-driven body "
                                 "must be neither")
         check_positive(f"body {name!r}: mass", mass, "kg/m")
+        for what, v in (("stiffness", stiffness), ("damping", damping)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise IntrudemError(f"body {name!r}: {what} must be >= 0, got {v!r}")
         # the body's own stability: its contacts' and its spring's periods resolved
         dt_body = min(math.sqrt(mass / st.law.kn),
                       math.sqrt(mass / stiffness) if stiffness > 0 else math.inf)
@@ -480,9 +483,6 @@ class Simulation:
             raise IntrudemError(f"body {name!r}: dt = {st.dt:.3g} s exceeds 0.2 "
                                 f"sqrt(m / k) = {0.2 * dt_body:.3g} s for its mass {mass:g} "
                                 "kg/m; give it more mass or a softer spring")
-        for what, v in (("stiffness", stiffness), ("damping", damping)):
-            if not (math.isfinite(v) and v >= 0.0):
-                raise IntrudemError(f"body {name!r}: {what} must be >= 0, got {v!r}")
         va = np.asarray(anchor_velocity, dtype=float)
         f0 = np.asarray(preload, dtype=float)
         if f0.shape != (2,) or not np.all(np.isfinite(f0)) or (stiffness == 0 and f0.any()):

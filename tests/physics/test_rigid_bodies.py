@@ -197,3 +197,18 @@ def test_a_driven_body_is_where_its_pose_motion_puts_it():
         assert np.abs(sim.state.walls[:, 0:6] - expect).max() < 1e-12
     with pytest.raises(Exception, match="belongs to a driven body"):
         sim.spring_drive("tee", mass=1.0, stiffness=1.0, anchor_velocity=(0, 0))
+
+
+def test_a_spring_body_too_light_or_badly_given_is_refused():
+    """One line each: a negative stiffness, a body so light its contacts are not
+    resolved by dt, a preload without a spring."""
+    body = disk(0.01, name="bob")
+    sim = Simulation(far_disk(), body.place((0.1, 0.1)), law(), dt_fraction=0.1)
+    from intrudem.errors import IntrudemError
+    with pytest.raises(IntrudemError, match="stiffness must be >= 0"):
+        sim.spring_drive("bob", mass=0.1, stiffness=-1.0, anchor_velocity=(0, 0))
+    with pytest.raises(IntrudemError, match="give it more mass"):
+        sim.spring_drive("bob", mass=1e-6, stiffness=1.0, anchor_velocity=(0, 0))
+    with pytest.raises(IntrudemError, match="zero without a spring"):
+        sim.spring_drive("bob", mass=0.1, stiffness=0.0, anchor_velocity=(0, 0),
+                         preload=(0.0, 1.0))
