@@ -19,6 +19,7 @@ from typing import Callable, Literal, Optional
 import typer
 
 from .analysis.zones import THRESHOLDS
+from .config import PRESETS
 from .errors import IntrudemError, SimulationError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -29,7 +30,7 @@ export_app = typer.Typer(no_args_is_help=True, help="Export a run for other tool
 app.add_typer(config_app, name="config")
 app.add_typer(export_app, name="export")
 
-CONFIG_HELP = "a TOML file or a preset name (paper, stiff, fast, quick)"
+CONFIG_HELP = f"a TOML file or a preset name ({', '.join(PRESETS)})"
 ZONE_LIMITS = ",".join(f"{t:g}" for t in THRESHOLDS)  # MODEL.md 9, analysis/zones.py
 
 
