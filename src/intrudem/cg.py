@@ -215,19 +215,30 @@ def default_domain(run, frame: str = "lab") -> tuple[float, float, float, float]
 
 
 def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = True,
-                    average: bool = False, progress=None, workers: int | None = None):
+                    average: bool = False, progress=None, workers: int | None = None,
+                    velocity: str = "instant"):
     """Coarse-grain frames of a run (all by default) into one Dataset with dims
     (time, y, x); average: the mean over the frames instead (one time, the mean time).
-    Frames are done in parallel on `workers` threads (default: all cores; the kernel
-    releases the GIL). progress(done, total) is called after each frame."""
+    velocity: 'instant', the disks' velocities at each frame, or 'pair', their
+    displacements from frame k to k + 1 over the interval, at the middle positions and
+    time (what PIV of that pair measures; `Run.pair`; no stresses, frames are the pairs'
+    first). Frames are done in parallel on `workers` threads (default: all cores; the
+    kernel releases the GIL). progress(done, total) is called after each frame."""
     import os
     from concurrent.futures import ThreadPoolExecutor
 
     import xarray as xr
 
-    frames = list(range(run.n_frames) if frames is None else frames)
+    if velocity not in ("instant", "pair"):
+        raise IntrudemError(f"coarse graining: velocity must be 'instant' or 'pair', got "
+                            f"{velocity!r}")
+    pairs = velocity == "pair"
+    last = run.n_frames - 1 if pairs else run.n_frames
+    frames = list(range(last) if frames is None else frames)
     if not frames:
         raise IntrudemError(f"{run.path}: no frames selected")
+    read = run.pair if pairs else run.frame
+    stresses = stresses and not pairs
     density = run.config.particles.density
     p = run.config.pulloff
     speed = abs(p.velocity) if p.motion == "constant" else None
@@ -236,7 +247,7 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
         speed = float(np.nanmax(omega)) * run.config.intruder_body().reach() or speed
 
     def one(k):
-        f = run.frame(k)
+        f = read(k)
         if cg.frame == "body":
             pose = run.intruder_pose(f)
             ds = cg.compute(f.position, f.velocity, run.diameter, density,
@@ -276,4 +287,6 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
         ds.attrs["averaged_frames"] = len(frames)
     ds.attrs["source"] = str(run.path)
     ds.attrs["frames"] = np.asarray(frames, dtype=np.int64)
+    ds.attrs["velocity"] = ("pair: displacement from frame k to k + 1 over the interval, "
+                            "at the middle time" if pairs else "instant: at each frame")
     return ds

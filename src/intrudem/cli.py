@@ -243,7 +243,10 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
                None, help="x0,x1,y0,y1 [m]; default the cell up to the bed top (lab) or "
                "-Lc/2,Lc/2,-4L,8L about the intruder"),
            average: bool = typer.Option(False, help="one time-averaged field instead"),
-           stresses: bool = typer.Option(True, help="compute the stress tensors")):
+           stresses: bool = typer.Option(True, help="compute the stress tensors"),
+           velocity: str = typer.Option("instant", help="instant (at each frame) or pair "
+                                        "(the displacement from each frame to the next "
+                                        "over the interval, as PIV sees it; no stresses)")):
     """Coarse-grain frames of a run into continuum fields (xarray, NetCDF)."""
     from .cg import CoarseGraining, default_domain, fields_from_run
     from .io.netcdf import write_netcdf
@@ -257,7 +260,10 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
     cg = CoarseGraining(r.config.particles.d_mean, box, w=w, dx=dx, frame=frame)
     rep = _reporter(f"coarse graining {len(picked)} frames of {r.path} on "
                     f"{len(cg.x)} x {len(cg.y)} nodes (w = {cg.w * 1e3:.2f} mm)")
+    if velocity == "pair":  # a pair's first frame: the last frame has no next
+        picked = [k % r.n_frames for k in picked if k % r.n_frames < r.n_frames - 1]
     ds = fields_from_run(r, cg, picked, stresses=stresses, average=average,
+                         velocity=velocity,
                          progress=lambda done, total: rep.update(done, total,
                                                                  f"frame {done}/{total}"))
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -168,3 +168,26 @@ def test_the_body_frame_turns_a_rigidly_rotating_bed_back_to_rest():
     assert np.nanmax(np.abs(a.velocity_x.values)) < 1e-12
     assert np.nanmax(np.abs(a.velocity_y.values)) < 1e-12
     assert np.allclose(a.density.values, b.density.values, rtol=1e-9, atol=1e-9)
+
+
+def test_pair_displacement_of_a_rigid_translation_is_that_translation():
+    """Disks moved rigidly by v dt between two frames (their recorded instantaneous
+    velocities anything): the pair's coarse-grained velocity is v wherever there is
+    matter, to 1e-12 m/s, at the middle positions and time (issue 17)."""
+    from intrudem.cg import CoarseGraining
+    from intrudem.io.runfile import Frame, pair_motion
+
+    rng = np.random.default_rng(2)
+    p0 = rng.uniform(0.0, 0.02, (80, 2))
+    v, dt = np.array([3e-3, -1e-3]), 0.05
+    noise = rng.normal(0.0, 0.1, (80, 2))  # instantaneous velocities: not the pair's
+    a = Frame(1.0, 0, 0.01, p0, noise, np.zeros(80), None)  # no contacts needed
+    b = Frame(1.0 + dt, 10, 0.01, p0 + v * dt, -noise, np.zeros(80), None)
+    pair = pair_motion(a, b, ["intruder"])
+    assert pair.time == pytest.approx(1.0 + dt / 2)
+    assert np.allclose(pair.position, p0 + 0.5 * v * dt, atol=1e-15)
+    cg = CoarseGraining(2.5e-3, (0.0, 0.02, 0.0, 0.02), dx=1e-3)
+    ds = cg.compute(pair.position, pair.velocity, np.full(80, 2.5e-3), 2500.0)
+    inside = ds.density.values > 1e-3 * ds.density.values.max()
+    assert np.abs(ds.velocity_x.values[inside] - v[0]).max() < 1e-12
+    assert np.abs(ds.velocity_y.values[inside] - v[1]).max() < 1e-12

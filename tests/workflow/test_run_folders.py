@@ -309,6 +309,17 @@ def test_cg_command_writes_netcdf_with_units(reference, tmp_path):
     assert mass == pytest.approx((2500 * np.pi * d ** 2 / 4).sum(), rel=1e-3)
     r = intrudem("cg", str(reference.path.parent), "--out", str(out), "--frames", "a:b")
     assert r.returncode == 2 and "--frames" in r.stderr
+    # the pairs' displacements (issue 17): stamped at the pairs' middle times, no stresses
+    pairs = tmp_path / "pairs.nc"
+    r = intrudem("cg", str(reference.path.parent), "--out", str(pairs), "--frames", "0:3",
+                 "--velocity", "pair")
+    assert r.returncode == 0, r.stderr
+    ds = xr.open_dataset(pairs)
+    t = reference.frame_time
+    np.testing.assert_allclose(ds.time.values, 0.5 * (t[:3] + t[1:4]))
+    assert ds.attrs["velocity"].startswith("pair") and "stress_yy" not in ds
+    r = intrudem("cg", str(reference.path.parent), "--out", str(pairs), "--velocity", "x")
+    assert r.returncode == 2 and "velocity must be" in r.stderr
 
 
 # ---------------------------------------------------------------- the workflow API

@@ -240,6 +240,24 @@ def run_file(path: Path) -> Path:
     return path / "run.h5" if path.is_dir() else path
 
 
+def pair_motion(a: "Frame", b: "Frame", wall_names) -> "Frame":
+    """Run.pair of two frames a, b (b later): middle time and positions, displacement
+    over the interval as the velocity, for the disks and the sphero-lines."""
+    dt = b.time - a.time
+    if not dt > 0:
+        raise IntrudemError(f"a frame pair needs time order (t = {a.time:g}, {b.time:g} s)")
+    walls = None
+    if a.walls is not None and b.walls is not None:
+        walls = 0.5 * (a.walls + b.walls)
+        walls[:, 6:8] = (b.walls[:, 0:2] - a.walls[:, 0:2]) / dt
+    empty = Contacts(**{name: np.zeros((0, cols) if cols else 0, dtype)
+                        for name, (_, cols, dtype) in CONTACT_FIELDS.items()},
+                     wall_names=list(wall_names))
+    return Frame(0.5 * (a.time + b.time), a.step, 0.5 * (a.intruder_height + b.intruder_height),
+                 0.5 * (a.position + b.position), (b.position - a.position) / dt,
+                 0.5 * (a.spin + b.spin), empty, walls)
+
+
 @dataclass
 class Frame:
     """One recorded frame: time [s], step, intruder_height [m], position (N, 2) [m],
@@ -431,6 +449,17 @@ class Run:
                          fr["velocity"][k], fr["spin"][k], contacts, walls)
         except (KeyError, OSError, ValueError, IndexError) as err:
             raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None
+
+    def pair(self, k: int) -> Frame:
+        """The motion between frames k and k + 1 as a camera pair sees it (issue 17): a
+        Frame at their middle time whose positions [m] are the middles of the disks'
+        and the sphero-lines' and whose velocities [m/s] are their displacements over
+        the interval; spin the mean of the two; no contacts (stresses are the frames')."""
+        n = self.n_frames
+        if not 0 <= k < n - 1:
+            raise IntrudemError(f"{self.path}: no frame pair ({k}, {k + 1}) (the run has "
+                                f"{n} frames)")
+        return pair_motion(self.frame(k), self.frame(k + 1), self.wall_names)
 
     def intruder_motion(self, frame: Frame, name: str = "intruder"
                         ) -> tuple[float, float, float, float]:
