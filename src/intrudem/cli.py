@@ -409,6 +409,13 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     cmp = Comparison(_numbers("--thresholds", thresholds, 2, "low,high"), spacing)
     metrics, common = cmp.compute(a, b)
     metrics["inputs"] = {"piv": str(piv), "cg": str(cg)}
+    # PIV measures each pair's displacement: like for like needs `intrudem cg --velocity
+    # pair`; older fields (and the default) are the frames' instantaneous velocities
+    used = str(b.attrs.get("velocity", "instant: at each frame"))
+    metrics["cg_velocity"] = used
+    typer.echo("coarse graining: " + (used if used.startswith("pair") else
+               used + " (PIV measures each pair's displacement; intrudem cg --velocity "
+               "pair compares like for like)"))
     figures = write_comparison(out, metrics, common)
     for label, m in (("all points", metrics), ("time means", metrics["time_mean"])):
         typer.echo(f"{label}: RMS(v*) difference {m['rms_v_star_difference']:.3f}, "

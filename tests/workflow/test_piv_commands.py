@@ -62,6 +62,21 @@ def test_render_piv_compare_chain(small_run):
         assert key in m
     assert 0 <= m["rms_v_star_difference"] < 1.0 and m["points"] > 100
     assert (out / "speed_maps.png").stat().st_size > 10_000 and (out / "speed_maps.svg").exists()
+    # instantaneous velocities against PIV's pair displacements: compare says so
+    assert m["cg_velocity"].startswith("instant") and "like for like" in r.stdout
+    # the pairs' displacements at the pairs' middle times: like for like (issue 17)
+    pairs = root / "cg_pairs.nc"
+    r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--velocity", "pair",
+                 "--out", str(pairs))
+    assert r.returncode == 0, r.stderr
+    assert np.allclose(read_netcdf(pairs).time, ds.time)  # the PIV pairs' times
+    r = intrudem("compare", str(piv), str(pairs), "--out", str(root / "cmp_pairs"))
+    assert r.returncode == 0, r.stderr
+    like = json.loads((root / "cmp_pairs" / "metrics.json").read_text())
+    assert like["cg_velocity"].startswith("pair") and like["points"] == m["points"]
+    # on this run (deterministic) the pairs agree better with PIV: RMS(v*) 0.18 against
+    # 0.24 for the instantaneous velocities
+    assert like["rms_v_star_difference"] < m["rms_v_star_difference"]
 
 
 def test_report_on_a_run_without_contact_tables(small_run, tmp_path):
