@@ -400,14 +400,22 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                 out: Path = typer.Option(..., "--out", help="folder for the results"),
                 thresholds: str = typer.Option(ZONE_LIMITS, help="v* zone limits"),
                 spacing: Optional[float] = typer.Option(
-                    None, help="common grid spacing [m]; default the coarser grid's")):
+                    None, help="common grid spacing [m]; default the coarser grid's"),
+                run: Optional[Path] = typer.Option(
+                    None, "--run", help="the run both fields come from: metrics also per "
+                    "loading / rupture / quiet phase of its drag force")):
     """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
     from .io.netcdf import read_netcdf
-    from .piv.compare import Comparison, write_comparison
+    from .io.runfile import open_run
+    from .piv.compare import Comparison, phases_of_run, write_comparison
 
     a, b = read_netcdf(piv), read_netcdf(cg)
     cmp = Comparison(_numbers("--thresholds", thresholds, 2, "low,high"), spacing)
-    metrics, common = cmp.compute(a, b)
+    phase_of = None
+    if run is not None:
+        with open_run(run) as r:
+            phase_of = phases_of_run(r)
+    metrics, common = cmp.compute(a, b, phase_of)
     metrics["inputs"] = {"piv": str(piv), "cg": str(cg)}
     # PIV measures each pair's displacement: like for like needs `intrudem cg --velocity
     # pair`; older fields (and the default) are the frames' instantaneous velocities
@@ -417,6 +425,11 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                used + " (PIV measures each pair's displacement; intrudem cg --velocity "
                "pair compares like for like)"))
     figures = write_comparison(out, metrics, common)
+    for phase, m in metrics.get("by_phase", {}).items():
+        typer.echo(f"{phase}: {m['pairs']} pairs" + (
+            f", RMS(v*) difference {m['rms_v_star_difference']:.3f}, time-mean "
+            f"correlation {m['time_mean']['correlation'] or float('nan'):.3f}"
+            if m["pairs"] else ""))
     for label, m in (("all points", metrics), ("time means", metrics["time_mean"])):
         typer.echo(f"{label}: RMS(v*) difference {m['rms_v_star_difference']:.3f}, "
                    f"correlation {m['correlation'] or float('nan'):.3f}, zone IoU "

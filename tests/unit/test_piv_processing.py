@@ -242,3 +242,23 @@ def test_moving_mask_follows_its_image_motion_pair_by_pair():
     rows = np.nonzero(mask.any(axis=1))[0]
     assert rows.min() == 45 and rows.max() == 59
     assert np.array_equal(np.nonzero(mask.any(axis=0))[0], np.arange(10, 20))
+
+
+def test_comparison_by_phase_on_known_fields():
+    """Four pair times, two in loading, one in rupture, one quiet; PIV off by 0.2 in v*
+    at the rupture only: the loading and quiet metrics show none of it (RMS 0 to
+    1e-9), the rupture's RMS is 0.2, and all the pairs are counted once."""
+    x, y = np.linspace(0, 0.04, 41), np.linspace(0, 0.03, 31)
+    ramp = np.clip(x / 0.045, 0, 1)
+    t = (0.0, 0.05, 0.10, 0.15)
+    cg = field(ramp, x, y, t=t)
+    piv = field(ramp, x, y, t=t)
+    piv["velocity_y"] = piv.velocity_y + xr.DataArray([0.0, 0.0, 0.2e-3, 0.0], dims="time")
+    labels = {0.0: "loading", 0.05: "loading", 0.10: "rupture", 0.15: "quiet"}
+    m, _ = Comparison().compute(piv, cg, lambda times: [labels[round(s, 2)] for s in times])
+    by = m["by_phase"]
+    assert [by[p]["pairs"] for p in ("loading", "rupture", "quiet")] == [2, 1, 1]
+    assert by["loading"]["rms_v_star_difference"] < 1e-9
+    assert by["quiet"]["rms_v_star_difference"] < 1e-9
+    assert math.isclose(by["rupture"]["rms_v_star_difference"], 0.2, rel_tol=1e-6)
+    assert m["phase [per time]"] == ["loading", "loading", "rupture", "quiet"]

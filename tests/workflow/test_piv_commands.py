@@ -70,10 +70,15 @@ def test_render_piv_compare_chain(small_run):
                  "--out", str(pairs))
     assert r.returncode == 0, r.stderr
     assert np.allclose(read_netcdf(pairs).time, ds.time)  # the PIV pairs' times
-    r = intrudem("compare", str(piv), str(pairs), "--out", str(root / "cmp_pairs"))
+    r = intrudem("compare", str(piv), str(pairs), "--out", str(root / "cmp_pairs"),
+                 "--run", str(root / "run"))
     assert r.returncode == 0, r.stderr
     like = json.loads((root / "cmp_pairs" / "metrics.json").read_text())
     assert like["cg_velocity"].startswith("pair") and like["points"] == m["points"]
+    # per phase of the run's drag force: every pair in exactly one phase
+    by = like["by_phase"]
+    assert sum(by[p]["pairs"] for p in ("loading", "rupture", "quiet")) == ds.sizes["time"]
+    assert "loading:" in r.stdout
     # on this run (deterministic) the pairs agree better with PIV: RMS(v*) 0.18 against
     # 0.24 for the instantaneous velocities
     assert like["rms_v_star_difference"] < m["rms_v_star_difference"]

@@ -18,8 +18,23 @@ import warnings
 
 import numpy as np
 
+from ..analysis.bins import PHASES
 from ..analysis.zones import THRESHOLDS, ZONES, zone_masks, zone_thresholds
 from ..errors import IntrudemError, check_positive, is_positive
+
+
+def phases_of_run(run, drag=None):
+    """A phase_of for Comparison.compute: the loading / rupture / quiet phase of any
+    time [s] of `run` (an open run file), from its drag force's events (analysis
+    DragEvents, default parameters unless `drag` is given; label_phases)."""
+    from ..analysis import DragEvents, label_phases
+
+    ts = run.timeseries
+    result = (drag or DragEvents()).compute(
+        np.asarray(ts["intruder_height"]), np.asarray(ts["drag_force"]),
+        d_mean=run.config.particles.d_mean, velocity=abs(run.config.pulloff.velocity))
+    axis = np.asarray(ts.time.values, dtype=float)  # read now: the file may close
+    return lambda times: label_phases(times, result, axis=axis).labels
 
 
 def lab_velocity(ds, kind: str):
@@ -62,10 +77,12 @@ class Comparison:
         """Boolean maps of the three zones (NaN belongs to none; analysis.zone_masks)."""
         return zone_masks(v_star, self.thresholds)
 
-    def compute(self, piv, cg):
+    def compute(self, piv, cg, phase_of=None):
         """(metrics, common): metrics a JSON-able dict: `agreement` over every (time, y,
         x) point, the same for the time-mean maps under time_mean, the RMS per time, the
-        grid and times used; common an xarray.Dataset on the
+        grid and times used; with phase_of (times (T,) [s] -> labels (T,), e.g.
+        `phases_of_run`), the same per phase under by_phase, with each time's phase;
+        common an xarray.Dataset on the
         common grid with speed_piv, speed_cg [m/s], v_star_piv, v_star_cg [1] and
         difference = v_star_piv - v_star_cg, dims (time, y, x)."""
         import xarray as xr
@@ -125,6 +142,8 @@ class Comparison:
         metrics = {
             **self.agreement(v_star["piv"], v_star["cg"]),
             "time_mean": self.agreement(mean["piv"], mean["cg"]),
+            **(self._by_phase(phase_of(np.asarray(times)), v_star, grid, ref)
+               if phase_of is not None else {}),
             "rms_v_star_difference_per_time": per_time,
             "thresholds": list(self.thresholds), "intruder_speed [m/s]": ref,
             "times [s]": [float(t) for t in times],
@@ -194,6 +213,26 @@ class Comparison:
                                 "positions are not the intruder-frame coordinates of the "
                                 "coarse graining; coarse-grain in the lab frame for a fixed "
                                 "camera")
+
+    def _by_phase(self, labels, v_star, grid, ref) -> dict:
+        """The agreement of each phase's times, over their points and on their own
+        time-mean maps, with the number of pairs of each."""
+        labels = np.asarray(labels).astype(str)
+        out = {}
+        for phase in PHASES:
+            pick = labels == phase
+            if not pick.any():
+                out[phase] = {"pairs": 0}
+                continue
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mean = {k: np.hypot(np.nanmean(v.vx.values[pick], axis=0),
+                                    np.nanmean(v.vy.values[pick], axis=0)) / ref
+                        for k, v in grid.items()}
+            out[phase] = {"pairs": int(pick.sum()),
+                          **self.agreement(v_star["piv"][pick], v_star["cg"][pick]),
+                          "time_mean": self.agreement(mean["piv"], mean["cg"])}
+        return {"by_phase": out, "phase [per time]": list(labels)}
 
     @staticmethod
     def _align_times(piv, cg):
