@@ -82,3 +82,14 @@ def test_stuck_most_of_the_time_is_stick_slip_moving_on_is_steady_sliding():
                                  intruder_velocity=np.full(len(t), 0.96e-3))
     assert moving.stick_fraction == 0.0 and moving.regime == "steady sliding"
     assert moving.slips == stuck.slips == 10
+
+
+def test_one_slip_of_an_intruder_stuck_all_along_is_stick_slip():
+    """A soft spring loads for 18 s and throws the intruder out of a shallow bed at its
+    only slip: stuck 90 % of the time, one slip, stick-slip all the same."""
+    t = np.arange(0.0, 20.0, 0.01)
+    f = np.where(t < 18.0, 20.0 + 3.0 * t, 2.0)
+    v = np.where(t < 18.0, 0.0, 5e-2)
+    r = StickSlip().compute(t, f, velocity=1.2e-3, intruder_velocity=v)
+    assert r.slips == 1 and r.stick_fraction == pytest.approx(0.9, abs=0.01)
+    assert r.regime == "stick-slip"

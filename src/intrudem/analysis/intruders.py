@@ -100,8 +100,9 @@ class StickSlip(Result):
     stick_fraction [1]: the share of samples at which the intruder moves slower than
     `stuck` times the far end's speed V (when its velocity is given); regime:
     'stick-slip' when it is stuck most of the time (stick_fraction > 1/2) and slips at
-    least three times, else 'steady sliding' (it moves on, the force fluctuating with the
-    bed's own loading and ruptures); without velocities, three slips make it stick-slip.
+    least once (a soft spring in a shallow bed may throw it out at its first slip), else
+    'steady sliding' (it moves on, the force fluctuating with the bed's own loading and
+    ruptures); without velocities, three slips make it stick-slip.
     The spring stiffness K [N/m^2] and the loading rate K V [N/m/s] when given."""
 
     min_drop: float = 0.05
@@ -171,7 +172,8 @@ class StickSlip(Result):
             size_mean=float(size.mean()) if n else math.nan,
             size_cv=float(size.std() / size.mean()) if n >= 2 else math.nan,
             mean_force=mean, stick_fraction=stick,
-            regime="stick-slip" if n >= 3 and not stick <= 0.5 else "steady sliding",
+            regime=("stick-slip" if (stick > 0.5 and n >= 1) or (math.isnan(stick) and n >= 3)
+                    else "steady sliding"),
             stiffness=k, loading_rate=k * velocity if velocity is not None else math.nan)
 
     def plot(self, time, force, ax=None):
