@@ -236,6 +236,10 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
            out: Path = typer.Option(..., "--out", help="NetCDF file to write (.nc)"),
            frames: Optional[str] = typer.Option(None, help="frames: 0:10:2 or 0,5,9; "
                                                 "default all"),
+           burst: Optional[int] = typer.Option(None, help="the frames of burst K instead "
+                                               "of --frames (with --velocity pair: the "
+                                               "pairs of consecutive burst frames, as "
+                                               "intrudem render --burst K then piv)"),
            w: Optional[float] = typer.Option(None, help="kernel width [m]; default 1.5 d"),
            dx: Optional[float] = typer.Option(None, help="grid spacing [m]; default d/8"),
            frame: str = typer.Option("lab", help="lab or intruder"),
@@ -254,6 +258,11 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
 
     r = open_run(run)
     _not_a_folder(out, "fields.nc")
+    if burst is not None and frames is not None:
+        _fail("give --frames or --burst, not both")
+    whole = r  # the view below shares its open file: keep it
+    if burst is not None:  # a view of the burst's frames: its pairs are consecutive
+        r = whole.frames(whole.burst_frames(burst))
     picked = _frames(frames, r.n_frames)
     box = (default_domain(r, frame) if domain is None
            else _numbers("--domain", domain, 4, "x0,x1,y0,y1 in metres"))

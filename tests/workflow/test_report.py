@@ -166,6 +166,17 @@ def test_report_writes_every_file_and_key(tmp_path):
     for name in figures:
         for suffix in (".png", ".svg"):
             assert (out / f"{name}{suffix}").stat().st_size > 1000, name
+    # a burst's frames coarse-grained as pairs (issue 17): consecutive burst frames
+    # only, stamped at their middle times
+    from intrudem.io.netcdf import read_netcdf
+    from intrudem.io.runfile import open_run
+
+    r = intrudem("cg", tmp_path / "run", "--burst", "1", "--velocity", "pair",
+                 "--frame", "intruder", "--out", tmp_path / "burst.nc")
+    assert r.returncode == 0, r.stderr
+    with open_run(tmp_path / "run") as run:
+        t = run.frame_time[run.burst_frames(1)]
+    np.testing.assert_allclose(read_netcdf(tmp_path / "burst.nc").time, 0.5 * (t[1:] + t[:-1]))
     movie = [p for p in out.iterdir() if p.stem == "pulloff"]
     assert movie and movie[0].suffix in (".gif", ".mp4")
     page = (out / "report.html").read_text()
