@@ -396,8 +396,13 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
     out.parent.mkdir(parents=True, exist_ok=True)
     write_netcdf(ds, out)
     valid = float((ds.flag == 0).mean())
+    # the pairs PIV should not be trusted on (docs/piv.md, its measured limits)
+    doubtful = int((ds.beyond_limit.any(("y", "x")) | (ds.valid_fraction < 0.5)).sum())
     rep.close(f"wrote {out}: {ds.sizes['time']} fields of {ds.sizes['x']} x "
               f"{ds.sizes['y']} vectors, {100 * valid:.1f} % valid"
+              + (f"; {doubtful} pair{'s' if doubtful != 1 else ''} beyond PIV's limits "
+                 f"(displacement > {ds.attrs['displacement_limit_px']:.3g} px, or under "
+                 "half the vectors valid: beyond_limit, valid_fraction)" if doubtful else "")
               + ("" if ds.attrs["intruder_speed"] > 0 else "; v_star is NaN: the camera "
                  "does not move, give --intruder-speed"))
 

@@ -107,6 +107,31 @@ def test_rendered_rigid_translation_of_a_bed():
     away = lambda X, Y: ((X > margin) & (X < 512 / scale - margin)  # noqa: E731
                          & (Y > margin) & (Y < 448 / scale - margin))
     assert rms_error(ds, lambda p: np.broadcast_to(shift, p.shape), away) < TOL_PX
+    # the pair's quality: its largest displacement is the shift's, far within the limit
+    # (28 px for 64 px first windows, benchmarks/piv_limits.py), most nodes valid
+    assert ds.attrs["displacement_limit_px"] == pytest.approx(28.0)
+    assert float(ds.max_displacement[0]) == pytest.approx(np.hypot(*shift), abs=0.3)
+    assert not bool(ds.beyond_limit.any()) and float(ds.valid_fraction[0]) > 0.9
+
+
+def test_the_pair_quality_shows_a_displacement_beyond_the_limit():
+    """Dots shifted by 5 and 7.5 px, windows 16 then 8 px (limit 7 px): at 5 px PIV
+    measures the shift (median 5 px to 0.1), flags no node and keeps most nodes valid;
+    at 7.5 px, beyond the limit, it fails, and the pair's valid fraction says so (below
+    one half)."""
+    pts = dots(128, 128)
+    cam = Camera(1.0, (128, 128))
+    quality = {}
+    for shift in (5.0, 7.5):
+        a = cam.image(pts - [shift / 2, 0.0], np.full(len(pts), 4.0), (0, 0), index=0)
+        b = cam.image(pts + [shift / 2, 0.0], np.full(len(pts), 4.0), (0, 0), index=1)
+        ds = PIV(scale=1.0, windows=(16, 8), high_pass=0.0).compute([a, b], workers=1)
+        assert ds.attrs["displacement_limit_px"] == pytest.approx(7.0)
+        quality[shift] = ds
+    within = quality[5.0]
+    assert float(np.nanmedian(within.displacement_x[0])) == pytest.approx(5.0, abs=0.1)
+    assert not bool(within.beyond_limit.any()) and float(within.valid_fraction[0]) > 0.75
+    assert float(quality[7.5].valid_fraction[0]) < 0.5
 
 
 def test_camera_and_lab_frames_and_a_moving_mask():

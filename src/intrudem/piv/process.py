@@ -21,6 +21,7 @@ import dataclasses
 import io
 import math
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,10 @@ from ..errors import IntrudemError, check_positive, first_line
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp")
 # flag values of the `flag` variable (CF flag_values / flag_meanings)
 VALID, REPLACED, MASKED = 0, 1, 2
+# the largest displacement a pair may have, as a fraction of the first pass's window:
+# rendered beds shifted rigidly are recovered to 0.1 px up to 28 px with 64 px first
+# windows, and not at all from 32 px on (benchmarks/piv_limits.py, docs/piv.md)
+DISPLACEMENT_LIMIT = 28 / 64
 
 _UNITS = {"velocity_x": "m/s", "velocity_y": "m/s", "speed": "m/s", "v_star": "1",
           "displacement_x": "px", "displacement_y": "px"}
@@ -298,7 +303,10 @@ class PIV:
         t0 + (k + 1/2) dt [s]; x, y [m] from `origin`, y up. Variables: velocity_x,
         velocity_y [m/s] (in `frame`), speed [m/s], v_star [1], displacement_x,
         displacement_y [px, camera frame, y up] and flag (0 valid, 1 replaced by
-        interpolation, 2 masked; velocities are NaN where masked).
+        interpolation, 2 masked; velocities are NaN where masked); the quality:
+        beyond_limit (time, y, x), a displacement beyond DISPLACEMENT_LIMIT of the first
+        window, where PIV is not to be trusted, and per pair max_displacement [px] and
+        valid_fraction (of the nodes not masked, those not replaced).
 
         images: paths or 2D arrays (at least two); pairs run in `workers` processes
         (default all cores); progress(done, total) after each pair; intruder_height:
@@ -341,6 +349,20 @@ class PIV:
         ds["flag"] = (dims, flag.astype(np.int8),
                       {"flag_values": np.array([VALID, REPLACED, MASKED], dtype=np.int8),
                        "flag_meanings": "valid replaced_by_interpolation masked"})
+        # the quality of each pair against PIV's measured limits (docs/piv.md)
+        limit = DISPLACEMENT_LIMIT * self.passes[0]
+        size = np.hypot(u_px, v_px)
+        shown = flag != MASKED
+        ds["beyond_limit"] = (dims, shown & (size > limit), {
+            "units": "1", "long_name": f"displacement beyond {limit:.3g} px "
+            f"({DISPLACEMENT_LIMIT:.3g} of the first {self.passes[0]} px window)"})
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a pair masked whole: NaN
+            ds["max_displacement"] = ("time", np.nanmax(np.where(shown, size, np.nan),
+                                                         axis=(1, 2)), {"units": "px"})
+            ds["valid_fraction"] = ("time", (flag == VALID).sum(axis=(1, 2))
+                                    / np.maximum(shown.sum(axis=(1, 2)), 1), {"units": "1"})
+        ds.attrs["displacement_limit_px"] = limit
         time = self.t0 + (np.arange(n) + 0.5) * self.dt
         ds = ds.assign_coords(
             time=("time", time, {"units": "s", "long_name": "middle of the image pair"}),
