@@ -56,9 +56,7 @@ class Body:
     def world(self, position, angle: float) -> np.ndarray:
         """(K, 2, 2) [m] the end points with the body's reference point at `position` [m]
         and the body turned by `angle` [rad] (counter-clockwise) about it."""
-        c, s = math.cos(angle), math.sin(angle)
-        rot = np.array([[c, -s], [s, c]])
-        return self.array @ rot.T + np.asarray(position, dtype=float)
+        return self.array @ rotation(angle).T + np.asarray(position, dtype=float)
 
     def rows(self, position, angle: float) -> np.ndarray:
         """(K, 6) the kernel's rows of the lines (centre x, y [m], unit axis x, y, half
@@ -96,6 +94,12 @@ class Body:
         r = self.radius
         return (pts[:, 0].min() - r, pts[:, 0].max() + r, pts[:, 1].min() - r,
                 pts[:, 1].max() + r)
+
+
+def rotation(angle: float) -> np.ndarray:
+    """(2, 2) the matrix that turns a vector by `angle` [rad], counter-clockwise."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
 
 
 def plate(length: float, thickness: float, angle: float = 0.0,
@@ -160,4 +164,5 @@ def point_velocity(point, reference, velocity, omega: float) -> tuple[float, flo
     return (velocity[0] - omega * ry, velocity[1] + omega * rx)
 
 
-__all__ = ["Body", "cross", "disk", "plate", "point_velocity", "polygon", "tee"]
+__all__ = ["Body", "cross", "disk", "plate", "point_velocity", "polygon", "rotation",
+           "tee"]

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from .bodies import rotation
 from .errors import IntrudemError, check_positive
 from .kernels.cg import gaussian_norm, spread
 from .state import Contacts
@@ -111,7 +112,7 @@ class CoarseGraining:
             x0, y0, vx0, vy0, angle, omega = (float(v) for v in intruder)
             r = pos - (x0, y0)
             rel = vel - (vx0, vy0) - omega * np.column_stack([-r[:, 1], r[:, 0]])
-            turn = _rotation(-angle)
+            turn = rotation(-angle)
             pos, vel = r @ turn.T, rel @ turn.T
             if contacts is not None:  # the same turn for the branch vectors and forces
                 contacts = _TurnedContacts(contacts, (x0, y0), turn)
@@ -182,11 +183,6 @@ class CoarseGraining:
         return dict(zip(COMPONENTS, out))
 
 
-def _rotation(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
-
-
 class _TurnedContacts:
     """What _contact_stress reads of a contact table, in a turned frame: contact points
     about `origin` [m] and forces turned by the matrix `turn`."""
@@ -248,23 +244,19 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
 
     def one(k):
         f = read(k)
+        # the intruder's motion, so that fields in its frame can be taken back to the lab
+        # (a turning body's pose: its reference point, velocity, angle and omega)
         if cg.frame == "body":
-            pose = run.intruder_pose(f)
-            ds = cg.compute(f.position, f.velocity, run.diameter, density,
-                            contacts=f.contacts if stresses else None, intruder=pose,
-                            intruder_speed=speed)
-            return ds.expand_dims(time=[f.time]).assign_coords(
-                intruder_angle=("time", [pose[4]], {"units": "rad"}),
-                intruder_height=("time", [pose[1]], {"units": "m"}),
-                intruder_velocity_x=("time", [pose[2]], {"units": "m/s"}),
-                intruder_velocity_y=("time", [pose[3]], {"units": "m/s"}))
-        intruder = run.intruder_motion(f)
+            intruder = run.intruder_pose(f)
+            coords = {"intruder_angle": ("time", [intruder[4]], {"units": "rad"})}
+            height = intruder[1]
+        else:
+            intruder, coords, height = run.intruder_motion(f), {}, f.intruder_height
         ds = cg.compute(f.position, f.velocity, run.diameter, density,
                         contacts=f.contacts if stresses else None,
                         intruder=intruder, intruder_speed=speed)
-        # the intruder's motion, so that fields in its frame can be taken back to the lab
         return ds.expand_dims(time=[f.time]).assign_coords(
-            intruder_height=("time", [f.intruder_height], {"units": "m"}),
+            **coords, intruder_height=("time", [height], {"units": "m"}),
             intruder_velocity_x=("time", [intruder[2]], {"units": "m/s"}),
             intruder_velocity_y=("time", [intruder[3]], {"units": "m/s"}))
 

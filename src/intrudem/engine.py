@@ -78,7 +78,8 @@ class Simulation:
             wstart=np.zeros(n + 1, np.int64), wall_ft=np.zeros((n, nw)),
             wall_mr=np.zeros((n, nw)), wall_fn=np.zeros((n, nw)), counters=counters,
             wall_spin=np.zeros((nw, 3)), wall_swept=np.zeros(nw),
-            body=np.zeros((0, kstep.N_BODY)), wall_body=np.zeros(nw, np.int64), law=law, wall_names=wall_names, dt=dt, skin=skin,
+            body=np.zeros((0, kstep.N_BODY)), wall_body=np.zeros(nw, np.int64),
+            law=law, wall_names=wall_names, dt=dt, skin=skin,
             motion_chunk=int(motion_chunk), density=float(particles.density))
         self._setup(motions)
         self._advance(0)  # builds the lists and the forces of the initial state
@@ -539,9 +540,10 @@ class Simulation:
         if st.wall_body[idx[0]] != 0:  # it does not turn: its angle stays 0
             ref = st.body[st.wall_body[idx[0]] - 1, kstep.B_X:kstep.B_Y + 1]
             return np.array([ref[0], ref[1], 0.0])
-        if st.wall_spin[idx[0], 0] != 0.0 or len(idx) > 1:
-            ref = st.wall_spin[idx[0], 1:3] if st.wall_spin[idx[0], 0] != 0.0 else \
-                st.walls[idx, 0:2].mean(axis=0)
+        if st.wall_spin[idx[0], 0] != 0.0:  # a turning line: its pivot
+            ref = st.wall_spin[idx[0], 1:3]
+        elif len(idx) > 1:
+            ref = st.walls[idx, 0:2].mean(axis=0)
         else:
             ref = st.walls[idx[0], 0:2]
         u = st.walls[idx[0], 2:4]

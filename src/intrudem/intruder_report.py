@@ -125,7 +125,7 @@ class IntruderAnalysis:
                 ("mean spring force", slips.mean_force, None, "N/m",
                  f"K = {p.spring_stiffness:g} N/m^2, loading rate K V = "
                  f"{_g(slips.loading_rate)} N/m/s")]
-        bodies = {name: {k: np.asarray(ds[k].values if k != "time" else ds.time.values)
+        bodies = {name: {k: np.asarray(ds[k].values)
                          for k in ("time", "force_x", "force_y", "torque", "angle")}
                   for name, ds in run.bodies.items()}
         if bodies:
@@ -205,6 +205,7 @@ class IntruderAnalysis:
         from .convergence import FLAGGED
         from .html import UNIT_SHOWN, embed, render
         from .io.files import replacing
+        from .report import _key_rows  # report.py imports this module: here, not above
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -223,11 +224,7 @@ class IntruderAnalysis:
                       "network, zones, cone) are not made"]})
         with replacing(out / "summary.json") as tmp:
             tmp.write_text(json.dumps(summary, indent=1))
-        tables = [(group, [(k, _g(v, 4), UNIT_SHOWN.get(result.units.get(f"{group}.{k}", ""),
-                                                       result.units.get(f"{group}.{k}", "")))
-                           for k, v in values.items()
-                           if not isinstance(v, (list, dict))])
-                  for group, values in summary.items() if group in result.groups]
+        tables = [(group, _key_rows(summary, group)) for group in result.groups]
         html = render(
             "report.html.j2", path=str(run.path),
             sentences=[f"A {cfg.intruder.shape} turning in place at {cfg.pulloff.omega:g} "

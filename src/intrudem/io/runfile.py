@@ -19,6 +19,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
+from ..bodies import rotation
 from ..config import Config, from_toml
 from ..errors import IntrudemError
 from ..state import Contacts, EngineState
@@ -312,7 +313,7 @@ class Run:
             self.wall_names = [s.decode() if isinstance(s, bytes) else str(s)
                                for s in f["walls/name"][()]]
             self.timeseries = self._timeseries(f["timeseries"])
-            self.bodies = {name: self._body_series(g) for name, g in
+            self.bodies = {name: self._timeseries(g, BODY_COLUMNS) for name, g in
                            (f["bodies"].items() if "bodies" in f else ())}
             fr = f["frames"]
             self.frame_time = fr["time"][()]
@@ -334,23 +335,14 @@ class Run:
             self.close()
             raise IntrudemError(f"{self.path}: incomplete run file ({err})") from None
 
-    def _body_series(self, group: h5py.Group):
-        """A further body's records as an xarray Dataset (dim time, units attached)."""
-        import xarray as xr
-
-        return xr.Dataset(
-            {k: ("time", group[k][()], {"units": group[k].attrs.get("units", ""),
-                                        "description": group[k].attrs.get("description", "")})
-             for k in group if k != "time"},
-            coords={"time": ("time", group["time"][()], {"units": "s"})})
-
-    def _timeseries(self, group: h5py.Group):
-        """The time series as an xarray Dataset: dim time, units and descriptions as
-        attributes, the configuration (TOML) and versions as the Dataset's."""
+    def _timeseries(self, group: h5py.Group, documented: dict = TIMESERIES):
+        """The time series (or a further body's records, documented=BODY_COLUMNS) as an
+        xarray Dataset: dim time, units and descriptions as attributes, the
+        configuration (TOML) and versions as the Dataset's."""
         import xarray as xr
 
         time = group["time"]
-        order = list(TIMESERIES)  # as documented, not HDF5's alphabetical order
+        order = list(documented)  # as documented, not HDF5's alphabetical order
         names = sorted((k for k in group if k != "time"),
                        key=lambda k: (order.index(k) if k in order else len(order), k))
         columns = {k: group[k] for k in names}
@@ -495,10 +487,8 @@ class Run:
         row, start = frame.walls[w], self.walls[w]
         angle = math.atan2(row[3], row[2]) - math.atan2(start[3], start[2])
         seg = self.config.intruder_body().array[0]
-        c, s = math.cos(angle), math.sin(angle)
         mid = 0.5 * (seg[0] + seg[1])  # the line's centre in the body frame
-        x = row[0] - (c * mid[0] - s * mid[1])
-        y = row[1] - (s * mid[0] + c * mid[1])
+        x, y = row[0:2] - rotation(angle) @ mid
         ts = self.timeseries
         omega = (float(np.interp(frame.time, ts["time"].values, ts["intruder_omega"].values))
                  if "intruder_omega" in ts else 0.0)
