@@ -352,7 +352,8 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
                                                  help="take defaults from camera.json")):
     """Velocity fields of an image sequence by PIV (OpenPIV), one per image pair."""
     from .io.netcdf import write_netcdf
-    from .piv.camera import intruder_heights, piv_settings_from_camera, read_camera
+    from .piv.camera import (camera_source, intruder_heights, piv_settings_from_camera,
+                             read_camera)
     from .piv.process import PIV, box_mask, image_files, image_shape, read_image
 
     files = image_files(images)
@@ -393,6 +394,8 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
                      progress=lambda done, total: rep.update(done, total,
                                                              f"pair {done}/{total}"))
     ds.attrs["source"] = str(images)
+    if meta:  # the run and frames the images show: compare coarse-grains the same pairs
+        ds.attrs.update(camera_source(meta))
     out.parent.mkdir(parents=True, exist_ok=True)
     write_netcdf(ds, out)
     valid = float((ds.flag == 0).mean())
@@ -409,35 +412,55 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
 
 @_command(app, "compare", out="folder")
 def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intrudem piv)"),
-                cg: Path = typer.Argument(..., help="coarse-grained fields (.nc from "
-                                          "intrudem cg)"),
+                cg: Optional[Path] = typer.Argument(
+                    None, help="coarse-grained fields (.nc from intrudem cg); default: "
+                    "compare coarse-grains the images' run itself, at the same pairs"),
                 out: Path = typer.Option(..., "--out", help="folder for the results"),
                 thresholds: str = typer.Option(ZONE_LIMITS, help="v* zone limits"),
                 spacing: Optional[float] = typer.Option(
                     None, help="common grid spacing [m]; default the coarser grid's"),
                 run: Optional[Path] = typer.Option(
-                    None, "--run", help="the run both fields come from: metrics also per "
-                    "loading / rupture / quiet phase of its drag force")):
+                    None, "--run", help="the run both fields come from (default the one "
+                    "the PIV images were rendered from): metrics also per loading / "
+                    "rupture / quiet phase of its drag force"),
+                velocity: Optional[str] = typer.Option(
+                    None, help="without CG: pair (default: each image pair's displacements "
+                    "over its interval, what PIV measures) or instant (the frames' "
+                    "velocities)"),
+                w: Optional[float] = typer.Option(None, help="without CG: kernel width [m]; "
+                                                  "default 1.5 d")):
     """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
     from .io.netcdf import read_netcdf
     from .io.runfile import open_run
-    from .piv.compare import Comparison, phases_of_run, write_comparison
+    from .piv.compare import Comparison, fields_for_piv, phases_of_run, write_comparison
 
-    a, b = read_netcdf(piv), read_netcdf(cg)
+    a = read_netcdf(piv)
     cmp = Comparison(_numbers("--thresholds", thresholds, 2, "low,high"), spacing)
+    if cg is None:  # like for like unless told otherwise
+        b, run = fields_for_piv(a, run, velocity or "pair", w=w)
+    elif velocity is not None or w is not None:
+        _fail("--velocity and --w apply when compare coarse-grains the run itself: give "
+              "no coarse-grained fields, or choose them at intrudem cg")
+    else:
+        b = read_netcdf(cg)
+        source = a.attrs.get("source_run")  # for the phases, when it is still there
+        run = run or (source if source and Path(source).exists() else None)
     phase_of = None
     if run is not None:
         with open_run(run) as r:
             phase_of = phases_of_run(r)
     metrics, common = cmp.compute(a, b, phase_of)
-    metrics["inputs"] = {"piv": str(piv), "cg": str(cg)}
-    # PIV measures each pair's displacement: like for like needs `intrudem cg --velocity
-    # pair`; older fields (and the default) are the frames' instantaneous velocities
+    width = "1.5 d" if w is None else f"{w:g} m"
+    metrics["inputs"] = {"piv": str(piv), "cg": str(cg) if cg else
+                         f"{run} (coarse-grained by compare, w = {width})",
+                         "run": None if run is None else str(run)}
+    # PIV measures each pair's displacement: like for like is the pairs' coarse graining
+    # (the default without CG, intrudem cg --velocity pair); older fields are instantaneous
     used = str(b.attrs.get("velocity", "instant: at each frame"))
     metrics["cg_velocity"] = used
-    typer.echo("coarse graining: " + (used if used.startswith("pair") else
-               used + " (PIV measures each pair's displacement; intrudem cg --velocity "
-               "pair compares like for like)"))
+    typer.echo("coarse graining: " + (used + " (like for like)" if used.startswith("pair")
+               else used + " (PIV measures each pair's displacement; compare without CG, "
+               "or intrudem cg --velocity pair, compares like for like)"))
     figures = write_comparison(out, metrics, common)
     for phase, m in metrics.get("by_phase", {}).items():
         typer.echo(f"{phase}: {m['pairs']} pairs" + (

@@ -6,16 +6,18 @@ import math
 import numpy as np
 import pytest
 import tomli_w
+import xarray as xr
 
-from intrudem.io.netcdf import read_netcdf
+from intrudem.io.netcdf import read_netcdf, write_netcdf
 
 from support import SMALL, intrudem
 
 
 # ------------------------------------------------------------------ command line
-# the workflow tests' small bed, deeper, pulled slowly and filmed every 0.01 s
+# the workflow tests' small bed, deeper, pulled 8 mm and filmed every 0.01 s: long enough
+# for drag events (ruptures) within the filmed pairs
 SMALL = {**SMALL, "particles": {"count": 150},
-         "pulloff": {"velocity": 0.01, "duration": 0.06},
+         "pulloff": {"velocity": 0.02, "duration": 0.4},
          "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
                        "contacts": False},
          "checkpoint": {"interval": 120.0}}
@@ -49,12 +51,15 @@ def test_render_piv_compare_chain(small_run):
     for name in ("velocity_x", "velocity_y", "speed", "v_star"):
         assert ds[name].dims == ("time", "y", "x") and ds[name].attrs["units"]
     assert ds.x.attrs["units"] == "m" and ds.attrs["frame"] == "lab"
-    assert np.allclose(ds.camera_velocity_y, 0.01, rtol=1e-6)
+    assert np.allclose(ds.camera_velocity_y, 0.02, rtol=1e-6)
+    # the run and frames the images show, for compare's own coarse graining
+    assert ds.attrs["source_run"].endswith("run.h5") and list(ds.source_frames) == [
+        f["frame"] for f in meta["frames"]]
     r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--no-stresses",
                  "--out", str(cg))
     assert r.returncode == 0, r.stderr
     fields = read_netcdf(cg)
-    assert np.allclose(fields.intruder_velocity_y, 0.01) and fields.attrs["frame"] == "intruder"
+    assert np.allclose(fields.intruder_velocity_y, 0.02) and fields.attrs["frame"] == "intruder"
     r = intrudem("compare", str(piv), str(cg), "--out", str(out))
     assert r.returncode == 0, r.stderr
     m = json.loads((out / "metrics.json").read_text())
@@ -70,18 +75,33 @@ def test_render_piv_compare_chain(small_run):
                  "--out", str(pairs))
     assert r.returncode == 0, r.stderr
     assert np.allclose(read_netcdf(pairs).time, ds.time)  # the PIV pairs' times
-    r = intrudem("compare", str(piv), str(pairs), "--out", str(root / "cmp_pairs"),
-                 "--run", str(root / "run"))
+    # compare without CG coarse-grains the images' run itself, like for like by default,
+    # and labels the phases from that run's drag force
+    r = intrudem("compare", str(piv), "--out", str(root / "cmp_pairs"))
     assert r.returncode == 0, r.stderr
     like = json.loads((root / "cmp_pairs" / "metrics.json").read_text())
-    assert like["cg_velocity"].startswith("pair") and like["points"] == m["points"]
+    assert like["cg_velocity"].startswith("pair") and "(like for like)" in r.stdout
+    assert like["points"] == m["points"]
+    r = intrudem("compare", str(piv), str(pairs), "--out", str(root / "cmp_file"))
+    assert r.returncode == 0, r.stderr
+    same = json.loads((root / "cmp_file" / "metrics.json").read_text())
+    assert same["rms_v_star_difference"] == like["rms_v_star_difference"]
     # per phase of the run's drag force: every pair in exactly one phase
     by = like["by_phase"]
     assert sum(by[p]["pairs"] for p in ("loading", "rupture", "quiet")) == ds.sizes["time"]
     assert "loading:" in r.stdout
-    # on this run (deterministic) the pairs agree better with PIV: RMS(v*) 0.18 against
-    # 0.24 for the instantaneous velocities
-    assert like["rms_v_star_difference"] < m["rms_v_star_difference"]
+    r = intrudem("compare", str(piv), "--velocity", "instant", "--out", str(root / "cmp_i"))
+    assert r.returncode == 0, r.stderr
+    instant = json.loads((root / "cmp_i" / "metrics.json").read_text())
+    assert instant["cg_velocity"].startswith("instant") and "like for like" in r.stdout
+    # on this run (deterministic) the pairs agree better with PIV than the instantaneous
+    # velocities do, over all pairs (RMS(v*) 0.280 against 0.318) and in the ruptures'
+    # pairs (8 pairs: 0.323 against 0.353), where the beads accelerate and stop within
+    # the pair's interval
+    assert like["rms_v_star_difference"] < instant["rms_v_star_difference"]
+    assert by["rupture"]["pairs"] >= 3
+    assert (by["rupture"]["rms_v_star_difference"]
+            < instant["by_phase"]["rupture"]["rms_v_star_difference"])
 
 
 def test_report_on_a_run_without_contact_tables(small_run, tmp_path):
@@ -133,8 +153,16 @@ def test_piv_command_errors(tmp_path):
 def test_compare_and_render_command_errors(tmp_path):
     junk = tmp_path / "junk.nc"
     junk.write_text("not NetCDF")
+    bare = tmp_path / "bare.nc"  # PIV fields that do not say which run they show
+    zero = (("time", "y", "x"), np.zeros((2, 3, 3)))
+    write_netcdf(xr.Dataset({"velocity_x": zero, "velocity_y": zero},
+                            coords={"time": [0.0, 1.0], "y": [0, 1, 2], "x": [0, 1, 2]}),
+                 bare)
     for args, message in ((["compare", junk, junk], "not a NetCDF field file"),
                           (["compare", tmp_path / "none.nc", junk], "no such file"),
+                          (["compare", bare], "do not name the run frames"),
+                          (["compare", bare, bare, "--velocity", "pair"],
+                           "--velocity and --w apply"),
                           (["render", tmp_path / "none", "--out", tmp_path / "img"],
                            "none")):
         r = intrudem(*args, "--out", tmp_path / "cmp") if args[0] == "compare" \

@@ -184,7 +184,7 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     row1 = min(cam.height, math.floor(cam.height - (0.0 - lowest) * cam.scale))
     mask = [origin[0] - half_l * cam.scale, origin[0] + half_l * cam.scale,
             origin[1] - half_t * cam.scale, origin[1] + half_t * cam.scale]
-    meta = {"source": str(run.path), "units": {"scale": "px/m", "dt": "s", "time": "s",
+    meta = {"source": str(Path(run.path).resolve()), "units": {"scale": "px/m", "dt": "s", "time": "s",
                                                "camera_velocity": "m/s", "corner": "m",
                                                "origin": "px", "roi": "px", "mask": "px"},
             "pixel_coordinates": "x = column from the left edge, y = row from the top edge",
@@ -245,6 +245,18 @@ def piv_settings_from_camera(meta: dict, files, shape: tuple[int, int]) -> dict:
         raise IntrudemError(f"{CAMERA_FILE}: not a camera file written by intrudem render "
                             f"({err})") from None
     return kw
+
+
+def camera_source(meta: dict) -> dict:
+    """Where a camera.json's images come from, as attributes of the PIV dataset: the run
+    file (`source_run`) and its frames (`source_frames`), so that `intrudem compare` can
+    coarse-grain the same pairs; empty for a camera.json without them."""
+    try:
+        frames = np.array([int(f["frame"]) for f in meta["frames"]], dtype=np.int64)
+    except (KeyError, TypeError, ValueError):
+        return {}
+    return {"source_run": str(meta["source"]), "source_frames": frames} if meta.get(
+        "source") else {}
 
 
 def intruder_heights(meta: dict) -> list[float]:

@@ -37,6 +37,47 @@ def phases_of_run(run, drag=None):
     return lambda times: label_phases(times, result, axis=axis).labels
 
 
+def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
+                   progress=None):
+    """(fields, run path): the coarse graining that compares like for like with a PIV
+    dataset of images `intrudem render` drew from a run (its `source_run` and
+    `source_frames`, or the run file `run`). The same frames, in the intruder frame for
+    a camera that follows the intruder (else the lab frame), on the default domain,
+    kernel width w [m] and spacing dx [m]. velocity 'pair' coarse-grains each image
+    pair's displacements over its interval, at its middle time (what PIV measures);
+    'instant' the velocities at the frames. No stresses."""
+    from ..cg import CoarseGraining, default_domain, fields_from_run
+    from ..io.runfile import open_run
+
+    if velocity not in ("pair", "instant"):
+        raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got {velocity!r}")
+    frames = np.atleast_1d(piv.attrs.get("source_frames", [])).astype(np.int64)
+    run = run or piv.attrs.get("source_run")
+    if run is None or len(frames) < 2:
+        raise IntrudemError("compare: the PIV fields do not name the run frames their "
+                            "images show (images not from intrudem render, or older PIV "
+                            "fields); give the coarse-grained fields (intrudem cg)")
+    with open_run(run) as whole:
+        if frames.max() >= whole.n_frames:
+            raise IntrudemError(f"{whole.path}: has {whole.n_frames} frames, the PIV "
+                                f"images show frames up to {frames.max()}: not this run")
+        t = whole.frame_time[frames]
+        dt = float(piv.attrs.get("dt", np.mean(np.diff(t))))
+        if len(piv.time) != len(t) - 1 or np.max(np.abs(
+                0.5 * (t[1:] + t[:-1]) - piv.time.values)) > 0.01 * dt:
+            raise IntrudemError(f"{whole.path}: its frames {frames[0]} to {frames[-1]} are "
+                                "not at the times of the PIV pairs: not the run the "
+                                "images were rendered from")
+        r = whole.frames(frames)  # a view: its pairs are the images' pairs
+        frame = "intruder" if _moving_camera(piv) else "lab"
+        cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame), w=w, dx=dx,
+                            frame=frame)
+        picked = range(r.n_frames - 1) if velocity == "pair" else range(r.n_frames)
+        fields = fields_from_run(r, cg, picked, stresses=False, velocity=velocity,
+                                 progress=progress)
+        return fields, str(whole.path)
+
+
 def lab_velocity(ds, kind: str):
     """(vx, vy) DataArrays [m/s] of a PIV ('piv') or coarse-grained ('cg') dataset in
     the lab frame."""
