@@ -432,7 +432,8 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
     from .io.netcdf import read_netcdf
     from .io.runfile import open_run
-    from .piv.compare import Comparison, fields_for_piv, phases_of_run, write_comparison
+    from .piv.compare import (Comparison, fields_for_piv, pair_quality, phases_of_run,
+                              write_comparison)
 
     a = read_netcdf(piv)
     cmp = Comparison(_numbers("--thresholds", thresholds, 2, "low,high"), spacing)
@@ -461,6 +462,16 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     typer.echo("coarse graining: " + (used + " (like for like)" if used.startswith("pair")
                else used + " (PIV measures each pair's displacement; compare without CG, "
                "or intrudem cg --velocity pair, compares like for like)"))
+    if run is not None and "source_frames" in a.attrs:  # the pairs against PIV's limits
+        metrics["pair_quality"] = quality = pair_quality(a, run, phase_of)
+        moved = quality["per_pair"]["rearrangement [px]"]
+        typer.echo(f"beads' rearrangement between images: median "
+                   f"{quality['median rearrangement [px]']:.2f} px"
+                   + "".join(f", {p} {m['median rearrangement [px]']:.2f}"
+                             for p, m in quality.get("by_phase", {}).items() if m["pairs"])
+                   + f"; {quality['pairs_beyond_rearrangement_limit']} of {len(moved)} "
+                   f"pairs beyond the {quality['rearrangement_limit [px]']:g} px within "
+                   "which PIV is good to 0.1 px")
     figures = write_comparison(out, metrics, common)
     for phase, m in metrics.get("by_phase", {}).items():
         typer.echo(f"{phase}: {m['pairs']} pairs" + (

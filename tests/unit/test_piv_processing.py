@@ -14,7 +14,7 @@ import xarray as xr
 from intrudem.errors import IntrudemError
 from intrudem.piv import PIV, Camera
 from intrudem.piv.camera import random_packing
-from intrudem.piv.compare import Comparison, lab_velocity
+from intrudem.piv.compare import Comparison, lab_velocity, non_affine
 from intrudem.piv.process import MASKED
 
 TOL_PX = 0.1  # RMS displacement error [px]
@@ -287,3 +287,23 @@ def test_comparison_by_phase_on_known_fields():
     assert by["quiet"]["rms_v_star_difference"] < 1e-9
     assert math.isclose(by["rupture"]["rms_v_star_difference"], 0.2, rel_tol=1e-6)
     assert m["phase [per time]"] == ["loading", "loading", "rupture", "quiet"]
+
+
+def test_non_affine_motion_of_known_fields():
+    """The beads' rearrangement PIV cannot follow (compare.non_affine): zero (to 1e-12 px)
+    for a rigid translation and for a uniform shear, an affine motion, and the jitter's
+    s.d. j for independent random displacements of about 1000 beads (within 5 %: the
+    sampling error of the RMS over 2000 components is about 2 %)."""
+    pos, _ = random_packing(0.04, 0.03, seed=3)  # 2-4 mm beads [m]
+    sigma = 16 / (35 / 3e-3)  # half a 32 px window at 35 px per 3 mm [m]
+    inner = (0.01, 0.03, 0.008, 0.022)
+    shift = np.broadcast_to([2.0, -1.0], pos.shape)
+    assert non_affine(pos, shift, sigma, inner) < 1e-12
+    shear = np.column_stack([5.0 * pos[:, 1] / 0.03, np.zeros(len(pos))])
+    assert non_affine(pos, shift + shear, sigma) < 1e-12  # also at the edges
+    assert math.isnan(non_affine(pos, shift, sigma, (1.0, 2.0, 1.0, 2.0)))  # no bead in box
+    pos, _ = random_packing(0.12, 0.1, seed=3)
+    j = 0.3
+    for seed in (0, 1):
+        jitter = np.random.default_rng(seed).normal(0.0, j, pos.shape)
+        assert abs(non_affine(pos, jitter, sigma) - j) < 0.05 * j

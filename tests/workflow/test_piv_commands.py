@@ -82,6 +82,14 @@ def test_render_piv_compare_chain(small_run):
     like = json.loads((root / "cmp_pairs" / "metrics.json").read_text())
     assert like["cg_velocity"].startswith("pair") and "(like for like)" in r.stdout
     assert like["points"] == m["points"]
+    # each pair against PIV's limits: the beads' rearrangement between the images, more
+    # in the ruptures than where the bed is quiet (deterministic run: 0.64 px against
+    # 0.38 px median)
+    quality = like["pair_quality"]
+    assert len(quality["per_pair"]["rearrangement [px]"]) == ds.sizes["time"]
+    assert (quality["by_phase"]["rupture"]["median rearrangement [px]"]
+            > quality["by_phase"]["quiet"]["median rearrangement [px]"])
+    assert "rearrangement" in r.stdout
     r = intrudem("compare", str(piv), str(pairs), "--out", str(root / "cmp_file"))
     assert r.returncode == 0, r.stderr
     same = json.loads((root / "cmp_file" / "metrics.json").read_text())

@@ -37,6 +37,43 @@ def phases_of_run(run, drag=None):
     return lambda times: label_phases(times, result, axis=axis).labels
 
 
+# the largest non-affine motion of the beads between two images (RMS per component) at
+# which PIV still recovers the displacement to 0.1 px (benchmarks/piv_limits.py)
+REARRANGEMENT_LIMIT = 0.2  # [px]
+
+
+def source_frames(piv, whole):
+    """The view of the open run `whole` with the frames a PIV dataset's images show (its
+    `source_frames`), checked against the PIV pairs' times; IntrudemError otherwise."""
+    frames = np.atleast_1d(piv.attrs.get("source_frames", [])).astype(np.int64)
+    if len(frames) < 2:
+        raise IntrudemError(_NO_SOURCE)
+    if frames.max() >= whole.n_frames:
+        raise IntrudemError(f"{whole.path}: has {whole.n_frames} frames, the PIV images "
+                            f"show frames up to {frames.max()}: not this run")
+    t = whole.frame_time[frames]
+    dt = float(piv.attrs.get("dt", np.mean(np.diff(t))))
+    if len(piv.time) != len(t) - 1 or np.max(np.abs(
+            0.5 * (t[1:] + t[:-1]) - piv.time.values)) > 0.01 * dt:
+        raise IntrudemError(f"{whole.path}: its frames {frames[0]} to {frames[-1]} are not "
+                            "at the times of the PIV pairs: not the run the images were "
+                            "rendered from")
+    return whole.frames(frames)  # a view: its pairs are the images' pairs
+
+
+_NO_SOURCE = ("compare: the PIV fields do not name the run frames their images show "
+              "(images not from intrudem render, or older PIV fields); give the "
+              "coarse-grained fields (intrudem cg)")
+
+
+def _source_run(piv, run):
+    """The run file a PIV dataset's images come from: `run`, or its source_run."""
+    run = run or piv.attrs.get("source_run")
+    if run is None:
+        raise IntrudemError(_NO_SOURCE)
+    return run
+
+
 def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
                    progress=None):
     """(fields, run path): the coarse graining that compares like for like with a PIV
@@ -51,24 +88,8 @@ def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
 
     if velocity not in ("pair", "instant"):
         raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got {velocity!r}")
-    frames = np.atleast_1d(piv.attrs.get("source_frames", [])).astype(np.int64)
-    run = run or piv.attrs.get("source_run")
-    if run is None or len(frames) < 2:
-        raise IntrudemError("compare: the PIV fields do not name the run frames their "
-                            "images show (images not from intrudem render, or older PIV "
-                            "fields); give the coarse-grained fields (intrudem cg)")
-    with open_run(run) as whole:
-        if frames.max() >= whole.n_frames:
-            raise IntrudemError(f"{whole.path}: has {whole.n_frames} frames, the PIV "
-                                f"images show frames up to {frames.max()}: not this run")
-        t = whole.frame_time[frames]
-        dt = float(piv.attrs.get("dt", np.mean(np.diff(t))))
-        if len(piv.time) != len(t) - 1 or np.max(np.abs(
-                0.5 * (t[1:] + t[:-1]) - piv.time.values)) > 0.01 * dt:
-            raise IntrudemError(f"{whole.path}: its frames {frames[0]} to {frames[-1]} are "
-                                "not at the times of the PIV pairs: not the run the "
-                                "images were rendered from")
-        r = whole.frames(frames)  # a view: its pairs are the images' pairs
+    with open_run(_source_run(piv, run)) as whole:
+        r = source_frames(piv, whole)
         frame = "intruder" if _moving_camera(piv) else "lab"
         cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame), w=w, dx=dx,
                             frame=frame)
@@ -76,6 +97,102 @@ def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
         fields = fields_from_run(r, cg, picked, stresses=False, velocity=velocity,
                                  progress=progress)
         return fields, str(whole.path)
+
+
+def non_affine(position, displacement, sigma: float, box=None) -> float:
+    """The beads' non-affine displacement, RMS per component, over those whose position
+    (N, 2) lies in box (x0, x1, y0, y1) (default all); units of displacement (N, 2). A
+    bead's is its displacement less the affine fit to its neighbours' (weighted least
+    squares, Gaussian weights of s.d. sigma cut at 3 sigma, the bead left out, as in
+    Falk and Langer's D2_min), taken at the bead and scaled by the fit's own noise: zero
+    for any linear field, j for independent jitters of s.d. j. Beads with under three
+    neighbours are left out."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(position)
+    near = tree.sparse_distance_matrix(tree, 3 * sigma, output_type="coo_matrix")
+    other = near.row != near.col  # the bead itself comes with distance 0: left out
+    i, j = near.row[other], near.col[other]
+    w = np.exp(-0.5 * (near.data[other] / sigma) ** 2)
+    n = len(position)
+    # the weighted normal equations of u_j = a + B (x_j - x_i) about each bead i
+    # (pairs, 3), offsets in units of sigma: a well-scaled system
+    basis = np.column_stack([np.ones(len(i)), (position[j] - position[i]) / sigma])
+    outer = basis[:, :, None] * basis[:, None, :]
+    gram, spread = np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
+    moment = np.zeros((n, 3, 2))
+    np.add.at(gram, i, w[:, None, None] * outer)
+    np.add.at(spread, i, (w * w)[:, None, None] * outer)
+    np.add.at(moment, i, w[:, None, None] * basis[:, :, None] * displacement[j][:, None, :])
+    count = np.bincount(i, minlength=n)
+    ok = count >= 3
+    ok[ok] = np.abs(np.linalg.det(gram[ok])) > 1e-9 * np.einsum("kii->k", gram[ok]) ** 3
+    if box is not None:
+        x, y = position.T
+        ok &= (x >= box[0]) & (x <= box[1]) & (y >= box[2]) & (y <= box[3])
+    if not ok.any():
+        return float("nan")
+    inverse = np.linalg.inv(gram[ok])
+    fit = (inverse @ moment[ok])[:, 0, :]  # a: the fit at the bead
+    # the fit's own noise: for independent jitters the residual's variance is j^2 (1 +
+    # h), h = (G^-1 S G^-1)_00 of the weighted least squares; divided out, so that
+    # jitters of s.d. j read j
+    h = (inverse @ spread[ok] @ inverse)[:, 0, 0]
+    rest2 = (displacement[ok] - fit) ** 2 / (1.0 + h)[:, None]
+    return float(np.sqrt(np.mean(rest2)))
+
+
+def rearrangement(piv, run=None) -> np.ndarray:
+    """(T,) [px]: for each PIV pair, the beads' non-affine motion between its two images,
+    which PIV cannot follow: `non_affine` of their displacements [px] with sigma half the
+    final PIV window, over the beads in the PIV field's region. PIV recovers the
+    displacement to 0.1 px up to REARRANGEMENT_LIMIT. The run as for fields_for_piv."""
+    from ..io.runfile import open_run
+
+    scale = float(piv.attrs["scale"])  # [px/m]
+    sigma = 0.5 * float(np.atleast_1d(piv.attrs["windows_px"])[-1]) / scale  # [m]
+    box = [float(piv.x.min()), float(piv.x.max()), float(piv.y.min()), float(piv.y.max())]
+    moving = _moving_camera(piv)  # PIV coordinates from the intruder's centre
+    out = []
+    with open_run(_source_run(piv, run)) as whole:
+        r = source_frames(piv, whole)
+        for k in range(r.n_frames - 1):
+            f = r.pair(k)
+            u = f.velocity * (r.frame_time[k + 1] - r.frame_time[k]) * scale  # [px]
+            pos = f.position - (np.array(r.intruder_motion(f)[:2]) if moving else 0.0)
+            out.append(non_affine(pos, u, sigma, box))
+    return np.array(out)
+
+
+def pair_quality(piv, run=None, phase_of=None) -> dict:
+    """Each PIV pair against PIV's measured limits, JSON-able: the beads' rearrangement
+    between its images [px] (`rearrangement`; needs the run), and from the PIV dataset
+    its valid fraction and largest displacement [px]; with phase_of (as for
+    Comparison.compute) the median of each per phase and the share of pairs beyond the
+    rearrangement limit."""
+    per_pair = {"rearrangement [px]": rearrangement(piv, run)}
+    for name, key in (("valid_fraction", "valid_fraction [1]"),
+                      ("max_displacement", "max_displacement [px]")):
+        if name in piv:  # PIV fields older than these records have none
+            per_pair[key] = np.asarray(piv[name].values, dtype=float)
+    beyond = per_pair["rearrangement [px]"] > REARRANGEMENT_LIMIT
+    out = {"median rearrangement [px]": float(np.nanmedian(per_pair["rearrangement [px]"])),
+           "rearrangement_limit [px]": REARRANGEMENT_LIMIT,
+           "pairs_beyond_rearrangement_limit": int(beyond.sum()),
+           "per_pair": {k: [None if not np.isfinite(x) else float(x) for x in v]
+                        for k, v in per_pair.items()}}
+    if phase_of is not None:
+        labels = np.asarray(phase_of(piv.time.values))
+        out["by_phase"] = {
+            phase: {"pairs": int((labels == phase).sum()),
+                    **{f"median {k}": (float(np.nanmedian(v[labels == phase]))
+                                       if (labels == phase).any() else None)
+                       for k, v in per_pair.items()},
+                    "share_beyond_rearrangement_limit": (
+                        float(beyond[labels == phase].mean())
+                        if (labels == phase).any() else None)}
+            for phase in PHASES}
+    return out
 
 
 def lab_velocity(ds, kind: str):
