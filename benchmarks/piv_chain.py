@@ -43,16 +43,16 @@ def intrudem(*args):
 
 
 def window(run: Path, burst: int, out: Path, w: float | None, reuse: bool) -> dict:
-    """One burst: render, PIV, and compare with both coarse grainings (with reuse, a
-    window whose comparisons are there already is only read)."""
-    done = all((out / f"compare_{kind}" / "metrics.json").exists() for kind in KINDS)
-    if not (reuse and done):
+    """One burst: render, PIV, and compare with both coarse grainings (with reuse, the
+    PIV field and the comparisons already in `out` are kept)."""
+    if not (reuse and (out / "piv.nc").exists()):
         if out.exists():
             shutil.rmtree(out)
         out.mkdir(parents=True)
         intrudem("render", run, "--burst", burst, "--out", out / "images")
         intrudem("piv", out / "images", "--out", out / "piv.nc")
-        for kind in KINDS:
+    for kind in KINDS:
+        if not (reuse and (out / f"compare_{kind}" / "metrics.json").exists()):
             intrudem("compare", out / "piv.nc", "--velocity", kind,
                      *(["--w", w] if w else []), "--out", out / f"compare_{kind}")
     result, metrics = {}, {}
@@ -134,8 +134,9 @@ def main(argv=None):
     ap.add_argument("--w", type=float, default=None, help="kernel width [m] (default 1.5 d)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/_runs/piv_chain")
     ap.add_argument("--figure", type=Path, default=None)
-    ap.add_argument("--reuse", action="store_true", help="read the windows already "
-                    "compared in OUT instead of doing them again (an interrupted run)")
+    ap.add_argument("--reuse", action="store_true", help="keep the PIV fields and "
+                    "comparisons already in OUT (an interrupted run; delete the "
+                    "compare_* folders to compare again)")
     args = ap.parse_args(argv)
     report, t0 = {}, time.perf_counter()
     for run in args.runs:

@@ -307,3 +307,20 @@ def test_non_affine_motion_of_known_fields():
     for seed in (0, 1):
         jitter = np.random.default_rng(seed).normal(0.0, j, pos.shape)
         assert abs(non_affine(pos, jitter, sigma) - j) < 0.05 * j
+
+
+def test_a_masked_node_stays_one_node_on_the_common_grid():
+    """PIV's grid (16 px at 11667 px/m, from an origin that is no round number) is the
+    common grid: a masked block of 3 x 2 nodes drops exactly those 6 points, not a ring
+    around them (linear interpolation a rounding error off a node would)."""
+    h = 16 / (35 / 3e-3)
+    x, y = -0.0456 + h * np.arange(40), -0.0192 + h * np.arange(30)
+    piv = field(np.full(len(x), 0.5), x, y)
+    vy = piv.velocity_y.values.copy()
+    vy[0, 10:12, 20:23] = np.nan
+    piv["velocity_y"] = (piv.velocity_y.dims, vy)
+    fine_x, fine_y = np.linspace(-0.05, 0.02, 281), np.linspace(-0.025, 0.025, 201)
+    m, common = Comparison().compute(piv, field(np.full(len(fine_x), 0.5), fine_x, fine_y))
+    assert m["grid"]["nx"] == len(x) and m["grid"]["ny"] == len(y)
+    assert m["points"] == len(x) * len(y) - 6
+    assert int(np.isnan(common.v_star_piv).sum()) == 6

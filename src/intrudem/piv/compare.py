@@ -284,7 +284,7 @@ class Comparison:
         # clipped: a node a rounding error beyond the common region would read NaN
         gx = np.minimum(x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1), x1)
         gy = np.minimum(y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1), y1)
-        grid = {k: v.interp(x=gx, y=gy) for k, v in vel.items()}
+        grid = {k: _resample(v, {"x": gx, "y": gy}, h) for k, v in vel.items()}
         on = {k: np.hypot(v.vx.values, v.vy.values) for k, v in grid.items()}
         v_star = {k: s / ref for k, s in on.items()}
         both = np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])
@@ -410,6 +410,20 @@ class Comparison:
         piv = piv.sel(time=keep)
         cg = cg.interp(time=piv.time.values)
         return {"piv": piv, "cg": cg}, [float(t) for t in piv.time.values]
+
+
+def _resample(v, nodes: dict, h: float):
+    """v on the common grid's nodes {dim: (n,) [m]}: along a dimension whose nodes are
+    its own (to 1e-6 of the spacing h) its values as they are, along any other linear
+    interpolation. Interpolating at a node that rounding puts a hair off would spread a
+    masked (NaN) neighbour onto it."""
+    for dim, g in nodes.items():
+        try:
+            v = v.sel({dim: g}, method="nearest", tolerance=1e-6 * h).assign_coords(
+                {dim: g})
+        except KeyError:  # not its nodes
+            v = v.interp({dim: g})
+    return v
 
 
 def _spacing(coord) -> float:
