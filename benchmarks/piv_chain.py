@@ -57,7 +57,8 @@ def window(run: Path, burst: int, out: Path, w: float | None, reuse: bool) -> di
                      *(["--w", w] if w else []), "--out", out / f"compare_{kind}")
     result, metrics = {}, {}
     for kind in KINDS:
-        metrics[kind] = m = json.loads((out / f"compare_{kind}" / "metrics.json").read_text())
+        m = json.loads((out / f"compare_{kind}" / "metrics.json").read_text())
+        metrics[kind] = m
         result[kind] = {
             "cg_velocity": m["cg_velocity"], "rms": m["rms_v_star_difference"],
             "r": m["correlation"], "time_mean_r": m["time_mean"]["correlation"],

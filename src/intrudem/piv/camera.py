@@ -184,9 +184,9 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     row1 = min(cam.height, math.floor(cam.height - (0.0 - lowest) * cam.scale))
     mask = [origin[0] - half_l * cam.scale, origin[0] + half_l * cam.scale,
             origin[1] - half_t * cam.scale, origin[1] + half_t * cam.scale]
-    meta = {"source": str(Path(run.path).resolve()), "units": {"scale": "px/m", "dt": "s", "time": "s",
-                                               "camera_velocity": "m/s", "corner": "m",
-                                               "origin": "px", "roi": "px", "mask": "px"},
+    units = {"scale": "px/m", "dt": "s", "time": "s", "camera_velocity": "m/s",
+             "corner": "m", "origin": "px", "roi": "px", "mask": "px"}
+    meta = {"source": str(Path(run.path).resolve()), "units": units,
             "pixel_coordinates": "x = column from the left edge, y = row from the top edge",
             "scale": cam.scale, "dt": dt, "image_size": [cam.width, cam.height],
             "d_mean": d_mean, "px_per_d": px_per_d, "noise": noise, "seed": seed,

@@ -41,6 +41,10 @@ def phases_of_run(run, drag=None):
 # which PIV still recovers the displacement to 0.1 px (benchmarks/piv_limits.py)
 REARRANGEMENT_LIMIT = 0.2  # [px]
 
+_NO_SOURCE = ("compare: the PIV fields do not name the run frames their images show "
+              "(images not from intrudem render, or older PIV fields); give the "
+              "coarse-grained fields (intrudem cg)")
+
 
 def source_frames(piv, whole):
     """The view of the open run `whole` with the frames a PIV dataset's images show (its
@@ -59,11 +63,6 @@ def source_frames(piv, whole):
                             "at the times of the PIV pairs: not the run the images were "
                             "rendered from")
     return whole.frames(frames)  # a view: its pairs are the images' pairs
-
-
-_NO_SOURCE = ("compare: the PIV fields do not name the run frames their images show "
-              "(images not from intrudem render, or older PIV fields); give the "
-              "coarse-grained fields (intrudem cg)")
 
 
 def _source_run(piv, run):
@@ -87,7 +86,8 @@ def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
     from ..io.runfile import open_run
 
     if velocity not in ("pair", "instant"):
-        raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got {velocity!r}")
+        raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got "
+                            f"{velocity!r}")
     with open_run(_source_run(piv, run)) as whole:
         r = source_frames(piv, whole)
         frame = "intruder" if _moving_camera(piv) else "lab"
