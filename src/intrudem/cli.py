@@ -427,8 +427,9 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                     None, help="without CG: pair (default: each image pair's displacements "
                     "over its interval, what PIV measures) or instant (the frames' "
                     "velocities)"),
-                w: Optional[float] = typer.Option(None, help="without CG: kernel width [m]; "
-                                                  "default 1.5 d")):
+                w: Optional[float] = typer.Option(
+                    None, help="without CG: kernel width [m]; default the PIV's final "
+                    "window (2.7 mm with the defaults)")):
     """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
     from .io.netcdf import read_netcdf
     from .io.runfile import open_run
@@ -451,9 +452,8 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
         with open_run(run) as r:
             phase_of = phases_of_run(r)
     metrics, common = cmp.compute(a, b, phase_of)
-    width = "1.5 d" if w is None else f"{w:g} m"
     metrics["inputs"] = {"piv": str(piv), "cg": str(cg) if cg else
-                         f"{run} (coarse-grained by compare, w = {width})",
+                         f"{run} (coarse-grained by compare, w = {b.attrs['w']:.4g} m)",
                          "run": None if run is None else str(run)}
     # PIV measures each pair's displacement: like for like is the pairs' coarse graining
     # (the default without CG, intrudem cg --velocity pair); older fields are instantaneous

@@ -71,8 +71,9 @@ def test_render_piv_compare_chain(small_run):
     assert m["cg_velocity"].startswith("instant") and "like for like" in r.stdout
     # the pairs' displacements at the pairs' middle times: like for like (issue 17)
     pairs = root / "cg_pairs.nc"
+    w = 32 / float(ds.attrs["scale"])  # the final PIV window [m]: compare's kernel width
     r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--velocity", "pair",
-                 "--out", str(pairs))
+                 "--w", repr(w), "--out", str(pairs))
     assert r.returncode == 0, r.stderr
     assert np.allclose(read_netcdf(pairs).time, ds.time)  # the PIV pairs' times
     # compare without CG coarse-grains the images' run itself, like for like by default,
@@ -81,6 +82,7 @@ def test_render_piv_compare_chain(small_run):
     assert r.returncode == 0, r.stderr
     like = json.loads((root / "cmp_pairs" / "metrics.json").read_text())
     assert like["cg_velocity"].startswith("pair") and "(like for like)" in r.stdout
+    assert f"w = {w:.4g} m" in like["inputs"]["cg"]  # the kernel as wide as PIV's window
     assert like["points"] == m["points"]
     # each pair against PIV's limits: the beads' rearrangement between the images, more
     # in the ruptures than where the bed is quiet (deterministic run: 0.64 px against
@@ -103,8 +105,8 @@ def test_render_piv_compare_chain(small_run):
     instant = json.loads((root / "cmp_i" / "metrics.json").read_text())
     assert instant["cg_velocity"].startswith("instant") and "like for like" in r.stdout
     # on this run (deterministic) the pairs agree better with PIV than the instantaneous
-    # velocities do, over all pairs (RMS(v*) 0.280 against 0.318) and in the ruptures'
-    # pairs (8 pairs: 0.323 against 0.353), where the beads accelerate and stop within
+    # velocities do, over all pairs (RMS(v*) 0.197 against 0.257) and in the ruptures'
+    # pairs (8 pairs: 0.233 against 0.284), where the beads accelerate and stop within
     # the pair's interval
     assert like["rms_v_star_difference"] < instant["rms_v_star_difference"]
     assert by["rupture"]["pairs"] >= 3

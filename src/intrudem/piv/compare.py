@@ -73,15 +73,28 @@ def _source_run(piv, run):
     return run
 
 
+def piv_kernel_width(piv) -> float:
+    """The coarse-graining kernel width w [m] (the Gaussian's s.d.) that sees the flow
+    as a PIV dataset does: its final window's side, windows_px[-1] / scale (2.7 mm with
+    the defaults at 35 px per 3 mm bead). Wider kernels mix the upward flow above the
+    intruder with the downward flow beside it; narrower ones grain the field at the
+    bead scale (docs/piv.md, "Many windows on many beds")."""
+    if "windows_px" not in piv.attrs or "scale" not in piv.attrs:
+        raise IntrudemError("compare: the PIV fields do not give their windows and scale "
+                            "(windows_px, scale); give the kernel width (--w)")
+    return float(np.atleast_1d(piv.attrs["windows_px"])[-1]) / float(piv.attrs["scale"])
+
+
 def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
                    progress=None):
     """(fields, run path): the coarse graining that compares like for like with a PIV
     dataset of images `intrudem render` drew from a run (its `source_run` and
     `source_frames`, or the run file `run`). The same frames, in the intruder frame for
     a camera that follows the intruder (else the lab frame), on the default domain,
-    kernel width w [m] and spacing dx [m]. velocity 'pair' coarse-grains each image
-    pair's displacements over its interval, at its middle time (what PIV measures);
-    'instant' the velocities at the frames. No stresses."""
+    spacing dx [m] and kernel width w [m], by default `piv_kernel_width`. velocity
+    'pair' coarse-grains each image pair's displacements over its interval, at its
+    middle time (what PIV measures); 'instant' the velocities at the frames. No
+    stresses."""
     from ..cg import CoarseGraining, default_domain, fields_from_run
     from ..io.runfile import open_run
 
@@ -91,8 +104,8 @@ def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
     with open_run(_source_run(piv, run)) as whole:
         r = source_frames(piv, whole)
         frame = "intruder" if _moving_camera(piv) else "lab"
-        cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame), w=w, dx=dx,
-                            frame=frame)
+        cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame),
+                            w=w or piv_kernel_width(piv), dx=dx, frame=frame)
         picked = range(r.n_frames - 1) if velocity == "pair" else range(r.n_frames)
         fields = fields_from_run(r, cg, picked, stresses=False, velocity=velocity,
                                  progress=progress)
