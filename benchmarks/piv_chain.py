@@ -169,12 +169,29 @@ def main(argv=None):
     print("\nEach pair, like for like, against the beads' rearrangement\n")
     print("\n".join(by_rearrangement(rows)))
     if len(report) > 1:
-        print("\nPer run, like for like: median time-mean r of the loading pairs "
-              "(quartiles, windows)\n")
-        for run, windows in report.items():
-            print(f"- {Path(run).name}: "
-                  + quartiles(w["pair"]["by_phase"]["loading"].get("time_mean_r")
-                              for w in windows.values()))
+        print("\n" + "\n".join(per_run(report)))
+
+
+def per_run(report: dict) -> list[str]:
+    """Markdown: per run, the medians over its windows."""
+    def median(windows, get, digits=2):
+        v = [x for x in (get(w) for w in windows) if x is not None]
+        return f"{np.median(v):.{digits}f}" if v else "-"
+
+    lines = ["| run | loading r, like for like (quartiles, windows) | rupture r, pair / "
+             "instant | time-mean RMS(v*), pair / instant | RMS(v*) all pairs, pair / "
+             "instant | rearrangement, loading / rupture [px] |", "|---|---|---|---|---|---|"]
+    for run, windows in report.items():
+        ws = list(windows.values())
+        both = [" / ".join(median(ws, lambda w, k=k: get(w[k])) for k in KINDS)
+                for get in (lambda m: m["by_phase"]["rupture"].get("time_mean_r"),
+                            lambda m: m["time_mean_rms"], lambda m: m["rms"])]
+        lines.append(f"| {Path(run).name} | "
+                     + quartiles(w["pair"]["by_phase"]["loading"].get("time_mean_r")
+                                 for w in ws) + " | " + " | ".join(both) + " | "
+                     + " / ".join(median(ws, lambda w, p=p: w["rearrangement [px]"][p])
+                                  for p in ("loading", "rupture")) + " |")
+    return lines
 
 
 if __name__ == "__main__":
