@@ -434,24 +434,26 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     from .io.netcdf import read_netcdf
     from .io.runfile import open_run
     from .piv.compare import (Comparison, fields_for_piv, pair_quality, phases_of_run,
-                              write_comparison)
+                              source_run, write_comparison)
 
     a = read_netcdf(piv)
     cmp = Comparison(_numbers("--thresholds", thresholds, 2, "low,high"), spacing)
-    if cg is None:  # like for like unless told otherwise
-        b, run = fields_for_piv(a, run, velocity or "pair", w=w)
-    elif velocity is not None or w is not None:
+    if cg is not None and (velocity is not None or w is not None):
         _fail("--velocity and --w apply when compare coarse-grains the run itself: give "
               "no coarse-grained fields, or choose them at intrudem cg")
+    if cg is None:  # like for like unless told otherwise: the images' own run
+        run = run or source_run(a)
     else:
-        b = read_netcdf(cg)
         source = a.attrs.get("source_run")  # for the phases, when it is still there
         run = run or (source if source and Path(source).exists() else None)
-    phase_of = None
-    if run is not None:
-        with open_run(run) as r:
-            phase_of = phases_of_run(r)
-    metrics, common = cmp.compute(a, b, phase_of)
+    quality = None
+    with open_run(run) if run is not None else contextlib.nullcontext() as whole:
+        b = fields_for_piv(a, whole, velocity or "pair", w=w) if cg is None \
+            else read_netcdf(cg)
+        phase_of = phases_of_run(whole) if whole is not None else None
+        metrics, common = cmp.compute(a, b, phase_of)
+        if whole is not None and "source_frames" in a.attrs:  # against PIV's limits
+            metrics["pair_quality"] = quality = pair_quality(a, whole, phase_of)
     metrics["inputs"] = {"piv": str(piv), "cg": str(cg) if cg else
                          f"{run} (coarse-grained by compare, w = {b.attrs['w']:.4g} m)",
                          "run": None if run is None else str(run)}
@@ -462,8 +464,7 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     typer.echo("coarse graining: " + (used + " (like for like)" if used.startswith("pair")
                else used + " (PIV measures each pair's displacement; compare without CG, "
                "or intrudem cg --velocity pair, compares like for like)"))
-    if run is not None and "source_frames" in a.attrs:  # the pairs against PIV's limits
-        metrics["pair_quality"] = quality = pair_quality(a, run, phase_of)
+    if quality is not None:
         moved = quality["per_pair"]["rearrangement [px]"]
         typer.echo(f"beads' rearrangement between images: median "
                    f"{quality['median rearrangement [px]']:.2f} px"

@@ -65,12 +65,11 @@ def source_frames(piv, whole):
     return whole.frames(frames)  # a view: its pairs are the images' pairs
 
 
-def _source_run(piv, run):
-    """The run file a PIV dataset's images come from: `run`, or its source_run."""
-    run = run or piv.attrs.get("source_run")
-    if run is None:
+def source_run(piv) -> str:
+    """The run file a PIV dataset's images were rendered from (its `source_run`)."""
+    if not piv.attrs.get("source_run"):
         raise IntrudemError(_NO_SOURCE)
-    return run
+    return str(piv.attrs["source_run"])
 
 
 def piv_kernel_width(piv) -> float:
@@ -85,31 +84,28 @@ def piv_kernel_width(piv) -> float:
     return float(np.atleast_1d(piv.attrs["windows_px"])[-1]) / float(piv.attrs["scale"])
 
 
-def fields_for_piv(piv, run=None, velocity: str = "pair", *, w=None, dx=None,
+def fields_for_piv(piv, whole, velocity: str = "pair", *, w=None, dx=None,
                    progress=None):
-    """(fields, run path): the coarse graining that compares like for like with a PIV
-    dataset of images `intrudem render` drew from a run (its `source_run` and
-    `source_frames`, or the run file `run`). The same frames, in the intruder frame for
+    """The coarse graining that compares like for like with a PIV dataset of images
+    `intrudem render` drew from the open run `whole` (`source_run`, `source_frames`,
+    checked by `source_frames`). The same frames, in the intruder frame for
     a camera that follows the intruder (else the lab frame), on the default domain,
     spacing dx [m] and kernel width w [m], by default `piv_kernel_width`. velocity
     'pair' coarse-grains each image pair's displacements over its interval, at its
     middle time (what PIV measures); 'instant' the velocities at the frames. No
     stresses."""
     from ..cg import CoarseGraining, default_domain, fields_from_run
-    from ..io.runfile import open_run
 
     if velocity not in ("pair", "instant"):
         raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got "
                             f"{velocity!r}")
-    with open_run(_source_run(piv, run)) as whole:
-        r = source_frames(piv, whole)
-        frame = "intruder" if _moving_camera(piv) else "lab"
-        cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame),
-                            w=w or piv_kernel_width(piv), dx=dx, frame=frame)
-        picked = range(r.n_frames - 1) if velocity == "pair" else range(r.n_frames)
-        fields = fields_from_run(r, cg, picked, stresses=False, velocity=velocity,
-                                 progress=progress)
-        return fields, str(whole.path)
+    r = source_frames(piv, whole)
+    frame = "intruder" if _moving_camera(piv) else "lab"
+    cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame),
+                        w=w or piv_kernel_width(piv), dx=dx, frame=frame)
+    picked = range(r.n_frames - 1) if velocity == "pair" else range(r.n_frames)
+    return fields_from_run(r, cg, picked, stresses=False, velocity=velocity,
+                           progress=progress)
 
 
 def non_affine(position, displacement, sigma: float, box=None) -> float:
@@ -155,35 +151,33 @@ def non_affine(position, displacement, sigma: float, box=None) -> float:
     return float(np.sqrt(np.mean(rest2)))
 
 
-def rearrangement(piv, run=None) -> np.ndarray:
+def rearrangement(piv, whole) -> np.ndarray:
     """(T,) [px]: for each PIV pair, the beads' non-affine motion between its two images,
     which PIV cannot follow: `non_affine` of their displacements [px] with sigma half the
     final PIV window, over the beads in the PIV field's region. PIV recovers the
-    displacement to 0.1 px up to REARRANGEMENT_LIMIT. The run as for fields_for_piv."""
-    from ..io.runfile import open_run
-
+    displacement to 0.1 px up to REARRANGEMENT_LIMIT. whole: the open run, as for
+    fields_for_piv."""
     scale = float(piv.attrs["scale"])  # [px/m]
-    sigma = 0.5 * float(np.atleast_1d(piv.attrs["windows_px"])[-1]) / scale  # [m]
+    sigma = 0.5 * piv_kernel_width(piv)  # [m]
     box = [float(piv.x.min()), float(piv.x.max()), float(piv.y.min()), float(piv.y.max())]
     moving = _moving_camera(piv)  # PIV coordinates from the intruder's centre
+    r = source_frames(piv, whole)
     out = []
-    with open_run(_source_run(piv, run)) as whole:
-        r = source_frames(piv, whole)
-        for k in range(r.n_frames - 1):
-            f = r.pair(k)
-            u = f.velocity * (r.frame_time[k + 1] - r.frame_time[k]) * scale  # [px]
-            pos = f.position - (np.array(r.intruder_motion(f)[:2]) if moving else 0.0)
-            out.append(non_affine(pos, u, sigma, box))
+    for k in range(r.n_frames - 1):
+        f = r.pair(k)
+        u = f.velocity * (r.frame_time[k + 1] - r.frame_time[k]) * scale  # [px]
+        pos = f.position - (np.array(r.intruder_motion(f)[:2]) if moving else 0.0)
+        out.append(non_affine(pos, u, sigma, box))
     return np.array(out)
 
 
-def pair_quality(piv, run=None, phase_of=None) -> dict:
+def pair_quality(piv, whole, phase_of=None) -> dict:
     """Each PIV pair against PIV's measured limits, JSON-able: the beads' rearrangement
-    between its images [px] (`rearrangement`; needs the run), and from the PIV dataset
-    its valid fraction and largest displacement [px]; with phase_of (as for
+    between its images [px] (`rearrangement` in the open run `whole`), and from the PIV
+    dataset its valid fraction and largest displacement [px]; with phase_of (as for
     Comparison.compute) the median of each per phase and the share of pairs beyond the
     rearrangement limit."""
-    per_pair = {"rearrangement [px]": rearrangement(piv, run)}
+    per_pair = {"rearrangement [px]": rearrangement(piv, whole)}
     for name, key in (("valid_fraction", "valid_fraction [1]"),
                       ("max_displacement", "max_displacement [px]")):
         if name in piv:  # PIV fields older than these records have none
@@ -196,15 +190,16 @@ def pair_quality(piv, run=None, phase_of=None) -> dict:
                         for k, v in per_pair.items()}}
     if phase_of is not None:
         labels = np.asarray(phase_of(piv.time.values))
-        out["by_phase"] = {
-            phase: {"pairs": int((labels == phase).sum()),
-                    **{f"median {k}": (float(np.nanmedian(v[labels == phase]))
-                                       if (labels == phase).any() else None)
-                       for k, v in per_pair.items()},
-                    "share_beyond_rearrangement_limit": (
-                        float(beyond[labels == phase].mean())
-                        if (labels == phase).any() else None)}
-            for phase in PHASES}
+        out["by_phase"] = {}
+        for phase in PHASES:
+            pick = labels == phase
+            some = bool(pick.any())
+            out["by_phase"][phase] = {
+                "pairs": int(pick.sum()),
+                **{f"median {k}": float(np.nanmedian(v[pick])) if some else None
+                   for k, v in per_pair.items()},
+                "share_beyond_rearrangement_limit": float(beyond[pick].mean()) if some
+                else None}
     return out
 
 
