@@ -36,22 +36,20 @@ COST = "<!-- convergence-cost -->", "<!-- /convergence-cost -->"
 def cost_table(folders: list[Path]) -> str:
     """Wall time per level, from the run files' own records (stepping, recording and
     writing, summed over sessions) and the beds' (filling and stiffening), over the
-    finished members of `folders`; and the whole study's core-hours."""
-    import h5py
-
+    finished members of `folders` (sweeps or their archives); and the whole study's
+    core-hours."""
     from intrudem.ensemble import read_members
-    from intrudem.io.runfile import open_run
+    from intrudem.sweep.archive import member_series
 
     levels: dict[tuple, list] = {}
     for folder in folders:
         done, _, _ = read_members(folder)
         for m in done:
-            with open_run(folder / m.name) as r:
-                pull = sum(v for k, v in r.attrs.items() if k.startswith("wall_time_"))
-                step = r.timeseries["step"].values
-                steps = float(step[-1] - step[0])
-            with h5py.File(folder / m.name / "bed.h5", "r") as f:
-                bed = float(f.attrs["wall_time"])
+            ts = member_series(folder / m.name)
+            pull = sum(v for k, v in ts.attrs.items() if k.startswith("wall_time_"))
+            step = ts["step"].values
+            steps = float(step[-1] - step[0])
+            bed = float(ts.attrs.get("bed_wall_time", np.nan))
             key = (m.config.law.kn, m.config.fill_law.kn)
             levels.setdefault(key, []).append((pull, bed, steps))
     lines = ["| k_n [N/m] | filled at [N/m] | runs | pull-off [min] | filling + "

@@ -510,6 +510,10 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
                   False, "--longest-first", help="start the costliest pull-offs first "
                   "(disks x steps per metre): the shortest whole sweep when members' "
                   "costs differ; default member order"),
+              only: Optional[list[str]] = typer.Option(
+                  None, "--only", help="run only the members whose name matches this "
+                  "shell-style pattern (repeatable), e.g. 'contact.kn=1.92e+08_*'; the "
+                  "rest stay for a later --resume"),
               check: bool = typer.Option(False, "--check", help="validate and list the "
                                          "members; run nothing")):
     """Run every member of a sweep (beds, pull-offs, reports) on Dask."""
@@ -524,6 +528,7 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
         raise IntrudemError("give a sweep file and --out DIR (or --resume DIR)")
     else:
         plan = sw.load_sweep(sweep_file)
+    plan_all, plan = plan, plan.select(only)
     if check:
         beds = plan.beds()
         typer.echo(f"{plan.source}: {_count(len(plan.members), 'member')} on "
@@ -534,9 +539,9 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
     display = SweepDisplay(f"sweep {plan.source}: {_count(len(plan.members), 'member')} in "
                            f"{out}")
     try:
-        states = sw.run_sweep(plan, out, scheduler=scheduler, workers=workers,
+        states = sw.run_sweep(plan_all, out, scheduler=scheduler, workers=workers,
                               threads_per_run=threads_per_run, report=report, show=display,
-                              longest_first=longest_first)
+                              longest_first=longest_first, only=only)
     except KeyboardInterrupt:
         display.close()
         _fail(f"interrupted; the members resume from their checkpoints with: intrudem "
@@ -554,6 +559,21 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
         for s in failed:
             typer.echo(f"error: member {s.name}: {s.error}", err=True)
         raise typer.Exit(1)
+
+
+@_command(app, "archive", out="folder")
+def archive_cmd(folder: Path = typer.Argument(..., help="a sweep's folder"),
+                out: Path = typer.Option(..., help="the archive's folder (new, or an "
+                                         "archive of the same sweep to add to)")):
+    """Keep what `intrudem ensemble` needs of each finished member (its configuration,
+    summary.json and drag-force series; no run files), to carry a sweep across
+    machines."""
+    from .sweep.archive import archive
+
+    new, kept, waiting = archive(folder, out)
+    typer.echo(f"{out}: {_count(len(new), 'member')} archived, {len(kept)} already there, "
+               f"{len(waiting)} not finished" + (f" ({', '.join(waiting)})" if waiting
+                                                 else ""))
 
 
 @_command(app, "ensemble", out="folder")

@@ -53,10 +53,11 @@ class MemberData:
 
 def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
     """(finished members, names of the unfinished ones, swept keys) of a sweep folder
-    (its sweep.json), or of any folder of run folders (no swept keys)."""
+    (its sweep.json), of a sweep's archive (`intrudem archive`), or of any folder of run
+    folders (no swept keys)."""
     from .config import load
     from .io.files import is_run_folder
-    from .io.runfile import open_run
+    from .sweep.archive import member_series
     from .sweep.spec import MANIFEST, from_manifest
 
     folder = Path(folder)
@@ -83,9 +84,8 @@ def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
         if summary.get("run", {}).get("status") != "complete":
             waiting.append(name)
             continue
-        with open_run(folder / name) as r:
-            ts = r.timeseries
-            h, f = ts["intruder_height"].values, ts["drag_force"].values
+        ts = member_series(folder / name)
+        h, f = ts["intruder_height"].values, ts["drag_force"].values
         done.append(MemberData(name, seed, values, summary, h, f,
                                load(folder / name / "config.toml")))
     return done, waiting, keys

@@ -306,3 +306,65 @@ def test_a_folder_of_another_sweep_is_refused_untouched(swept, tmp_path):
     assert r.returncode == 2 and "holds another sweep" in r.stderr
     assert (out / "sweep.json").read_bytes() == before
     assert not (out / "pulloff.velocity=0.04_seed-3").exists()
+
+
+def test_an_archive_gives_the_ensemble_of_the_sweep(swept, tmp_path):
+    """`intrudem archive` keeps what the ensemble needs: the ensemble of the archive, with
+    no run file in it, equals the sweep's; adding to it keeps what is there; an archive
+    of another sweep is refused untouched."""
+    out, _ = swept
+    partial = tmp_path / "partial"
+    shutil.copytree(out, partial, ignore=shutil.ignore_patterns("ensemble*"))
+    shutil.rmtree(partial / MEMBERS[1] / "report")
+    arch = tmp_path / "archive"
+    r = intrudem("archive", partial, "--out", arch)
+    assert r.returncode == 0, r.stderr
+    assert f"3 members archived, 0 already there, 1 not finished ({MEMBERS[1]})" in r.stdout
+    first = (arch / MEMBERS[0] / "timeseries.nc").stat().st_mtime_ns
+    r = intrudem("archive", out, "--out", arch)
+    assert r.returncode == 0, r.stderr
+    assert "1 member archived, 3 already there, 0 not finished" in r.stdout
+    assert (arch / MEMBERS[0] / "timeseries.nc").stat().st_mtime_ns == first
+    assert not list(arch.rglob("*.h5"))
+    size = sum(p.stat().st_size for p in (arch / MEMBERS[0]).rglob("*") if p.is_file())
+    assert size < (out / MEMBERS[0] / "run.h5").stat().st_size / 5
+    for folder, target in ((out, tmp_path / "from-sweep"), (arch, tmp_path / "from-arch")):
+        r = intrudem("ensemble", folder, "--out", target, "--interval", "t")
+        assert r.returncode == 0, r.stderr
+        assert "4 of 4 members" in r.stdout
+    a = xr.open_dataset(tmp_path / "from-sweep" / "ensemble.nc")
+    b = xr.open_dataset(tmp_path / "from-arch" / "ensemble.nc")
+    for name in ("value", "drag_force", "mean", "ci_low", "drag_force_mean"):
+        np.testing.assert_array_equal(a[name].values, b[name].values)
+    ts = xr.open_dataset(arch / MEMBERS[0] / "timeseries.nc")
+    assert ts["drag_force"].attrs["units"] == "N/m" and ts.attrs["wall_time_stepping"] > 0
+    fake = tmp_path / "fake"  # a sweep of three of the four members
+    fake.mkdir()
+    manifest = json.loads((out / "sweep.json").read_text())
+    manifest["members"] = manifest["members"][:3]
+    (fake / "sweep.json").write_text(json.dumps(manifest))
+    before = sorted(p.relative_to(arch) for p in arch.rglob("*"))
+    r = intrudem("archive", fake, "--out", arch)
+    assert r.returncode == 2 and "archives another sweep" in r.stderr
+    r = intrudem("archive", tmp_path / "nothing", "--out", arch)
+    assert r.returncode == 2 and "not a sweep's folder" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert sorted(p.relative_to(arch) for p in arch.rglob("*")) == before
+
+
+def test_only_runs_the_members_asked_for(swept, tmp_path):
+    """--only runs the matching members (the same runs as in the whole sweep) and leaves
+    the others for a later resume; a pattern matching nothing is refused in one line,
+    before anything is written."""
+    path = write_sweep(tmp_path)
+    r = intrudem("sweep", path, "--out", tmp_path / "out", "--only", "*0.02_seed-3",
+                 "--no-report", "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    assert "1 of 1 members complete (1 started)" in r.stderr
+    assert_identical(open_run(tmp_path / "out" / MEMBERS[0]), open_run(swept[0] / MEMBERS[0]))
+    assert all(not (tmp_path / "out" / n / "run.h5").exists() for n in MEMBERS[1:])
+    manifest = json.loads((tmp_path / "out" / "sweep.json").read_text())
+    assert [m["name"] for m in manifest["members"]] == MEMBERS
+    r = intrudem("sweep", path, "--out", tmp_path / "new", "--only", "seed-9")
+    assert r.returncode == 2 and "--only 'seed-9' matches no member" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "new").exists()

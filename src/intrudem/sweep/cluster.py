@@ -311,17 +311,21 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
 def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
               workers: int | None = None, threads_per_run: int = 1, report: bool = True,
               show: Callable[[dict[str, MemberState], str], None] | None = None,
-              every: float = 1.0, longest_first: bool = False) -> dict[str, MemberState]:
+              every: float = 1.0, longest_first: bool = False,
+              only: list[str] | None = None) -> dict[str, MemberState]:
     """Run every member of `sweep` under OUT to its end (and its report); returns the
     members' final states. `scheduler`: the address of a running Dask scheduler; default
     a LocalCluster of `workers` (default cores / threads_per_run) processes. `show` is
     called with the states and the dashboard address every `every` seconds.
-    `longest_first`: start the costliest pull-offs first (see `submit`)."""
+    `longest_first`: start the costliest pull-offs first (see `submit`). `only`: run
+    just the members matching these shell-style patterns (`Sweep.select`); the folder
+    is still made for the whole sweep, so a later run without them does the rest."""
     from distributed import Client
 
     from ..errors import check_positive
 
     check_positive("threads per run", threads_per_run)
+    sweep.select(only)  # a pattern matching nothing is refused before anything is written
     n = workers if workers is not None else max(cores() // threads_per_run, 1)
     check_positive("workers", n)
     cluster = client = None
@@ -332,7 +336,7 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
             raise IntrudemError(f"cannot reach the Dask scheduler at {scheduler}: "
                                 f"{err}") from None
     try:
-        sweep = prepare_folder(sweep, out, threads_per_run)
+        sweep = prepare_folder(sweep, out, threads_per_run).select(only)
         import dask
 
         durations = dask.config.get("distributed.scheduler.default-task-durations", {})

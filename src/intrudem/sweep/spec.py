@@ -64,6 +64,21 @@ class Sweep:
             out.setdefault(m.bed, m)
         return out
 
+    def select(self, patterns: list[str] | None) -> "Sweep":
+        """The sweep with only the members whose name matches one of the shell-style
+        `patterns` (all members when None); IntrudemError for a pattern that matches
+        none, naming the members."""
+        if not patterns:
+            return self
+        from fnmatch import fnmatchcase
+
+        for p in patterns:
+            if not any(fnmatchcase(m.name, p) for m in self.members):
+                raise IntrudemError(f"--only {p!r} matches no member of {self.source} "
+                                    f"(members: {', '.join(m.name for m in self.members)})")
+        kept = [m for m in self.members if any(fnmatchcase(m.name, p) for p in patterns)]
+        return Sweep(self.source, self.keys, self.seeds, self.mode, kept, self.base)
+
     def manifest(self) -> dict[str, Any]:
         from .. import __version__
 

@@ -1,0 +1,92 @@
+"""What a sweep's statistics need of each finished member, without its run files
+(docs/ensembles.md): the configuration, the report's summary.json and the drag-force
+series, a few hundred kB a member against hundreds of MB of frames. A study that runs
+across sessions or machines keeps its finished members in such an archive (in git, say),
+and `intrudem ensemble` and the stiffness study read it as they read the sweep itself.
+
+    ARCHIVE/sweep.json                  the sweep's manifest, as in the sweep's folder
+    ARCHIVE/MEMBER/config.toml          the member's configuration
+    ARCHIVE/MEMBER/report/summary.json  its report's numbers
+    ARCHIVE/MEMBER/timeseries.nc        time [s], step, intruder_height [m], drag_force
+                                        [N/m]; attributes: the run's wall times
+                                        (wall_time_* [s], summed over sessions), the bed's
+                                        filling wall time (bed_wall_time [s])
+"""
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from ..errors import IntrudemError
+
+SERIES = "timeseries.nc"
+COLUMNS = ("step", "intruder_height", "drag_force")
+
+
+def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
+    """Copy into OUT what `read_members` needs of every finished member of the sweep in
+    FOLDER. Members already in OUT are left as they are (bit-identical runs give the same
+    files); OUT holding another sweep is refused before anything is written. Returns
+    (members archived now, members already there, members not finished)."""
+    from ..ensemble import read_members
+    from ..io.files import replacing
+    from .spec import MANIFEST, from_manifest, same_config
+
+    folder, out = Path(folder), Path(out)
+    if not (folder / MANIFEST).is_file():
+        raise IntrudemError(f"{folder}: not a sweep's folder (no {MANIFEST})")
+    sweep = from_manifest(folder)
+    if (out / MANIFEST).is_file():
+        old = from_manifest(out)
+        if [m.name for m in old.members] != [m.name for m in sweep.members] or not all(
+                same_config(a.config, b.config) for a, b in zip(old.members, sweep.members)):
+            raise IntrudemError(f"{out} archives another sweep (its members differ); give "
+                                "another --out")
+    done, waiting, _ = read_members(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    if not (out / MANIFEST).is_file():
+        shutil.copyfile(folder / MANIFEST, out / MANIFEST)
+    new, kept = [], []
+    for m in done:
+        target = out / m.name
+        if (target / "report" / "summary.json").is_file():
+            kept.append(m.name)
+            continue
+        (target / "report").mkdir(parents=True, exist_ok=True)
+        src = folder / m.name
+        ts = member_series(src)
+        ts.attrs.update(units="wall times in s", source=str(src))
+        shutil.copyfile(src / "config.toml", target / "config.toml")
+        with replacing(target / SERIES) as tmp:
+            ts.to_netcdf(tmp, engine="h5netcdf",
+                         encoding={c: {"zlib": True} for c in ts.data_vars})
+        # the summary last: a member counts as archived once its summary is there
+        with replacing(target / "report" / "summary.json") as tmp:
+            tmp.write_text(json.dumps(m.summary, indent=1))
+        new.append(m.name)
+    return new, kept, waiting
+
+
+def member_series(run_folder: Path):
+    """The time series of a member (xarray Dataset with at least intruder_height [m] and
+    drag_force [N/m], attributes wall_time_* [s] and, when known, bed_wall_time [s]):
+    from its run file, or from the archive's timeseries.nc when there is no run file."""
+    import xarray as xr
+
+    from ..io.runfile import open_run
+
+    run_folder = Path(run_folder)
+    if (run_folder / SERIES).is_file() and not (run_folder / "run.h5").is_file():
+        with xr.open_dataset(run_folder / SERIES, engine="h5netcdf") as ds:
+            return ds.load()
+    import h5py
+
+    with open_run(run_folder) as r:
+        ts = r.timeseries[[c for c in COLUMNS if c in r.timeseries]].load()
+        ts.attrs = {k: float(v) for k, v in r.attrs.items() if k.startswith("wall_time_")}
+    bed = run_folder / "bed.h5"
+    if bed.is_file():
+        with h5py.File(bed, "r") as f:
+            ts.attrs["bed_wall_time"] = float(f.attrs["wall_time"])
+    return ts
