@@ -14,7 +14,6 @@ and `intrudem ensemble` and the stiffness study read it as they read the sweep i
 """
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
@@ -63,7 +62,7 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
                          encoding={c: {"zlib": True} for c in ts.data_vars})
         # the summary last: a member counts as archived once its summary is there
         with replacing(target / "report" / "summary.json") as tmp:
-            tmp.write_text(json.dumps(m.summary, indent=1))
+            shutil.copyfile(src / "report" / "summary.json", tmp)
         new.append(m.name)
     return new, kept, waiting
 
