@@ -60,7 +60,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sweep", type=Path, default=ROOT / "benchmarks" / "convergence.toml")
     ap.add_argument("--archive", type=Path,
-                    default=ROOT / "docs" / "convergence" / "runs" / "convergence")
+                    default=ROOT / "docs" / "convergence" / "archive" / "convergence")
     ap.add_argument("--out", default="runs/convergence", help="the sweep's folder")
     ap.add_argument("--minutes", type=float, default=165.0,
                     help="wall minutes each core may run this session")
