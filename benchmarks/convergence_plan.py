@@ -1,15 +1,15 @@
 """The next piece of the stiffness study (docs/validation.md): the members of
 benchmarks/convergence.toml not yet in the archive, packed onto the cores so that every
 one finishes within one working session, and the `intrudem sweep --only` command that
-runs them. A member's cost is its disks x steps per metre (`Member.cost`) times the rate
-measured on the archived members (pull-off and bed wall time), plus its report.
+runs them. A member's wall time is a + b x its cost (disks x steps per metre,
+`Member.cost`), fitted to the archived members' pull-off and bed times, plus its
+report.
 
     .venv/bin/python benchmarks/convergence_plan.py --minutes 165
 """
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 from pathlib import Path
 
@@ -18,27 +18,36 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from intrudem.sweep import load_sweep  # noqa: E402
 
-# the rate before anything is archived: 154 min of pull-off and 4 min of bed for the
-# 1.92e8 N/m members on 2026-12-15 (docs/performance.md), one thread, the other core busy
-FIRST_RATE = (154 + 4) / 60 * 3600  # [s] of a member of cost 1.92e8 N/m's, scaled below
-REPORT = 120.0  # [s] a whole pull-off's report, with margin (docs/performance.md)
+# before two levels are archived: the wall minutes of pull-off and bed on 2026-12-15
+# (docs/performance.md; one thread, the other core busy) were a + b x steps, 29.7 min at
+# 3e6 N/m (2.42e7 steps) and 158.2 min at 1.92e8 N/m (1.94e8 steps): a constant per
+# member (the bed, and the neighbour-list rebuilds, which go with the travel) and a cost
+# per step. As fractions of the stiffest member's: a = 11.4 min, b = 146.8 min
+FIRST = (11.4, 146.8)  # [min], [min per the stiffest member's cost]
+REPORT = 2.0  # [min] a whole pull-off's report, with margin (docs/performance.md)
 
 
 def member_minutes(members, archive: Path) -> dict[str, float]:
-    """Estimated wall minutes of each member, pull-off, bed and report."""
+    """Estimated wall minutes of each member, pull-off, bed and report: a + b x cost,
+    fitted to the archived members once they span two levels."""
+    import numpy as np
+
     from intrudem.ensemble import read_members
     from intrudem.sweep.archive import member_series
 
-    cost = {m.name: m.cost for m in members}
-    rates = []
+    stiffest = max(m.cost for m in members)
+    x = {m.name: m.cost / stiffest for m in members}
+    seen = []
     if (archive / "sweep.json").is_file():
         for m in read_members(archive)[0]:
             ts = member_series(archive / m.name)
             wall = sum(v for k, v in ts.attrs.items() if k.startswith("wall_time_"))
-            rates.append((wall + ts.attrs.get("bed_wall_time", 0.0)) / cost[m.name])
-    stiffest = max(members, key=lambda m: m.cost)
-    rate = statistics.median(rates) if rates else FIRST_RATE / stiffest.cost
-    return {name: (c * rate + REPORT) / 60 for name, c in cost.items()}
+            seen.append((x[m.name], (wall + ts.attrs.get("bed_wall_time", 0.0)) / 60))
+    if len({round(c, 9) for c, _ in seen}) >= 2:
+        b, a = np.polyfit(*zip(*seen), 1)
+    else:
+        a, b = FIRST
+    return {name: a + b * c + REPORT for name, c in x.items()}
 
 
 def pack(minutes: dict[str, float], cores: int, budget: float):
