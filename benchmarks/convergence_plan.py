@@ -33,16 +33,15 @@ def member_minutes(members, archive: Path) -> dict[str, float]:
     import numpy as np
 
     from intrudem.ensemble import read_members
-    from intrudem.sweep.archive import member_series
+    from intrudem.sweep.archive import wall_time
 
     stiffest = max(m.cost for m in members)
     x = {m.name: m.cost / stiffest for m in members}
     seen = []
     if (archive / "sweep.json").is_file():
         for m in read_members(archive)[0]:
-            ts = member_series(archive / m.name)
-            wall = sum(v for k, v in ts.attrs.items() if k.startswith("wall_time_"))
-            seen.append((x[m.name], (wall + ts.attrs.get("bed_wall_time", 0.0)) / 60))
+            pull, bed = wall_time(m.series)
+            seen.append((x[m.name], (pull + np.nan_to_num(bed)) / 60))
     if len({round(c, 9) for c, _ in seen}) >= 2:
         b, a = np.polyfit(*zip(*seen), 1)
     else:

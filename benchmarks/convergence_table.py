@@ -39,17 +39,15 @@ def cost_table(folders: list[Path]) -> str:
     finished members of `folders` (sweeps or their archives); and the whole study's
     core-hours."""
     from intrudem.ensemble import read_members
-    from intrudem.sweep.archive import member_series
+    from intrudem.sweep.archive import wall_time
 
     levels: dict[tuple, list] = {}
     for folder in folders:
         done, _, _ = read_members(folder)
         for m in done:
-            ts = member_series(folder / m.name)
-            pull = sum(v for k, v in ts.attrs.items() if k.startswith("wall_time_"))
-            step = ts["step"].values
+            pull, bed = wall_time(m.series)
+            step = m.series["step"].values
             steps = float(step[-1] - step[0])
-            bed = float(ts.attrs.get("bed_wall_time", np.nan))
             key = (m.config.law.kn, m.config.fill_law.kn)
             levels.setdefault(key, []).append((pull, bed, steps))
     lines = ["| k_n [N/m] | filled at [N/m] | runs | pull-off [min] | filling + "

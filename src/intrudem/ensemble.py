@@ -41,7 +41,8 @@ STATS = ("mean", "std", "sem", "ci_low", "ci_high", "n")
 @dataclasses.dataclass
 class MemberData:
     """A finished member: its name, seed, swept values, its report's summary, its drag
-    force (intruder height H [m], F [N/m]) and its configuration."""
+    force (intruder height H [m], F [N/m]), its configuration and its time series
+    (`sweep.archive.member_series`, with the wall times)."""
     name: str
     seed: int
     values: dict[str, Any]
@@ -49,6 +50,7 @@ class MemberData:
     height: np.ndarray
     drag_force: np.ndarray
     config: Any = None
+    series: Any = None
 
 
 def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
@@ -87,7 +89,7 @@ def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
         ts = member_series(folder / name)
         h, f = ts["intruder_height"].values, ts["drag_force"].values
         done.append(MemberData(name, seed, values, summary, h, f,
-                               load(folder / name / "config.toml")))
+                               load(folder / name / "config.toml"), ts))
     return done, waiting, keys
 
 

@@ -30,18 +30,15 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
     (members archived now, members already there, members not finished)."""
     from ..ensemble import read_members
     from ..io.files import replacing
-    from .spec import MANIFEST, from_manifest, same_config
+    from .spec import MANIFEST, from_manifest, same_members
 
     folder, out = Path(folder), Path(out)
     if not (folder / MANIFEST).is_file():
         raise IntrudemError(f"{folder}: not a sweep's folder (no {MANIFEST})")
     sweep = from_manifest(folder)
-    if (out / MANIFEST).is_file():
-        old = from_manifest(out)
-        if [m.name for m in old.members] != [m.name for m in sweep.members] or not all(
-                same_config(a.config, b.config) for a, b in zip(old.members, sweep.members)):
-            raise IntrudemError(f"{out} archives another sweep (its members differ); give "
-                                "another --out")
+    if (out / MANIFEST).is_file() and not same_members(from_manifest(out), sweep):
+        raise IntrudemError(f"{out} archives another sweep (its members differ); give "
+                            "another --out")
     done, waiting, _ = read_members(folder)
     out.mkdir(parents=True, exist_ok=True)
     if not (out / MANIFEST).is_file():
@@ -54,7 +51,7 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
             continue
         (target / "report").mkdir(parents=True, exist_ok=True)
         src = folder / m.name
-        ts = member_series(src)
+        ts = m.series.copy()  # read by read_members
         ts.attrs.update(units="wall times in s", source=str(src))
         shutil.copyfile(src / "config.toml", target / "config.toml")
         with replacing(target / SERIES) as tmp:
@@ -65,6 +62,14 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
             shutil.copyfile(src / "report" / "summary.json", tmp)
         new.append(m.name)
     return new, kept, waiting
+
+
+def wall_time(ts) -> tuple[float, float]:
+    """(pull-off, bed) wall time [s] of a member's series (`member_series`): the run's
+    stepping, recording and writing summed over its sessions, and the bed's filling and
+    stiffening (NaN when unknown)."""
+    pulloff = sum(float(v) for k, v in ts.attrs.items() if k.startswith("wall_time_"))
+    return pulloff, float(ts.attrs.get("bed_wall_time", float("nan")))
 
 
 def member_series(run_folder: Path):

@@ -20,7 +20,7 @@ from typing import Any, Callable
 
 from ..config import from_toml
 from ..errors import IntrudemError
-from .spec import BEDS, MANIFEST, Member, Sweep, from_manifest, same_config
+from .spec import BEDS, MANIFEST, Member, Sweep, from_manifest, same_config, same_members
 
 TOPIC = "intrudem-sweep"  # the Dask event topic of the members' progress
 
@@ -181,9 +181,7 @@ def prepare_folder(sweep: Sweep, out: Path, threads_per_run: int = 1) -> Sweep:
     sweep = Sweep(sweep.source, sweep.keys, sweep.seeds, sweep.mode, members, sweep.base)
     manifest = out / MANIFEST
     if manifest.exists():
-        old = from_manifest(out)
-        if [m.name for m in old.members] != [m.name for m in members] or not all(
-                same_config(a.config, b.config) for a, b in zip(old.members, members)):
+        if not same_members(from_manifest(out), sweep):
             raise IntrudemError(f"{out} holds another sweep (its members differ); give "
                                 "another --out, or continue it with --resume")
     for m in members:

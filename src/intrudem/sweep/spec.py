@@ -229,6 +229,12 @@ def from_manifest(out: Path) -> Sweep:
         raise IntrudemError(f"{path}: not a sweep manifest ({err})") from None
 
 
+def same_members(a: "Sweep", b: "Sweep") -> bool:
+    """The same members in the same order, with the same configurations (`same_config`)."""
+    return [m.name for m in a.members] == [m.name for m in b.members] and all(
+        same_config(x.config, y.config) for x, y in zip(a.members, b.members))
+
+
 def same_config(a: Config, b: Config) -> bool:
     """Equal apart from the thread count, which does not change the results."""
     da, db = a.model_dump(), b.model_dump()
