@@ -16,11 +16,15 @@ bit-identical).
 
 At each level: the mean over beds and its Student t interval (`confidence`, 95 %; the
 bootstrap undercovers on three beds). Against the reference (the stiffest level), the
-difference in units of the combined interval, z = (m - m_ref) / sqrt(h^2 + h_ref^2), h
-the half-widths. Verdict: "converged" when the difference and its combined interval lie
-within `tolerance` (10 %) of the reference, |m - m_ref| + sqrt(h^2 + h_ref^2) <= tol
-|m_ref|; "not converged" when |z| > 1; "not shown" otherwise (too few beds, or intervals
-too wide to tell).
+difference d and its half-width h_d:
+- paired, where the level shares at least 2 seeds with the reference: the study stiffens
+  one bed per seed to every level, so a seed's numbers at two levels differ by the
+  stiffness alone and the bed-to-bed spread cancels; d is the mean over the shared seeds
+  of (m_seed - m_seed,ref) and h_d its Student t half-width on those pairs;
+- otherwise unpaired: d = m - m_ref, h_d = sqrt(h^2 + h_ref^2), h the levels' half-widths.
+z = d / h_d. Verdict: "converged" when the difference and its interval lie within
+`tolerance` (10 %) of the reference, |d| + h_d <= tol |m_ref|; "not converged" when
+|z| > 1; "not shown" otherwise (too few beds, or intervals too wide to tell).
 """
 from __future__ import annotations
 
@@ -126,7 +130,8 @@ def signature(cfg) -> dict[str, Any]:
 @dataclasses.dataclass
 class ConvergenceResult:
     """The ensemble over levels (points: k_n ascending, t intervals) and the comparison
-    with the stiffest level: diff, z, verdict (point, quantity). Until the stiffest
+    with the stiffest level: diff, z, pairs (seeds paired, 0 unpaired), verdict (point,
+    quantity). Until the stiffest
     planned level has a finished bed there is no reference: every verdict is "not
     shown"."""
     ensemble: Any
@@ -141,8 +146,12 @@ class ConvergenceResult:
         half = 0.5 * (hi - lo)
         ref = self.reference
         self.diff = mean - mean[ref]
+        combined = np.hypot(half, half[ref])
+        self.pairs = np.zeros(mean.shape, dtype=int)  # 0: unpaired comparison
+        for p in range(len(self.levels)):
+            if p != ref:
+                self._pair(p, ref, combined)
         with np.errstate(invalid="ignore", divide="ignore"):
-            combined = np.hypot(half, half[ref])
             self.z = self.diff / combined
         verdict = np.full(mean.shape, "not shown", dtype=object)
         verdict[np.abs(self.z) > 1] = "not converged"
@@ -153,6 +162,27 @@ class ConvergenceResult:
             verdict[:] = "not shown"
             self.diff[:] = self.z[:] = np.nan
         self.verdict = verdict
+
+    def _pair(self, p: int, ref: int, combined: np.ndarray) -> None:
+        """Level p against the reference seed by seed, per quantity where at least 2
+        shared seeds have finite values at both: self.diff, `combined` (the half-width
+        of the difference) and self.pairs at [p, quantity] in place."""
+        from .ensemble import bed_statistics
+
+        ds = self.ensemble.dataset
+        seed, point, value = ds.seed.values, ds.member_point.values, ds.value.values
+        at = {(int(q), int(s)): k for k, (q, s) in enumerate(zip(point, seed))}
+        shared = sorted(int(s) for s in set(seed[point == p]) & set(seed[point == ref]))
+        if len(shared) < 2:
+            return
+        d = (value[[at[p, s] for s in shared]] -
+             value[[at[ref, s] for s in shared]])  # (seed, quantity)
+        for j in range(d.shape[1]):
+            st = bed_statistics(d[:, j], ds.attrs["confidence"], interval="t")
+            if st["n"] >= 2:
+                self.diff[p, j] = st["mean"]
+                combined[p, j] = 0.5 * (st["ci_high"] - st["ci_low"])
+                self.pairs[p, j] = st["n"]
 
     @property
     def has_reference(self) -> bool:
@@ -168,14 +198,16 @@ class ConvergenceResult:
         return int(np.argmax(self.levels))
 
     def rows(self) -> list[dict]:
-        """Per quantity: unit, and per level n, mean, ci_low, ci_high, z, verdict."""
+        """Per quantity: unit, and per level n, mean, ci_low, ci_high, z, pairs (the
+        seeds the comparison with the reference pairs, 0 unpaired), verdict."""
         ds = self.ensemble.dataset
         out = []
         for j, q in enumerate(ds.quantity.values):
             out.append({"quantity": str(q), "unit": str(ds.unit.values[j]), "levels": [
                 {KEY: kn, "n": int(ds["n"].values[p, j]),
                  **{s: clean(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
-                 "z": clean(self.z[p, j]), "verdict": str(self.verdict[p, j])}
+                 "z": clean(self.z[p, j]), "pairs": int(self.pairs[p, j]),
+                 "verdict": str(self.verdict[p, j])}
                 for p, kn in enumerate(self.levels)]})
         return out
 
@@ -203,12 +235,14 @@ class ConvergenceResult:
 
     def markdown(self) -> str:
         """The table: a row per number, a column per level with mean +- half-width of
-        the interval, z and the verdict."""
+        the interval, z and the verdict; a level's heading says how many of its beds
+        the comparison pairs with the reference's."""
         from .html import UNIT_SHOWN, number
 
         beds = self.beds()
         head = ["quantity", "unit"] + [
-            f"k_n = {kn:.3g} N/m ({b} bed{'s' if b != 1 else ''})"
+            f"k_n = {kn:.3g} N/m ({b} bed{'s' if b != 1 else ''}"
+            f"{f', {self.pairs[p].max()} paired' if self.pairs[p].max() else ''})"
             f"{' reference' if p == self.reference and self.has_reference else ''}"
             for p, (kn, b) in enumerate(zip(self.levels, beds))]
         lines = [] if self.has_reference else [

@@ -34,13 +34,15 @@ def member(seed, kn, values):
 
 
 def study(tolerance=0.1, planned=None):
-    """Three levels of three beds: a agrees everywhere within 1 %; b is 50 % off at the
-    softest level; c spreads by 100 % between beds."""
+    """Three levels of three beds, other seeds at each level (the unpaired comparison):
+    a agrees everywhere within 1 %; b is 50 % off at the softest level; c spreads by
+    100 % between beds."""
     rng = np.random.default_rng(3)
     members = []
-    for kn, b in [(3e6, 15.0), (1.2e7, 10.2), (1.92e8, 10.0)]:
+    for level, (kn, b) in enumerate([(3e6, 15.0), (1.2e7, 10.2), (1.92e8, 10.0)]):
         for seed, eps in enumerate([-0.01, 0.0, 0.01]):
-            members.append(member(seed, kn, {"a": 10.0 * (1 + eps), "b": b * (1 + eps),
+            members.append(member(10 * level + seed, kn, {"a": 10.0 * (1 + eps),
+                                                          "b": b * (1 + eps),
                                              "c": 10.0 * rng.uniform(0.2, 1.8)}))
     ens = Ensemble(interval="t").compute_members(members, [], ["contact.kn"], "test")
     return ConvergenceResult(ens, tolerance, [], members[0].config, planned or [])
@@ -77,6 +79,37 @@ def test_verdicts_against_the_stiffest_level():
     # the cheapest level at which all of some numbers are converged
     assert r.cheapest(["a"]) == 3e6 and r.cheapest(["a", "b"]) == 1.2e7
     assert r.cheapest(["c"]) == 1.92e8 and early.cheapest(["a"]) is None
+
+
+def test_shared_seeds_pair_the_comparison():
+    """Beds that spread by +-30 % but whose numbers move with the stiffness by the same
+    amount on every bed: paired seed by seed the difference is exact (half-width 0 on
+    three pairs), where the unpaired comparison could not tell; a level without two
+    shared seeds falls back to the unpaired one."""
+    spread = {1: 0.7, 2: 1.0, 3: 1.3}
+    members = [member(s, kn, {"a": 10.0 * f * x, "b": 10.0 * f + shift})
+               for kn, x, shift in [(3e6, 1.0, 0.5), (1.2e7, 1.0, 0.1), (1.92e8, 1.0, 0.0)]
+               for s, f in spread.items()]
+    # a fourth level whose beds are other seeds: nothing to pair
+    members += [member(s, 4.8e7, {"a": 10.0 * f, "b": 10.0 * f})
+                for s, f in [(7, 0.7), (8, 1.3)]]
+    members.sort(key=lambda m: (m.values["contact.kn"], m.seed))
+    ens = Ensemble(interval="t").compute_members(members, [], ["contact.kn"], "test")
+    r = ConvergenceResult(ens, 0.1, [], members[0].config, [])
+    assert r.levels == [3e6, 1.2e7, 4.8e7, 1.92e8]
+    assert list(r.pairs[:, 0]) == [3, 3, 0, 0]
+    # a: equal seed by seed, though each level's interval is +-7.5 (4.3 x 3 / sqrt 3)
+    assert verdict(r, "a", 0) == verdict(r, "a", 1) == "converged"
+    q = list(ens.dataset.quantity.values).index("b")
+    # b: 0.5 higher on every bed at 3e6 -- 5 % of 10, half-width 0 -> converged; and
+    # significant: z infinite
+    assert r.diff[0, q] == pytest.approx(0.5, rel=1e-12) and r.z[0, q] > 1e6
+    # the unpaired level (2 beds, 12.7 x 4.2 / sqrt 2) cannot tell
+    assert verdict(r, "a", 2) == "not shown"
+    half = 0.5 * (ens.dataset.ci_high.values - ens.dataset.ci_low.values)
+    assert r.z[2, 0] == pytest.approx(r.diff[2, 0] / math.hypot(half[2, 0], half[3, 0]))
+    assert "(3 beds, 3 paired)" in r.markdown() and "(2 beds)" in r.markdown()
+    assert r.rows()[0]["levels"][0]["pairs"] == 3
 
 
 def test_flags_follow_the_level_below_the_runs_stiffness():
