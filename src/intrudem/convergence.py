@@ -43,12 +43,23 @@ from .errors import IntrudemError, is_positive
 KEY = "contact.kn"  # the study's level
 FLAGGED = ("not converged", "not shown", "not studied")  # flagged in reports
 SHIPPED = "convergence.json"  # intrudem/data/: the verdicts of the study
+# the numbers by what users need them for: the table of docs/validation.md gives the
+# cheapest converged level of each group
+GROUPS = {
+    "drag force": ("mean drag force <F>", "initial peak force"),
+    "cone": ("cone opening angle beta", "cone truncated by the walls above H_beta"),
+    "zones": tuple(f"{label} zone" for label in zone_labels().values()),
+    "friction mobilisation": ("mean |mu*| in the bulk", "mean |mu*| at the walls"),
+    "sliding contacts": ("sliding contacts",),
+    "events": ("loading/rupture events", "event spacing", "event drop",
+               "change of the drop with H", "top layer without events"),
+    "contact network": ("coordination number Z", "strong contacts", "percolation height",
+                        "frames with a strong chain from the intruder to a wall"),
+}
 # the numbers users most need (drag force, zones, cone, friction): `fast` is the cheapest
 # level at which all of them are converged (docs/validation.md)
-KEY_NUMBERS = ("mean drag force <F>", "initial peak force", "cone opening angle beta",
-               "cone truncated by the walls above H_beta",
-               *(f"{label} zone" for label in zone_labels().values()),
-               "sliding contacts", "mean |mu*| in the bulk", "mean |mu*| at the walls")
+KEY_NUMBERS = tuple(q for g in ("drag force", "cone", "zones", "friction mobilisation",
+                                "sliding contacts") for q in GROUPS[g])
 # the parts of a configuration that make the study's system (a run of another system
 # gets the verdicts with a note)
 SYSTEM = ("particles", "cell", "material", "intruder", "bodies", "pulloff")
@@ -228,6 +239,10 @@ class ConvergenceResult:
                 return self.levels[p]
         return None
 
+    def cheapest_by_group(self, groups=GROUPS) -> dict[str, float | None]:
+        """{group: the cheapest level [N/m] at which all its numbers are converged}."""
+        return {g: self.cheapest(q) for g, q in groups.items()}
+
     def beds(self) -> list[int]:
         """The number of finished beds at each level."""
         ds = self.ensemble.dataset
@@ -362,5 +377,5 @@ def _system(cfg) -> dict:
     return {k: v for k, v in flat.items() if k.split(".")[0] in SYSTEM}
 
 
-__all__ = ["Convergence", "ConvergenceResult", "convergence_flags", "gather", "shipped",
+__all__ = ["GROUPS", "KEY_NUMBERS", "Convergence", "ConvergenceResult", "convergence_flags", "gather", "shipped",
            "signature", "status_of"]

@@ -79,6 +79,7 @@ def test_verdicts_against_the_stiffest_level():
     # the cheapest level at which all of some numbers are converged
     assert r.cheapest(["a"]) == 3e6 and r.cheapest(["a", "b"]) == 1.2e7
     assert r.cheapest(["c"]) == 1.92e8 and early.cheapest(["a"]) is None
+    assert r.cheapest_by_group({"x": ("a",), "y": ("a", "b")}) == {"x": 3e6, "y": 1.2e7}
 
 
 def test_shared_seeds_pair_the_comparison():
