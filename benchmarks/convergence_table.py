@@ -176,7 +176,7 @@ def main() -> None:
             "and every stiffer one):\n\n| group | numbers | converged from |\n|---|---|---|\n"
             f"{groups}\n\n"
             "The softest level at which the drag force, the cone, the zones and the "
-            "friction, sliding included (`convergence.KEY_NUMBERS`), are all converged: "
+            "friction mobilisation (`convergence.KEY_NUMBERS`) are all converged: "
             f"**{softest(result.cheapest())}**.\n")
     text = replace_block(args.docs.read_text(), BEGIN, END, body)
     if args.direct is not None:

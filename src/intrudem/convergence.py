@@ -56,10 +56,13 @@ GROUPS = {
     "contact network": ("coordination number Z", "strong contacts", "percolation height",
                         "frames with a strong chain from the intruder to a wall"),
 }
-# the numbers users most need (drag force, zones, cone, friction): `fast` is the cheapest
-# level at which all of them are converged (docs/validation.md)
-KEY_NUMBERS = tuple(q for g in ("drag force", "cone", "zones", "friction mobilisation",
-                                "sliding contacts") for q in GROUPS[g])
+# the numbers users most need (drag force, zones, cone, friction mobilisation): `fast` is
+# the cheapest level at which all of them are converged (docs/validation.md). The share
+# of sliding contacts is a threshold count (|mu*| = 1 is reached after a tangential
+# displacement mu f_n / k_t that shrinks with k_t = k_n / 2), so it is judged, like the
+# events, on its own
+KEY_NUMBERS = tuple(q for g in ("drag force", "cone", "zones", "friction mobilisation")
+                    for q in GROUPS[g])
 # the parts of a configuration that make the study's system (a run of another system
 # gets the verdicts with a note)
 SYSTEM = ("particles", "cell", "material", "intruder", "bodies", "pulloff")
