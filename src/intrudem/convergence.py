@@ -175,6 +175,7 @@ class ConvergenceResult:
         if not self.has_reference:  # no reference: no difference to show either
             verdict[:] = "not shown"
             self.diff[:] = self.z[:] = np.nan
+            self.pairs[:] = 0
         self.verdict = verdict
 
     def _pair(self, p: int, ref: int, combined: np.ndarray) -> None:
@@ -212,15 +213,17 @@ class ConvergenceResult:
         return int(np.argmax(self.levels))
 
     def rows(self) -> list[dict]:
-        """Per quantity: unit, and per level n, mean, ci_low, ci_high, z, pairs (the
-        seeds the comparison with the reference pairs, 0 unpaired), verdict."""
+        """Per quantity: unit, and per level n, mean, ci_low, ci_high, diff (from the
+        reference, paired or not), z, pairs (the seeds the comparison with the reference
+        pairs, 0 unpaired), verdict."""
         ds = self.ensemble.dataset
         out = []
         for j, q in enumerate(ds.quantity.values):
             out.append({"quantity": str(q), "unit": str(ds.unit.values[j]), "levels": [
                 {KEY: kn, "n": int(ds["n"].values[p, j]),
                  **{s: clean(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
-                 "z": clean(self.z[p, j]), "pairs": int(self.pairs[p, j]),
+                 "diff": clean(self.diff[p, j]), "z": clean(self.z[p, j]),
+                 "pairs": int(self.pairs[p, j]),
                  "verdict": str(self.verdict[p, j])}
                 for p, kn in enumerate(self.levels)]})
         return out

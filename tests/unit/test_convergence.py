@@ -86,11 +86,15 @@ def test_shared_seeds_pair_the_comparison():
     """Beds that spread by +-30 % but whose numbers move with the stiffness by the same
     amount on every bed: paired seed by seed the difference is exact (half-width 0 on
     three pairs), where the unpaired comparison could not tell; a level without two
-    shared seeds falls back to the unpaired one."""
+    shared seeds falls back to the unpaired one. 1.2e7 lacks seed 2 and its b is
+    missing on seed 3: pairs are matched by seed, not by position, and a number keeps
+    its own count of pairs."""
     spread = {1: 0.7, 2: 1.0, 3: 1.3}
-    members = [member(s, kn, {"a": 10.0 * f * x, "b": 10.0 * f + shift})
-               for kn, x, shift in [(3e6, 1.0, 0.5), (1.2e7, 1.0, 0.1), (1.92e8, 1.0, 0.0)]
-               for s, f in spread.items()]
+    members = [member(s, kn, {"a": 10.0 * f, "b": math.nan if (kn, s) == (1.2e7, 3)
+                              else 10.0 * f + shift})
+               for kn, shift in [(3e6, 0.5), (1.2e7, 0.1), (1.92e8, 0.0)]
+               for s, f in spread.items() if (kn, s) != (1.2e7, 2)]
+    members.append(member(4, 1.2e7, {"a": 16.0, "b": 16.0}))  # no partner
     # a fourth level whose beds are other seeds: nothing to pair
     members += [member(s, 4.8e7, {"a": 10.0 * f, "b": 10.0 * f})
                 for s, f in [(7, 0.7), (8, 1.3)]]
@@ -98,19 +102,25 @@ def test_shared_seeds_pair_the_comparison():
     ens = Ensemble(interval="t").compute_members(members, [], ["contact.kn"], "test")
     r = ConvergenceResult(ens, 0.1, [], members[0].config, [])
     assert r.levels == [3e6, 1.2e7, 4.8e7, 1.92e8]
-    assert list(r.pairs[:, 0]) == [3, 3, 0, 0]
-    # a: equal seed by seed, though each level's interval is +-7.5 (4.3 x 3 / sqrt 3)
-    assert verdict(r, "a", 0) == verdict(r, "a", 1) == "converged"
     q = list(ens.dataset.quantity.values).index("b")
+    # seeds 1 and 3 at 1.2e7 pair with the reference's; seed 4 has no partner; b has
+    # only seed 1's pair there, too few: unpaired
+    assert list(r.pairs[:, 0]) == [3, 2, 0, 0] and list(r.pairs[:, q]) == [3, 0, 0, 0]
+    # a: equal seed by seed, though each level's interval is +-7.5 (4.3 x 3 / sqrt 3)
+    # (matched by position, 1.2e7's seed 3 would meet the reference's seed 2: 13 - 10)
+    assert verdict(r, "a", 0) == verdict(r, "a", 1) == "converged"
+    assert r.diff[1, 0] == pytest.approx(0.0, abs=1e-12)
     # b: 0.5 higher on every bed at 3e6 -- 5 % of 10, half-width 0 -> converged; and
     # significant: z infinite
     assert r.diff[0, q] == pytest.approx(0.5, rel=1e-12) and r.z[0, q] > 1e6
+    assert verdict(r, "b", 0) == "converged"
     # the unpaired level (2 beds, 12.7 x 4.2 / sqrt 2) cannot tell
     assert verdict(r, "a", 2) == "not shown"
     half = 0.5 * (ens.dataset.ci_high.values - ens.dataset.ci_low.values)
     assert r.z[2, 0] == pytest.approx(r.diff[2, 0] / math.hypot(half[2, 0], half[3, 0]))
     assert "(3 beds, 3 paired)" in r.markdown() and "(2 beds)" in r.markdown()
     assert r.rows()[0]["levels"][0]["pairs"] == 3
+    assert r.rows()[q]["levels"][0]["diff"] == pytest.approx(0.5)
 
 
 def test_flags_follow_the_level_below_the_runs_stiffness():
