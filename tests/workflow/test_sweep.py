@@ -319,11 +319,17 @@ def test_an_archive_gives_the_ensemble_of_the_sweep(swept, tmp_path):
     arch = tmp_path / "archive"
     r = intrudem("archive", partial, "--out", arch)
     assert r.returncode == 0, r.stderr
-    assert f"3 members archived, 0 already there, 1 not finished ({MEMBERS[1]})" in r.stdout
+    assert (f"3 members archived, 0 already there, 0 archived from elsewhere, 1 not "
+            f"finished ({MEMBERS[1]})") in r.stdout
     first = (arch / MEMBERS[0] / "timeseries.nc").stat().st_mtime_ns
     r = intrudem("archive", out, "--out", arch)
     assert r.returncode == 0, r.stderr
-    assert "1 member archived, 3 already there, 0 not finished" in r.stdout
+    assert "1 member archived, 3 already there, 0 archived from elsewhere, 0 not " \
+        "finished" in r.stdout
+    # the partial folder again: its unfinished member is archived from the other
+    r = intrudem("archive", partial, "--out", arch)
+    assert "0 members archived, 3 already there, 1 archived from elsewhere, 0 not " \
+        "finished" in r.stdout
     assert (arch / MEMBERS[0] / "timeseries.nc").stat().st_mtime_ns == first
     assert not list(arch.rglob("*.h5"))
     size = sum(p.stat().st_size for p in (arch / MEMBERS[0]).rglob("*") if p.is_file())

@@ -73,32 +73,34 @@ def prepare_task(config_toml: str, path: str) -> str:
     return path
 
 
-def pulloff_task(run_dir: str, bed: str | None) -> dict[str, Any]:
+def pulloff_task(run_dir: str, bed: str | None, report: bool = False) -> dict[str, Any]:
     """Drive the member in `run_dir` to its end: start it from a copy of the shared `bed`
     (None: from its own bed, prepared first when missing, as `intrudem run` does), or
-    resume it from its checkpoint, or nothing when it is complete. Returns {'status',
-    'start': 'started', 'resumed' or 'found complete', 'resumed_from': the samples on
-    disk before (0 for a fresh start)}."""
+    resume it from its checkpoint, or nothing when it is complete; then, with `report`,
+    write its report (`report_task`). Returns {'status', 'start': 'started', 'resumed'
+    or 'found complete', 'resumed_from': the samples on disk before (0 for a fresh
+    start)}."""
     from ..io.files import copy_atomic
     from ..workflow import resume_run, run_summary
 
     folder = Path(run_dir)
     bar = _EventBar(folder.name, "pull-off")
-    if (folder / "run.h5").exists():
-        info = run_summary(folder)
-        if info["status"] == "complete":
-            return {"status": "complete", "start": "found complete",
-                    "resumed_from": info["samples"]}
-        samples = info["samples"]
+    info = run_summary(folder) if (folder / "run.h5").exists() else None
+    if info is not None and info["status"] == "complete":
+        outcome = {"status": "complete", "start": "found complete",
+                   "resumed_from": info["samples"]}
     else:
-        samples = 0
-        if bed is not None and not (folder / "bed.h5").exists():
+        samples = 0 if info is None else info["samples"]
+        if info is None and bed is not None and not (folder / "bed.h5").exists():
             copy_atomic(Path(bed), folder / "bed.h5")
-    status = resume_run(folder, progress=bar)
-    if status != "complete":
-        raise IntrudemError(f"{folder}: the pull-off was interrupted ({status})")
-    return {"status": status, "start": "resumed" if samples else "started",
-            "resumed_from": samples}
+        status = resume_run(folder, progress=bar)
+        if status != "complete":
+            raise IntrudemError(f"{folder}: the pull-off was interrupted ({status})")
+        outcome = {"status": status, "start": "resumed" if samples else "started",
+                   "resumed_from": samples}
+    if report:
+        report_task(run_dir)
+    return outcome
 
 
 def report_is_current(folder: Path) -> bool:
@@ -116,7 +118,7 @@ def run_is_complete(folder: Path) -> bool:
         run_summary(folder)["status"] == "complete"
 
 
-def report_task(run_dir: str, _pulloff: dict | None) -> str:
+def report_task(run_dir: str) -> str:
     """Write RUN_DIR/report (the defaults of `intrudem report`) unless a report newer than
     the run file is there; returns the path of its summary.json."""
     from ..io.runfile import open_run
@@ -255,8 +257,9 @@ DURATIONS = {"bed": "4m", "pulloff": "30m", "report": "2m"}
 def submit(client, sweep: Sweep, out: Path, report: bool = True,
            longest_first: bool = False) -> dict[str, dict]:
     """The sweep's graph: one bed task per shared bed that is still needed, one pull-off
-    task per member not yet complete (after its bed), one report task per member whose
-    report is missing or older than its run (after its pull-off). Members go in their
+    task per member not yet complete (after its bed), which also writes the member's
+    report, and one report task per complete member whose report is missing or older
+    than its run. Members go in their
     order (a free worker takes the ready task of the earliest member), so that finished
     members come early and in order; with `longest_first`, in the order of their cost
     (`Member.cost`), which makes the whole sweep shortest when costs differ. Returns
@@ -279,18 +282,18 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
     # submitted in priority order: a task that finds a worker idle starts at once, before
     # the scheduler has seen the later, higher-priority ones. Reports rank above every
     # pull-off (short tasks that make a finished member usable), so the reports of
-    # members already complete go first.
+    # members already complete go first. A report after a pull-off is part of the
+    # pull-off's task: as a task of its own it waited behind a whole further pull-off,
+    # the scheduler handing the freed worker the next queued pull-off first (seen
+    # 2026-12-21 with distributed's root-task queuing).
     complete = {m.name: run_is_complete(out / m.name) for m in order}
     futures = {m.name: {"bed": None, "pulloff": None, "report": None} for m in order}
 
-    def report_of(m, pull):
-        return client.submit(report_task, str(out / m.name), pull, pure=False,
-                             key=("report", m.name, run_id),
-                             priority=len(order) + rank[m.name])
-
     for m in order:
         if report and complete[m.name] and not report_is_current(out / m.name):
-            futures[m.name]["report"] = report_of(m, None)
+            futures[m.name]["report"] = client.submit(
+                report_task, str(out / m.name), pure=False, key=("report", m.name, run_id),
+                priority=len(order) + rank[m.name])
     beds = {}
     for m in order:
         if complete[m.name]:
@@ -299,10 +302,10 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
             beds[m.bed] = client.submit(prepare_task, m.config.to_toml(),
                                         str(out / BEDS / f"{m.bed}.h5"), pure=False,
                                         key=("bed", m.bed, run_id), priority=rank[m.name])
-        pull = client.submit(pulloff_task, str(out / m.name), beds.get(m.bed), pure=False,
-                             key=("pulloff", m.name, run_id), priority=rank[m.name])
-        futures[m.name].update(bed=beds.get(m.bed), pulloff=pull,
-                               report=report_of(m, pull) if report else None)
+        pull = client.submit(pulloff_task, str(out / m.name), beds.get(m.bed), report,
+                             pure=False, key=("pulloff", m.name, run_id),
+                             priority=rank[m.name])
+        futures[m.name].update(bed=beds.get(m.bed), pulloff=pull)
     return {m.name: futures[m.name] for m in sweep.members}
 
 
@@ -401,6 +404,8 @@ def _collect(states: dict[str, MemberState], futures: dict[str, dict]) -> int:
                     s.status, s.error = "failed", f"{stage}: cancelled by Dask"
                 else:
                     err = fut.exception()
+                    if stage == "pulloff" and s.status == "report":  # its report failed
+                        stage = "report"
                     s.status, s.error = "failed", f"{stage}: {type(err).__name__}: {err}"
                 break
         else:
