@@ -25,6 +25,10 @@ from intrudem.sweep import load_sweep  # noqa: E402
 # per step. As fractions of the stiffest member's: a = 11.4 min, b = 146.8 min
 FIRST = (11.4, 146.8)  # [min], [min per the stiffest member's cost]
 REPORT = 2.0  # [min] a whole pull-off's report, with margin (docs/performance.md)
+# a two-thread run alone against a one-thread run beside another: 1.44-1.55 times a lone
+# one-thread run (bench_engine.py), which runs 2 / 1.75 times one beside another: 1.65 to
+# 1.77; 1.6 with margin. For a member that fits no core's session on one thread
+TWO_THREADS = 1.6
 
 
 def member_minutes(members, archive: Path) -> dict[str, float]:
@@ -89,16 +93,27 @@ def main() -> None:
               f" -- {total:.0f} min")
     if left:
         print(f"later sessions: {', '.join(left)}")
+    sweep = args.sweep.relative_to(ROOT)
+    archive = (args.archive.relative_to(ROOT) if args.archive.is_relative_to(ROOT)
+               else args.archive)
     chosen = [n for names in per_core for n in names]
-    if not chosen:
-        print(f"no member fits in {args.minutes:g} min")
-        return
-    only = " ".join(f"--only '{n}'" for n in chosen)
-    print(f"\nINTRUDEM_PROGRESS_EVERY=600 nohup .venv/bin/intrudem sweep "
-          f"{args.sweep.relative_to(ROOT)} --out {args.out} --workers {args.cores} "
-          f"--longest-first {only} > {args.out}.log 2>&1 &\n"
-          f"# when they are done:\n.venv/bin/intrudem archive {args.out} --out "
-          f"{args.archive.relative_to(ROOT) if args.archive.is_relative_to(ROOT) else args.archive}")
+    if chosen:
+        only = " ".join(f"--only '{n}'" for n in chosen)
+        print(f"\nINTRUDEM_PROGRESS_EVERY=600 nohup .venv/bin/intrudem sweep {sweep} --out "
+              f"{args.out} --workers {args.cores} --longest-first {only} > {args.out}.log "
+              "2>&1 &")
+    else:
+        print(f"no member fits in {args.minutes:g} min on one thread")
+    # a member too long for one core: alone on two threads, one per session
+    alone = [n for n in left if minutes[n] / TWO_THREADS <= args.minutes]
+    if alone and args.cores == 2:
+        n = alone[0]
+        print(f"\n{'or' if chosen else 'instead'}, {n} alone with 2 threads, about "
+              f"{minutes[n] / TWO_THREADS:.0f} min (then the rest):\n"
+              f"INTRUDEM_PROGRESS_EVERY=600 nohup .venv/bin/intrudem sweep {sweep} --out "
+              f"{args.out} --workers 1 --threads-per-run 2 --only '{n}' > {args.out}.log "
+              "2>&1 &")
+    print(f"# when they are done:\n.venv/bin/intrudem archive {args.out} --out {archive}")
 
 
 if __name__ == "__main__":
