@@ -97,7 +97,8 @@ class RecordingClient:
 def test_longest_first_orders_members_by_their_cost(tmp_path):
     """A member's cost is disks x steps per metre: at 16 times the stiffness the time
     step is 4 times shorter. --longest-first submits the stiff members first, at the
-    top priorities; reports go above every pull-off."""
+    top priorities; a member not yet complete has no report task (its pull-off's task
+    writes the report)."""
     from intrudem.sweep.cluster import submit
 
     s = load_sweep(sweep_file(tmp_path, '[sweep]\nseeds = 2\n"contact.kn" = [1e6, 1.6e7]\n'))
@@ -110,8 +111,7 @@ def test_longest_first_orders_members_by_their_cost(tmp_path):
         pulls = [(name, p) for stage, name, p in client.calls if stage == "pulloff"]
         assert pulls[0][0] == first.name
         assert [p for _, p in pulls] == sorted((p for _, p in pulls), reverse=True)
-        reports = [p for stage, _, p in client.calls if stage == "report"]
-        assert min(reports) > max(p for _, p in pulls)
+        assert not [c for c in client.calls if c[0] == "report"]
     # in cost order, members of equal cost keep theirs (the seeds)
     assert [n for n, _ in pulls] == [m.name for m in (s.members[2], s.members[3],
                                                        s.members[0], s.members[1])]
@@ -132,6 +132,7 @@ def test_finished_members_reports_and_shared_beds_come_first(tmp_path, monkeypat
     futures = cluster.submit(client, s, tmp_path / "out")
     assert client.calls[0][:2] == ("report", done.name)
     assert futures[done.name]["pulloff"] is None
+    assert [stage for stage, _, _ in client.calls].count("report") == 1
     stages = [(stage, name) for stage, name, _ in client.calls]
     beds = [name for stage, name in stages if stage == "bed"]
     assert len(beds) == len(set(beds)) == 2  # one bed per seed, shared by two speeds
