@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from intrudem.sweep import load_sweep  # noqa: E402
+from intrudem.sweep.archive import archived  # noqa: E402
 
 # before two levels are archived: the wall minutes of pull-off and bed on 2026-12-15
 # (docs/performance.md; one thread, the other core busy) were a + b x steps, 29.7 min at
@@ -80,7 +81,7 @@ def main() -> None:
     args = ap.parse_args()
 
     members = load_sweep(args.sweep).members
-    done = {p.parent.parent.name for p in args.archive.glob("*/report/summary.json")}
+    done = archived(args.archive)
     todo = [m for m in members if m.name not in done]
     if not todo:
         print(f"every member of {args.sweep.name} is archived in {args.archive}")

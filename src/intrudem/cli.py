@@ -570,10 +570,7 @@ def archive_cmd(folder: Path = typer.Argument(..., help="a sweep's folder"),
     machines."""
     from .sweep.archive import archive
 
-    new, kept, waiting = archive(folder, out)
-    # members finished on another machine are in the archive though not finished here
-    elsewhere = [w for w in waiting if (out / w / "report" / "summary.json").is_file()]
-    left = [w for w in waiting if w not in elsewhere]
+    new, kept, elsewhere, left = archive(folder, out)
     typer.echo(f"{out}: {_count(len(new), 'member')} archived, {len(kept)} already there, "
                f"{len(elsewhere)} archived from elsewhere, {len(left)} not finished"
                + (f" ({', '.join(left)})" if left else ""))

@@ -383,5 +383,5 @@ def _system(cfg) -> dict:
     return {k: v for k, v in flat.items() if k.split(".")[0] in SYSTEM}
 
 
-__all__ = ["GROUPS", "KEY_NUMBERS", "Convergence", "ConvergenceResult", "convergence_flags", "gather", "shipped",
-           "signature", "status_of"]
+__all__ = ["GROUPS", "KEY_NUMBERS", "Convergence", "ConvergenceResult", "convergence_flags",
+           "gather", "shipped", "signature", "status_of"]

@@ -23,11 +23,17 @@ SERIES = "timeseries.nc"
 COLUMNS = ("step", "intruder_height", "drag_force")
 
 
-def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
+def archived(out: Path) -> set[str]:
+    """The members in the archive OUT: those whose summary is there (it is copied last)."""
+    return {p.parent.parent.name for p in Path(out).glob("*/report/summary.json")}
+
+
+def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str], list[str]]:
     """Copy into OUT what `read_members` needs of every finished member of the sweep in
     FOLDER. Members already in OUT are left as they are (bit-identical runs give the same
     files); OUT holding another sweep is refused before anything is written. Returns
-    (members archived now, members already there, members not finished)."""
+    (members archived now, members already there, members not finished here but archived
+    from elsewhere, members not finished)."""
     from ..ensemble import read_members
     from ..io.files import replacing
     from .spec import MANIFEST, from_manifest, same_members
@@ -43,10 +49,10 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
     out.mkdir(parents=True, exist_ok=True)
     if not (out / MANIFEST).is_file():
         shutil.copyfile(folder / MANIFEST, out / MANIFEST)
-    new, kept = [], []
+    new, kept, have = [], [], archived(out)
     for m in done:
         target = out / m.name
-        if (target / "report" / "summary.json").is_file():
+        if m.name in have:
             kept.append(m.name)
             continue
         (target / "report").mkdir(parents=True, exist_ok=True)
@@ -61,7 +67,8 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str]]:
         with replacing(target / "report" / "summary.json") as tmp:
             shutil.copyfile(src / "report" / "summary.json", tmp)
         new.append(m.name)
-    return new, kept, waiting
+    return (new, kept, [w for w in waiting if w in have],
+            [w for w in waiting if w not in have])
 
 
 def wall_time(ts) -> tuple[float, float]:
