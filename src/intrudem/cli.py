@@ -193,11 +193,14 @@ def run_cmd(config: str = typer.Argument(..., help=CONFIG_HELP),
 
 
 @_command(app, "resume")
-def resume_cmd(run_dir: Path = typer.Argument(..., help="the run folder")):
+def resume_cmd(run_dir: Path = typer.Argument(..., help="the run folder"),
+               threads: Optional[int] = typer.Option(
+                   None, min=1, help="numba threads from here on; default the run's "
+                   "time.threads (results do not depend on it)")):
     """Continue a run stopped in any way (Ctrl-C, SIGKILL, a lost machine)."""
     from .workflow import resume_run
 
-    if resume_run(run_dir, progress=_reporter) == "interrupted":
+    if resume_run(run_dir, progress=_reporter, threads=threads) == "interrupted":
         raise typer.Exit(130)
 
 

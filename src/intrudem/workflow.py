@@ -155,10 +155,13 @@ def new_run(cfg: Config, out: Path, bed: Path | None = None,
         return _start(cfg, out, progress)
 
 
-def resume_run(run_dir: Path, progress: Progress | None = None) -> str:
+def resume_run(run_dir: Path, progress: Progress | None = None,
+               threads: int | None = None) -> str:
     """Continue a run stopped in any way (Ctrl-C, SIGKILL, a lost machine): from its
     checkpoint, or, stopped before the pull-off began, by doing what is missing. Returns
-    the status as `start_run` does."""
+    the status as `start_run` does. `threads`: numba threads from here on (default the
+    run's time.threads), e.g. two once a core has become free; results do not depend
+    on it."""
     from .io.files import RunLock
     from .scenarios.pulloff import PullOff
 
@@ -169,8 +172,12 @@ def resume_run(run_dir: Path, progress: Progress | None = None) -> str:
         raise IntrudemError(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
     with RunLock(run_dir):
         if not (run_dir / "run.h5").exists():
-            return _start(load(run_dir / "config.toml"), run_dir, progress)
-        run = PullOff.resume(run_dir)
+            cfg = load(run_dir / "config.toml")
+            if threads is not None:
+                cfg = cfg.model_copy(update={"time": cfg.time.model_copy(
+                    update={"threads": threads})})
+            return _start(cfg, run_dir, progress)
+        run = PullOff.resume(run_dir, threads)
         return _drive(run, run_dir, progress, run.warnings)
 
 

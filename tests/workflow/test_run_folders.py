@@ -10,6 +10,7 @@ import os
 import signal
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 import tomli_w
@@ -110,6 +111,25 @@ def test_sigkill_then_resume_is_bit_identical(small, reference, tmp_path, fault)
         assert partial.status == "running"
         assert len(partial.timeseries["time"]) < len(reference.timeseries["time"])
     r = intrudem("resume", str(out))
+    assert r.returncode == 0, r.stderr
+    assert_identical(open_run(out), reference)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
+def test_resume_on_more_threads_is_bit_identical(small, reference, tmp_path):
+    """`resume --threads 2` continues a one-thread run on two threads (a core has become
+    free): same results to the bit. A thread count numba cannot give is refused in one
+    line and leaves the run file as it was."""
+    cfg, bed = small
+    out = tmp_path / "run"
+    env = dict(os.environ, INTRUDEM_FAULT="step:7")
+    assert intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed),
+                    env=env).returncode == -signal.SIGKILL
+    before = (out / "run.h5").read_bytes()
+    r = intrudem("resume", str(out), "--threads", str(numba.config.NUMBA_NUM_THREADS + 1))
+    assert r.returncode != 0 and "exceeds" in r.stderr and "Traceback" not in r.stderr
+    assert (out / "run.h5").read_bytes() == before
+    r = intrudem("resume", str(out), "--threads", "2")
     assert r.returncode == 0, r.stderr
     assert_identical(open_run(out), reference)
 

@@ -332,7 +332,9 @@ class PullOff:
         return run
 
     @classmethod
-    def resume(cls, run_dir: Path) -> "PullOff":
+    def resume(cls, run_dir: Path, threads: int | None = None) -> "PullOff":
+        """The run in `run_dir` from its checkpoint, on `threads` numba threads (default
+        the run's time.threads; results do not depend on it)."""
         with open_run(run_dir) as r:
             state = r.checkpoint() if r.has_checkpoint else None
             attrs, status, path, cfg, driver = (dict(r.attrs), r.status, r.path, r.config,
@@ -346,7 +348,7 @@ class PullOff:
                                 f"{attrs.get('error', 'unknown error')}")
         motions, bodies = drives(cfg, driver)
         sim = Simulation.from_state(state, motions=motions, bodies=bodies,
-                                    threads=cfg.threads)
+                                    threads=cfg.threads if threads is None else threads)
         writer = RunWriter(path, cfg, sim.diameter, sim.wall_names, sim.walls, {})
         run = cls(cfg, sim, writer, driver)
         for k in run.timing:  # the time spent before the stop counts too

@@ -73,11 +73,13 @@ def prepare_task(config_toml: str, path: str) -> str:
     return path
 
 
-def pulloff_task(run_dir: str, bed: str | None, report: bool = False) -> dict[str, Any]:
+def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
+                 threads: int | None = None) -> dict[str, Any]:
     """Drive the member in `run_dir` to its end: start it from a copy of the shared `bed`
     (None: from its own bed, prepared first when missing, as `intrudem run` does), or
     resume it from its checkpoint, or nothing when it is complete; then, with `report`,
-    write its report (`report_task`). Returns {'status', 'start': 'started', 'resumed'
+    write its report (`report_task`). `threads`: numba threads, for a resumed member
+    too (default its time.threads). Returns {'status', 'start': 'started', 'resumed'
     or 'found complete', 'resumed_from': the samples on disk before (0 for a fresh
     start)}."""
     from ..io.files import copy_atomic
@@ -93,7 +95,11 @@ def pulloff_task(run_dir: str, bed: str | None, report: bool = False) -> dict[st
         samples = 0 if info is None else info["samples"]
         if info is None and bed is not None and not (folder / "bed.h5").exists():
             copy_atomic(Path(bed), folder / "bed.h5")
-        status = resume_run(folder, progress=bar)
+        if threads is not None:  # as a fresh start does (Config.threads): what numba has
+            import numba
+
+            threads = min(threads, numba.config.NUMBA_NUM_THREADS)
+        status = resume_run(folder, progress=bar, threads=threads)
         if status != "complete":
             raise IntrudemError(f"{folder}: the pull-off was interrupted ({status})")
         outcome = {"status": status, "start": "resumed" if samples else "started",
@@ -303,7 +309,7 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
                                         str(out / BEDS / f"{m.bed}.h5"), pure=False,
                                         key=("bed", m.bed, run_id), priority=rank[m.name])
         pull = client.submit(pulloff_task, str(out / m.name), beds.get(m.bed), report,
-                             pure=False, key=("pulloff", m.name, run_id),
+                             m.config.time.threads, pure=False, key=("pulloff", m.name, run_id),
                              priority=rank[m.name])
         futures[m.name].update(bed=beds.get(m.bed), pulloff=pull)
     return {m.name: futures[m.name] for m in sweep.members}
