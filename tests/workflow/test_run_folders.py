@@ -134,6 +134,21 @@ def test_resume_on_more_threads_is_bit_identical(small, reference, tmp_path):
     assert_identical(open_run(out), reference)
 
 
+def test_a_sweep_task_resumes_on_the_threads_it_has(small, reference, tmp_path):
+    """A sweep's `--threads-per-run` reaches a member continued from its checkpoint,
+    capped, as a fresh start is, at the threads numba has on the worker."""
+    from intrudem.sweep.cluster import pulloff_task
+
+    cfg, bed = small
+    out = tmp_path / "run"
+    env = dict(os.environ, INTRUDEM_FAULT="step:7")
+    assert intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed),
+                    env=env).returncode == -signal.SIGKILL
+    outcome = pulloff_task(str(out), None, threads=numba.config.NUMBA_NUM_THREADS + 1)
+    assert outcome["start"] == "resumed" and outcome["status"] == "complete"
+    assert_identical(open_run(out), reference)
+
+
 def test_ctrl_c_writes_a_checkpoint_and_resumes_exactly(small, reference, tmp_path):
     cfg, bed = small
     out = tmp_path / "run"
