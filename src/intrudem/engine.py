@@ -50,7 +50,7 @@ class Simulation:
         n = len(particles)
         dt = self._checked_time_step(float(particles.mass.min()), law, dt, dt_fraction,
                                      force_dt)
-        self.threads = self._checked_threads(threads)
+        self.threads = self.checked_threads(threads)
         if motion_chunk < 1:
             raise IntrudemError("motion_chunk must be >= 1")
         skin = (0.1 * float(particles.diameter.mean()) if skin is None
@@ -116,7 +116,8 @@ class Simulation:
         self._set_motion_velocities()
 
     @staticmethod
-    def _checked_threads(threads: int) -> int:
+    def checked_threads(threads: int) -> int:
+        """`threads` as an int, refused below 1 or above the threads numba has here."""
         if threads < 1:
             raise IntrudemError(f"threads must be >= 1, got {threads}")
         if threads > numba.config.NUMBA_NUM_THREADS:
@@ -651,7 +652,7 @@ class Simulation:
         if not isinstance(state, EngineState):
             raise IntrudemError(f"from_state needs an EngineState, got {type(state).__name__}")
         sim = cls.__new__(cls)
-        sim.threads = cls._checked_threads(threads)
+        sim.threads = cls.checked_threads(threads)
         sim.state = state.copy()
         # motions attached here keep the driven lines where the state has them
         sim._setup(motions, bodies)

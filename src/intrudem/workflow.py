@@ -170,6 +170,10 @@ def resume_run(run_dir: Path, progress: Progress | None = None,
         raise IntrudemError(f"{run_dir}: no such run folder")
     if not is_run_folder(run_dir):
         raise IntrudemError(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
+    if threads is not None:  # refused before anything runs, whatever the folder holds
+        from .engine import Simulation
+
+        threads = Simulation.checked_threads(threads)
     with RunLock(run_dir):
         if not (run_dir / "run.h5").exists():
             cfg = load(run_dir / "config.toml")

@@ -309,8 +309,8 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
                                         str(out / BEDS / f"{m.bed}.h5"), pure=False,
                                         key=("bed", m.bed, run_id), priority=rank[m.name])
         pull = client.submit(pulloff_task, str(out / m.name), beds.get(m.bed), report,
-                             m.config.time.threads, pure=False, key=("pulloff", m.name, run_id),
-                             priority=rank[m.name])
+                             m.config.time.threads, pure=False,
+                             key=("pulloff", m.name, run_id), priority=rank[m.name])
         futures[m.name].update(bed=beds.get(m.bed), pulloff=pull)
     return {m.name: futures[m.name] for m in sweep.members}
 
