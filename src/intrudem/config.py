@@ -472,9 +472,7 @@ class Config(_Section):
     def threads(self) -> int:
         """time.threads, at most the threads numba can use on this machine (results do
         not depend on it)."""
-        import numba
-
-        return max(1, min(self.time.threads, numba.config.NUMBA_NUM_THREADS))
+        return usable_threads(self.time.threads)
 
     @property
     def intruder_x(self) -> float:
@@ -577,6 +575,13 @@ class Config(_Section):
     def flat(self) -> dict[str, Any]:
         """The full configuration as {'section.key': value} (None values left out)."""
         return flatten(_drop_none(self.model_dump(mode="json")))
+
+
+def usable_threads(threads: int) -> int:
+    """`threads`, at most the threads numba can use on this machine, at least 1."""
+    import numba
+
+    return max(1, min(threads, numba.config.NUMBA_NUM_THREADS))
 
 
 def flatten(table: dict, prefix: str = "") -> dict[str, Any]:

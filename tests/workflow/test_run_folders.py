@@ -115,16 +115,21 @@ def test_sigkill_then_resume_is_bit_identical(small, reference, tmp_path, fault)
     assert_identical(open_run(out), reference)
 
 
+def _killed_at_step_7(small, out: Path) -> Path:
+    """A run of the small bed killed with SIGKILL at its 7th kernel call, in OUT."""
+    cfg, bed = small
+    env = dict(os.environ, INTRUDEM_FAULT="step:7")
+    assert intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed),
+                    env=env).returncode == -signal.SIGKILL
+    return out
+
+
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
 def test_resume_on_more_threads_is_bit_identical(small, reference, tmp_path):
     """`resume --threads 2` continues a one-thread run on two threads (a core has become
     free): same results to the bit. A thread count numba cannot give is refused in one
     line and leaves the run file as it was."""
-    cfg, bed = small
-    out = tmp_path / "run"
-    env = dict(os.environ, INTRUDEM_FAULT="step:7")
-    assert intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed),
-                    env=env).returncode == -signal.SIGKILL
+    out = _killed_at_step_7(small, tmp_path / "run")
     before = (out / "run.h5").read_bytes()
     r = intrudem("resume", str(out), "--threads", str(numba.config.NUMBA_NUM_THREADS + 1))
     assert r.returncode != 0 and "exceeds" in r.stderr and "Traceback" not in r.stderr
@@ -139,11 +144,7 @@ def test_a_sweep_task_resumes_on_the_threads_it_has(small, reference, tmp_path):
     capped, as a fresh start is, at the threads numba has on the worker."""
     from intrudem.sweep.cluster import pulloff_task
 
-    cfg, bed = small
-    out = tmp_path / "run"
-    env = dict(os.environ, INTRUDEM_FAULT="step:7")
-    assert intrudem("run", str(cfg), "--out", str(out), "--bed", str(bed),
-                    env=env).returncode == -signal.SIGKILL
+    out = _killed_at_step_7(small, tmp_path / "run")
     outcome = pulloff_task(str(out), None, threads=numba.config.NUMBA_NUM_THREADS + 1)
     assert outcome["start"] == "resumed" and outcome["status"] == "complete"
     assert_identical(open_run(out), reference)

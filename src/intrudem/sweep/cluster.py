@@ -95,10 +95,10 @@ def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
         samples = 0 if info is None else info["samples"]
         if info is None and bed is not None and not (folder / "bed.h5").exists():
             copy_atomic(Path(bed), folder / "bed.h5")
-        if threads is not None:  # as a fresh start does (Config.threads): what numba has
-            import numba
+        if threads is not None:  # capped as a fresh start is (Config.threads)
+            from ..config import usable_threads
 
-            threads = min(threads, numba.config.NUMBA_NUM_THREADS)
+            threads = usable_threads(threads)
         status = resume_run(folder, progress=bar, threads=threads)
         if status != "complete":
             raise IntrudemError(f"{folder}: the pull-off was interrupted ({status})")
