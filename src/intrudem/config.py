@@ -523,13 +523,14 @@ class Config(_Section):
     def fill_law(self) -> ContactLaw:
         """The contact law of the filling: `law`, or the same law with k_n =
         preparation.fill_kn (k_t and k_r in proportion) when a soft filling is asked."""
-        # built as `law` is, not scaled from it: a fill at fast's k_n is fast's, bit for bit
+        # built as `law` is, not scaled from it: a fill at 3e6 N/m is a 3e6 N/m law, bit
+        # for bit
         return self._law(self.preparation.fill_kn) if self.soft_filling else self.law
 
     @property
     def fill_time_step(self) -> float:
-        """dt [s] of the filling: time_step, or dt_c/10 of preparation.fill_kn (as the
-        `fast` preset steps at k_n = 3e6 N/m) for a soft filling."""
+        """dt [s] of the filling: time_step, or dt_c/10 of preparation.fill_kn for a soft
+        filling (3e6 N/m for `fast` and `stiff`)."""
         if not self.soft_filling:
             return self.time_step
         return 0.1 * self._dt_critical(self.preparation.fill_kn)
@@ -632,21 +633,30 @@ def _drop_none(d):
 # the presets' bursts: 2.5 s of frames at the camera's 20 images/s every 10 mm of travel
 # (about two loading/rupture cycles each; 15 bursts, 750 frames in a 0.15 m pull-off)
 BURST_EVERY = 0.01  # [m]
+# the soft filling of `fast`, `stiff` and the stiffness study [N/m]: the hydrostatic
+# overlap at the bottom of a 0.15 m bed near 1e-3 d (MODEL.md 5) at dt = dt_c/10
+SOFT_FILL_KN = 3e6
+FAST_KN = 1.2e7  # [N/m] `fast`'s pull-off, from the study (ConvergenceResult.fast_level)
 PRESETS: dict[str, dict[str, Any]] = {
     # MODEL.md exactly: k_n = E d_mean = 1.92e8 N/m, dt = 1e-7 s, hopper filling
     "paper": {"time": {"dt": 1e-7}, "recording": {"burst_every": BURST_EVERY}},
-    # same physics, softer contacts: k_n = 3e6 N/m keeps the hydrostatic overlap at the
-    # bottom of a 0.15 m bed near 1e-3 d, dt = dt_c/10 (docs/configuration.md)
-    "fast": {"contact": {"kn": 3e6}, "time": {"dt_fraction": 0.1, "threads": 2},
+    # same physics, softer contacts: k_n = 1.2e7 N/m, the softest level of the stiffness
+    # study at which none of the drag force, the cone, the zones and the friction
+    # mobilisation differs from the paper's k_n (docs/validation.md); the bed filled at
+    # 3e6 N/m and stiffened, as the study's (and `stiff`'s); dt = dt_c/10
+    "fast": {"contact": {"kn": FAST_KN}, "time": {"dt_fraction": 0.1, "threads": 2},
+             "preparation": {"fill_kn": SOFT_FILL_KN},
              "recording": {"burst_every": BURST_EVERY}},
     # the paper's physics (k_n = E d_mean = 1.92e8 N/m, every other value of `paper`) at
     # the largest time step found faithful (docs/validation.md), the bed filled softly
     # and stiffened (docs/configuration.md)
     "stiff": {"time": {"dt_fraction": STIFF_DT_FRACTION, "threads": 2},
-              "preparation": {"fill_kn": 3e6}, "recording": {"burst_every": BURST_EVERY}},
+              "preparation": {"fill_kn": SOFT_FILL_KN},
+              "recording": {"burst_every": BURST_EVERY}},
     # a blade (the paper's plate) turning about its centre at 1 rad/s, 40 mm deep in a
     # bed of 1000 disks, four turns: its torque against angle (docs/bodies.md); k_n =
-    # 3e6 N/m (`fast`'s): at 1e6 N/m a disk jammed against the blade overlapped it by 5 %
+    # 3e6 N/m (the soft filling's): at 1e6 N/m a disk jammed against the blade
+    # overlapped it by 5 %
     "blade": {"particles": {"count": 1000}, "contact": {"kn": 3e6},
               "time": {"dt_fraction": 0.1, "threads": 1},
               "preparation": {"method": "rain", "relax_time": 2.0},
@@ -656,7 +666,7 @@ PRESETS: dict[str, dict[str, Any]] = {
                             "frame_interval": 0.25}},
     # the paper's plate pulled at the paper's speed through a spring of K = 2000 N/m^2
     # from the bottom of a bed of 1000 disks: stick-slip (docs/bodies.md); k_n = 3e6 N/m
-    # (`fast`'s) keeps the overlaps small under the breakout's load, about 90 N/m
+    # (as the blade's) keeps the overlaps small under the breakout's load, about 90 N/m
     "stick-slip": {"particles": {"count": 1000}, "contact": {"kn": 3e6},
                    "time": {"dt_fraction": 0.1, "threads": 1},
                    "preparation": {"method": "rain", "relax_time": 2.0},

@@ -19,8 +19,10 @@ bootstrap undercovers on three beds). Against the reference (the stiffest level)
 difference d and its half-width h_d:
 - paired, where the level shares at least 2 seeds with the reference: the study stiffens
   one bed per seed to every level, so a seed's numbers at two levels differ by the
-  stiffness alone and the bed-to-bed spread cancels; d is the mean over the shared seeds
-  of (m_seed - m_seed,ref) and h_d its Student t half-width on those pairs;
+  stiffness alone and the bed-to-bed spread cancels. d and h_d come from the additive
+  model value = bed + level + noise fitted to all paired levels at once (a randomised
+  block design): d is the level's coefficient against the reference's, h_d its Student
+  t half-width with the residual degrees of freedom of every level's pairs;
 - otherwise unpaired: d = m - m_ref, h_d = sqrt(h^2 + h_ref^2), h the levels' half-widths.
 z = d / h_d. Verdict: "converged" when the difference and its interval lie within
 `tolerance` (10 %) of the reference, |d| + h_d <= tol |m_ref|; "not converged" when
@@ -30,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -42,6 +45,8 @@ from .errors import IntrudemError, is_positive
 
 KEY = "contact.kn"  # the study's level
 FLAGGED = ("not converged", "not shown", "not studied")  # flagged in reports
+CONVERGED = ("converged", "reference")
+NO_DIFFERENCE = CONVERGED + ("not shown",)  # no difference from the reference shown
 SHIPPED = "convergence.json"  # intrudem/data/: the verdicts of the study
 # the numbers by what users need them for: the table of docs/validation.md gives the
 # cheapest converged level of each group
@@ -162,9 +167,7 @@ class ConvergenceResult:
         self.diff = mean - mean[ref]
         combined = np.hypot(half, half[ref])
         self.pairs = np.zeros(mean.shape, dtype=int)  # 0: unpaired comparison
-        for p in range(len(self.levels)):
-            if p != ref:
-                self._pair(p, ref, combined)
+        self._pair(ref, combined)
         with np.errstate(invalid="ignore", divide="ignore"):
             self.z = self.diff / combined
         verdict = np.full(mean.shape, "not shown", dtype=object)
@@ -178,26 +181,48 @@ class ConvergenceResult:
             self.pairs[:] = 0
         self.verdict = verdict
 
-    def _pair(self, p: int, ref: int, combined: np.ndarray) -> None:
-        """Level p against the reference seed by seed, per quantity where at least 2
-        shared seeds have finite values at both: self.diff, `combined` (the half-width
-        of the difference) and self.pairs at [p, quantity] in place."""
-        from .ensemble import bed_statistics
+    def _pair(self, ref: int, combined: np.ndarray) -> None:
+        """The levels that share at least 2 seeds with the reference, against it seed by
+        seed: per quantity, the two-way additive model value = bed + level + noise (a
+        randomised block design, a bed stiffened to every level being a block) fitted by
+        least squares to the members of those levels whose seed is at 2 of them or more.
+        The level's coefficient is the difference d from the reference; its half-width
+        is t(dof) sqrt(s^2 [(X'X)^-1]_pp), s^2 the residual variance on dof = members -
+        parameters. Every level's pairs estimate the noise: two reference beds alone
+        would leave each level one degree of freedom (t = 12.7). self.diff, `combined`
+        (the half-width) and self.pairs (the shared seeds) at [level, quantity] in place;
+        a level with fewer than 2 shared finite pairs stays unpaired."""
+        from scipy.stats import t
 
         ds = self.ensemble.dataset
         seed, point, value = ds.seed.values, ds.member_point.values, ds.value.values
-        at = {(int(q), int(s)): k for k, (q, s) in enumerate(zip(point, seed))}
-        shared = sorted(int(s) for s in set(seed[point == p]) & set(seed[point == ref]))
-        if len(shared) < 2:
-            return
-        d = (value[[at[p, s] for s in shared]] -
-             value[[at[ref, s] for s in shared]])  # (seed, quantity)
-        for j in range(d.shape[1]):
-            st = bed_statistics(d[:, j], ds.attrs["confidence"], interval="t")
-            if st["n"] >= 2:
-                self.diff[p, j] = st["mean"]
-                combined[p, j] = 0.5 * (st["ci_high"] - st["ci_low"])
-                self.pairs[p, j] = st["n"]
+        confidence = ds.attrs["confidence"]
+        for j in range(value.shape[1]):
+            ok = np.isfinite(value[:, j])
+            at_ref = set(seed[ok & (point == ref)])
+            shared = {p: at_ref & set(seed[ok & (point == p)])
+                      for p in range(len(self.levels)) if p != ref}
+            fitted = [p for p, s in shared.items() if len(s) >= 2]
+            if not fitted:
+                continue
+            rows = ok & np.isin(point, fitted + [ref])
+            blocks = [s for s in np.unique(seed[rows]) if np.sum(rows & (seed == s)) >= 2]
+            rows &= np.isin(seed, blocks)
+            x = np.column_stack([seed[rows] == s for s in blocks] +
+                                [point[rows] == p for p in fitted]).astype(float)
+            y = value[rows, j]
+            coef, _, rank, _ = np.linalg.lstsq(x, y, rcond=None)
+            dof = len(y) - rank
+            if dof < 1:
+                continue
+            noise = float(np.sum((y - x @ coef) ** 2)) / dof  # s^2
+            cov = noise * np.linalg.pinv(x.T @ x)
+            tq = float(t.ppf(0.5 + confidence / 2, dof))
+            for k, p in enumerate(fitted):
+                i = len(blocks) + k
+                self.diff[p, j] = coef[i]
+                combined[p, j] = tq * math.sqrt(max(cov[i, i], 0.0))
+                self.pairs[p, j] = len(shared[p])
 
     @property
     def has_reference(self) -> bool:
@@ -228,22 +253,30 @@ class ConvergenceResult:
                 for p, kn in enumerate(self.levels)]})
         return out
 
-    def cheapest(self, quantities=KEY_NUMBERS) -> float | None:
-        """The softest level [N/m] at which every one of `quantities` is converged (and
-        at every stiffer level), or None; a quantity the runs lack (zones of other
-        thresholds) counts as not converged."""
+    def cheapest(self, quantities=KEY_NUMBERS, accept=CONVERGED,
+                 stiffer: bool = True) -> float | None:
+        """The softest level [N/m] at which every one of `quantities` has a verdict in
+        `accept` (and, with `stiffer`, at every stiffer level too), or None; a quantity
+        the runs lack (zones of other thresholds) counts as not accepted."""
         have = list(self.ensemble.dataset.quantity.values)
-        if any(x not in have for x in quantities):
+        if any(x not in have for x in quantities) or not self.has_reference:
             return None
         q = [have.index(x) for x in quantities]
-        ok = [all(v in ("converged", "reference") for v in self.verdict[p, q])
-              for p in range(len(self.levels))]
-        if not self.has_reference:
-            return None
+        ok = [all(v in accept for v in self.verdict[p, q]) for p in range(len(self.levels))]
         for p in range(len(ok)):
-            if all(ok[p:]):
+            if all(ok[p:]) if stiffer else ok[p]:
                 return self.levels[p]
         return None
+
+    def fast_level(self, quantities=KEY_NUMBERS) -> float | None:
+        """The level [N/m] for the `fast` preset: the softest at which every key number
+        (`quantities`) is converged, there and at every stiffer level; where none softer
+        than the reference is, the softest at which none of them is shown to differ
+        from the reference ("not converged"), as the flags of its reports then say."""
+        level = self.cheapest(quantities)
+        if level is not None and level < self.levels[self.reference]:
+            return level
+        return self.cheapest(quantities, accept=NO_DIFFERENCE, stiffer=False)
 
     def cheapest_by_group(self, groups=GROUPS) -> dict[str, float | None]:
         """{group: the cheapest level [N/m] at which all its numbers are converged}."""

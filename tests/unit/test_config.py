@@ -31,7 +31,7 @@ def test_stiff_preset_is_paper_but_dt_and_soft_filling():
     assert stiff.preparation.fill_kn == 3e6 and paper.preparation.fill_kn is None
     # its filling is the `fast` preset's, bit for bit: the same law and time step
     fast = config.preset("fast")
-    assert stiff.fill_law == fast.law and stiff.fill_time_step == fast.time_step
+    assert stiff.fill_law == fast.fill_law and stiff.fill_time_step == fast.fill_time_step
     a, b = stiff.model_dump(), paper.model_dump()
     for d in (a, b):
         d.pop("time")
@@ -40,10 +40,14 @@ def test_stiff_preset_is_paper_but_dt_and_soft_filling():
 
 
 def test_fast_preset_overlap_estimate_and_time_step():
+    """The soft filling keeps the hydrostatic overlap at the bottom of the bed near
+    1e-3 d (MODEL.md 5); `fast` pulls off at the study's level (4 times stiffer)."""
     cfg = config.preset("fast")
     sigma = 2500 * 0.82 * 9.81 * 0.15  # hydrostatic stress at the bottom of the bed
-    assert sigma / cfg.law.kn == pytest.approx(1e-3, rel=0.05)
+    assert sigma / cfg.fill_law.kn == pytest.approx(1e-3, rel=0.05)
+    assert cfg.law.kn == config.FAST_KN == 4 * cfg.fill_law.kn
     assert cfg.time_step == pytest.approx(0.1 * cfg.dt_critical)
+    assert cfg.fill_time_step == pytest.approx(2 * cfg.time_step)  # dt_c ~ k_n^-1/2
 
 
 @pytest.mark.parametrize("name", sorted(config.PRESETS))

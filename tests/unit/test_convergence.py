@@ -7,8 +7,8 @@ import pytest
 from scipy import stats
 
 from intrudem import config
-from intrudem.convergence import (ConvergenceResult, convergence_flags, signature,
-                                  status_of)
+from intrudem.convergence import (NO_DIFFERENCE, ConvergenceResult, convergence_flags,
+                                  signature, status_of)
 from intrudem.ensemble import Ensemble, MemberData, bed_statistics
 from intrudem.numbers import derived_rows, percolation_height, study_numbers
 
@@ -80,6 +80,14 @@ def test_verdicts_against_the_stiffest_level():
     assert r.cheapest(["a"]) == 3e6 and r.cheapest(["a", "b"]) == 1.2e7
     assert r.cheapest(["c"]) == 1.92e8 and early.cheapest(["a"]) is None
     assert r.cheapest_by_group({"x": ("a",), "y": ("a", "b")}) == {"x": 3e6, "y": 1.2e7}
+    # no difference shown at a level alone: c (not shown) passes at 3e6, b does not
+    assert r.cheapest(["c"], accept=NO_DIFFERENCE, stiffer=False) == 3e6
+    assert r.cheapest(["b", "c"], accept=NO_DIFFERENCE, stiffer=False) == 1.2e7
+    # `fast`: the converged level where one softer than the reference exists, else the
+    # softest without a difference shown (c is converged only at the reference)
+    assert r.fast_level(["a", "b"]) == 1.2e7
+    assert r.fast_level(["b", "c"]) == 1.2e7
+    assert r.fast_level(["a", "c"]) == 3e6
 
 
 def test_shared_seeds_pair_the_comparison():
@@ -123,11 +131,56 @@ def test_shared_seeds_pair_the_comparison():
     assert r.rows()[q]["levels"][0]["diff"] == pytest.approx(0.5)
 
 
+def test_paired_levels_share_the_noise_of_a_block_design():
+    """Seeds 1-3 stiffened to three levels (the reference has 2 of them, as the study's
+    1.92e8 N/m): the additive model's difference and half-width against the two-way
+    model's normal equations solved by hand, and, for one level alone with the
+    reference, the paired Student t of the seed-by-seed differences."""
+    rng = np.random.default_rng(5)
+    bed = {1: 9.0, 2: 10.0, 3: 11.5}  # the beds' spread
+    shift = {3e6: 0.8, 1.2e7: 0.3, 1.92e8: 0.0}  # the stiffness's effect
+    y = {(kn, s): bed[s] + shift[kn] + rng.normal(0.0, 0.2)
+         for kn in shift for s in bed if (kn, s) != (1.92e8, 3)}
+
+    def result(levels):
+        members = [member(s, kn, {"a": v}) for (kn, s), v in y.items() if kn in levels]
+        members.sort(key=lambda m: (m.values["contact.kn"], m.seed))
+        ens = Ensemble(interval="t").compute_members(members, [], ["contact.kn"], "t")
+        return ConvergenceResult(ens, 0.1, [], members[0].config, [])
+
+    r = result(shift)
+    # by hand: the normal equations of value = bed (3) + level (3e6, 1.2e7) on the 8
+    # members; seed 3, at 3e6 and 1.2e7 only, adds its bed and one residual degree of
+    # freedom (its own difference between the two)
+    rows = [(kn, s) for (kn, s) in y]
+    x = np.array([[s == b for b in bed] + [kn == 3e6, kn == 1.2e7] for kn, s in rows],
+                 dtype=float)
+    v = np.array([y[k] for k in rows])
+    coef = np.linalg.solve(x.T @ x, x.T @ v)
+    dof = len(v) - x.shape[1]
+    s2 = np.sum((v - x @ coef) ** 2) / dof
+    half = stats.t.ppf(0.975, dof) * np.sqrt(s2 * np.linalg.inv(x.T @ x).diagonal())
+    assert dof == 3 and r.pairs[:2, 0].tolist() == [2, 2]
+    assert r.diff[0, 0] == pytest.approx(coef[3], rel=1e-10)
+    assert r.diff[1, 0] == pytest.approx(coef[4], rel=1e-10)
+    assert r.z[0, 0] == pytest.approx(coef[3] / half[3], rel=1e-10)
+    # the effect of 0.8 is found within its interval
+    assert abs(r.diff[0, 0] - 0.8) < r.diff[0, 0] / r.z[0, 0]
+    # one level against the reference: exactly the paired t on the 2 differences
+    one = result({3e6, 1.92e8})
+    d = np.array([y[3e6, s] - y[1.92e8, s] for s in (1, 2)])
+    t_half = stats.t.ppf(0.975, 1) * d.std(ddof=1) / math.sqrt(2)
+    assert one.diff[0, 0] == pytest.approx(d.mean(), rel=1e-10)
+    assert one.diff[0, 0] / one.z[0, 0] == pytest.approx(t_half, rel=1e-10)
+
+
 def test_flags_follow_the_level_below_the_runs_stiffness():
     v = study().verdicts()
     assert v["numbers"]["b"]["verdicts"] == ["not converged", "converged", "reference"]
-    fast = config.preset("fast")  # k_n = 3e6, dt = dt_c / 10
-    f = convergence_flags(fast, v)
+    d = _dict(config.preset("fast"))
+    fast = config.from_dict({**d, "contact": {"kn": 3e6},  # a plain filling
+                             "preparation": {**d["preparation"], "fill_kn": None}})
+    f = convergence_flags(fast, v)  # k_n = 3e6, dt = dt_c / 10
     assert f["level [N/m]"] == 3e6 and f["numbers"]["b"] == "not converged"
     assert status_of(f, "a") == "converged" and status_of(f, "z") == "not studied"
     # between levels: the softer level's verdict
@@ -153,14 +206,16 @@ def _dict(cfg):
     return cfg.model_dump(mode="json")
 
 
-def test_fast_is_the_studys_softest_level():
-    """The study pools the `fast` beds with its own at 3e6 N/m: the configurations must
-    be the same system (only seed, threads and the way k_n is given differ)."""
+def test_fast_is_a_level_of_the_study():
+    """`fast` is the study's member at FAST_KN (ConvergenceResult.fast_level): the same
+    system, bed preparation and time-step rule (only seed, threads and the way k_n is
+    given differ), so its reports get that level's verdicts."""
     fast = config.preset("fast")
-    study_member = config.from_dict({**_dict(config.preset("stiff")),
-                                     "contact": {**_dict(config.preset("stiff"))["contact"],
-                                                 "kn": 3e6}})
+    stiff = _dict(config.preset("stiff"))
+    study_member = config.from_dict({**stiff, "contact": {**stiff["contact"],
+                                                          "kn": config.FAST_KN}})
     assert signature(fast) == signature(study_member)
+    assert fast.preparation.fill_kn == study_member.preparation.fill_kn
     slower = config.from_dict({**_dict(fast), "pulloff": {"velocity": 6e-4}})
     assert signature(slower) != signature(fast)
 

@@ -3,6 +3,7 @@ numbers member by member and against each swept parameter with their intervals."
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +81,13 @@ def _grid(n: int):
     return fig, axs
 
 
+def _title(ax, ds, j: int) -> None:
+    """The quantity and its unit over panel `ax`, wrapped: the longest names (a zone's
+    area by phase) would run into the neighbouring panels' titles."""
+    ax.set_title(textwrap.fill(f"{ds.quantity.values[j]} [{ds.unit.values[j]}]", 34),
+                 fontsize=7)
+
+
 def members(result, path) -> list[Path]:
     """Each headline number: the members' values (dots) and the mean with its interval
     (bar), per point."""
@@ -97,7 +105,7 @@ def members(result, path) -> list[Path]:
                 err = [[m - lo], [hi - m]] if np.isfinite(lo) else None
                 ax.errorbar([p + 0.3], [m], yerr=err, fmt="s", color="k", ms=3,
                             capsize=2)
-        ax.set_title(f"{q[j]} [{ds.unit.values[j]}]", fontsize=7)
+        _title(ax, ds, j)
         ax.set_xticks(range(len(ds.point)))
         ax.set_xticklabels([_label(result, p) for p in range(len(ds.point))], fontsize=5)
         ax.tick_params(labelsize=6)
@@ -132,11 +140,11 @@ def against(result, key: str, path) -> list[Path]:
             if not numeric:
                 ax.set_xticks(xs)
                 ax.set_xticklabels([str(x[p]) for p in ps], fontsize=6)
-        ax.set_title(f"{q[j]} [{ds.unit.values[j]}]", fontsize=7)
+        _title(ax, ds, j)
         ax.tick_params(labelsize=6)
         if log:
             ax.set_xscale("log")
-    axs[0].set_xlabel(key, fontsize=7)
+    fig.supxlabel(key, fontsize=8)  # every panel shares it
     if others:
         axs[0].legend(fontsize=5)
     fig.suptitle(f"headline numbers against {key}: mean over beds and "
