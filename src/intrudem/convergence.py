@@ -391,7 +391,8 @@ def convergence_flags(cfg, verdicts: dict | None = None) -> dict:
                      + (" and more" if len(differs) > 3 else "")
                      + ": its verdicts are those of the paper's bed")
     if study.get("members_waiting"):
-        notes.append(f"the study is incomplete ({study['members_waiting']} members "
+        n = study["members_waiting"]
+        notes.append(f"the study is incomplete ({n} member{'s' if n != 1 else ''} "
                      "waiting): provisional verdicts")
     numbers = {}
     for q, entry in study["numbers"].items():
