@@ -95,7 +95,9 @@ class Convergence:
                                 f"({len(waiting)} waiting)")
         ens = self.ensemble.compute_members(members, waiting, [KEY],
                                             ", ".join(map(str, folders)))
-        return ConvergenceResult(ens, self.tolerance, pooled, members[0].config, planned)
+        result = ConvergenceResult(ens, self.tolerance, pooled, members[0].config, planned)
+        result.flag_levels(members)
+        return result
 
 
 def gather(folders: list[Path]):
@@ -223,6 +225,15 @@ class ConvergenceResult:
                 self.diff[p, j] = coef[i]
                 combined[p, j] = tq * math.sqrt(max(cov[i, i], 0.0))
                 self.pairs[p, j] = len(shared[p])
+
+    def flag_levels(self, members: list) -> None:
+        """The study's own ensemble flags each level's numbers with this study's
+        verdicts (Ensemble flags them with those shipped, which are the previous
+        study's); `members`: the MemberData of the levels."""
+        verdicts = self.verdicts()
+        self.ensemble.convergence = [
+            convergence_flags(next(m.config for m in members if m.values[KEY] == kn),
+                              verdicts) for kn in self.levels]
 
     @property
     def has_reference(self) -> bool:

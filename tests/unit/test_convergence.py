@@ -1,5 +1,6 @@
 """The stiffness study: Student t intervals, verdicts against the stiffest level, the
 flags a run gets from a verdict table, and the numbers read from the report's groups."""
+import dataclasses
 import math
 
 import numpy as np
@@ -173,6 +174,22 @@ def test_paired_levels_share_the_noise_of_a_block_design():
     assert one.diff[0, 0] == pytest.approx(d.mean(), rel=1e-10)
     assert one.diff[0, 0] / one.z[0, 0] == pytest.approx(t_half, rel=1e-10)
 
+
+
+def test_the_studys_own_ensemble_carries_its_own_verdicts():
+    """The ensemble of the study is flagged with the verdicts just computed, not with the
+    table shipped before: b is "not converged" at 3e6 N/m and converged at 1.2e7."""
+    d = _dict(config.preset("fast"))
+    members = [dataclasses.replace(
+        member(s, kn, {"a": 10.0 + 0.01 * s, "b": b + 0.01 * s}),
+        config=config.from_dict({**d, "contact": {**d["contact"], "kn": kn}}))
+        for kn, b in [(3e6, 15.0), (1.2e7, 10.2), (1.92e8, 10.0)] for s in (1, 2, 3)]
+    ens = Ensemble(interval="t").compute_members(members, [], ["contact.kn"], "t")
+    r = ConvergenceResult(ens, 0.1, [], members[0].config, [])
+    r.flag_levels(members)
+    assert [ens.flags(p)["numbers"]["b"] for p in range(3)] == \
+        ["not converged", "converged", "reference"]
+    assert ens.flags(0)["level [N/m]"] == 3e6
 
 def test_flags_follow_the_level_below_the_runs_stiffness():
     v = study().verdicts()
