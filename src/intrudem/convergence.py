@@ -289,9 +289,10 @@ class ConvergenceResult:
             return level
         return self.cheapest(quantities, accept=NO_DIFFERENCE, stiffer=False)
 
-    def cheapest_by_group(self, groups=GROUPS) -> dict[str, float | None]:
-        """{group: the cheapest level [N/m] at which all its numbers are converged}."""
-        return {g: self.cheapest(q) for g, q in groups.items()}
+    def cheapest_by_group(self, groups=GROUPS, **kw) -> dict[str, float | None]:
+        """{group: the cheapest level [N/m] at which all its numbers are converged}, or
+        with `cheapest`'s `accept` and `stiffer` (`kw`) what those ask."""
+        return {g: self.cheapest(q, **kw) for g, q in groups.items()}
 
     def beds(self) -> list[int]:
         """The number of finished beds at each level."""

@@ -84,6 +84,8 @@ def test_verdicts_against_the_stiffest_level():
     # no difference shown at a level alone: c (not shown) passes at 3e6, b does not
     assert r.cheapest(["c"], accept=NO_DIFFERENCE, stiffer=False) == 3e6
     assert r.cheapest(["b", "c"], accept=NO_DIFFERENCE, stiffer=False) == 1.2e7
+    assert r.cheapest_by_group({"y": ("b", "c")}, accept=NO_DIFFERENCE,
+                               stiffer=False) == {"y": 1.2e7}
     # `fast`: the converged level where one softer than the reference exists, else the
     # softest without a difference shown (c is converged only at the reference)
     assert r.fast_level(["a", "b"]) == 1.2e7
