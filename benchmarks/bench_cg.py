@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from _common import best  # noqa: E402
 
-from intrudem.cg import CoarseGraining, fields_from_run  # noqa: E402
+from intrudem.fields.cg import CoarseGraining, fields_from_run  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from intrudem import config  # noqa: E402
+from intrudem.config import schema as config
 from intrudem.io.bed import Bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
 from intrudem.progress import Reporter  # noqa: E402

@@ -19,7 +19,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from intrudem.cg import CoarseGraining, intruder_state  # noqa: E402
+from intrudem.fields.cg import CoarseGraining, intruder_state  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
 
 

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from intrudem.sweep import load_sweep  # noqa: E402
-from intrudem.sweep.archive import archived  # noqa: E402
+from intrudem.study.archive import archived  # noqa: E402
 
 # before two levels are archived: the wall minutes of pull-off and bed on 2026-12-15
 # (docs/performance.md; one thread, the other core busy) were a + b x steps, 29.7 min at
@@ -37,8 +37,8 @@ def member_minutes(members, archive: Path) -> dict[str, float]:
     fitted to the archived members once they span two levels."""
     import numpy as np
 
-    from intrudem.ensemble import read_members
-    from intrudem.sweep.archive import wall_time
+    from intrudem.study.members import read_members
+    from intrudem.study.members import wall_time
 
     stiffest = max(m.cost for m in members)
     x = {m.name: m.cost / stiffest for m in members}

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _common import replace_block  # noqa: E402
 
-from intrudem.convergence import GROUPS, NO_DIFFERENCE, Convergence  # noqa: E402
+from intrudem.study.convergence import GROUPS, NO_DIFFERENCE, Convergence  # noqa: E402
 
 BEGIN, END = "<!-- convergence-table -->", "<!-- /convergence-table -->"
 FILLING = "<!-- filling-table -->", "<!-- /filling-table -->"
@@ -38,8 +38,8 @@ def cost_table(folders: list[Path]) -> str:
     writing, summed over sessions) and the beds' (filling and stiffening), over the
     finished members of `folders` (sweeps or their archives); and the whole study's
     core-hours."""
-    from intrudem.ensemble import read_members
-    from intrudem.sweep.archive import wall_time
+    from intrudem.study.members import read_members
+    from intrudem.study.members import wall_time
 
     levels: dict[tuple, list] = {}
     for folder in folders:
@@ -69,11 +69,11 @@ def filling_table(result, folder: Path) -> str:
     height, clogs, packing and filling time, then, once both pull-offs are finished,
     each number, the difference and z = difference / (sqrt 2 x the std over the level's
     beds), the difference two beds show by chance being about sqrt 2 std."""
-    from intrudem.ensemble import read_members
-    from intrudem.html import UNIT_SHOWN, number
+    from intrudem.study.members import read_members
+    from intrudem.report.html import UNIT_SHOWN, number
     from intrudem.io.bed import Bed
-    from intrudem.numbers import study_numbers
-    from intrudem.sweep.spec import from_manifest
+    from intrudem.report.numbers import study_numbers
+    from intrudem.config.sweep import from_manifest
 
     ds = result.ensemble.dataset
     study = Path(ds.attrs["source"].split(", ")[0])

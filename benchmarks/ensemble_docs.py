@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from intrudem.html import number as _g  # noqa: E402
+from intrudem.report.html import number as _g  # noqa: E402
 
 
 def table(ensemble: dict, compare: dict[str, dict], point: int = 0) -> str:

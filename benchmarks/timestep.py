@@ -45,10 +45,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _common import fast_bed, replace_block  # noqa: E402
 
-from intrudem import config  # noqa: E402
+from intrudem.config import schema as config
 from intrudem.analysis import DragEvents  # noqa: E402
 from intrudem.analysis.drag import smooth  # noqa: E402
-from intrudem.engine import Simulation  # noqa: E402
+from intrudem.engine.simulation import Simulation  # noqa: E402
 from intrudem.io.bed import Bed, save_bed  # noqa: E402
 from intrudem.io.runfile import open_run  # noqa: E402
 from intrudem.scenarios.deposit import stiffen  # noqa: E402

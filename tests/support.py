@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 from intrudem.io.runfile import CONTACT_FIELDS
-from intrudem.state import Contacts
+from intrudem.engine.state import Contacts
 
 # a bed of 60 disks rained into a 40 mm cell: the smallest complete workflow
 SMALL = {

@@ -19,7 +19,7 @@ from typing import Callable, Literal, Optional
 import typer
 
 from .analysis.zones import THRESHOLDS
-from .config import PRESETS
+from .config.schema import PRESETS
 from .errors import IntrudemError, SimulationError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -86,7 +86,7 @@ def _count(n: int, noun: str) -> str:
 
 
 def _load(config: str):
-    from . import config as cfgmod
+    from .config import schema as cfgmod
 
     return cfgmod.load(config)
 
@@ -140,7 +140,7 @@ def _not_a_folder(out: Path, example: str):
 @_command(config_app, "show")
 def config_show(preset: str = typer.Argument(..., help="paper, stiff, fast or quick")):
     """Print a preset as TOML, to start one's own file from."""
-    from . import config as cfgmod
+    from .config import schema as cfgmod
 
     cfg = cfgmod.preset(preset)
     typer.echo(f"# {preset}: {restitution_line(cfg.law)}\n" + cfg.to_toml(), nl=False)
@@ -255,7 +255,7 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
                                         "(the displacement from each frame to the next "
                                         "over the interval, as PIV sees it; no stresses)")):
     """Coarse-grain frames of a run into continuum fields (xarray, NetCDF)."""
-    from .cg import CoarseGraining, default_domain, fields_from_run
+    from .fields.cg import CoarseGraining, default_domain, fields_from_run
     from .io.netcdf import write_netcdf
     from .io.runfile import open_run
 
@@ -571,7 +571,7 @@ def archive_cmd(folder: Path = typer.Argument(..., help="a sweep's folder"),
     """Keep what `intrudem ensemble` needs of each finished member (its configuration,
     summary.json and drag-force series; no run files), to carry a sweep across
     machines."""
-    from .sweep.archive import archive
+    from .study.archive import archive
 
     new, kept, elsewhere, left = archive(folder, out)
     typer.echo(f"{out}: {_count(len(new), 'member')} archived, {len(kept)} already there, "
@@ -592,7 +592,7 @@ def ensemble_cmd(folder: Path = typer.Argument(..., help="a sweep's folder (or a
                  height_bin: float = typer.Option(1e-2, help="H bins of beta and the zone "
                                                   "areas [m]")):
     """Statistics over beds of every member's report: mean, std, sem, interval."""
-    from .ensemble import Ensemble
+    from .study.ensemble import Ensemble
 
     result = Ensemble(confidence, resamples, drag_bin=drag_bin, height_bin=height_bin,
                       interval=interval).compute(folder)
@@ -635,7 +635,7 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     from .analysis import DragEvents, Friction, MobilityZones
     from .io.runfile import open_run, run_file
     from .progress import Reporter
-    from .report import Report
+    from .report.pulloff import Report
 
     r = open_run(run)
     target = out if out is not None else run_file(run).parent / "report"
@@ -670,7 +670,7 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
 @_command(app)
 def version():
     """Print the intrudem version."""
-    from . import __version__
+    from .version import __version__
 
     typer.echo(__version__)
 

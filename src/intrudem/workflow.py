@@ -26,7 +26,7 @@ import warnings
 from pathlib import Path
 from typing import Any, Callable, Protocol
 
-from .config import Config, load
+from .config.schema import Config, load
 from .errors import IntrudemError, Interrupted
 from .io.files import is_run_folder
 
@@ -171,7 +171,7 @@ def resume_run(run_dir: Path, progress: Progress | None = None,
     if not is_run_folder(run_dir):
         raise IntrudemError(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
     if threads is not None:  # refused before anything runs, whatever the folder holds
-        from .engine import Simulation
+        from .engine.simulation import Simulation
 
         threads = Simulation.checked_threads(threads)
     with RunLock(run_dir):

@@ -6,7 +6,7 @@ sixth of the size of the chunked, resizable original)."""
 import sys
 from pathlib import Path
 
-from intrudem import config
+from intrudem.config import schema as config
 from intrudem.io.bed import Bed, save_bed
 from intrudem.scenarios.fill import prepare
 from intrudem.scenarios.pulloff import PullOff

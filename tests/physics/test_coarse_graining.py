@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from intrudem.cg import CoarseGraining
-from intrudem.state import Contacts
+from intrudem.fields.cg import CoarseGraining
+from intrudem.engine.state import Contacts
 from intrudem.errors import IntrudemError
 
 D = 3e-3
@@ -150,7 +150,7 @@ def test_the_body_frame_turns_a_rigidly_rotating_bed_back_to_rest():
     the body's frame their velocity field vanishes (to 1e-12 m/s) and their density is
     the one of the unturned disks in a frame centred on the reference point (to 1e-9
     relative)."""
-    from intrudem.cg import CoarseGraining
+    from intrudem.fields.cg import CoarseGraining
 
     rng = np.random.default_rng(5)
     base = rng.uniform(-0.01, 0.01, (60, 2))
@@ -174,7 +174,7 @@ def test_pair_displacement_of_a_rigid_translation_is_that_translation():
     """Disks moved rigidly by v dt between two frames (their recorded instantaneous
     velocities anything): the pair's coarse-grained velocity is v wherever there is
     matter, to 1e-12 m/s, at the middle positions and time (issue 17)."""
-    from intrudem.cg import CoarseGraining
+    from intrudem.fields.cg import CoarseGraining
     from intrudem.io.runfile import Frame, pair_motion
 
     rng = np.random.default_rng(2)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from intrudem import ConstantVelocity, ContactLaw, Particles, Simulation, cell_walls
-from intrudem.bodies import cross, disk, plate, tee
+from intrudem.engine.bodies import cross, disk, plate, tee
 from intrudem.scenarios.deposit import triangular_lattice
-from intrudem.trajectories import Rotating, Superposed
+from intrudem.engine.trajectories import Rotating, Superposed
 
 
 def law(mu=0.5, e=0.5):

@@ -9,7 +9,7 @@ import pytest
 from intrudem import (ConstantVelocity, ContactLaw, Particles, Simulation, cell_walls,
                       intruder)
 from intrudem.scenarios.deposit import triangular_lattice
-from intrudem.state import EngineState
+from intrudem.engine.state import EngineState
 
 
 def turning_bed(threads, omega=20.0, n=300):

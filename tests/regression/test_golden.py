@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from intrudem import config, open_run
+from intrudem.config import schema as config
+from intrudem import open_run
 from intrudem.io.bed import Bed, save_bed
 from intrudem.scenarios.fill import prepare
 from intrudem.scenarios.pulloff import PullOff

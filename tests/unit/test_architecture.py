@@ -1,7 +1,8 @@
 """The layers of docs/architecture.md, read from the source: which way imports point.
 
-Every `import` of an intrudem module is collected (those inside functions too), and the
-rules are checked on that graph, so that a new import against the layering fails here.
+Every `import` of an intrudem module is collected, those inside functions too (only
+`if TYPE_CHECKING:` blocks, which never run, are left out), and the rules are checked
+on that graph, so that a new import against the layering, or a circle, fails here.
 """
 import ast
 from pathlib import Path
@@ -9,11 +10,36 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).parents[2] / "src" / "intrudem"
+# the layers, bottom up, and the layers each may import besides its own
+# (docs/architecture.md draws them)
+BASE = ("errors", "units", "version", "progress", "_compat", "kernels")
+ALLOWED = {
+    "base": set(),
+    "engine": {"base"},
+    "config": {"base", "engine"},
+    "io": {"base", "engine", "config"},
+    "fields": {"base", "engine"},
+    "scenarios": {"base", "engine", "config", "io", "fields"},
+    "plots": {"base", "engine"},
+    "analysis": {"base", "engine", "fields", "plots"},
+    "piv": {"base", "engine", "io", "fields", "plots", "analysis"},
+    "report": {"base", "engine", "config", "io", "fields", "plots", "analysis", "piv"},
+    "workflow": {"base", "engine", "config", "io", "fields", "scenarios", "plots"},
+    "sweep": {"base", "engine", "config", "io", "report", "workflow"},
+    "study": {"base", "engine", "config", "io", "fields", "plots", "analysis", "report",
+              "sweep"},
+    "cli": {"base", "engine", "config", "io", "fields", "scenarios", "plots", "analysis",
+            "piv", "report", "workflow", "sweep", "study"},
+    "api": {"base", "engine", "io"},  # the package's own __init__: intrudem.Simulation ...
+}
+# the old paths of intrudem 0.2, forwarding to the new ones (a DeprecationWarning each)
+DEPRECATED = ("state", "bodies", "trajectories", "geometry", "cg", "surface",
+              "intruder_report", "numbers", "html", "ensemble", "convergence",
+              "sweep.archive")
 # modules that read results and never drive a simulation: they must not reach the
 # drivers (scenarios) nor the workflow
-READERS = ("io.runfile", "io.netcdf", "io.vtk", "cg", "piv", "analysis", "plots", "report",
-           "ensemble", "html",
-           "surface")
+READERS = ("io.runfile", "io.netcdf", "io.vtk", "fields", "piv", "analysis", "plots",
+           "report", "study")
 
 
 def _module(path: Path) -> str:
@@ -31,7 +57,12 @@ def imports() -> dict[str, dict[str, bool]]:
         out: dict[str, bool] = {}
         tree = ast.parse(path.read_text())
         top = {id(n) for n in tree.body}
+        typing_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+                       and getattr(block.test, "id", "") == "TYPE_CHECKING"
+                       for n in ast.walk(block)}
         for node in ast.walk(tree):
+            if id(node) in typing_only:
+                continue
             if isinstance(node, ast.ImportFrom) and node.level:
                 base = package.split(".") if package else []
                 base = base[:len(base) - (node.level - 1)] if node.level > 1 else base
@@ -63,14 +94,42 @@ def _is(module: str, prefix: str) -> bool:
     return module == prefix or module.startswith(prefix + ".")
 
 
+def layer(module: str) -> str:
+    first = module.split(".")[0]
+    if module == "":
+        return "api"
+    return "base" if first in BASE else first
+
+
 def test_the_graph_is_read():
-    assert "engine" in GRAPH and "kernels.step" in GRAPH["engine"]
-    assert GRAPH["engine"]["kernels.step"]  # at module level
+    assert "engine.simulation" in GRAPH and "kernels.step" in GRAPH["engine.simulation"]
+    assert GRAPH["engine.simulation"]["kernels.step"]  # at module level
+    # imports inside functions are read too
+    assert not GRAPH["report.pulloff"]["fields.cg"]
+
+
+def test_every_module_has_a_layer():
+    assert sorted(m for m in GRAPH if m not in DEPRECATED and layer(m) not in ALLOWED) == []
+
+
+@pytest.mark.parametrize("module", sorted(m for m in GRAPH if m not in DEPRECATED))
+def test_imports_point_down_the_layers(module):
+    """Every import, at module level or inside a function, goes to the module's own
+    layer or to one its layer may import; nothing imports a deprecated path."""
+    own = layer(module)
+    bad = [t for t in GRAPH[module]
+           if t in DEPRECATED or (layer(t) != own and layer(t) not in ALLOWED[own])]
+    assert bad == [], f"{module} ({own}) imports {bad}"
 
 
 @pytest.mark.parametrize("module", sorted(m for m in GRAPH if _is(m, "kernels")))
 def test_kernels_import_nothing_of_intrudem(module):
     assert all(_is(t, "kernels") for t in GRAPH[module]), GRAPH[module]
+
+
+@pytest.mark.parametrize("module", sorted(m for m in GRAPH if m in DEPRECATED))
+def test_deprecated_paths_forward_without_importing(module):
+    assert set(GRAPH[module]) <= {"_compat"}, GRAPH[module]
 
 
 def test_nothing_imports_the_cli():
@@ -80,31 +139,57 @@ def test_nothing_imports_the_cli():
 @pytest.mark.parametrize("module", sorted(m for m in GRAPH
                                           if any(_is(m, r) for r in READERS)))
 def test_readers_never_reach_the_drivers(module):
-    bad = [t for t in GRAPH[module] if _is(t, "scenarios") or t in ("workflow", "engine")]
+    bad = [t for t in GRAPH[module] if _is(t, "scenarios") or _is(t, "workflow")
+           or _is(t, "engine.simulation") or _is(t, "sweep")]
     assert bad == [], f"{module} imports {bad}"
 
 
-def test_no_import_cycles_at_module_level():
-    """Imports done when a module loads form no cycle (imports inside functions may
-    point anywhere below the importing layer, and are checked by the rules above)."""
-    edges = {m: [t for t, top in targets.items() if top and t in GRAPH]
-             for m, targets in GRAPH.items()}
+def _cycle(edges: dict[str, list[str]]) -> list[str]:
+    """One circle of the directed graph `edges`, or []."""
     state: dict[str, int] = {}
-    cycle: list[str] = []
+    found: list[str] = []
 
     def visit(m, path):
         state[m] = 1
-        for t in edges[m]:
-            # a package's __init__ importing its own modules is not a cycle
-            if _is(t, m) and m != "":
-                continue
-            if state.get(t) == 1 and not cycle:
-                cycle.extend(path[path.index(t):] + [t])
+        for t in edges.get(m, ()):
+            if found:
+                return
+            if state.get(t) == 1:
+                found.extend(path[path.index(t):] + [t])
             elif t not in state:
                 visit(t, path + [t])
         state[m] = 2
 
     for m in edges:
-        if m not in state:
+        if m not in state and not found:
             visit(m, [m])
-    assert cycle == [], " -> ".join(cycle)
+    return found
+
+
+def _edges(graph, module_level_only: bool) -> dict[str, list[str]]:
+    # a package's __init__ re-exporting its own modules is how a package shows its
+    # names, not a circle: the edge from a package to its own modules is left out
+    return {m: [t for t, top in targets.items() if t in graph and (top or not module_level_only)
+                and not (m and _is(t, m))]
+            for m, targets in graph.items()}
+
+
+def test_no_import_circles():
+    """No circle among modules, counting every import, those inside functions too."""
+    assert _cycle(_edges(GRAPH, module_level_only=False)) == []
+
+
+def test_no_circles_between_layers():
+    edges: dict[str, set[str]] = {}
+    for m, targets in GRAPH.items():
+        if m in DEPRECATED:
+            continue
+        for t in targets:
+            if t in GRAPH and layer(t) != layer(m):
+                edges.setdefault(layer(m), set()).add(layer(t))
+    assert _cycle({k: sorted(v) for k, v in edges.items()}) == []
+
+
+def test_the_cycle_finder_finds_one():
+    assert _cycle({"a": ["b"], "b": ["c"], "c": ["a"]}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": ["b"], "b": ["c"], "c": []}) == []

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from intrudem.bodies import Body, cross, disk, plate, point_velocity, polygon, tee
+from intrudem.engine.bodies import Body, cross, disk, plate, point_velocity, polygon, tee
 from intrudem.errors import IntrudemError
-from intrudem.state import intruder
+from intrudem.engine.state import intruder
 
 
 def test_a_horizontal_plate_is_the_papers_intruder():
@@ -77,7 +77,7 @@ def test_point_velocity_is_v_plus_omega_cross_r():
 
 
 def test_motions_of_a_body():
-    from intrudem.trajectories import (AngleProgram, ConstantVelocity, Cyclic, Rotating,
+    from intrudem.engine.trajectories import (AngleProgram, ConstantVelocity, Cyclic, Rotating,
                                        Superposed, pose)
 
     blade = Rotating((0.05, 0.04), omega=2.0, angle0=0.1, t0=1.0)
@@ -103,7 +103,7 @@ def test_the_spring_driven_intruders_default_mass_is_its_area_times_the_density(
     plate: a capsule 8 mm long, 2 mm thick; both times 2500 kg/m^3, to 1e-12."""
     import math
 
-    from intrudem.config import from_dict
+    from intrudem.config.schema import from_dict
     from intrudem.scenarios.pulloff import intruder_mass
 
     square = [[-0.005, -0.005], [0.005, -0.005], [0.005, 0.005], [-0.005, 0.005]]

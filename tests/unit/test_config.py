@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from intrudem import config
+from intrudem.config import schema as config
 from intrudem.errors import IntrudemError
 
 
@@ -198,7 +198,7 @@ def test_check_positive(value, ok):
 def test_contacts_with_an_unknown_wall_names_the_known_ones():
     import numpy as np
 
-    from intrudem.state import Contacts
+    from intrudem.engine.state import Contacts
 
     two = np.zeros((2, 2))
     c = Contacts(np.array([0, 1]), np.array([-1, -2]), two, two, *(np.zeros(2),) * 5,

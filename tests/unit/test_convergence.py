@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from intrudem import config
-from intrudem.convergence import (NO_DIFFERENCE, ConvergenceResult, convergence_flags,
+from intrudem.config import schema as config
+from intrudem.study.convergence import (NO_DIFFERENCE, ConvergenceResult, convergence_flags,
                                   signature, status_of)
-from intrudem.ensemble import Ensemble, MemberData, bed_statistics
-from intrudem.numbers import derived_rows, percolation_height, study_numbers
+from intrudem.study.ensemble import Ensemble, bed_statistics
+from intrudem.study.members import MemberData
+from intrudem.report.numbers import derived_rows, percolation_height, study_numbers
 
 
 def test_t_interval_is_students():

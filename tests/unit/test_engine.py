@@ -9,7 +9,7 @@ import pytest
 
 from intrudem import (ConstantVelocity, ContactLaw, EngineState, IntrudemError, Particles,
                       Simulation, SimulationError, SpheroLine, cell_walls, intruder)
-from intrudem.state import STATE_ARRAYS
+from intrudem.engine.state import STATE_ARRAYS
 from intrudem.kernels.contact import spheroline_contact
 from intrudem.scenarios.deposit import triangular_lattice
 
@@ -227,7 +227,7 @@ class _TimedSim:
 def test_thread_chooser_keeps_the_faster_count(two_faster):
     """With the other core busy a team of two can be slower than one thread: the chooser
     measures both (after an untimed first call each) and runs on the faster."""
-    from intrudem.engine import ThreadChooser
+    from intrudem.engine.simulation import ThreadChooser
 
     # ten times apart, and probes of 10 ms or more, so that a late wake-up on a busy
     # machine (a few ms) cannot turn the order
@@ -343,7 +343,7 @@ def test_state_holds_no_scratch_and_round_trips_through_a_file(tmp_path):
     import h5py
 
     from intrudem.io.files import read_state, write_state
-    from intrudem.state import STATE_ARRAYS, STATE_SCALARS, STATE_VERSION
+    from intrudem.engine.state import STATE_ARRAYS, STATE_SCALARS, STATE_VERSION
 
     a = bed(1)
     a.run(700)

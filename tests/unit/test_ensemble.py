@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from intrudem.ensemble import Ensemble, MemberData, bed_statistics
+from intrudem.study.ensemble import Ensemble, bed_statistics
+from intrudem.study.members import MemberData
 
 
 def test_statistics_of_known_values():

@@ -9,7 +9,7 @@ import pytest
 from intrudem.analysis import (FabricResult, Percolation, PercolationResult, RegionalFabric,
                                fabric, intruder_regions, plot_fabric, plot_percolation)
 from intrudem.errors import IntrudemError
-from intrudem.state import Contacts
+from intrudem.engine.state import Contacts
 
 WALLS = ["left", "right", "bottom", "intruder"]  # j = -1, -2, -3, -4
 LEFT, RIGHT, BOTTOM, INTRUDER = -1, -2, -3, -4

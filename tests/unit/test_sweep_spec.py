@@ -3,10 +3,10 @@ members' full configurations."""
 import pytest
 import tomli_w
 
-from intrudem import config
+from intrudem.config import schema as config
 from intrudem.errors import IntrudemError
 from intrudem.sweep import load_sweep
-from intrudem.sweep.spec import same_config
+from intrudem.config.sweep import same_config
 
 from support import SMALL
 

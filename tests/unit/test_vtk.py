@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from intrudem import Particles, Simulation
-from intrudem.config import preset
+from intrudem.config.schema import preset
 from intrudem.errors import IntrudemError
 from intrudem.io.runfile import CONTACT_FIELDS, RunWriter, open_run
 from intrudem.io.vtk import export_vtk
-from intrudem.geometry import walls_for
+from intrudem.config.geometry import walls_for
 
 TIMES = [0.0, 0.002, 0.004]
 HEIGHTS = [0.020, 0.021, 0.023]

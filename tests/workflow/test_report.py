@@ -16,7 +16,7 @@ from support import SMALL, contact_table, intrudem, saw_tooth, wedge
 def synthetic_results():
     """A ReportResults from synthetic data (no run): a saw-tooth drag force, hand-made
     contacts, a v* field and a wedge-shaped cone."""
-    from intrudem.report import ReportMaps, ReportResults
+    from intrudem.report.pulloff import ReportMaps, ReportResults
 
     h = np.arange(0.0, 0.08, 1.2e-5)
     drag = DragEvents().compute(h, saw_tooth(np.arange(0.01, 0.07, 2.5e-3), h),
@@ -48,7 +48,7 @@ def synthetic_results():
 
 
 def test_report_template_renders_the_headline_first(tmp_path):
-    from intrudem.report import render_html
+    from intrudem.report.pulloff import render_html
 
     results = synthetic_results()
     summary = json.loads(json.dumps(results.to_dict()))
@@ -81,9 +81,9 @@ def test_report_template_renders_the_headline_first(tmp_path):
 def test_report_flags_the_numbers_the_study_did_not_show(tmp_path):
     """With a verdict table: the rows whose convergence was not shown at the run's k_n
     are marked in summary.json and shaded in the page; converged rows are not."""
-    from intrudem import config
-    from intrudem.convergence import convergence_flags
-    from intrudem.report import render_html
+    from intrudem.config import schema as config
+    from intrudem.study.convergence import convergence_flags
+    from intrudem.report.pulloff import render_html
 
     fast = config.preset("fast")
     study = {"source": "test", "levels [N/m]": [3e6, 1.92e8], "dt_fraction": 0.1,
@@ -188,8 +188,8 @@ def test_report_writes_every_file_and_key(tmp_path):
     assert "<td>N/m</td>" in page[headline:page.index("</table>", headline)]
     assert summary["headline"][0]["unit"] == "N/m"
     # every number has the stiffness study's status at this run's k_n and dt
-    from intrudem.config import load
-    from intrudem.convergence import convergence_flags, status_of
+    from intrudem.config.schema import load
+    from intrudem.study.convergence import convergence_flags, status_of
 
     flags = json.loads(json.dumps(clean(convergence_flags(load(cfg)))))
     assert summary["convergence"] == flags

@@ -16,10 +16,11 @@ import pytest
 import tomli_w
 import xarray as xr
 
-from intrudem import Simulation, config
+from intrudem import Simulation
+from intrudem.config import schema as config
 from intrudem.io.bed import Bed
 from intrudem.io.runfile import open_run
-from intrudem.geometry import walls_for
+from intrudem.config.geometry import walls_for
 from intrudem.scenarios.fill import prepare
 
 from support import SMALL, assert_identical, intrudem
@@ -493,7 +494,7 @@ def test_run_file_of_intrudem_0_1_is_read(tmp_path):
     """tests/data/run_v1.h5 (format 1: no frames/walls, no intruder velocity, no rolling
     moments, engine state format 1) opens with the same API: the missing pieces are
     filled from the configuration or marked as missing (NaN), never invented."""
-    from intrudem.cg import CoarseGraining, fields_from_run
+    from intrudem.fields.cg import CoarseGraining, fields_from_run
     from intrudem.io.netcdf import read_netcdf, write_netcdf
 
     data = Path(__file__).parents[1] / "data" / "run_v1.h5"

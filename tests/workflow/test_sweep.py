@@ -15,7 +15,7 @@ import pytest
 import tomli_w
 import xarray as xr
 
-from intrudem.config import load
+from intrudem.config.schema import load
 from intrudem.io.bed import Bed
 from intrudem.io.runfile import open_run
 
@@ -229,7 +229,7 @@ def test_ensemble_of_the_sweep(swept, tmp_path):
     assert (tmp_path / "ens" / "against_pulloff_velocity.png").is_file()
     # every row carries the stiffness study's status, in ensemble.json and the page
     points = json.loads((tmp_path / "ens" / "ensemble.json").read_text())["points"]
-    from intrudem.convergence import status_of
+    from intrudem.study.convergence import status_of
 
     flags = points[0]["convergence"]
     assert flags["k_n [N/m]"] == load(out / MEMBERS[0] / "config.toml").law.kn

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
-from ..state import Contacts, body_of
+from ..engine.state import Contacts, body_of
 from .bins import check_bins, height_bins
 from .result import Result
 

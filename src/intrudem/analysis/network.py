@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IntrudemError, check_positive, check_range
-from ..state import Contacts, body_of
+from ..engine.state import Contacts, body_of
 from .contacts import fabric, loaded, segments, strong_threshold
 from .result import Result
 

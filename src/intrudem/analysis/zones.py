@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ..errors import IntrudemError
-from ..surface import column_tops, free_surface
+from ..fields.surface import column_tops, free_surface
 from .bins import PHASES, check_bins, check_phase_labels, groups, height_bins
 from .result import Result, clean, nan_mean
 

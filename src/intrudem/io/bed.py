@@ -12,9 +12,9 @@ from pathlib import Path
 
 import tomli_w
 
-from .. import __version__
-from ..config import Config, from_toml
-from ..engine import Simulation
+from ..version import __version__
+from ..config.schema import Config, from_toml
+from ..engine.simulation import Simulation
 from ..errors import IntrudemError
 from .files import atomic_h5, open_h5, read_state, write_state
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import h5py
 
 from ..errors import IntrudemError
-from ..state import STATE_ARRAYS, STATE_FORMAT, STATE_SCALARS, STATE_VERSION, EngineState
+from ..engine.state import STATE_ARRAYS, STATE_FORMAT, STATE_SCALARS, STATE_VERSION, EngineState
 
 _FAULT = os.environ.get("INTRUDEM_FAULT", "")
 

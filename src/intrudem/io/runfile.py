@@ -18,11 +18,11 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .. import __version__
-from ..bodies import rotation
-from ..config import Config, from_toml
+from ..version import __version__
+from ..engine.bodies import rotation
+from ..config.schema import Config, from_toml
 from ..errors import IntrudemError
-from ..state import Contacts, EngineState
+from ..engine.state import Contacts, EngineState
 from .files import atomic_h5, fault_point, open_h5, read_state, write_state
 
 # 2: frames/walls, the intruder's velocity in the time series, the contacts' rolling

@@ -94,7 +94,7 @@ def fields_for_piv(piv, whole, velocity: str = "pair", *, w=None, dx=None,
     'pair' coarse-grains each image pair's displacements over its interval, at its
     middle time (what PIV measures); 'instant' the velocities at the frames. No
     stresses."""
-    from ..cg import CoarseGraining, default_domain, fields_from_run
+    from ..fields.cg import CoarseGraining, default_domain, fields_from_run
 
     if velocity not in ("pair", "instant"):
         raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got "

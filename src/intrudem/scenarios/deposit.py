@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 
-from ..engine import Simulation
+from ..engine.simulation import Simulation
 from ..errors import IntrudemError
-from ..geometry import lattice_row
-from ..state import ContactLaw, Particles, SpheroLine, cell_walls
+from ..config.geometry import lattice_row
+from ..engine.state import ContactLaw, Particles, SpheroLine, cell_walls
 
 
 def diameters(n: int, d_min: float, d_max: float, rng: np.random.Generator,

@@ -17,12 +17,12 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import Config
-from ..engine import Simulation
+from ..config.schema import Config
+from ..engine.simulation import Simulation
 from ..errors import IntrudemError
-from ..geometry import lattice_sites, walls_for
-from ..state import Particles
-from ..surface import free_surface
+from ..config.geometry import lattice_sites, walls_for
+from ..engine.state import Particles
+from ..fields.surface import free_surface
 from .deposit import diameters, settle, stiffen
 
 # progress callback: (phase, the Simulation, disks left in the hopper or -1)

@@ -18,14 +18,14 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
-from .. import __version__
-from ..config import Config
-from ..engine import Simulation, Trajectory
+from ..version import __version__
+from ..config.schema import Config
+from ..engine.simulation import Simulation, Trajectory
 from ..errors import IntrudemError, SimulationError
 from ..io.bed import Bed
 from ..io.files import fault_point
 from ..io.runfile import CONTACT_FIELDS, RunWriter, open_run, run_file
-from ..trajectories import AngleProgram, ConstantVelocity, Cyclic, Rotating, Superposed
+from ..engine.trajectories import AngleProgram, ConstantVelocity, Cyclic, Rotating, Superposed
 
 INTRUDER = "intruder"
 

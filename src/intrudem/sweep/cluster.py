@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from ..config import from_toml
+from ..config.schema import from_toml
 from ..errors import IntrudemError
-from .spec import BEDS, MANIFEST, Member, Sweep, from_manifest, same_config, same_members
+from ..config.sweep import BEDS, MANIFEST, Member, Sweep, from_manifest, same_config, same_members
 
 TOPIC = "intrudem-sweep"  # the Dask event topic of the members' progress
 
@@ -96,7 +96,7 @@ def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
         if info is None and bed is not None and not (folder / "bed.h5").exists():
             copy_atomic(Path(bed), folder / "bed.h5")
         if threads is not None:  # capped as a fresh start is (Config.threads)
-            from ..config import usable_threads
+            from ..config.schema import usable_threads
 
             threads = usable_threads(threads)
         status = resume_run(folder, progress=bar, threads=threads)
@@ -128,7 +128,7 @@ def report_task(run_dir: str) -> str:
     """Write RUN_DIR/report (the defaults of `intrudem report`) unless a report newer than
     the run file is there; returns the path of its summary.json."""
     from ..io.runfile import open_run
-    from ..report import Report
+    from ..report.pulloff import Report
 
     folder = Path(run_dir)
     summary = folder / "report" / "summary.json"
@@ -195,7 +195,7 @@ def prepare_folder(sweep: Sweep, out: Path, threads_per_run: int = 1) -> Sweep:
     for m in members:
         folder = out / m.name
         if is_run_folder(folder):
-            from ..config import load as load_config
+            from ..config.schema import load as load_config
 
             if not same_config(load_config(folder / "config.toml"), m.config):
                 raise IntrudemError(f"{folder} holds a run of another configuration; "

@@ -21,20 +21,21 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import (BedResult, ConeAngle, ConeBins, ConeByPhase, ConePhaseResult,
+from ..analysis import (BedResult, ConeAngle, ConeBins, ConeByPhase, ConePhaseResult,
                        ConeResult, DragEvents, DragResult, FabricResult, ForceNetwork,
                        Friction, FrictionByHeight, FrictionHeightResult, FrictionResult,
                        MobilityZones, NetworkResult, Percolation, PercolationResult,
                        PhaseResult, RegionalFabric, VortexResult, Vortices, ZonePhaseResult,
                        ZoneResult, ZonesByPhase, bed_state, binned_mean, intruder_regions,
                        label_phases)
-from .analysis.result import clean
-from .errors import IntrudemError, check_positive
+from ..analysis.result import clean
+from ..errors import IntrudemError, check_positive
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
-from .convergence import FLAGGED, convergence_flags, status_of
-from .intruder_report import CAPTION, FIGURES, IntruderAnalysis, IntruderResult, applies
+from .verdicts import FLAGGED, convergence_flags, status_of
+from .turning import CAPTION, FIGURES, IntruderAnalysis, IntruderResult, applies
 from .numbers import derived_rows
+from .page import key_rows, write_page
 
 # the per-frame quantities of bed_state, ForceNetwork and Friction kept under "series"
 BED_SERIES = ("free_surface", "solid_fraction")
@@ -406,8 +407,8 @@ class Report:
     def compute(self, run, progress=None) -> ReportResults:
         """Every analysis on `run` (an open run file); writes nothing.
         progress(stage, done, total)."""
-        from .cg import CoarseGraining, fields_from_run
-        from .piv.compare import lab_velocity
+        from ..fields.cg import CoarseGraining, fields_from_run
+        from ..piv.compare import lab_velocity
 
         say = progress or (lambda stage, done, total: None)
         # the regular frames for every analysis by height (bursts would weigh their
@@ -571,8 +572,7 @@ class Report:
         """The figures (plots.report.draw), summary.json and report.html of `results`
         (from compute on `run`, whose frames the figures draw) into out_dir; returns
         the summary."""
-        from .io.files import replacing
-        from .plots.report import draw
+        from .figures import draw
 
         bursts = run.frames(run.frame_burst >= 0)  # for the event figure
         run = run.frames(run.regular_frames)  # the frames compute used
@@ -584,10 +584,7 @@ class Report:
             paths += self.intruder.figures(results.intruder, out)
         results.figures = [p.name for p in paths]
         summary = results.to_dict()
-        with replacing(out / "summary.json") as tmp:
-            tmp.write_text(json.dumps(summary, indent=1))
-        with replacing(out / "report.html") as tmp:
-            tmp.write_text(render_html(results, out))
+        write_page(out, summary, render_html(results, out))
         return summary
 
 
@@ -625,27 +622,6 @@ SECTIONS = [
      "circles."),
     ("Intruder: torque and stick-slip", list(FIGURES), "stick_slip", CAPTION),
 ]
-def _key_rows(summary: dict, group: str) -> list[tuple[str, str, str]]:
-    """(key, value, unit) of a summary group, nested dicts flattened, long lists left
-    out (they are in summary.json)."""
-    units, rows = summary["units"], []
-
-    def add(key, value, unit):
-        if isinstance(value, list) and len(value) > 8:
-            return
-        if isinstance(value, list):
-            value = ", ".join(_g(v, 4) for v in value)
-        rows.append((key, _g(value, 4), UNIT_SHOWN.get(unit, unit)))
-
-    for key, value in summary[group].items():
-        if isinstance(value, dict):
-            for sub, v in value.items():
-                add(f"{key}.{sub}", v, units.get(f"{group}.{key}.{sub}", ""))
-        else:
-            add(key, value, units.get(f"{group}.{key}", ""))
-    return rows
-
-
 def render_html(results: ReportResults, out: Path) -> str:
     """report.html from templates/report.html.j2: the headline sentences and table, the
     figures of out (embedded: the page is self-contained), the key tables."""
@@ -659,14 +635,14 @@ def render_html(results: ReportResults, out: Path) -> str:
     groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric", "phases",
                                                             "zones_phase", "friction_height",
                                                             "blade"]
-              if g in summary]  # the issue-13 groups need contact tables
+              if g in summary]  # the network's groups need contact tables
     return render("report.html.j2",
         path=results.run["path"], sentences=text,
         headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note,
                    status_of(flags, q)) for q, v, e, u, note in rows],
         convergence=flags, flagged=FLAGGED,
         sections=sections, movie=embed(out / movie) if movie else None,
-        tables=[(g, _key_rows(summary, g)) for g in groups],
+        tables=[(g, key_rows(summary, g)) for g in groups],
         parameters=json.dumps(summary["parameters"], indent=1))
 
 

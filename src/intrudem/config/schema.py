@@ -14,9 +14,9 @@ from typing import Any, Literal, Optional
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .errors import IntrudemError
+from ..errors import IntrudemError
 from .geometry import lattice_sites
-from .state import ContactLaw, check_time_step, critical_time_step, disk_mass
+from ..engine.state import ContactLaw, check_time_step, critical_time_step, disk_mass
 
 PAPER_DT = 1e-7  # [s], MODEL.md 5
 # dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
@@ -141,7 +141,7 @@ class Shape(_Section):
     def body(self, name: str):
         """The bodies.Body of these keys, named `name`, its reference point at the body
         frame's origin."""
-        from . import bodies
+        from ..engine import bodies
 
         if self.shape == "plate":
             return bodies.plate(self.length, self.thickness, self.angle, name)

@@ -13,9 +13,9 @@ from typing import Callable, Mapping
 import numba
 import numpy as np
 
-from .errors import IntrudemError, SimulationError, check_positive
-from .kernels import neighbours, step as kstep
-from .kernels.contact import wall_geometry
+from ..errors import IntrudemError, SimulationError, check_positive
+from ..kernels import neighbours, step as kstep
+from ..kernels.contact import wall_geometry
 from .trajectories import pose
 from .state import (STATE_ARRAYS, ContactLaw, Contacts, EngineState, Particles, SpheroLine,
                     body_of, check_time_step, critical_time_step, disk_inertia, disk_mass)

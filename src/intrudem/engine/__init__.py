@@ -1,0 +1,12 @@
+"""The engine: the state of a run (`EngineState` and its parts, state.py), the rigid
+bodies of sphero-lines (bodies.py), the intruder's prescribed motions
+(trajectories.py) and `Simulation` (simulation.py), which steps the state with the
+kernels. The model it integrates is docs/model.md."""
+from .simulation import Simulation
+from .state import (ContactLaw, Contacts, EngineState, Particles, SpheroLine, cell_walls,
+                    critical_time_step, damping_ratio, intruder)
+from .trajectories import ConstantVelocity, Cyclic, Fixed
+
+__all__ = ["Simulation", "ContactLaw", "Contacts", "EngineState", "Particles", "SpheroLine",
+           "cell_walls", "critical_time_step", "damping_ratio", "intruder",
+           "ConstantVelocity", "Cyclic", "Fixed"]

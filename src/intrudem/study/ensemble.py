@@ -1,0 +1,307 @@
+"""Statistics over the members of a sweep (docs/ensembles.md): every headline number of
+the report, and the curves F(H), beta(H) and the zone areas against H, as mean, standard
+deviation, standard error and a bootstrap confidence interval of the mean over beds, for
+each combination of swept values (a `point`).
+
+    result = Ensemble().compute("runs/my-sweep")    # the finished members
+    result.write("runs/my-sweep/ensemble")          # ensemble.nc, ensemble.json, figures,
+                                                    # ensemble.html
+
+A member counts when its run is complete and its report/summary.json is there (written by
+`intrudem sweep`, or `intrudem report`); the others are listed as unfinished, so that a
+sweep still running can be summarised.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..analysis.result import clean
+from ..errors import IntrudemError, check_positive, is_positive
+from .members import MemberData, read_members
+
+# the curves against H: name -> (summary series of the value, of its heights, unit,
+# statistic per height bin and member, (series of the frames' phases, the phase taken))
+CURVES = {
+    "beta": ("cone_frame_beta_deg", "cone_frame_height [m]", "deg", np.median,
+             ("cone_frame_phase", "loading")),
+    "slow_area": ("zones_slow_area", "frame_height [m]", "m^2", np.mean, None),
+    "intermediate_area": ("zones_intermediate_area", "frame_height [m]", "m^2", np.mean,
+                          None),
+    "fast_area": ("zones_fast_area", "frame_height [m]", "m^2", np.mean, None),
+}
+STATS = ("mean", "std", "sem", "ci_low", "ci_high", "n")
+
+
+INTERVALS = {"bootstrap": "bootstrap (BCa; percentile where BCa is undefined) of the mean "
+                          "over beds",
+             "t": "Student t interval of the mean over beds, mean +- t(n - 1) sem"}
+
+
+def bed_statistics(x, confidence: float = 0.95, resamples: int = 9999,
+                   seed: int = 0, interval: str = "bootstrap") -> dict[str, float]:
+    """Over the finite values x (one per bed): mean, std (n - 1), sem = std / sqrt(n),
+    the `confidence` interval of the mean, n. interval: "bootstrap" (BCa; the percentile
+    interval where BCa is undefined) or "t" (Student: the one that keeps its coverage on
+    two to five beds, where a bootstrap has too few distinct resamples). NaN where n is
+    too small (1 value: no spread)."""
+    from scipy.stats import bootstrap, t
+
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    n = len(x)
+    out = dict.fromkeys(STATS, math.nan)
+    out["n"] = n
+    if n == 0:
+        return out
+    out["mean"] = float(x.mean())
+    if n < 2:
+        return out
+    out["std"] = float(x.std(ddof=1))
+    out["sem"] = out["std"] / math.sqrt(n)
+    if interval == "t":
+        half = float(t.ppf(0.5 + confidence / 2, n - 1)) * out["sem"]
+        out["ci_low"], out["ci_high"] = out["mean"] - half, out["mean"] + half
+        return out
+    if np.ptp(x) == 0:  # all beds agree: no interval to resample
+        out["ci_low"] = out["ci_high"] = out["mean"]
+        return out
+    for method in ("BCa", "percentile"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # BCa on two or three beds: degenerate
+            ci = bootstrap((x,), np.mean, confidence_level=confidence,
+                           n_resamples=resamples, method=method,
+                           random_state=np.random.default_rng(seed)).confidence_interval
+        if np.isfinite(ci.low) and np.isfinite(ci.high):
+            break
+    out["ci_low"], out["ci_high"] = float(ci.low), float(ci.high)
+    return out
+
+
+class Ensemble:
+    """Statistics over beds. confidence: of the interval; resamples: the bootstrap's
+    samples (seeded: the same numbers every time); drag_bin [m]: the H bins of
+    the mean drag force curve; height_bin [m]: those of beta and the zone areas;
+    interval: "bootstrap" or "t" (see `bed_statistics`)."""
+
+    def __init__(self, confidence: float = 0.95, resamples: int = 9999, seed: int = 0,
+                 drag_bin: float = 1e-3, height_bin: float = 1e-2,
+                 interval: str = "bootstrap"):
+        if not (is_positive(confidence) and confidence < 1):
+            raise IntrudemError(f"confidence must lie strictly between 0 and 1, got "
+                                f"{confidence!r}")
+        self.confidence = float(confidence)
+        self.resamples = int(check_positive("resamples", resamples))
+        self.seed = seed
+        self.drag_bin = check_positive("drag_bin", drag_bin, "m")
+        self.height_bin = check_positive("height_bin", height_bin, "m")
+        if interval not in INTERVALS:
+            raise IntrudemError(f"interval must be one of {sorted(INTERVALS)}, got "
+                                f"{interval!r}")
+        self.interval = interval
+
+    def compute(self, folder: Path) -> "EnsembleResult":
+        members, waiting, keys = read_members(folder)
+        if not members:
+            raise IntrudemError(f"{folder}: no finished member yet ({len(waiting)} "
+                                "waiting; a member counts once its report is written)")
+        return self.compute_members(members, waiting, keys, str(folder))
+
+    def compute_members(self, members: list[MemberData], waiting: list[str],
+                        keys: list[str], source: str = "") -> "EnsembleResult":
+        import xarray as xr
+
+        from ..analysis import binned
+        from ..report.verdicts import convergence_flags
+        from ..report.numbers import study_numbers
+
+        points = list(dict.fromkeys(tuple(m.values.get(k) for k in keys) for m in members))
+        point_of = np.array([points.index(tuple(m.values.get(k) for k in keys))
+                             for m in members])
+        heads = [{r["quantity"]: r for r in study_numbers(m.summary)} for m in members]
+        quantities = list(dict.fromkeys(q for h in heads for q in h))
+        unit = [next(h[q]["unit"] for h in heads if q in h) for q in quantities]
+        value = np.array([[_number(h.get(q, {}).get("value")) for q in quantities]
+                          for h in heads])
+        top = max(float(np.max(m.height)) for m in members)
+        drag_edges = np.arange(0.0, top + self.drag_bin, self.drag_bin)
+        drag = np.array([binned(m.height, m.drag_force, drag_edges)["value"]
+                         for m in members])
+        height_edges = np.arange(0.0, top + self.height_bin, self.height_bin)
+        curves = {name: np.array([self._curve(m.summary, spec, height_edges)
+                                  for m in members]) for name, spec in CURVES.items()}
+        centre = lambda e: 0.5 * (e[1:] + e[:-1])  # noqa: E731
+        ds = xr.Dataset(
+            {"value": (("member", "quantity"), value,
+                       {"long_name": "each member's headline number",
+                        "units": "see the unit coordinate"}),
+             "drag_force": (("member", "H"), drag,
+                            {"units": "N/m", "long_name": "drag force, mean per H bin"}),
+             **{name: (("member", "H_bin"), c,
+                       {"units": CURVES[name][2],
+                        "long_name": f"{name} per H bin ({CURVES[name][3].__name__} of "
+                                     f"the {(CURVES[name][4] or ('', 'all'))[1]} "
+                                     "frames)"})
+                for name, c in curves.items()}},
+            coords={"member": [m.name for m in members],
+                    "seed": ("member", [m.seed for m in members]),
+                    "member_point": ("member", point_of),
+                    "quantity": quantities, "unit": ("quantity", unit),
+                    "point": np.arange(len(points)),
+                    **{k: ("point", [p[i] for p in points]) for i, k in enumerate(keys)},
+                    "H": ("H", centre(drag_edges), {"units": "m",
+                                                    "long_name": "intruder height"}),
+                    "H_bin": ("H_bin", centre(height_edges),
+                              {"units": "m", "long_name": "intruder height, bin centre"})},
+            attrs={"source": source, "members_finished": len(members),
+                   "members_waiting": len(waiting), "waiting": ", ".join(waiting),
+                   "swept_keys": ", ".join(keys), "confidence": self.confidence,
+                   "resamples": self.resamples,
+                   "interval": INTERVALS[self.interval],
+                   "std": "sample standard deviation over beds (n - 1)",
+                   "sem": "std / sqrt(n)"})
+        for name, units in [("value", None), ("drag_force", "N/m"),
+                            *[(n, c[2]) for n, c in CURVES.items()]]:
+            stats = self._over_beds(ds[name].values, point_of, len(points))
+            dims = ("point",) + ds[name].dims[1:]
+            prefix = "" if name == "value" else f"{name}_"
+            for s, a in stats.items():
+                ds[f"{prefix}{s}"] = (dims, a, {
+                    "units": "count" if s == "n" else (units or "see the unit coordinate"),
+                    "long_name": f"{s} over beds" + ("" if name == "value" else
+                                                      f" of {name}")})
+        flags = [convergence_flags(next(m.config for m, q in zip(members, point_of)
+                                        if q == p))
+                 if members[0].config is not None else {} for p in range(len(points))]
+        return EnsembleResult(ds, [m.name for m in members], waiting, keys, flags)
+
+    def _curve(self, summary: dict, spec, edges) -> list[float]:
+        """One member's curve on the common H bins (NaN where it has no frames)."""
+        from ..analysis import binned
+
+        value_key, height_key, _, statistic, phase = spec
+        series = summary.get("series", {})
+        needed = [value_key, height_key] + ([phase[0]] if phase else [])
+        if any(k not in series for k in needed):  # a report of an older intrudem
+            return [math.nan] * (len(edges) - 1)
+        v = np.array([_number(x) for x in series[value_key]])
+        h = np.array([_number(x) for x in series[height_key]])
+        if phase is not None:
+            v = np.where(np.asarray(series[phase[0]]) == phase[1], v, math.nan)
+        ok = np.isfinite(h)
+        return binned(h[ok], v[ok], edges, statistic)["value"]
+
+    def _over_beds(self, values: np.ndarray, point_of: np.ndarray, points: int):
+        """STATS over the members of each point: arrays (points, *values.shape[1:])."""
+        rest = values.shape[1:]
+        out = {s: np.full((points, *rest), math.nan) for s in STATS}
+        for p in range(points):
+            block = values[point_of == p].reshape(np.sum(point_of == p), -1)
+            for j in range(block.shape[1]):
+                st = bed_statistics(block[:, j], self.confidence, self.resamples,
+                                    self.seed, self.interval)
+                for s in STATS:
+                    out[s][p].reshape(-1)[j] = st[s]
+        out["n"] = out["n"].astype(int)
+        return out
+
+
+def _number(v) -> float:
+    return math.nan if v is None else float(v)
+
+
+@dataclasses.dataclass
+class EnsembleResult:
+    """The ensemble as an xarray Dataset (see `Ensemble.compute_members`), the finished
+    and waiting members, the swept keys and, per point, the stiffness study's verdicts
+    at its k_n and dt (`convergence_flags`)."""
+    dataset: Any
+    finished: list[str]
+    waiting: list[str]
+    keys: list[str]
+    convergence: list[dict] = dataclasses.field(default_factory=list)
+
+    def flags(self, point: int) -> dict:
+        return self.convergence[point] if self.convergence else {}
+
+    def table(self, point: int = 0) -> list[dict[str, Any]]:
+        """The headline numbers of one point: quantity, unit, the STATS and the stiffness
+        study's verdict."""
+        from ..report.verdicts import status_of
+
+        ds = self.dataset.isel(point=point)
+        return [{"quantity": str(q), "unit": str(ds.unit.values[i]),
+                 **{s: (int(ds[s].values[i]) if s == "n" else clean(ds[s].values[i]))
+                    for s in STATS},
+                 "convergence": status_of(self.flags(point), str(q))}
+                for i, q in enumerate(ds.quantity.values)]
+
+    def point_values(self, point: int) -> dict[str, Any]:
+        return {k: self.dataset[k].values[point].item() for k in self.keys}
+
+    def to_dict(self) -> dict:
+        """ensemble.json: the members, the statistics per point, each member's numbers."""
+        ds = self.dataset
+        return {"source": ds.attrs["source"], "finished": self.finished,
+                "waiting": self.waiting, "swept_keys": self.keys,
+                "confidence": ds.attrs["confidence"], "interval": ds.attrs["interval"],
+                "points": [{"values": self.point_values(p), "numbers": self.table(p),
+                            "convergence": self.flags(p),
+                            "members": [str(m) for m in ds.member.values[
+                                ds.member_point.values == p]]}
+                           for p in range(len(ds.point))],
+                "members": {str(m): {"seed": int(ds.seed.values[i]),
+                                     "values": {str(q): clean(ds.value.values[i, j])
+                                                for j, q in enumerate(ds.quantity.values)}}
+                            for i, m in enumerate(ds.member.values)}}
+
+    def write(self, out: Path) -> list[Path]:
+        """OUT/ensemble.nc, ensemble.json, the figures and ensemble.html; returns the
+        paths."""
+        from ..report.html import render
+        from ..io.files import replacing
+        from ..io.netcdf import write_netcdf
+        from ..plots.ensemble import draw
+
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_netcdf(self.dataset, out / "ensemble.nc")
+        with replacing(out / "ensemble.json") as tmp:
+            tmp.write_text(json.dumps(self.to_dict(), indent=1))
+        figures = draw(self, out)
+        page = render("ensemble.html.j2", **self.page(out, figures))
+        with replacing(out / "ensemble.html") as tmp:
+            tmp.write_text(page)
+        return [out / "ensemble.nc", out / "ensemble.json", *figures,
+                out / "ensemble.html"]
+
+    def page(self, out: Path, figures: list[Path]) -> dict:
+        from ..report.verdicts import FLAGGED
+        from ..report.html import UNIT_SHOWN, embed, number
+
+        ds = self.dataset
+        conf = f"{100 * ds.attrs['confidence']:g} %"
+        points = []
+        for p in range(len(ds.point)):
+            label = ", ".join(f"{k} = {number(v, 4)}" for k, v in
+                              self.point_values(p).items()) or "all members"
+            rows = [(r["quantity"], number(r["mean"]),
+                     f"{number(r['ci_low'])} to {number(r['ci_high'])}",
+                     number(r["std"], 2), number(r["sem"], 2), r["n"],
+                     UNIT_SHOWN.get(r["unit"], r["unit"]), r["convergence"])
+                    for r in self.table(p)]
+            points.append({"label": label, "rows": rows, "convergence": self.flags(p)})
+        return {"source": ds.attrs["source"], "finished": len(self.finished),
+                "total": len(self.finished) + len(self.waiting),
+                "waiting": self.waiting, "confidence": conf, "points": points,
+                "interval": ds.attrs["interval"], "flagged": FLAGGED,
+                "figures": [e for e in map(embed, figures) if e]}
+
+
+__all__ = ["Ensemble", "EnsembleResult", "MemberData", "bed_statistics", "read_members"]
