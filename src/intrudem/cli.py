@@ -648,9 +648,7 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
         zones=MobilityZones(_numbers("--thresholds", thresholds, 2, "low,high")),
         snapshot_height=snapshot_height, animation_frames=animation_frames)
     bar = Reporter(f"report on {r.path}: {r.n_frames} frames, {len(r.diameter)} disks")
-    summary = rep.make(
-        r, target, progress=lambda stage, done, total: bar.update(
-            done, total, f"{stage} {done}/{total}"))
+    summary = rep.make(r, target, progress=bar)
     if "drag" not in summary:  # an intruder turning in place: the torque alone
         t = summary["blade"]
         bar.close(f"wrote {target}/report.html, summary.json and "

@@ -1,15 +1,57 @@
-"""Progress of long commands: a live rich bar in a terminal, a plain line every few
-seconds elsewhere (CI logs, pipes, nohup)."""
+"""Progress of long commands, one protocol for all of them: a `Bar` is told
+update(done, total, info), warn(message) and close(message); a `Progress` opens a bar
+from a title. `Reporter` is a live rich bar in a terminal, a plain line every few
+seconds elsewhere (CI logs, pipes, nohup); `Silent` shows nothing."""
 from __future__ import annotations
 
 import os
 import time
+import warnings
+from typing import Callable, Protocol
 
 from rich.console import Console
-from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn,
-                           TimeRemainingColumn)
+from rich.progress import BarColumn, TaskProgressColumn, TextColumn, TimeRemainingColumn
+from rich.progress import Progress as RichProgress
 
 from .errors import IntrudemError
+
+
+class Bar(Protocol):
+    """What a long computation reports to while it works."""
+
+    def update(self, done: float, total: float | None, info: str,
+               step: int | None = None) -> None: ...
+
+    def warn(self, message: str) -> None: ...
+
+    def close(self, message: str = "") -> None: ...
+
+
+Progress = Callable[[str], Bar]  # opens a bar with a title
+
+
+class Silent:
+    """The bar of a caller that gave none: warnings only, as Python warnings."""
+
+    def __init__(self, title: str = ""):
+        pass
+
+    def update(self, done, total, info, step=None):
+        pass
+
+    def warn(self, message: str):
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+    def close(self, message: str = ""):
+        pass
+
+
+def stage_updates(bar: Bar | None) -> Callable[[str, int, int], None]:
+    """say(stage, done, total) of a computation in stages, shown on `bar` as
+    "stage done/total" (nothing without a bar)."""
+    if bar is None:
+        return lambda stage, done, total: None
+    return lambda stage, done, total: bar.update(done, total, f"{stage} {done}/{total}")
 
 
 def _clock(seconds: float) -> str:
@@ -44,7 +86,7 @@ class Reporter:
         self.done0 = None
         self.title = title
         if self.live:
-            self.bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+            self.bar = RichProgress(TextColumn("[bold]{task.description}"), BarColumn(),
                                 TaskProgressColumn(), TextColumn("{task.fields[info]}"),
                                 TimeRemainingColumn(), console=self.console)
             self.task = self.bar.add_task(title, total=None, info="")

@@ -12,57 +12,27 @@ in, so that the folder is self-contained), run.h5 (time series, frames, checkpoi
         resume_run(out)
     run_summary(out)["peak_drag [N/m]"]
 
-Progress: each function takes `progress`, a callable that opens a bar from a title and
-returns an object with update(done, total, info, step=None), warn(message) and
-close(message) (`progress.Reporter` is one); without it nothing is shown and warnings go
-to `warnings.warn`.
+Progress: each function takes `progress`, a callable that opens a `progress.Bar` from a
+title (`progress.Reporter` is one); without it nothing is shown and warnings go to
+`warnings.warn`.
 """
 from __future__ import annotations
 
 import contextlib
 import signal
 import threading
-import warnings
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any
 
 from .config.schema import Config, load
 from .errors import IntrudemError, Interrupted
 from .io.files import is_run_folder
-
-
-class Bar(Protocol):
-    """What the workflow reports to while it works."""
-
-    def update(self, done: float, total: float | None, info: str,
-               step: int | None = None) -> None: ...
-
-    def warn(self, message: str) -> None: ...
-
-    def close(self, message: str = "") -> None: ...
-
-
-Progress = Callable[[str], Bar]  # opens a bar with a title
-
-
-class _Silent:
-    """The bar of a caller that gave no progress: warnings only, as Python warnings."""
-
-    def __init__(self, title: str = ""):
-        pass
-
-    def update(self, done, total, info, step=None):
-        pass
-
-    def warn(self, message: str):
-        warnings.warn(message, RuntimeWarning, stacklevel=3)
-
-    def close(self, message: str = ""):
-        pass
+from .progress import Bar, Progress, Silent
+from .units import MM
 
 
 def _open(progress: Progress | None, title: str) -> Bar:
-    return (progress or _Silent)(title)
+    return (progress or Silent)(title)
 
 
 # ---------------------------------------------------------------- run folders
@@ -107,7 +77,7 @@ def prepare_bed(cfg: Config, out: Path, progress: Progress | None = None):
                  f"{cfg.preparation.relax_time} s (velocities were set to zero); consider "
                  "a longer relax_time")
     bar.close(f"bed written to {out}: {report.clogs} clogs cleared, surface at "
-              f"{report.bed_height * 1e3:.1f} mm (top {report.bed_top * 1e3:.1f} mm), "
+              f"{report.bed_height * MM:.1f} mm (top {report.bed_top * MM:.1f} mm), "
               f"{report.simulated_time:.2f} s simulated in {report.wall_time:.0f} s")
     return report
 
@@ -247,14 +217,14 @@ def _drive(run, run_dir: Path, progress: Progress | None, notes=()) -> str:
 
     cfg = run.cfg
     total = expected_records(run.driver, cfg.pulloff.velocity, run.sim.dt)
-    bar = _open(progress, f"pull-off in {run_dir}: V = {cfg.pulloff.velocity * 1e3:g} mm/s, "
+    bar = _open(progress, f"pull-off in {run_dir}: V = {cfg.pulloff.velocity * MM:g} mm/s, "
                           f"{len(run.sim.mass)} disks, dt = {run.sim.dt:.3g} s")
     for note in notes:
         bar.warn(note)
 
     def show(sim, driver, row):
         bar.update(driver["records"], total,
-                   f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * 1e3:.2f} mm"
+                   f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * MM:.2f} mm"
                    f"  drag = {row.get('drag_force', 0):.3g} N/m  {sim.thread_note}",
                    step=sim.step)
 
@@ -268,7 +238,7 @@ def _drive(run, run_dir: Path, progress: Progress | None, notes=()) -> str:
         ts = r.timeseries
         png = plot_drag(ts["intruder_height"].values, ts["drag_force"].values,
                         run_dir / "drag_force.png",
-                        f"{len(r.diameter)} disks, V = {cfg.pulloff.velocity * 1e3:g} mm/s")
+                        f"{len(r.diameter)} disks, V = {cfg.pulloff.velocity * MM:g} mm/s")
         bar.close(f"complete: {len(ts['time'])} samples, {r.n_frames} frames in "
                   f"{r.path}; peak drag {float(ts['drag_force'].max()):.4g} N/m; plot {png}")
     return status

@@ -105,7 +105,7 @@ def test_the_graph_is_read():
     assert "engine.simulation" in GRAPH and "kernels.step" in GRAPH["engine.simulation"]
     assert GRAPH["engine.simulation"]["kernels.step"]  # at module level
     # imports inside functions are read too
-    assert not GRAPH["report.pulloff"]["fields.cg"]
+    assert not GRAPH["cli"]["fields.cg"]
 
 
 def test_every_module_has_a_layer():

@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import IntrudemError, check_positive, check_range
 from .bins import PHASES
 from .result import Result, clean
+from ..units import MM
 
 
 def smooth(height: np.ndarray, force: np.ndarray, width: float) -> np.ndarray:
@@ -59,7 +60,7 @@ class Sensitivity(Result):
 
     def table(self) -> list[dict]:
         """One row per fraction: fraction [1], events, spacing [mm], mean drop [N/m]."""
-        return [{"fraction": float(a), "events": int(n), "spacing [mm]": float(s) * 1e3,
+        return [{"fraction": float(a), "events": int(n), "spacing [mm]": float(s) * MM,
                  "mean drop [N/m]": float(d)} for a, n, s, d in
                 zip(self.fraction, self.events, self.event_spacing, self.mean_drop)]
 
@@ -74,7 +75,7 @@ class Sensitivity(Result):
         ax.set_xlabel("fraction of the local mean force")
         ax.set_ylabel("events", color="#1f4e79")
         right = ax.twinx()
-        right.plot(self.fraction, self.event_spacing * 1e3, "s--", color="#b03a2e")
+        right.plot(self.fraction, self.event_spacing * MM, "s--", color="#b03a2e")
         right.set_ylabel("mean spacing [mm]", color="#b03a2e")
         return ax
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import IntrudemError, check_positive
 from .result import Result
+from ..units import MN_M
 
 
 @dataclasses.dataclass
@@ -76,7 +77,7 @@ class TorqueCurve(Result):
             from matplotlib.figure import Figure
 
             ax = Figure(figsize=(6, 3.6), layout="constrained").add_subplot()
-        x, y, s = self.angle_deg, self.torque * 1e3, self.torque_std * 1e3
+        x, y, s = self.angle_deg, self.torque * MN_M, self.torque_std * MN_M
         ax.fill_between(x, y - s, y + s, color="#9ecae1", alpha=0.6, lw=0, label="± 1 s.d.")
         ax.plot(x, y, "o-", color="#1f4e79", ms=3, label="mean over the turns")
         ax.axhline(0.0, color="0.5", lw=0.6)

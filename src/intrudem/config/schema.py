@@ -15,17 +15,16 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..errors import IntrudemError
-from .geometry import lattice_sites
-from ..engine.state import ContactLaw, check_time_step, critical_time_step, disk_mass
+from ..engine.state import ContactLaw
+from . import physics
+from .checks import check
 
-PAPER_DT = 1e-7  # [s], MODEL.md 5
 # dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
 # within the replicas' scatter of dt = 1e-7 s (benchmarks/timestep.py, docs/validation.md)
 STIFF_DT_FRACTION = 0.1
 # the largest bed and cell, far beyond any study: more disks, or a cell wider than this
 # many disks (a lattice row of the filling holds that many sites), exhaust memory
 MAX_PARTICLES = 10_000_000
-MAX_ACROSS = 1e6  # cell lengths in disk diameters (d_max)
 # what a prepared bed depends on (Config.bed_sections): these sections, less these keys
 BED_SECTIONS = ("seed", "cell", "particles", "material", "contact", "time", "preparation",
                 "intruder", "bodies")
@@ -269,177 +268,10 @@ class Config(_Section):
         # pydantic adds the source to a ValueError; our helpers raise IntrudemError, which
         # is not one, so it is handed over as one
         try:
-            self._check()
+            check(self)
         except IntrudemError as err:
             raise ValueError(str(err)) from None
         return self
-
-    def _check(self):
-        """The checks across sections; ValueError (or IntrudemError) with one line."""
-        cell, intr, prep = self.cell, self.intruder, self.preparation
-        if intr.length >= cell.width:
-            raise ValueError(f"intruder length {intr.length} m is not smaller than the cell "
-                             f"width {cell.width} m")
-        if intr.thickness > intr.length:
-            raise ValueError(f"intruder thickness {intr.thickness} m exceeds its length "
-                             f"{intr.length} m")
-        x = self.intruder_x
-        if not intr.papers_plate:  # any other body must fit too
-            x0, x1, y0, _ = self.intruder_body().extent()
-            if not (0.0 <= x + x0 and x + x1 <= cell.width
-                    and self.intruder_start_height + y0 >= 0.0):
-                raise ValueError(f"the intruder ({intr.shape}) at x = {x} m, H0 = "
-                                 f"{self.intruder_start_height} m does not fit inside the "
-                                 f"cell [0, {cell.width}] m above the floor")
-        names = {"left", "right", "bottom", "hopper_left", "hopper_right", "gate",
-                 "intruder"}
-        for spec in self.bodies:
-            if spec.name in names or ":" in spec.name:
-                raise ValueError(f"bodies: the name {spec.name!r} is taken or has a ':'")
-            names.add(spec.name)
-            x0, x1, y0, y1 = spec.body(spec.name).extent()
-            if not (0.0 <= spec.x + x0 and spec.x + x1 <= cell.width and spec.y + y0 >= 0.0):
-                raise ValueError(f"body {spec.name!r} at ({spec.x}, {spec.y}) m does not "
-                                 f"fit inside the cell [0, {cell.width}] m above the floor")
-        if not (0.5 * intr.length <= x <= cell.width - 0.5 * intr.length):
-            raise ValueError(f"intruder at x = {x} m does not fit inside the cell "
-                             f"[0, {cell.width}] m")
-        if not 0.5 * intr.thickness <= self.intruder_start_height < cell.height:
-            raise ValueError(f"intruder start height {self.intruder_start_height} m is "
-                             f"outside the cell (needs >= D/2 and < {cell.height} m)")
-        if self.particles.d_max >= cell.width / 2:
-            raise ValueError("d_max must be well below the cell width")
-        self._check_extent()
-        if prep.method == "hopper":
-            if prep.outlet >= cell.width:
-                raise ValueError(f"hopper outlet {prep.outlet} m is not narrower than the "
-                                 f"cell {cell.width} m")
-            if not self.intruder_start_height < prep.outlet_height < prep.top:
-                raise ValueError("hopper outlet height must lie between the intruder and "
-                                 "preparation.top")
-        if prep.method == "hopper" and prep.outlet <= self.particles.d_max:
-            raise ValueError(f"hopper outlet {prep.outlet} m is not wider than d_max = "
-                             f"{self.particles.d_max} m: it would never discharge")
-        self._check_trajectory()
-        if self.recording.frame_every == "height" and self.pulloff.motion != "constant":
-            raise ValueError("frames by height need monotone motion; use frame_every = "
-                             f"'time' with {self.pulloff.motion} motion")
-        lattice_sites(self)  # the disks must fit below preparation.top
-        if prep.fill_kn is not None and prep.fill_kn > self.law.kn:
-            raise ValueError(f"preparation.fill_kn = {prep.fill_kn:g} N/m is stiffer than "
-                             f"the contact law's k_n = {self.law.kn:g} N/m")
-        check_time_step(self.time_step, self.dt_critical, self.time.force_dt,
-                        "set time.force_dt = true")
-        self._check_recording()
-
-    def _check_extent(self):
-        """Lengths of the cell within MAX_ACROSS disk diameters: beyond, a lattice row
-        exhausts memory (numpy's 'Maximum allowed size exceeded' for cell.width = 1e300)."""
-        d = self.particles.d_max
-        for key, value in (("cell.width", self.cell.width), ("cell.height", self.cell.height),
-                           ("preparation.top", self.preparation.top)):
-            if value > MAX_ACROSS * d:
-                raise ValueError(f"{key} = {value:g} m spans more than {MAX_ACROSS:g} disks "
-                                 f"of d_max = {d:g} m; give a length in metres of at most "
-                                 f"{MAX_ACROSS * d:g} m")
-
-    def _check_recording(self):
-        """A sample at least one time step long, a frame at least one sample apart: below,
-        both would silently become one per step or one per sample."""
-        rec, dt = self.recording, self.time_step
-        if rec.interval < dt:
-            raise ValueError(f"recording.interval = {rec.interval:g} s is shorter than the "
-                             f"time step dt = {dt:.3g} s; use recording.interval >= "
-                             f"{dt:.3g} s")
-        if rec.frame_every == "height":
-            frame_time = rec.frame_interval / abs(self.pulloff.velocity)
-            what = (f"recording.frame_interval = {rec.frame_interval:g} m of travel at "
-                    f"{abs(self.pulloff.velocity):g} m/s ({frame_time:.3g} s)")
-        else:
-            frame_time = rec.frame_interval
-            what = f"recording.frame_interval = {rec.frame_interval:g} s"
-        if frame_time < rec.interval * (1 - 1e-9):
-            raise ValueError(f"{what} is shorter than recording.interval = "
-                             f"{rec.interval:g} s; frames are taken at samples: lengthen "
-                             "recording.frame_interval or shorten recording.interval")
-        self._check_bursts()
-
-    def _check_bursts(self):
-        """Bursts follow the intruder's travel, so they need a monotone motion; their
-        frames are taken at samples, so they are at least one sample apart."""
-        rec = self.recording
-        if rec.burst_every is None and rec.burst_heights is None:
-            return
-        if rec.burst_every is not None and rec.burst_heights is not None:
-            raise ValueError("give recording.burst_every or recording.burst_heights, "
-                             "not both")
-        if self.pulloff.motion != "constant":
-            raise ValueError("bursts follow the intruder's travel and need monotone "
-                             "motion; leave recording.burst_every and burst_heights unset "
-                             f"with {self.pulloff.motion} motion")
-        if rec.burst_interval < rec.interval * (1 - 1e-9):
-            raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is "
-                             f"shorter than recording.interval = {rec.interval:g} s; "
-                             "burst frames are taken at samples")
-        if rec.burst_duration < rec.burst_interval:
-            raise ValueError(f"recording.burst_duration = {rec.burst_duration:g} s is "
-                             f"shorter than recording.burst_interval = "
-                             f"{rec.burst_interval:g} s")
-
-    def _check_trajectory(self):
-        """The intruder must stay inside the cell: above the floor (H >= its depth below
-        its reference point, D/2 for the paper's plate) and below the top of the side
-        walls; a turning one's reach, all round, too."""
-        p, h0 = self.pulloff, self.intruder_start_height
-        low, high = self.intruder_below, max(self.preparation.top, self.cell.height)
-        if p.drive == "spring":
-            if p.spring_stiffness is None:
-                raise ValueError("pulloff.spring_stiffness is required with drive = "
-                                 "'spring'")
-            if p.motion != "constant" or p.omega != 0.0:
-                raise ValueError("a spring-driven intruder needs motion = 'constant' and "
-                                 "omega = 0 (the spring's far end moves at velocity)")
-        program = p.angle_program
-        if program is not None:
-            if (len(program) < 2 or any(len(q) != 2 for q in program)
-                    or any(b[0] <= a[0] for a, b in zip(program, program[1:]))
-                    or program[0][0] != 0.0):
-                raise ValueError("pulloff.angle_program: at least two [time, angle] "
-                                 "points, the first at time 0, times increasing")
-            if p.omega != 0.0 or p.drive == "spring":
-                raise ValueError("pulloff.angle_program replaces omega (leave it 0) and "
-                                 "needs a prescribed drive")
-        if p.motion == "rotate" and (p.duration is None or not p.turns):
-            raise ValueError("motion = 'rotate' needs pulloff.omega != 0 (or an "
-                             "angle_program) and pulloff.duration")
-        if p.motion == "rotate" or p.turns:
-            reach, x = self.intruder_body().reach(), self.intruder_x
-            if h0 - reach < 0.0 or x - reach < 0.0 or x + reach > self.cell.width:
-                raise ValueError(f"the turning intruder reaches {reach:.4g} m from its "
-                                 f"reference point at ({x:.4g}, {h0:.4g}) m: it would leave "
-                                 "the cell; raise intruder.start_height or move intruder.x")
-        if p.motion == "rotate":
-            return
-        if p.motion == "cyclic":
-            if p.duration is None:
-                raise ValueError("pulloff.duration is required for cyclic motion")
-            if h0 - p.amplitude < low or h0 + p.amplitude > high:
-                raise ValueError(f"cyclic motion of amplitude {p.amplitude} m about H0 = "
-                                 f"{h0:.4g} m leaves the cell (H must stay in [{low:.4g}, "
-                                 f"{high:.4g}] m); lower the amplitude or raise "
-                                 "intruder.start_height")
-            return
-        if p.velocity == 0:
-            raise ValueError("pulloff.velocity must be non-zero")
-        stop = self.stop_height(bed_top=None)
-        if stop is not None:
-            if not low <= stop <= high:
-                raise ValueError(f"pulloff.stop_height = {stop} m is outside [{low:.4g}, "
-                                 f"{high:.4g}] m")
-            if (stop - h0) * p.velocity <= 0:
-                raise ValueError(f"pulloff.stop_height = {stop:.4g} m lies behind the "
-                                 f"intruder's start H0 = {h0:.4g} m for velocity "
-                                 f"{p.velocity} m/s")
 
     def stop_height(self, bed_top: float | None) -> float | None:
         """Where a constant-velocity run stops [m]: pulloff.stop_height, or by default a
@@ -497,60 +329,33 @@ class Config(_Section):
 
     @property
     def law(self) -> ContactLaw:
-        """The contact law of MODEL.md 3 from the material and contact sections."""
-        c = self.contact
-        return self._law(self.material.young * self.particles.d_mean if c.kn is None
-                         else c.kn)
-
-    def _law(self, kn: float) -> ContactLaw:
-        """The configured law with normal stiffness kn [N/m] (k_t, k_r from it)."""
-        d = self.particles.d_mean
-        c = self.contact
-        return ContactLaw(kn=kn, kt=c.kt_ratio * kn, restitution=self.material.restitution,
-                          mu=self.material.mu,
-                          exact_restitution=self.material.damping == "exact",
-                          kr=c.kr_factor * d ** 2 * kn if c.rolling else 0.0,
-                          mu_roll=c.mu_roll_factor * self.material.mu * d if c.rolling else 0.0)
+        """The contact law (physics.contact_law)."""
+        return physics.contact_law(self)
 
     @property
     def soft_filling(self) -> bool:
-        """True when the bed is filled with a softer k_n (preparation.fill_kn) and then
-        stiffened; a fill_kn equal to contact.kn is a plain filling at contact.kn."""
-        kn = self.preparation.fill_kn
-        return kn is not None and kn != self.law.kn
+        """Whether the bed is filled softer and then stiffened (physics.soft_filling)."""
+        return physics.soft_filling(self)
 
     @property
     def fill_law(self) -> ContactLaw:
-        """The contact law of the filling: `law`, or the same law with k_n =
-        preparation.fill_kn (k_t and k_r in proportion) when a soft filling is asked."""
-        # built as `law` is, not scaled from it: a fill at 3e6 N/m is a 3e6 N/m law, bit
-        # for bit
-        return self._law(self.preparation.fill_kn) if self.soft_filling else self.law
+        """The contact law of the filling (physics.fill_law)."""
+        return physics.fill_law(self)
 
     @property
     def fill_time_step(self) -> float:
-        """dt [s] of the filling: time_step, or dt_c/10 of preparation.fill_kn for a soft
-        filling (3e6 N/m for `fast` and `stiff`)."""
-        if not self.soft_filling:
-            return self.time_step
-        return 0.1 * self._dt_critical(self.preparation.fill_kn)
+        """dt [s] of the filling (physics.fill_time_step)."""
+        return physics.fill_time_step(self)
 
     @property
     def dt_critical(self) -> float:
-        """dt_c = sqrt(m_min / k_n) [s] with m_min = rho pi d_min^2 / 4."""
-        return self._dt_critical(self.law.kn)
-
-    def _dt_critical(self, kn: float) -> float:
-        m_min = float(disk_mass(self.particles.d_min, self.particles.density))
-        return critical_time_step(m_min, kn)
+        """dt_c [s] (physics.dt_critical)."""
+        return physics.dt_critical(self)
 
     @property
     def time_step(self) -> float:
-        """dt [s]."""
-        t = self.time
-        if t.dt_fraction is not None:
-            return t.dt_fraction * self.dt_critical
-        return t.dt if t.dt is not None else PAPER_DT
+        """dt [s] (physics.time_step)."""
+        return physics.time_step(self)
 
     def bed_sections(self) -> dict[str, Any]:
         """The sections a prepared bed depends on: a run may reuse a bed only when these

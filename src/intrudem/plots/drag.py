@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..units import MM
+
 
 def plot_drag(height, drag_force, path: str | Path, title: str = "") -> Path:
     """Save F_drag [N/m] against H [mm] as a PNG; returns the path."""
@@ -12,7 +14,7 @@ def plot_drag(height, drag_force, path: str | Path, title: str = "") -> Path:
 
     fig = figure(figsize=(6, 4))
     ax = fig.add_subplot()
-    ax.plot(np.asarray(height) * 1e3, np.asarray(drag_force), lw=1.2)
+    ax.plot(np.asarray(height) * MM, np.asarray(drag_force), lw=1.2)
     ax.set_xlabel("intruder height H [mm]")
     ax.set_ylabel("drag force F [N/m]")
     ax.set_title(title)

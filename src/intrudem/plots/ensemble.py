@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from .common import figure, save
+from ..units import MM
 
-MM = 1e3
 CM2 = 1e4  # m^2 -> cm^2
 COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from .common import axes
+from ..units import MM
 
-MM = 1e3
 PHASE_STYLE = {"loading": dict(color="#1f4e79", ls="-", marker="o"),
                "rupture": dict(color="#c0392b", ls="--", marker="s"),
                "quiet": dict(color="0.45", ls=":", marker="^")}

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..units import MM
+
 
 def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
     """Time-mean speed of PIV and of coarse graining [mm/s] on the common grid, with the
@@ -13,11 +15,11 @@ def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
     from .common import figure, save
 
     mean = common.mean("time")
-    x, y = common.x.values * 1e3, common.y.values * 1e3
-    speeds = [mean.speed_piv.values * 1e3, mean.speed_cg.values * 1e3]
+    x, y = common.x.values * MM, common.y.values * MM
+    speeds = [mean.speed_piv.values * MM, mean.speed_cg.values * MM]
     top = np.nanpercentile(np.concatenate([s.ravel() for s in speeds]), 99) or 1.0
     ref = float(common.attrs["intruder_speed"])
-    levels = [t * ref * 1e3 for t in common.attrs["thresholds"]]
+    levels = [t * ref * MM for t in common.attrs["thresholds"]]
     diff = mean.difference.values
     span = float(np.nanpercentile(np.abs(diff), 99)) or 1.0
 

@@ -11,9 +11,9 @@ import numpy as np
 
 from ..engine.state import body_of
 from .common import axes, figure, save
+from ..units import MM
 
 ZONE_COLOURS = ("#2c3e73", "#3aa0a0", "#f2c14e")  # slow, intermediate, fast
-MM = 1e3
 
 
 def draw_disks(ax, position, diameter, colour=None, *, cmap="viridis", vmin=None,

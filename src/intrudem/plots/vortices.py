@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .common import axes
+from ..units import MM
 
-MM = 1e3
 
 
 def vortex_map_axes(ax, result, frame: int):

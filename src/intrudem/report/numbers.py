@@ -18,6 +18,7 @@ import numpy as np
 
 from ..analysis.bins import PHASES
 from ..analysis.zones import THRESHOLDS, zone_labels
+from ..units import MM
 
 
 def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
@@ -27,8 +28,8 @@ def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
     rows = []
     fit = (groups.get("drag") or {}).get("top_layer_fit") or {}
     if fit:
-        rows.append(("force-depth slope of the top layer", _get(fit, "slope") / 1e3,
-                     _get(fit, "slope_error") / 1e3, "N/m per mm",
+        rows.append(("force-depth slope of the top layer", _get(fit, "slope") / MM,
+                     _get(fit, "slope_error") / MM, "N/m per mm",
                      "F against depth below the surface above the last event; error: fit"))
     zp = groups.get("zones_phase") or {}
     for phase in PHASES:
@@ -52,7 +53,7 @@ def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
                              "below the surface), weighted by frames"))
     by = (groups.get("percolation") or {}).get("by_height")
     if by:
-        rows.append(("percolation height", percolation_height(by) * 1e3, None, "mm",
+        rows.append(("percolation height", percolation_height(by) * MM, None, "mm",
                      "H where the share of frames with a strong chain to a wall falls "
                      "through 1/2 (linear between height bins)"))
     return rows
@@ -101,7 +102,7 @@ def _get(d: dict, key: str) -> float:
 
 
 def _mm(x: float) -> str:
-    return "nan" if not math.isfinite(x) else f"{x * 1e3:.3g}"
+    return "nan" if not math.isfinite(x) else f"{x * MM:.3g}"
 
 
 __all__ = ["derived_rows", "percolation_height", "study_numbers"]

@@ -21,29 +21,21 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import (BedResult, ConeAngle, ConeBins, ConeByPhase, ConePhaseResult,
-                       ConeResult, DragEvents, DragResult, FabricResult, ForceNetwork,
-                       Friction, FrictionByHeight, FrictionHeightResult, FrictionResult,
-                       MobilityZones, NetworkResult, Percolation, PercolationResult,
-                       PhaseResult, RegionalFabric, VortexResult, Vortices, ZonePhaseResult,
-                       ZoneResult, ZonesByPhase, bed_state, binned_mean, intruder_regions,
-                       label_phases)
+from ..analysis import (BedResult, ConeAngle, ConePhaseResult, ConeResult, DragEvents,
+                        DragResult, FabricResult, ForceNetwork, Friction, FrictionByHeight,
+                        FrictionHeightResult, FrictionResult, MobilityZones, NetworkResult,
+                        Percolation, PercolationResult, PhaseResult, RegionalFabric,
+                        VortexResult, ZonePhaseResult, ZoneResult, ZonesByPhase, binned_mean)
 from ..analysis.result import clean
 from ..errors import IntrudemError, check_positive
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
 from .verdicts import FLAGGED, convergence_flags, status_of
 from .turning import CAPTION, FIGURES, IntruderAnalysis, IntruderResult, applies
-from .numbers import derived_rows
+from .headline import headline_rows, headline_sentences
 from .page import key_rows, write_page
-
-# the per-frame quantities of bed_state, ForceNetwork and Friction kept under "series"
-BED_SERIES = ("free_surface", "solid_fraction")
-NETWORK_SERIES = ("coordination", "strong_fraction", "strong_force_share",
-                  "fabric_anisotropy", "mean_normal_force")
-FRICTION_SERIES = ("sliding_fraction", "mean_abs_mu_star_bulk", "mean_abs_mu_star_walls",
-                   "mean_abs_mu_star_intruder")
-
+from ..progress import stage_updates
+from . import stages
 
 @dataclasses.dataclass
 class ReportMaps:
@@ -202,7 +194,7 @@ class ReportResults:
             "run": self.run, "parameters": self.parameters,
             "headline": [{**dict(zip(("quantity", "value", "error", "unit", "note"), r)),
                           "convergence": status_of(flags, r[0])}
-                         for r in self.headline()[1]],
+                         for r in headline_rows(self)],
             "convergence": flags,
             "drag": self.drag.to_dict(),
             "network": {"snapshot_height": self.series["frame_height"][snap],
@@ -238,99 +230,6 @@ class ReportResults:
         return (self.cone.beta_deg, self.cone.beta_error_deg, self.cone.H_beta,
                 f"{self.cone.bins} height bins' mean maps; error: fit or spread")
 
-    def _cone_rows(self) -> list[tuple]:
-        beta, err, h_beta, how = self.cone_angle()
-        return [("cone opening angle beta", beta, err, "deg", how),
-                ("cone truncated by the walls above H_beta", h_beta * 1e3, None, "mm",
-                 "(Lc - L) tan(beta) / 2 above the top face"),
-                ("beta of the height bins' mean maps", self.cone.beta_deg,
-                 self.cone.beta_error_deg, "deg",
-                 f"{self.cone.bins} bins; averaging widens the mobilised region")]
-
-    def headline(self) -> tuple[list[str], list[tuple]]:
-        """The study in a few sentences and one table: rows of (quantity, value, error,
-        unit, note), lengths in mm; NaN where the run does not give the number (a
-        turning or spring-driven intruder's rows at the end)."""
-        d, f, n, z, b = (self.drag.summary, self.friction, self.network,
-                         self.zones.to_dict(), self.bed)
-        run, mm = self.run, 1e3
-        fit = d.get("amplitude_fit") or {}
-        h = self.series["frame_height"]
-        rows = [
-            ("mean drag force <F>", d["mean_force"], d.get("force_std"), "N/m",
-             "error: standard deviation of F over the pull-off"),
-            ("initial peak force", d["initial_peak_force"], None, "N/m",
-             f"at H = {_g(d['initial_peak_height'] * mm)} mm"),
-            ("loading/rupture events", d["events"], None, "count",
-             f"drops > {_g(d['fraction'])} of the local mean and > {_g(d['floor'])} N/m"),
-            ("event spacing", d["event_spacing"] * mm, d["event_spacing_std"] * mm, "mm",
-             f"{_g(d['event_spacing_d'])} d, {_g(d['event_frequency'])} Hz; error: "
-             "standard deviation"),
-            ("event drop", d["mean_drop"], d.get("drop_std"), "N/m",
-             f"largest {_g(d['max_drop'])} N/m; error: standard deviation"),
-            ("change of the drop with H", fit.get("slope", math.nan) / mm,
-             fit.get("slope_error", math.nan) / mm, "N/m per mm", "error: fit"),
-            ("top layer without events", d.get("top_layer_depth", math.nan) * mm, None,
-             "mm", "depth below the free surface"),
-            *self._cone_rows(),
-            ("sliding contacts", f.sliding_fraction, None, "1",
-             "|mu*| >= sliding, mean over frames"),
-            ("mean |mu*| in the bulk", f.mean_abs_mu_star_bulk, None, "1",
-             "disk-disk contacts"),
-            ("mean |mu*| at the walls", f.mean_abs_mu_star_walls, None, "1",
-             "side walls and bottom"),
-            ("coordination number Z", n.coordination, None, "1", "mean over frames"),
-            ("strong contacts", n.strong_fraction, None, "1",
-             f"carrying {_g(n.strong_force_share)} of sum F_n"),
-            *[(label + " zone", z[f"{zone}_fraction"], None, "1",
-               "share of the bed's area, mean over frames")
-              for zone, label in self.zones.labels().items()],
-            ("solid fraction at the start", b.solid_fraction, None, "1",
-             f"{_g(b.solid_fraction_end)} at the end"),
-            ("dilatancy phi_start / phi_end - 1", b.dilatancy * 100, None, "%",
-             f"largest {_g(b.max_dilatancy * 100)} %"),
-        ]
-        extra = self.extra_groups()
-        if "percolation" in extra:
-            p = extra["percolation"]
-            rows.append(("frames with a strong chain from the intruder to a wall",
-                         p["percolates"], None, "1",
-                         f"shortest chain {_g(p['chain_contacts'])} contacts on average"))
-        if "vortices" in extra:
-            v = extra["vortices"]
-            rows.append(("frames with a vortex at the left / right tip",
-                         v["fraction"][0], None, "1",
-                         f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
-        rows += derived_rows({"drag": d, **extra}, self.zones.thresholds)
-        if self.intruder is not None:
-            rows += self.intruder.rows
-        beta, beta_err, _, beta_how = self.cone_angle()
-        text = [
-            f"The intruder was pulled up from H = {_g(h[0] * mm)} to {_g(h[-1] * mm)} mm at "
-            f"{_g(abs(run['velocity [m/s]']) * mm)} mm/s through {run['particles']} disks "
-            f"(d = {_g(run['d_mean [m]'] * mm)} mm) whose free surface lay at "
-            f"{_g(b.free_surface * mm)} mm.",
-            f"The mean drag force is {_g(d['mean_force'])} N/m, after an initial peak of "
-            f"{_g(d['initial_peak_force'])} N/m at H = {_g(d['initial_peak_height'] * mm)} "
-            "mm.",
-            f"It shows {d['events']} loading/rupture events, "
-            f"{_g(d['event_spacing'] * mm)} +- {_g(d['event_spacing_std'] * mm)} mm apart "
-            f"({_g(d['event_spacing_d'])} d), each dropping the force by "
-            f"{_g(d['mean_drop'])} N/m on average; none in the top "
-            f"{_g(d.get('top_layer_depth', math.nan) * mm)} mm.",
-            f"The mobilised cone opens at beta = {_g(beta)} +- {_g(beta_err)} deg from the "
-            f"horizontal ({beta_how}).",
-            (f"{_g(f.sliding_fraction * 100)} % of the contacts slide; the mean |mu*| is "
-             f"{_g(f.mean_abs_mu_star_bulk)} in the bulk and {_g(f.mean_abs_mu_star_walls)} "
-             "at the walls." if self.contacts else
-             "The run has no contact tables: no force network and no friction analysis."),
-            f"Of the bed's area, {_g(z['slow_fraction'])} is slow, "
-            f"{_g(z['intermediate_fraction'])} intermediate and {_g(z['fast_fraction'])} "
-            f"fast; the bed dilates by {_g(b.dilatancy * 100)} % (solid fraction "
-            f"{_g(b.solid_fraction)} to {_g(b.solid_fraction_end)}).",
-        ]
-        return text, rows
-
 
 class Report:
     """Every analysis and figure of a run.
@@ -345,7 +244,8 @@ class Report:
     vortex_options: keyword arguments of analysis.Vortices (threshold, min_area,
     search_radius, phi_min), applied to the intruder-frame fields of the cone's bins;
     intruder: the torque and stick-slip analyses of a turning or spring-driven
-    intruder (intruder_report; an intruder turning in place gets only those)."""
+    intruder (report.turning; an intruder turning in place gets only those); batch,
+    burst_batch: frames coarse-grained at once (memory, not results)."""
 
     def __init__(self, *, drag: DragEvents | None = None, network: ForceNetwork | None = None,
                  friction: Friction | None = None, zones: MobilityZones | None = None,
@@ -353,7 +253,8 @@ class Report:
                  snapshot_height: float | None = None, heights: int = 5, cone_bins: int = 5,
                  animation_frames: int = 40, percolation: Percolation | None = None,
                  fabric: RegionalFabric | None = None, vortex_options: dict | None = None,
-                 intruder: IntruderAnalysis | None = None):
+                 intruder: IntruderAnalysis | None = None, batch: int = 16,
+                 burst_batch: int = 32):
         self.drag = drag or DragEvents()
         self.intruder = intruder or IntruderAnalysis()
         self.percolation = percolation or Percolation()
@@ -365,7 +266,8 @@ class Report:
         self.zones = zones or MobilityZones()
         self.cone = cone or ConeAngle()
         for name, value, least in (("heights", heights, 1), ("cone_bins", cone_bins, 1),
-                                   ("animation_frames", animation_frames, 0)):
+                                   ("animation_frames", animation_frames, 0),
+                                   ("batch", batch, 1), ("burst_batch", burst_batch, 1)):
             if int(value) != value or value < least:
                 raise IntrudemError(f"report: {name} must be an integer >= {least}, "
                                     f"got {value}")
@@ -374,6 +276,7 @@ class Report:
         self.dx, self.snapshot_height = dx, snapshot_height
         self.heights, self.cone_bins = int(heights), int(cone_bins)
         self.animation_frames = int(animation_frames)
+        self.batch, self.burst_batch = int(batch), int(burst_batch)
 
     def parameters(self, dx: float | None = None) -> dict:
         """The parameters of every analysis; dx [m]: the grid used (default self.dx)."""
@@ -405,165 +308,49 @@ class Report:
 
     # ----------------------------------------------------------------- analyses
     def compute(self, run, progress=None) -> ReportResults:
-        """Every analysis on `run` (an open run file); writes nothing.
-        progress(stage, done, total)."""
-        from ..fields.cg import CoarseGraining, fields_from_run
-        from ..piv.compare import lab_velocity
-
-        say = progress or (lambda stage, done, total: None)
-        # the regular frames for every analysis by height (bursts would weigh their
-        # heights more); the bursts' frames, resolved in time, join the cone by phase
-        bursts = run.frames((run.frame_burst >= 0) & ~run.regular_frames)
-        run = run.frames(run.regular_frames)
-        cfg = run.config
-        n = run.n_frames
-        samples = len(run.timeseries["time"])
-        if n < 2 or samples < 5:
-            raise IntrudemError(f"{run.path}: a report needs a run with at least two frames "
-                                f"and five samples (it has {n} and {samples})")
-        d = cfg.particles.d_mean
-        length, thick = cfg.intruder.length, cfg.intruder.thickness
-        cell = (0.0, cfg.cell.width)
-        speed = abs(cfg.pulloff.velocity)
-        x_i = float(run.walls[run.wall_index("intruder"), 0])
-        heights = np.asarray(run.frame_height, dtype=float)
-        dx = self.dx or d / 4
-
-        # -- per frame: bed, network, friction
-        contacts = bool(cfg.recording.contacts)  # without tables: no network, no friction
-        beds, networks, frictions, chains, fabrics = [], [], [], [], []
-        for k in range(n):
-            f = run.frame(k)
-            beds.append(bed_state(f.position, run.diameter, cell, d, length * thick,
-                                  f.intruder_height))
-            if contacts:
-                c = f.contacts
-                networks.append(self.network.compute(c, len(run.diameter)))
-                frictions.append(self.friction.compute(c, run.wall_names))
-                chains.append(self.percolation.compute(c, f.position))
-                regions = intruder_regions(x_i, f.intruder_height, length, thick, cell,
-                                           beds[-1]["free_surface"], d)
-                fabrics.append(self.fabric.compute(c, f.position, regions))
-            say("frames", k + 1, n)
-        series = {"frame_height": heights,
-                  "frame_time": np.asarray(run.frame_time, dtype=float),
-                  **{q: np.array([b[q] for b in beds]) for q in BED_SERIES},
-                  **{q: np.array([getattr(r, q) for r in networks] or np.full(n, np.nan))
-                     for q in NETWORK_SERIES},
-                  **{q: np.array([getattr(r, q) for r in frictions] or np.full(n, np.nan))
-                     for q in FRICTION_SERIES}}
-        surface = float(series["free_surface"][0])
-        network = dataclasses.replace(NetworkResult.mean(networks),
-                                      fn_histogram_bins=self.network.bins)
-
-        # -- drag
-        ts = run.timeseries
-        drag = self.drag.compute(np.asarray(ts["intruder_height"]),
-                                 np.asarray(ts["drag_force"]), d_mean=d, velocity=speed,
-                                 surface=surface)
-        # each frame's phase in its loading/rupture cycle, from the drag series by time
-        phases = label_phases(run.frame_time, drag, axis=ts.time.values)
-
-        # -- coarse graining in the lab frame, in batches: zones, centre line, maps
-        top = float(np.nanmax(series["free_surface"])) + cfg.particles.d_max
-        lab = CoarseGraining(d, (0.0, cfg.cell.width, 0.0, top), dx=dx)
-        deepest = max(min(heights[-1], surface - 2 * length), heights[0])
-        map_frames = sorted({int(np.argmin(np.abs(heights - h)))
-                             for h in np.linspace(heights[0], deepest, self.heights)})
-        snap_h = self.snapshot_height if self.snapshot_height is not None else \
-            0.5 * (heights[0] + deepest)
-        snap = int(np.argmin(np.abs(heights - snap_h)))
-        zone_parts, centre, maps = [], [], {}
-        jc = int(np.argmin(np.abs(lab.x - x_i)))  # the vertical line through the intruder
+        """Every analysis on `run` (an open run file), stage by stage (report.stages);
+        writes nothing. progress: a Bar (intrudem.progress), told each stage's frames."""
+        say = stage_updates(progress)
+        s = stages.Setup.of(run, self.dx)
+        fr = stages.frames_stage(s, self.network, self.friction, self.percolation,
+                                 self.fabric, say)
+        dr = stages.drag_stage(s, self.drag, fr.surface)
+        lab = stages.lab_stage(s, fr.series, fr.surface, self.zones, self.heights,
+                               self.snapshot_height, self.batch, say)
         phi_min = self.zones.phi_min
-        for start in range(0, n, 16):
-            batch = list(range(start, min(start + 16, n)))
-            ds = fields_from_run(run, lab, batch, stresses=False)
-            vs, phi = ds.v_star.values, ds.solid_fraction.values
-            zone_parts.append(self.zones.compute(vs, phi, dx))
-            vy = ds.velocity_y.values[:, :, jc] / speed if speed else np.full(
-                (len(batch), len(lab.y)), np.nan)
-            centre += list(np.where(phi[:, :, jc] > phi_min, vy, np.nan))
-            for i, k in enumerate(batch):
-                if k in map_frames or k == snap:
-                    maps[k] = np.where(phi[i] > phi_min, vs[i], np.nan)
-            say("coarse graining", batch[-1] + 1, n)
-
-        # -- the cone: frames averaged in height bins, in the intruder's frame
-        rel = CoarseGraining(d, (-x_i, cfg.cell.width - x_i, -3 * length,
-                                 top - heights[0]), dx=dx, frame="intruder")
-        edges = np.linspace(heights[0], max(deepest, heights[0] + 1e-9), self.cone_bins + 1)
-        cone_maps, cone_h, cone_n, labels, flow = [], [], [], [], None
-        vortex_parts, frame_maps, frame_ks = [], [], []
-        vortices = Vortices(length, d, **self.vortex_options)
-        for b in range(self.cone_bins):
-            ks = [k for k in range(n) if edges[b] <= heights[k] <= edges[b + 1]]
-            if ks:
-                ds = fields_from_run(run, rel, ks, stresses=False)
-                vx, vy = lab_velocity(ds, "cg")
-                bed = ds.solid_fraction > phi_min
-                cone_maps.append((np.hypot(vx, vy) / speed).where(bed).mean("time").values)
-                vortex_parts.append(vortices.compute(ds))
-                frame_maps.append((np.hypot(vx, vy) / speed).where(bed).values)
-                frame_ks += ks
-                cone_h.append(float(heights[ks].mean()))
-                cone_n.append(len(ks))
-                labels.append(f"H = {edges[b] * 1e3:.0f}-{edges[b + 1] * 1e3:.0f} mm "
-                              f"({len(ks)} frames)")
-                if flow is None or edges[b] <= snap_h <= edges[b + 1]:
-                    flow = (rel.x, rel.y, ds.velocity_x.where(bed).mean("time").values,
-                            ds.velocity_y.where(bed).mean("time").values, cone_h[-1])
-            say("cone", b + 1, self.cone_bins)
-        cone_cell = (-x_i, cfg.cell.width - x_i)
-        cone = (ConeBins(self.cone).compute(
-            np.array(cone_maps), rel.x, rel.y, cone_h, cone_n, y_top=thick / 2,
-            length=length, cell=cone_cell, surfaces=[surface - h for h in cone_h])
-            if cone_maps else ConeResult(math.nan, math.nan, math.nan, math.nan, 0))
-        # the paper's cone: each frame fitted, by phase (loading frames) and height,
-        # the regular frames of the bins and the bursts' frames down to the same depth
-        frame_h, frame_phase = list(heights[frame_ks]), list(phases.labels[frame_ks])
-        burst_ks = [k for k in range(bursts.n_frames) if bursts.frame_height[k] <= deepest]
-        if burst_ks:
-            burst_phases = label_phases(bursts.frame_time, drag, axis=ts.time.values)
-            for start in range(0, len(burst_ks), 32):
-                batch = burst_ks[start:start + 32]
-                ds = fields_from_run(bursts, rel, batch, stresses=False)
-                vx, vy = lab_velocity(ds, "cg")
-                frame_maps.append((np.hypot(vx, vy) / speed).where(
-                    ds.solid_fraction > phi_min).values)
-                say("cone (bursts)", start + len(batch), len(burst_ks))
-            frame_h += list(bursts.frame_height[burst_ks])
-            frame_phase += list(burst_phases.labels[burst_ks])
-        cone_phase = (ConeByPhase(self.cone, bins=self.cone_bins).compute(
-            np.concatenate(frame_maps), rel.x, rel.y, np.array(frame_h),
-            np.array(frame_phase), y_top=thick / 2, length=length, cell=cone_cell,
-            surfaces=[surface - h for h in frame_h]) if frame_maps else None)
-        zones = ZoneResult.concatenate(zone_parts)
-        zones_phase = ZonesByPhase(bins=self.cone_bins).compute(zones, heights, phases.labels)
+        cone = stages.cone_stage(s, lab, fr.surface, self.cone, self.cone_bins, phi_min,
+                                 self.vortex_options, say)
+        cone_phase = stages.cone_phase_stage(s, lab, cone, dr, fr.surface, self.cone,
+                                             self.cone_bins, phi_min, self.burst_batch, say)
+        zones_phase = ZonesByPhase(bins=self.cone_bins).compute(lab.zones, s.heights,
+                                                                dr.phases.labels)
         # H_beta of the study's cone (the loading frames'), as in the headline
         h_beta = (cone_phase.phase("loading")["H_beta"] if cone_phase is not None
-                  and np.isfinite(cone_phase.phase("loading")["H_beta"]) else cone.H_beta)
+                  and np.isfinite(cone_phase.phase("loading")["H_beta"])
+                  else cone.cone.H_beta)
         friction_height = (FrictionByHeight().compute(
-            frictions, heights, H_beta=h_beta, surface=surface, y_top=thick / 2,
-            top_layer=drag.summary.get("last_event_height")) if frictions else None)
-
+            fr.frictions, s.heights, H_beta=h_beta, surface=fr.surface, y_top=s.thick / 2,
+            top_layer=dr.drag.summary.get("last_event_height")) if fr.frictions else None)
+        cfg, run = s.cfg, s.run
         return ReportResults(
             run={"path": str(run.path), "status": run.status,
-                 "particles": len(run.diameter), "frames": n, "samples": samples,
-                 "d_mean [m]": d, "velocity [m/s]": cfg.pulloff.velocity,
+                 "particles": len(run.diameter), "frames": s.n, "samples": s.samples,
+                 "d_mean [m]": s.d, "velocity [m/s]": cfg.pulloff.velocity,
                  "intrudem_version": run.attrs.get("intrudem_version")},
-            parameters=self.parameters(dx), drag=drag, network=network,
-            friction=FrictionResult.mean(frictions), zones=zones,
-            cone=cone, bed=BedResult.from_frames(series["free_surface"],
-                                                 series["solid_fraction"]),
-            series=series,
-            maps=ReportMaps(lab.x, lab.y, top, maps, map_frames, snap, np.array(centre),
-                            rel.x, rel.y, np.array(cone_maps), labels, flow),
-            contacts=contacts, percolation=chains or None, fabric=fabrics or None,
-            vortices=VortexResult.concatenate(vortex_parts) if vortex_parts else None,
-            phases=phases, cone_phase=cone_phase, zones_phase=zones_phase,
+            parameters=self.parameters(s.dx), drag=dr.drag, network=fr.network,
+            friction=FrictionResult.mean(fr.frictions), zones=lab.zones, cone=cone.cone,
+            bed=BedResult.from_frames(fr.series["free_surface"],
+                                      fr.series["solid_fraction"]),
+            series=fr.series,
+            maps=ReportMaps(lab.grid.x, lab.grid.y, lab.top, lab.maps, lab.map_frames,
+                            lab.snapshot, lab.centre_line, cone.grid.x, cone.grid.y,
+                            np.array(cone.maps), cone.labels, cone.flow),
+            contacts=fr.contacts, percolation=fr.chains or None, fabric=fr.fabrics or None,
+            vortices=(VortexResult.concatenate(cone.vortex_parts) if cone.vortex_parts
+                      else None),
+            phases=dr.phases, cone_phase=cone_phase, zones_phase=zones_phase,
             friction_height=friction_height,
-            vortex_heights=heights[frame_ks] if vortex_parts else None,
+            vortex_heights=s.heights[cone.frame_ks] if cone.vortex_parts else None,
             convergence=convergence_flags(cfg),
             intruder=self.intruder.compute(run) if applies(cfg) else None)
 
@@ -626,7 +413,7 @@ def render_html(results: ReportResults, out: Path) -> str:
     """report.html from templates/report.html.j2: the headline sentences and table, the
     figures of out (embedded: the page is self-contained), the key tables."""
     summary = results.to_dict()
-    text, rows = results.headline()
+    text, rows = headline_sentences(results), headline_rows(results)
     flags = results.convergence or {}
     sections = [{"title": title, "caption": caption,
                  "figures": [e for e in (embed(out / n) for n in names) if e]} for title, names, _, caption

@@ -19,6 +19,7 @@ from ..analysis.result import clean
 from ..errors import IntrudemError
 from .html import number as _g
 from ..plots.common import save
+from ..units import MM, MN_M
 
 # the angle over which each shape repeats itself [deg] (a plate turned by half a turn
 # is the same plate)
@@ -93,10 +94,10 @@ class IntruderAnalysis:
             units.update({"blade.omega": "rad/s", "blade.power": "W/m",
                           "blade.torque_amplitude": "N"})
             rows += [
-                ("mean torque on the blade", torque.mean_torque * 1e3, None, "mN m/m",
+                ("mean torque on the blade", torque.mean_torque * MN_M, None, "mN m/m",
                  f"over {int(torque.turns * 360 // period)} whole periods of "
                  f"{period:g} deg; negative: resists the turn"),
-                ("torque swing over the angle", groups["blade"]["torque_amplitude"] * 1e3,
+                ("torque swing over the angle", groups["blade"]["torque_amplitude"] * MN_M,
                  None, "mN m/m", "largest minus smallest bin mean"),
                 ("power to turn the blade", power, None, "W/m",
                  "-<torque x omega> over the samples" + (
@@ -161,7 +162,7 @@ class IntruderAnalysis:
             paths += save(fig, out / "torque_angle")
             fig = Figure(figsize=(7, 3.4), layout="constrained")
             ax = fig.add_subplot()
-            ax.plot(s["time"], s["torque"] * 1e3, color="#1f4e79", lw=0.8)
+            ax.plot(s["time"], s["torque"] * MN_M, color="#1f4e79", lw=0.8)
             ax.set_xlabel("time [s]")
             ax.set_ylabel("torque of the disks [mN m/m]")
             ax.set_title(f"turning at {result.groups['blade']['omega']:g} rad/s",
@@ -172,9 +173,9 @@ class IntruderAnalysis:
             fig = Figure(figsize=(7, 5.2), layout="constrained")
             a, b = fig.subplots(2, 1, sharex=True)
             result.slips.plot(s["time"], s["spring_force"], a)
-            b.plot(s["time"], s["intruder_height"] * 1e3, color="#1f4e79", lw=0.9,
+            b.plot(s["time"], s["intruder_height"] * MM, color="#1f4e79", lw=0.9,
                    label="intruder H")
-            b.plot(s["time"], s["anchor_height"] * 1e3, color="0.5", lw=0.8, ls="--",
+            b.plot(s["time"], s["anchor_height"] * MM, color="0.5", lw=0.8, ls="--",
                    label="spring's far end")
             b.set_xlabel("time [s]")
             b.set_ylabel("height [mm]")
@@ -191,7 +192,7 @@ class IntruderAnalysis:
                 line, = a.plot(series["time"], series["force_y"], lw=0.8, label=name)
                 a.plot(series["time"], series["force_x"], lw=0.6, ls="--",
                        color=line.get_color())
-                b.plot(series["time"], series["torque"] * 1e3, lw=0.8, label=name)
+                b.plot(series["time"], series["torque"] * MN_M, lw=0.8, label=name)
             a.set_ylabel("force of the disks [N/m]\n(solid: y, dashed: x)")
             b.set_ylabel("torque [mN m/m]")
             b.set_xlabel("time [s]")
@@ -227,7 +228,7 @@ class IntruderAnalysis:
             sentences=[f"A {cfg.intruder.shape} turning in place at {cfg.pulloff.omega:g} "
                        f"rad/s for {_g(cfg.pulloff.duration)} s ({_g(result.torque.turns)} "
                        f"turns) in a bed of {len(run.diameter)} disks: the disks' mean "
-                       f"torque on it is {_g(result.torque.mean_torque * 1e3)} mN m/m."],
+                       f"torque on it is {_g(result.torque.mean_torque * MN_M)} mN m/m."],
             headline=[(q, _g(v), "", UNIT_SHOWN.get(u, u), note, "")
                       for q, v, _, u, note in result.rows],
             convergence={"note": "No stiffness study covers a turning intruder."},
@@ -246,7 +247,7 @@ def _flow_figure(result: IntruderResult):
     from matplotlib.figure import Figure
 
     ds = result.flow.isel(time=0)
-    x, y = ds.x.values * 1e3, ds.y.values * 1e3
+    x, y = ds.x.values * MM, ds.y.values * MM
     fig = Figure(figsize=(5.2, 4.4), layout="constrained")
     ax = fig.add_subplot()
     im = ax.pcolormesh(x, y, ds.v_star.values, cmap="magma", shading="auto")
@@ -255,8 +256,8 @@ def _flow_figure(result: IntruderResult):
     ax.streamplot(x, y, np.nan_to_num(u), np.nan_to_num(v), color="w", linewidth=0.5,
                   density=1.2, arrowsize=0.6)
     body = result.body
-    for (x0, y0), (x1, y1) in body.array * 1e3:
-        ax.plot([x0, x1], [y0, y1], color="#4daf4a", lw=2 * body.radius * 1e3 * 2.8,
+    for (x0, y0), (x1, y1) in body.array * MM:
+        ax.plot([x0, x1], [y0, y1], color="#4daf4a", lw=2 * body.radius * MM * 2.8,
                 solid_capstyle="round")
     ax.set_aspect("equal")
     ax.set_xlabel("x in the body's frame [mm]")

@@ -135,9 +135,7 @@ def report_task(run_dir: str) -> str:
     if not report_is_current(folder):
         bar = _EventBar(folder.name, "report")
         with open_run(folder) as r:
-            Report().make(r, folder / "report",
-                          progress=lambda stage, done, total: bar.update(
-                              done, total, f"{stage} {done}/{total}"))
+            Report().make(r, folder / "report", progress=bar)
     return str(summary)
 
 
