@@ -1,9 +1,9 @@
 """The next piece of the stiffness study (docs/validation.md): the members of
 benchmarks/convergence.toml not yet in the archive, packed onto the cores so that every
-one finishes within one working session, and the `intrudem sweep --only` command that
-runs them. A member's wall time is a + b x its cost (disks x steps per metre,
-`Member.cost`), fitted to the archived members' pull-off and bed times, plus its
-report.
+one finishes within the wall minutes a core may run (`--minutes`), and the `intrudem
+sweep --only` command that runs them. A member's wall time is a + b x its cost (disks x
+steps per metre, `Member.cost`), fitted to the archived members' pull-off and bed times,
+plus its report.
 
     .venv/bin/python benchmarks/convergence_plan.py --minutes 165
 """
@@ -28,7 +28,7 @@ FIRST = (11.4, 146.8)  # [min], [min per the stiffest member's cost]
 REPORT = 2.0  # [min] a whole pull-off's report, with margin (docs/performance.md)
 # a two-thread run alone against a one-thread run beside another: 1.44-1.55 times a lone
 # one-thread run (bench_engine.py), which runs 2 / 1.75 times one beside another: 1.65 to
-# 1.77; 1.6 with margin. For a member that fits no core's session on one thread
+# 1.77; 1.6 with margin. For a member that fits no core's minutes on one thread
 TWO_THREADS = 1.6
 
 
@@ -105,7 +105,7 @@ def main() -> None:
               "2>&1 &")
     else:
         print(f"no member fits in {args.minutes:g} min on one thread")
-    # a member too long for one core: alone on two threads, one per session
+    # a member too long for one core: alone on two threads, one per piece
     alone = [n for n in left if minutes[n] / TWO_THREADS <= args.minutes]
     if alone and args.cores == 2:
         n = alone[0]

@@ -35,9 +35,9 @@ COST = "<!-- convergence-cost -->", "<!-- /convergence-cost -->"
 
 def cost_table(folders: list[Path]) -> str:
     """Wall time per level, from the run files' own records (stepping, recording and
-    writing, summed over sessions) and the beds' (filling and stiffening), over the
-    finished members of `folders` (sweeps or their archives); and the whole study's
-    core-hours."""
+    writing, summed over the run's resumed segments) and the beds' (filling and
+    stiffening), over the finished members of `folders` (sweeps or their archives); and
+    the whole study's core-hours."""
     from intrudem.study.members import read_members
     from intrudem.study.members import wall_time
 

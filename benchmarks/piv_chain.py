@@ -1,5 +1,5 @@
 """The whole PIV chain against coarse graining, over many windows of one or more runs
-(issue 17; docs/piv.md). Each burst of frames (the camera's 20 images/s for 2.5 s,
+(docs/piv.md). Each burst of frames (the camera's 20 images/s for 2.5 s,
 recording.burst_*) is a window: rendered by the synthetic camera, analysed by PIV with
 the defaults, and compared (`intrudem compare PIV`) with the coarse graining of the same
 pairs' displacements (like for like, compare's default) and, for contrast, of the frames'

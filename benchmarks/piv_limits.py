@@ -1,4 +1,4 @@
-"""PIV's limits on rendered beds of known motion (issue 17, item 4): the RMS error of the
+"""PIV's limits on rendered beds of known motion: the RMS error of the
 recovered displacement [px] with the default settings against (a) a rigid shift of the
 whole bed of s px, and (b) a rigid shift of 2 px plus an independent random displacement
 of each bead of standard deviation j px (a rearrangement, the non-affine motion of a

@@ -21,7 +21,7 @@ E = kinetic + gravitational + elastic energy of the disks.
 
     .venv/bin/python benchmarks/timestep.py                 # ~2 h here on both cores
     .venv/bin/python benchmarks/timestep.py --distance 0.001 --fractions 10 --replicas 1 \\
-        --work benchmarks/_runs/timestep_smoke --doc /tmp/t.md   # a smoke run
+        --work benchmarks/_runs/timestep_smoke --doc benchmarks/_runs/t.md   # a smoke run
 
 Each run is a resumable run folder under --work: calling the script again resumes
 unfinished runs and skips finished ones. Runs go to `--jobs` processes of one thread each.
