@@ -33,7 +33,7 @@ def check_range(name: str, value, low: float = 0.0, high: float = math.inf,
                 unit: str = "") -> float:
     """`value` as a float when it is a finite number with low <= value < high;
     IntrudemError naming `name` (and the unit) otherwise."""
-    number = _number(value)
+    number = as_number(value)
     if not (math.isfinite(number) and low <= number < high):
         bound = f"< {high:g}" if math.isfinite(high) else ""
         raise IntrudemError(f"{name} must be finite and >= {low:g}"
@@ -45,11 +45,11 @@ def check_range(name: str, value, low: float = 0.0, high: float = math.inf,
 def is_positive(value) -> bool:
     """True for a finite real number > 0; False for anything else (None, NaN, a bool,
     a string)."""
-    number = _number(value)
+    number = as_number(value)
     return math.isfinite(number) and number > 0
 
 
-def _number(value) -> float:
+def as_number(value) -> float:
     """value as a float, NaN for anything that is not a real number (None, a bool, a
     string: float() would take "1" and True)."""
     if isinstance(value, (bool, str, bytes)):

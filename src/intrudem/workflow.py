@@ -24,11 +24,19 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from .analysis.intruders import SYMMETRY, StickSlip, TorqueCurve
 from .config.schema import Config, load
 from .errors import IntrudemError, Interrupted
 from .io.files import is_run_folder
+from .plots.drag import drag_force_axes
 from .progress import Bar, Progress, Silent
-from .units import MM
+from .units import MM, MN_M
+from .engine.simulation import Simulation
+from .io.bed import Bed, save_bed
+from .io.files import RunLock, check_writable, copy_atomic
+from .io.runfile import open_run
+from .scenarios.fill import prepare
+from .scenarios.pulloff import PullOff, expected_records
 
 
 def _open(progress: Progress | None, title: str) -> Bar:
@@ -49,10 +57,6 @@ def free_folder(base: Path) -> Path:
 def prepare_bed(cfg: Config, out: Path, progress: Progress | None = None):
     """Prepare the bed of `cfg` (hopper or rain filling) into the new bed file `out`
     (.h5; never overwritten); returns the FillReport. Ctrl-C: Interrupted, no file."""
-    from .io.bed import save_bed
-    from .io.files import check_writable
-    from .scenarios.fill import prepare
-
     out = Path(out)
     if out.is_dir():
         raise IntrudemError(f"{out} is a folder; give a file name such as {out / 'bed.h5'}")
@@ -86,8 +90,6 @@ def create_run(cfg: Config, out: Path, bed: Path | None = None) -> Path:
     """Create the run folder `out` with config.toml and, when `bed` is given, a copy of
     that bed (refused unless it was prepared with this configuration's bed sections).
     Refuses a folder that already holds a run. Returns `out`."""
-    from .io.files import RunLock
-
     out = Path(out)
     _check_new(cfg, out, bed)
     with RunLock(out):
@@ -99,8 +101,6 @@ def start_run(run_dir: Path, progress: Progress | None = None) -> str:
     """Prepare RUN_DIR/bed.h5 when it is missing, start the pull-off from it and drive it
     to its end; returns 'complete', or 'interrupted' when Ctrl-C or SIGTERM stopped it
     (a checkpoint was written: continue with `resume_run`)."""
-    from .io.files import RunLock
-
     run_dir = Path(run_dir)
     if (run_dir / "run.h5").exists():
         raise IntrudemError(f"{run_dir}: the pull-off has started already; continue it "
@@ -116,8 +116,6 @@ def new_run(cfg: Config, out: Path, bed: Path | None = None,
             progress: Progress | None = None) -> str:
     """`create_run` then `start_run` under one lock (no other process can step in
     between); returns the status of `start_run`."""
-    from .io.files import RunLock
-
     out = Path(out)
     _check_new(cfg, out, bed)
     with RunLock(out):
@@ -132,17 +130,12 @@ def resume_run(run_dir: Path, progress: Progress | None = None,
     the status as `start_run` does. `threads`: numba threads from here on (default the
     run's time.threads), e.g. two once a core has become free; results do not depend
     on it."""
-    from .io.files import RunLock
-    from .scenarios.pulloff import PullOff
-
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise IntrudemError(f"{run_dir}: no such run folder")
     if not is_run_folder(run_dir):
         raise IntrudemError(f"{run_dir}: not a run folder (no run.h5 or config.toml)")
     if threads is not None:  # refused before anything runs, whatever the folder holds
-        from .engine.simulation import Simulation
-
         threads = Simulation.checked_threads(threads)
     with RunLock(run_dir):
         if not (run_dir / "run.h5").exists():
@@ -158,8 +151,6 @@ def resume_run(run_dir: Path, progress: Progress | None = None,
 def _check_new(cfg: Config, out: Path, bed: Path | None):
     """Refuse `out` when it is a file or holds a run, and a bed that is unreadable or
     was prepared otherwise; then create the folder."""
-    from .io.bed import Bed
-
     if out.exists() and not out.is_dir():
         raise IntrudemError(f"{out} exists and is not a folder")
     if is_run_folder(out):
@@ -171,8 +162,6 @@ def _check_new(cfg: Config, out: Path, bed: Path | None):
 
 
 def _fill_folder(cfg: Config, out: Path, bed: Path | None):
-    from .io.files import copy_atomic
-
     (out / "config.toml").write_text(cfg.to_toml())
     if bed is not None:  # a copy, so that the run folder is self-contained
         copy_atomic(bed, out / "bed.h5")
@@ -180,9 +169,6 @@ def _fill_folder(cfg: Config, out: Path, bed: Path | None):
 
 def _start(cfg: Config, run_dir: Path, progress: Progress | None) -> str:
     """Prepare RUN_DIR/bed.h5 if it is missing, then start the pull-off (lock held)."""
-    from .io.bed import Bed
-    from .scenarios.pulloff import PullOff
-
     if not (run_dir / "bed.h5").exists():
         prepare_bed(cfg, run_dir / "bed.h5", progress)
     return _drive(PullOff.start(cfg, Bed(run_dir / "bed.h5"), run_dir), run_dir, progress)
@@ -211,10 +197,6 @@ def _checkpoint_on_signals(run):
 def _drive(run, run_dir: Path, progress: Progress | None, notes=()) -> str:
     """Run a started or resumed PullOff to its end or to a signal; plot the drag force
     of a complete run into RUN_DIR/drag_force.png."""
-    from .io.runfile import open_run
-    from .plots.drag import plot_drag
-    from .scenarios.pulloff import expected_records
-
     cfg = run.cfg
     total = expected_records(run.driver, cfg.pulloff.velocity, run.sim.dt)
     bar = _open(progress, f"pull-off in {run_dir}: V = {cfg.pulloff.velocity * MM:g} mm/s, "
@@ -235,28 +217,61 @@ def _drive(run, run_dir: Path, progress: Progress | None, notes=()) -> str:
                   f"with: intrudem resume {run_dir}")
         return status
     with open_run(run_dir) as r:
-        ts = r.timeseries
-        png = plot_drag(ts["intruder_height"].values, ts["drag_force"].values,
-                        run_dir / "drag_force.png",
-                        f"{len(r.diameter)} disks, V = {cfg.pulloff.velocity * MM:g} mm/s")
-        bar.close(f"complete: {len(ts['time'])} samples, {r.n_frames} frames in "
-                  f"{r.path}; peak drag {float(ts['drag_force'].max()):.4g} N/m; plot {png}")
+        png, key = closing_figure(r, run_dir)
+        bar.close(f"complete: {len(r.timeseries['time'])} samples, {r.n_frames} frames in "
+                  f"{r.path}; {key}; plot {png}")
     return status
+
+
+def closing_figure(r, run_dir: Path) -> tuple[Path, str]:
+    """The figure and key figure a finished run ends with, as fit its motion: a turning
+    intruder's torque against its angle and its mean torque (torque_angle.png), a
+    spring-driven one's spring force with its slips (spring_force.png), a pulled one's
+    F(H) and peak drag (drag_force.png). r: the open run file."""
+    ts, cfg = r.timeseries, r.config
+    p = cfg.pulloff
+    title = f"{len(r.diameter)} disks, " + _motion_title(cfg)
+    if (p.motion == "rotate" or p.turns) and "intruder_angle" in ts:
+        curve = TorqueCurve(period=SYMMETRY.get(cfg.intruder.shape, 360.0), bins=36).compute(
+            ts["intruder_angle"].values, ts["torque"].values)
+        ax, png = curve.plot(), run_dir / "torque_angle.png"
+        key = (f"mean torque {curve.mean_torque * MN_M:.4g} mN m/m over "
+               f"{curve.turns:.2f} turns")
+    elif p.drive == "spring" and "spring_force" in ts:
+        time, force = ts["time"].values, ts["spring_force"].values
+        slips = StickSlip().compute(time, force, ts["intruder_height"].values,
+                                    stiffness=p.spring_stiffness, velocity=p.velocity,
+                                    intruder_velocity=ts["intruder_velocity_y"].values)
+        ax, png = slips.plot(time, force), run_dir / "spring_force.png"
+        key = f"{slips.slips} slips, mean spring force {slips.mean_force:.4g} N/m"
+    else:
+        ax = drag_force_axes(None, ts["intruder_height"].values, ts["drag_force"].values)
+        png = run_dir / "drag_force.png"
+        key = f"peak drag {float(ts['drag_force'].max()):.4g} N/m"
+    ax.set_title(title)
+    ax.figure.savefig(png, dpi=120)
+    return png, key
+
+
+def _motion_title(cfg) -> str:
+    """The motion in a few words: "V = 1.2 mm/s", "omega = 1 rad/s", "spring K = ..."."""
+    p = cfg.pulloff
+    if p.motion == "rotate":
+        return (f"omega = {p.omega:g} rad/s" if p.omega else "an angle program")
+    if p.drive == "spring":
+        return f"pulled through a spring K = {p.spring_stiffness:g} N/m^2 at {p.velocity * MM:g} mm/s"
+    return f"V = {p.velocity * MM:g} mm/s"
 
 
 # ---------------------------------------------------------------- inspection
 def run_summary(path: Path) -> dict[str, Any]:
     """What a run holds, how far it got and its key figures (JSON-able; units in the
     keys). `path`: a run folder or its run.h5."""
-    from .io.runfile import open_run
-
     with open_run(path) as r:
         return _summary(r)
 
 
 def _summary(r) -> dict[str, Any]:
-    from .scenarios.pulloff import expected_records
-
     ts, cfg, d = r.timeseries, r.config, r.driver
     n = len(ts["time"])
     dt = r.attrs.get("dt")

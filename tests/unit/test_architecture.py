@@ -24,7 +24,7 @@ ALLOWED = {
     "analysis": {"base", "engine", "fields", "plots"},
     "piv": {"base", "engine", "io", "fields", "plots", "analysis"},
     "report": {"base", "engine", "config", "io", "fields", "plots", "analysis", "piv"},
-    "workflow": {"base", "engine", "config", "io", "fields", "scenarios", "plots"},
+    "workflow": {"base", "engine", "config", "io", "fields", "scenarios", "plots", "analysis"},
     "sweep": {"base", "engine", "config", "io", "report", "workflow"},
     "study": {"base", "engine", "config", "io", "fields", "plots", "analysis", "report",
               "sweep"},

@@ -24,6 +24,8 @@ from .bins import (PHASES, check_bins, check_phase_labels, groups, height_bins,
                    quartiles)
 from .drag import linear_fit
 from .result import Result, clean
+from ..plots.phases import cone_phase_axes
+from ..plots.report import cone_angle_axes
 
 
 @dataclasses.dataclass
@@ -243,8 +245,6 @@ class ConeResult(Result):
     def plot(self, ax=None):
         """beta of each bin against H [mm] with its error, and the run's beta as a band;
         returns the axes (a new Figure's when ax is None)."""
-        from ..plots.report import cone_angle_axes
-
         return cone_angle_axes(ax, self)
 
 
@@ -370,8 +370,6 @@ class ConePhaseResult(Result):
         """beta against H [mm] per phase: the median of each bin with its quartiles, and
         the loading frames' median over the pull-off; returns the axes (a new Figure's
         when ax is None)."""
-        from ..plots.phases import cone_phase_axes
-
         return cone_phase_axes(ax, self)
 
 

@@ -17,6 +17,8 @@ from ..errors import IntrudemError, check_positive
 from ..engine.state import Contacts, body_of
 from .bins import check_bins, height_bins
 from .result import Result
+from ..plots.phases import friction_height_axes
+from ..plots.report import force_distribution_axes
 
 
 def loaded(contacts: Contacts) -> Contacts:
@@ -103,8 +105,6 @@ class NetworkResult(Result):
     def plot(self, ax=None):
         """The pdf of F_n / <F_n> on a log scale with exp(-f) for reference; returns the
         axes (a new Figure's when ax is None)."""
-        from ..plots.report import force_distribution_axes
-
         return force_distribution_axes(ax, self.fn_histogram_bins, self.fn_histogram)
 
 
@@ -238,8 +238,6 @@ class FrictionHeightResult(Result):
         """Mean |mu*| (bulk, walls) and the sliding fraction against H [mm], with the
         cone's surface height and the top layer marked; returns the axes (a new
         Figure's when ax is None)."""
-        from ..plots.phases import friction_height_axes
-
         return friction_height_axes(ax, self)
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import IntrudemError, check_positive, check_range
 from .bins import PHASES
 from .result import Result, clean
+from ..plots.drag import drag_force_axes
 from ..units import MM
 
 
@@ -138,9 +139,12 @@ class DragResult(Result):
         """F against H [mm]: recorded, smoothed, the events, the top layer and the free
         surface; inset: the event drops against H and their linear fit. Returns the axes
         (a new Figure's when ax is None)."""
-        from ..plots.report import drag_force_axes
-
-        return drag_force_axes(ax, self)
+        summary = self.summary
+        return drag_force_axes(ax, self.height, self.force, smoothed=self.smoothed,
+                               events=self.events,
+                               last_event=summary.get("last_event_height"),
+                               surface=summary.get("free_surface_height"),
+                               fit=summary.get("amplitude_fit"))
 
     def plot_sensitivity(self, ax=None):
         """Events and mean spacing against the fraction (Sensitivity.plot)."""

@@ -17,6 +17,9 @@ from ..errors import IntrudemError, check_positive
 from .result import Result
 from ..units import MN_M
 
+# the angle [deg] after which a shape looks the same: its torque curve's period
+SYMMETRY = {"plate": 180.0, "cross": 90.0}
+
 
 @dataclasses.dataclass
 class TorqueCurve(Result):

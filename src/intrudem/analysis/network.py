@@ -20,6 +20,7 @@ from ..errors import IntrudemError, check_positive, check_range
 from ..engine.state import Contacts, body_of
 from .contacts import fabric, loaded, segments, strong_threshold
 from .result import Result
+from ..plots.report import series_axes
 
 CHAINS = ("chain_contacts", "chain_contacts_left", "chain_contacts_right")
 
@@ -371,8 +372,6 @@ def plot_percolation(heights, results: list, ax=None):
     (n,) [m], one PercolationResult per frame; gaps where a side does not percolate), the
     fraction of percolating frames in the title. Returns the axes (a new Figure's when ax
     is None)."""
-    from ..plots.report import series_axes
-
     curves = [(f"to the {side} wall", np.array([r.chain_contacts_left if side == "left"
                                                 else r.chain_contacts_right for r in results],
                                                dtype=float))
@@ -389,8 +388,6 @@ def plot_fabric(heights, results: list, ax=None, force: bool = False):
     """The anisotropy of each region against H [mm] (heights (n,) [m], one FabricResult
     per frame; force: the force-weighted one). Returns the axes (a new Figure's when ax
     is None)."""
-    from ..plots.report import series_axes
-
     key = "force_anisotropy" if force else "anisotropy"
     names = list(results[0].regions) if results else []
     curves = [(name, np.array([getattr(r[name], key) for r in results], dtype=float))

@@ -12,6 +12,8 @@ from ..errors import IntrudemError
 from ..fields.surface import column_tops, free_surface
 from .bins import PHASES, check_bins, check_phase_labels, groups, height_bins
 from .result import Result, clean, nan_mean
+from ..plots.phases import zone_phase_axes
+from ..plots.report import series_axes
 
 ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
 THRESHOLDS = (0.25, 0.75)  # the v* zone limits of MODEL.md 9 (low, high)
@@ -81,8 +83,6 @@ class ZoneResult(Result):
     def plot(self, ax=None, height=None):
         """The zones' shares of the bed's area against H [mm] (height (n,) [m]; the frame
         index without it); returns the axes (a new Figure's when ax is None)."""
-        from ..plots.report import series_axes
-
         x = np.arange(len(np.atleast_1d(self.bed_area))) if height is None else height
         return series_axes(ax, x, [(label, getattr(self, f"{z}_fraction")) for z, label
                                    in self.labels().items()],
@@ -154,8 +154,6 @@ class ZonePhaseResult(Result):
     def plot(self, ax=None):
         """The zones' shares of the bed's area against H [mm]: one colour per zone, one
         line style per phase; returns the axes (a new Figure's when ax is None)."""
-        from ..plots.phases import zone_phase_axes
-
         return zone_phase_axes(ax, self)
 
 

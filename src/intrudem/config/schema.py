@@ -18,6 +18,7 @@ from ..errors import IntrudemError
 from ..engine.state import ContactLaw
 from . import physics
 from .checks import check
+from ..engine import bodies
 
 # dt / dt_c of the `stiff` preset: the largest fraction whose pull-off statistics stayed
 # within the replicas' scatter of dt = 1e-7 s (benchmarks/timestep.py, docs/validation.md)
@@ -140,8 +141,6 @@ class Shape(_Section):
     def body(self, name: str):
         """The bodies.Body of these keys, named `name`, its reference point at the body
         frame's origin."""
-        from ..engine import bodies
-
         if self.shape == "plate":
             return bodies.plate(self.length, self.thickness, self.angle, name)
         if self.shape == "disk":

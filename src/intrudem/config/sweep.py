@@ -24,6 +24,7 @@ from typing import Any
 
 from .schema import Config, flatten, from_dict, from_toml, load
 from ..errors import IntrudemError
+from ..version import __version__
 
 MANIFEST = "sweep.json"  # DIR/sweep.json: the sweep's members, written at its start
 BEDS = "beds"  # DIR/beds/NAME.h5: the beds shared by members
@@ -80,8 +81,6 @@ class Sweep:
         return Sweep(self.source, self.keys, self.seeds, self.mode, kept, self.base)
 
     def manifest(self) -> dict[str, Any]:
-        from ..version import __version__
-
         return {"format": 1, "intrudem_version": __version__, "source": self.source,
                 "base": self.base, "keys": self.keys, "seeds": self.seeds,
                 "mode": self.mode,

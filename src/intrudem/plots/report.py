@@ -100,42 +100,6 @@ def setup_snapshots(path, snapshots, walls, names, cell) -> list[Path]:
     return save(fig, path)
 
 
-def drag_force_axes(ax, result):
-    """result: a DragResult. F against H with the events marked, the top layer and the
-    free surface; inset: event drop against H and its fit. Returns the axes."""
-    ax = axes(ax, figsize=(8, 4.5))
-    events, summary = result.events, result.summary
-    surface, last_event = summary.get("free_surface_height"), summary.get("last_event_height")
-    if np.array_equal(result.smoothed, result.force):  # detected on the recorded series
-        ax.plot(result.height * MM, result.force, color="#1f4e79", lw=0.6, label="recorded")
-    else:
-        ax.plot(result.height * MM, result.force, color="0.7", lw=0.6, label="recorded")
-        ax.plot(result.height * MM, result.smoothed, color="#1f4e79", lw=1.0,
-                label="smoothed")
-    ax.plot(events["height"] * MM, events["peak_force"], "v", color="#c0392b", ms=4,
-            label=f"{len(events['height'])} loading/rupture events")
-    if last_event is not None and surface is not None:
-        ax.axvspan(last_event * MM, surface * MM, color="#f2c14e", alpha=0.25,
-                   label="top layer: no events")
-    if surface is not None:
-        ax.axvline(surface * MM, color="0.3", ls="--", lw=0.8, label="free surface")
-    ax.set_xlabel("intruder height H [mm]")
-    ax.set_ylabel("drag force F [N/m]")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.grid(alpha=0.3)
-    fit = summary.get("amplitude_fit")
-    if len(events["height"]) >= 2:
-        inset = ax.inset_axes([0.42, 0.52, 0.28, 0.4])
-        inset.plot(events["height"] * MM, events["drop"], "o", ms=2.5, color="#c0392b")
-        if fit:
-            hh = np.array([events["height"].min(), events["height"].max()])
-            inset.plot(hh * MM, fit["slope"] * hh + fit["intercept"], color="k", lw=0.8)
-        inset.set_xlabel("H [mm]", fontsize=7)
-        inset.set_ylabel("drop [N/m]", fontsize=7)
-        inset.tick_params(labelsize=6)
-    return ax
-
-
 def _network(ax, segs, fn, cmap="inferno_r", vmax=None):
     from matplotlib.collections import LineCollection
 

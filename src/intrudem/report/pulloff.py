@@ -36,6 +36,7 @@ from .headline import headline_rows, headline_sentences
 from .page import key_rows, write_page
 from ..progress import stage_updates
 from . import stages
+from .figures import draw
 
 @dataclasses.dataclass
 class ReportMaps:
@@ -359,8 +360,6 @@ class Report:
         """The figures (plots.report.draw), summary.json and report.html of `results`
         (from compute on `run`, whose frames the figures draw) into out_dir; returns
         the summary."""
-        from .figures import draw
-
         bursts = run.frames(run.frame_burst >= 0)  # for the event figure
         run = run.frames(run.regular_frames)  # the frames compute used
         out = Path(out_dir)

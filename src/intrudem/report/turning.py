@@ -14,16 +14,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.intruders import StickSlip, TorqueCurve
+from ..analysis.intruders import SYMMETRY, StickSlip, TorqueCurve
 from ..analysis.result import clean
 from ..errors import IntrudemError
 from .html import number as _g
 from ..plots.common import save
 from ..units import MM, MN_M
+from ..fields.cg import CoarseGraining, default_domain, fields_from_run
+from .html import UNIT_SHOWN, embed, render
+from .page import key_rows, write_page
+from .verdicts import FLAGGED
 
 # the angle over which each shape repeats itself [deg] (a plate turned by half a turn
 # is the same plate)
-SYMMETRY = {"plate": 180.0, "cross": 90.0}
 FIGURES = ("torque_angle.png", "torque_series.png", "body_flow.png", "stick_slip.png",
            "slip_sizes.png", "bodies.png")
 CAPTION_TURN = ("A turning intruder: the disks' torque about its reference point against "
@@ -144,8 +147,6 @@ class IntruderAnalysis:
 
     def _flow(self, run):
         """The mean coarse-grained fields over the frames in the turning body's frame."""
-        from ..fields.cg import CoarseGraining, default_domain, fields_from_run
-
         d = run.config.particles.d_mean
         cg = CoarseGraining(d, default_domain(run, "body"), dx=self.dx or d / 4,
                             frame="body")
@@ -203,10 +204,6 @@ class IntruderAnalysis:
     def write_alone(self, run, out_dir) -> dict:
         """The report of an intruder turning in place: these analyses, figures,
         summary.json and report.html (the pull-off's analyses do not apply)."""
-        from .verdicts import FLAGGED
-        from .html import UNIT_SHOWN, embed, render
-        from .page import key_rows, write_page
-
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         result = self.compute(run)

@@ -18,6 +18,9 @@ import shutil
 from pathlib import Path
 
 from ..errors import IntrudemError
+from ..config.sweep import MANIFEST, from_manifest, same_members
+from ..io.files import replacing
+from .members import SERIES, read_members
 
 
 
@@ -32,10 +35,6 @@ def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str], l
     files); OUT holding another sweep is refused before anything is written. Returns
     (members archived now, members already there, members not finished here but archived
     from elsewhere, members not finished)."""
-    from .members import SERIES, read_members
-    from ..io.files import replacing
-    from ..config.sweep import MANIFEST, from_manifest, same_members
-
     folder, out = Path(folder), Path(out)
     if not (folder / MANIFEST).is_file():
         raise IntrudemError(f"{folder}: not a sweep's folder (no {MANIFEST})")

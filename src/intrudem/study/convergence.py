@@ -43,6 +43,11 @@ from ..analysis.zones import zone_labels
 from ..errors import IntrudemError, is_positive
 from ..report.verdicts import (CONVERGED, NO_DIFFERENCE, convergence_flags, shipped,
                                status_of, study_system)
+from ..config.sweep import MANIFEST, from_manifest
+from ..io.files import replacing
+from ..report.html import UNIT_SHOWN, number
+from .ensemble import Ensemble
+from .members import read_members
 
 KEY = "contact.kn"  # the study's level
 # the numbers by what users need them for: the table of docs/validation.md gives the
@@ -74,8 +79,6 @@ class Convergence:
 
     def __init__(self, confidence: float = 0.95, tolerance: float = 0.1,
                  drag_bin: float = 1e-3, height_bin: float = 1e-2):
-        from .ensemble import Ensemble
-
         if not is_positive(tolerance):
             raise IntrudemError(f"tolerance must be > 0, got {tolerance!r}")
         self.tolerance = float(tolerance)
@@ -98,9 +101,6 @@ def gather(folders: list[Path]):
     """(members sorted by k_n and seed, with values {KEY: k_n}; names waiting; names
     left out as duplicates of a seed already counted at their level; the levels planned,
     finished or not)."""
-    from .members import read_members
-    from ..config.sweep import MANIFEST, from_manifest
-
     members, waiting, pooled, seen, planned = [], [], [], {}, set()
     reference = None
     for folder in map(Path, folders):
@@ -297,8 +297,6 @@ class ConvergenceResult:
         """The table: a row per number, a column per level with mean +- half-width of
         the interval, z and the verdict; a level's heading says how many of its beds
         the comparison pairs with the reference's."""
-        from ..report.html import UNIT_SHOWN, number
-
         beds = self.beds()
         head = ["quantity", "unit"] + [
             f"k_n = {kn:.3g} N/m ({b} bed{'s' if b != 1 else ''}"
@@ -349,8 +347,6 @@ class ConvergenceResult:
     def write(self, out: Path) -> list[Path]:
         """OUT/: the ensemble's files and figures (ensemble.nc, .json, .html, PNG) and
         convergence.json (the table and the verdicts) and convergence.md (the table)."""
-        from ..io.files import replacing
-
         out = Path(out)
         paths = self.ensemble.write(out)
         with replacing(out / "convergence.json") as tmp:

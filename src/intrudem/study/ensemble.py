@@ -23,8 +23,15 @@ from typing import Any
 import numpy as np
 
 from ..analysis.result import clean
-from ..errors import IntrudemError, check_positive, is_positive
+from ..errors import IntrudemError, as_number, check_positive, is_positive
 from .members import MemberData, read_members
+from ..analysis import binned
+from ..io.files import replacing
+from ..io.netcdf import write_netcdf
+from ..plots.ensemble import draw
+from ..report.html import UNIT_SHOWN, embed, number, render
+from ..report.numbers import study_numbers
+from ..report.verdicts import FLAGGED, convergence_flags, status_of
 
 # the curves against H: name -> (summary series of the value, of its heights, unit,
 # statistic per height bin and member, (series of the frames' phases, the phase taken))
@@ -117,17 +124,13 @@ class Ensemble:
                         keys: list[str], source: str = "") -> "EnsembleResult":
         import xarray as xr
 
-        from ..analysis import binned
-        from ..report.verdicts import convergence_flags
-        from ..report.numbers import study_numbers
-
         points = list(dict.fromkeys(tuple(m.values.get(k) for k in keys) for m in members))
         point_of = np.array([points.index(tuple(m.values.get(k) for k in keys))
                              for m in members])
         heads = [{r["quantity"]: r for r in study_numbers(m.summary)} for m in members]
         quantities = list(dict.fromkeys(q for h in heads for q in h))
         unit = [next(h[q]["unit"] for h in heads if q in h) for q in quantities]
-        value = np.array([[_number(h.get(q, {}).get("value")) for q in quantities]
+        value = np.array([[as_number(h.get(q, {}).get("value")) for q in quantities]
                           for h in heads])
         top = max(float(np.max(m.height)) for m in members)
         drag_edges = np.arange(0.0, top + self.drag_bin, self.drag_bin)
@@ -183,15 +186,13 @@ class Ensemble:
 
     def _curve(self, summary: dict, spec, edges) -> list[float]:
         """One member's curve on the common H bins (NaN where it has no frames)."""
-        from ..analysis import binned
-
         value_key, height_key, _, statistic, phase = spec
         series = summary.get("series", {})
         needed = [value_key, height_key] + ([phase[0]] if phase else [])
         if any(k not in series for k in needed):  # a report of an older intrudem
             return [math.nan] * (len(edges) - 1)
-        v = np.array([_number(x) for x in series[value_key]])
-        h = np.array([_number(x) for x in series[height_key]])
+        v = np.array([as_number(x) for x in series[value_key]])
+        h = np.array([as_number(x) for x in series[height_key]])
         if phase is not None:
             v = np.where(np.asarray(series[phase[0]]) == phase[1], v, math.nan)
         ok = np.isfinite(h)
@@ -212,10 +213,6 @@ class Ensemble:
         return out
 
 
-def _number(v) -> float:
-    return math.nan if v is None else float(v)
-
-
 @dataclasses.dataclass
 class EnsembleResult:
     """The ensemble as an xarray Dataset (see `Ensemble.compute_members`), the finished
@@ -233,8 +230,6 @@ class EnsembleResult:
     def table(self, point: int = 0) -> list[dict[str, Any]]:
         """The headline numbers of one point: quantity, unit, the STATS and the stiffness
         study's verdict."""
-        from ..report.verdicts import status_of
-
         ds = self.dataset.isel(point=point)
         return [{"quantity": str(q), "unit": str(ds.unit.values[i]),
                  **{s: (int(ds[s].values[i]) if s == "n" else clean(ds[s].values[i]))
@@ -264,11 +259,6 @@ class EnsembleResult:
     def write(self, out: Path) -> list[Path]:
         """OUT/ensemble.nc, ensemble.json, the figures and ensemble.html; returns the
         paths."""
-        from ..report.html import render
-        from ..io.files import replacing
-        from ..io.netcdf import write_netcdf
-        from ..plots.ensemble import draw
-
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         write_netcdf(self.dataset, out / "ensemble.nc")
@@ -282,9 +272,6 @@ class EnsembleResult:
                 out / "ensemble.html"]
 
     def page(self, out: Path, figures: list[Path]) -> dict:
-        from ..report.verdicts import FLAGGED
-        from ..report.html import UNIT_SHOWN, embed, number
-
         ds = self.dataset
         conf = f"{100 * ds.attrs['confidence']:g} %"
         points = []

@@ -21,6 +21,12 @@ from typing import Any, Callable
 from ..config.schema import from_toml
 from ..errors import IntrudemError
 from ..config.sweep import BEDS, MANIFEST, Member, Sweep, from_manifest, same_config, same_members
+from ..config.schema import load as load_config, usable_threads
+from ..errors import check_positive
+from ..io.files import copy_atomic, replacing
+from ..io.runfile import open_run
+from ..report.pulloff import Report
+from ..workflow import create_run, is_run_folder, prepare_bed, resume_run, run_summary
 
 TOPIC = "intrudem-sweep"  # the Dask event topic of the members' progress
 
@@ -64,8 +70,6 @@ class _EventBar:
 
 def prepare_task(config_toml: str, path: str) -> str:
     """Prepare the bed `path` unless it exists; returns its path."""
-    from ..workflow import prepare_bed
-
     bed = Path(path)
     if not bed.exists():
         cfg = from_toml(config_toml, f"bed {bed.name}")
@@ -82,9 +86,6 @@ def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
     too (default its time.threads). Returns {'status', 'start': 'started', 'resumed'
     or 'found complete', 'resumed_from': the samples on disk before (0 for a fresh
     start)}."""
-    from ..io.files import copy_atomic
-    from ..workflow import resume_run, run_summary
-
     folder = Path(run_dir)
     bar = _EventBar(folder.name, "pull-off")
     info = run_summary(folder) if (folder / "run.h5").exists() else None
@@ -96,8 +97,6 @@ def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
         if info is None and bed is not None and not (folder / "bed.h5").exists():
             copy_atomic(Path(bed), folder / "bed.h5")
         if threads is not None:  # capped as a fresh start is (Config.threads)
-            from ..config.schema import usable_threads
-
             threads = usable_threads(threads)
         status = resume_run(folder, progress=bar, threads=threads)
         if status != "complete":
@@ -118,8 +117,6 @@ def report_is_current(folder: Path) -> bool:
 
 def run_is_complete(folder: Path) -> bool:
     """True when FOLDER holds a complete pull-off."""
-    from ..workflow import run_summary
-
     return (Path(folder) / "run.h5").exists() and \
         run_summary(folder)["status"] == "complete"
 
@@ -127,9 +124,6 @@ def run_is_complete(folder: Path) -> bool:
 def report_task(run_dir: str) -> str:
     """Write RUN_DIR/report (the defaults of `intrudem report`) unless a report newer than
     the run file is there; returns the path of its summary.json."""
-    from ..io.runfile import open_run
-    from ..report.pulloff import Report
-
     folder = Path(run_dir)
     summary = folder / "report" / "summary.json"
     if not report_is_current(folder):
@@ -176,8 +170,6 @@ def prepare_folder(sweep: Sweep, out: Path, threads_per_run: int = 1) -> Sweep:
     """Create OUT (the manifest, one run folder per member with its config.toml), or check
     that OUT holds this very sweep. Refuses a folder holding another sweep or runs of
     other configurations, before anything is written."""
-    from ..workflow import create_run, is_run_folder
-
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise IntrudemError(f"{out} exists and is not a folder")
@@ -193,15 +185,11 @@ def prepare_folder(sweep: Sweep, out: Path, threads_per_run: int = 1) -> Sweep:
     for m in members:
         folder = out / m.name
         if is_run_folder(folder):
-            from ..config.schema import load as load_config
-
             if not same_config(load_config(folder / "config.toml"), m.config):
                 raise IntrudemError(f"{folder} holds a run of another configuration; "
                                     "move it away or give another --out")
     out.mkdir(parents=True, exist_ok=True)
     if not manifest.exists():
-        from ..io.files import replacing
-
         with replacing(manifest) as tmp:
             tmp.write_text(json.dumps(sweep.manifest(), indent=1))
     (out / BEDS).mkdir(exist_ok=True)
@@ -326,8 +314,6 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
     just the members matching these shell-style patterns (`Sweep.select`); the folder
     is still made for the whole sweep, so a later run without them does the rest."""
     from distributed import Client
-
-    from ..errors import check_positive
 
     check_positive("threads per run", threads_per_run)
     sweep.select(only)  # a pattern matching nothing is refused before anything is written
