@@ -1,5 +1,5 @@
-"""Analyses of MODEL.md 9 on synthetic data with known answers (the report on a run:
-workflow/test_report.py)."""
+"""Analyses of docs/model.md#analyses on synthetic data with known answers (the report on
+a run: workflow/test_report.py)."""
 import json
 import math
 

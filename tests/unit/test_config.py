@@ -14,7 +14,7 @@ def test_paper_preset_is_model_md():
     assert cfg.law.kn == pytest.approx(1.92e8) and cfg.time_step == 1e-7
     assert cfg.particles.count == 1600 and cfg.pulloff.velocity == 1.2e-3
     assert cfg.preparation.method == "hopper"
-    # MODEL.md 2: dt_c = sqrt(m_min/k_n) = 6.4e-6 s, so dt = dt_c/64
+    # docs/model.md#particles: dt_c = sqrt(m_min/k_n) = 6.4e-6 s, so dt = dt_c/64
     assert cfg.dt_critical == pytest.approx(6.4e-6, rel=0.01)
     assert cfg.dt_critical / cfg.time_step == pytest.approx(64, rel=0.01)
     assert cfg.law.zeta == pytest.approx(0.0335, abs=1e-4)
@@ -41,7 +41,8 @@ def test_stiff_preset_is_paper_but_dt_and_soft_filling():
 
 def test_fast_preset_overlap_estimate_and_time_step():
     """The soft filling keeps the hydrostatic overlap at the bottom of the bed near
-    1e-3 d (MODEL.md 5); `fast` pulls off at the study's level (4 times stiffer)."""
+    1e-3 d (docs/model.md#soft-filling-then-stiffening); `fast` pulls off at the study's
+    level (4 times stiffer)."""
     cfg = config.preset("fast")
     sigma = 2500 * 0.82 * 9.81 * 0.15  # hydrostatic stress at the bottom of the bed
     assert sigma / cfg.fill_law.kn == pytest.approx(1e-3, rel=0.05)

@@ -1,5 +1,5 @@
 """DragEvents (drops of the recorded force against its local mean) and label_phases,
-on synthetic forces with known answers (issue 13 items 2-3)."""
+on synthetic forces with known answers."""
 import math
 
 import numpy as np

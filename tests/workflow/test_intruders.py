@@ -1,4 +1,4 @@
-"""Intruders beyond the paper's from TOML, end to end (issue 16): a blade turning in a
+"""Intruders beyond the paper's from TOML, end to end (docs/bodies.md): a blade turning in a
 small bed and a plate pulled through a spring, each run, killed and resumed, and
 reported with its torque curve or its slips."""
 import json

@@ -143,8 +143,8 @@ def test_report_writes_every_file_and_key(tmp_path):
                "intruder_flow", "network_speed", "friction", "mu_star", "fn_distribution",
                "cone", "zone_areas", "solid_fraction", "network_stats", "percolation",
                "fabric", "vortices")
-    # issue 13: the strong network from the intruder to the walls, the regional fabric,
-    # the tip vortices: fractions of frames in [0, 1], per-frame series as long as frames
+    # the strong network from the intruder to the walls, the regional fabric, the tip
+    # vortices: fractions of frames in [0, 1], per-frame series as long as frames
     perc, vort = summary["percolation"], summary["vortices"]
     assert 0 <= perc["percolates"] <= 1 and summary["units"]["percolation.chain_length"] == "m"
     assert set(summary["fabric"]) == {"top", "left", "right"}
@@ -166,8 +166,8 @@ def test_report_writes_every_file_and_key(tmp_path):
     for name in figures:
         for suffix in (".png", ".svg"):
             assert (out / f"{name}{suffix}").stat().st_size > 1000, name
-    # a burst's frames coarse-grained as pairs (issue 17): consecutive burst frames
-    # only, stamped at their middle times
+    # a burst's frames coarse-grained as pairs (PIV's like for like): consecutive burst
+    # frames only, stamped at their middle times
     from intrudem.io.netcdf import read_netcdf
     from intrudem.io.runfile import open_run
 

@@ -346,7 +346,8 @@ def test_cg_command_writes_netcdf_with_units(reference, tmp_path):
     assert mass == pytest.approx((2500 * np.pi * d ** 2 / 4).sum(), rel=1e-3)
     r = intrudem("cg", str(reference.path.parent), "--out", str(out), "--frames", "a:b")
     assert r.returncode == 2 and "--frames" in r.stderr
-    # the pairs' displacements (issue 17): stamped at the pairs' middle times, no stresses
+    # the pairs' displacements (PIV's like for like): stamped at the pairs' middle times,
+    # no stresses
     pairs = tmp_path / "pairs.nc"
     r = intrudem("cg", str(reference.path.parent), "--out", str(pairs), "--frames", "0:3",
                  "--velocity", "pair")

@@ -1,4 +1,4 @@
-"""Analyses of a run (MODEL.md 9): drag-force events, the force network (its
+"""Analyses of a run (docs/model.md#analyses): drag-force events, the force network (its
 percolation and regional fabric too), friction mobilisation, mobility zones and the
 mobilised cone (the cone and zones also per loading/rupture phase, `PHASES`, and
 friction against H), the bed's surface and packing, vortices near the intruder's tips.

@@ -1,6 +1,6 @@
-"""The mobilised cone above the intruder (MODEL.md 9): its opening angle beta on one v*
-map (ConeAngle), over height bins of a pull-off (ConeBins), and frame by frame with
-statistics per loading/rupture phase against H (ConeByPhase).
+"""The mobilised cone above the intruder (docs/model.md#analyses): its opening angle
+beta on one v* map (ConeAngle), over height bins of a pull-off (ConeBins), and frame by
+frame with statistics per loading/rupture phase against H (ConeByPhase).
 
     fit = ConeAngle(threshold=0.25).compute(v_star, x, y, x_c=0.0, y_top=1e-3,
                                             length=0.01, cell=(-0.05, 0.05), surface=0.1)
@@ -110,8 +110,8 @@ class ConeAngle:
     edges located by linear interpolation. An edge is kept if it lies more than `margin`
     [m] from a side wall. The edges' distance beyond the intruder's tips,
     s = abs(x - x_c) - L/2, is fitted as s = y' / tan(beta) with y' = y - y_top (sides
-    from the tips, as H_beta = (Lc - L) tan(beta) / 2 assumes; MODEL.md 9) and, on the
-    same edges, as s = y' / tan(beta) + s0 (free offset). The fit stops where the
+    from the tips, as H_beta = (Lc - L) tan(beta) / 2 assumes; docs/model.md#analyses)
+    and, on the same edges, as s = y' / tan(beta) + s0 (free offset). The fit stops where the
     fitted sides come within `margin` of the walls (repeated until no edge is dropped):
     it runs up to the free surface or the walls, whichever comes first, with no angle
     assumed. Errors from the slope's standard error."""

@@ -1,4 +1,5 @@
-"""The force network and friction mobilisation of one frame's contacts (MODEL.md 9).
+"""The force network and friction mobilisation of one frame's contacts
+(docs/model.md#analyses).
 
 A contact table is a `Contacts` (Simulation.contacts() or a run frame's `contacts`): i, j
 (a disk, or -1-w for sphero-line w), point, normal, normal_force F_n [N/m],

@@ -1,6 +1,6 @@
 """Drag force against intruder height: the initial peak, loading/rupture events, the top
 layer where they vanish, and the phase (loading, rupture, quiet) of any instant
-(MODEL.md 9).
+(docs/model.md#analyses).
 
     res = DragEvents(fraction=0.2, window=3e-3).compute(H, F, d_mean=3e-3, surface=0.143)
     res.events["height"], res.summary["event_spacing"], res.sensitivity.plot()

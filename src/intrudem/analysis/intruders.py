@@ -1,6 +1,6 @@
-"""Analyses of intruders beyond the paper's (issue 16): a rotating blade's torque against
-its angle, and the stick-slip of an intruder pulled through a spring (Albert et al., PRL
-1999, PRE 2001).
+"""Analyses of intruders beyond the paper's (docs/bodies.md): a rotating blade's torque
+against its angle, and the stick-slip of an intruder pulled through a spring (Albert et
+al., PRL 1999, PRE 2001).
 
     curve = TorqueCurve(period=180.0, bins=36).compute(ts.intruder_angle, ts.torque)
     slips = StickSlip(min_drop=0.05).compute(ts.time, ts.spring_force, stiffness=K)

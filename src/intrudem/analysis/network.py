@@ -1,4 +1,4 @@
-"""Percolation and isotropy of the force network (issue 13): whether the strong network
+"""Percolation and isotropy of the force network: whether the strong network
 still joins the intruder to the side walls, and the fabric of the contacts in regions
 around the intruder (above it, and between it and each wall).
 

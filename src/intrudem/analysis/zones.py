@@ -1,6 +1,6 @@
 """Mobility zones of v* maps (per frame: MobilityZones; per loading/rupture phase against
-H: ZonesByPhase), and the bed's free surface and solid fraction (MODEL.md 9; the
-mobilised cone is in cone.py)."""
+H: ZonesByPhase), and the bed's free surface and solid fraction (docs/model.md#analyses;
+the mobilised cone is in cone.py)."""
 from __future__ import annotations
 
 import dataclasses
@@ -16,7 +16,7 @@ from ..plots.phases import zone_phase_axes
 from ..plots.report import series_axes
 
 ZONES = ("slow", "intermediate", "fast")  # v* below, between and above the thresholds
-THRESHOLDS = (0.25, 0.75)  # the v* zone limits of MODEL.md 9 (low, high)
+THRESHOLDS = (0.25, 0.75)  # the v* zone limits of docs/model.md#analyses (low, high)
 
 
 def zone_thresholds(thresholds=THRESHOLDS, who: str = "zones") -> tuple[float, float]:

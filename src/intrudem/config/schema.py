@@ -1,4 +1,5 @@
-"""Typed, validated run configuration: TOML in and out, built-in presets (MODEL.md 1-6).
+"""Typed, validated run configuration: TOML in and out, built-in presets (docs/model.md,
+#the-experiment to #recording).
 
 Every parameter of the model has a key; `load(path_or_preset)` validates a file (unknown
 keys, wrong types, non-positive sizes, inconsistent geometry, unstable dt) and raises
@@ -438,11 +439,12 @@ def _drop_none(d):
 # (about two loading/rupture cycles each; 15 bursts, 750 frames in a 0.15 m pull-off)
 BURST_EVERY = 0.01  # [m]
 # the soft filling of `fast`, `stiff` and the stiffness study [N/m]: the hydrostatic
-# overlap at the bottom of a 0.15 m bed near 1e-3 d (MODEL.md 5) at dt = dt_c/10
+# overlap at the bottom of a 0.15 m bed near 1e-3 d at dt = dt_c/10
+# (docs/model.md#soft-filling-then-stiffening)
 SOFT_FILL_KN = 3e6
 FAST_KN = 1.2e7  # [N/m] `fast`'s pull-off, from the study (ConvergenceResult.fast_level)
 PRESETS: dict[str, dict[str, Any]] = {
-    # MODEL.md exactly: k_n = E d_mean = 1.92e8 N/m, dt = 1e-7 s, hopper filling
+    # docs/model.md exactly: k_n = E d_mean = 1.92e8 N/m, dt = 1e-7 s, hopper filling
     "paper": {"time": {"dt": 1e-7}, "recording": {"burst_every": BURST_EVERY}},
     # same physics, softer contacts: k_n = 1.2e7 N/m, the softest level of the stiffness
     # study at which none of the drag force, the cone, the zones and the friction

@@ -64,7 +64,7 @@ TIMESERIES = {  # name: (units, description)
     "intruder_contacts": ("1", "number of disks touching the intruder at the end of the "
                           "interval"),
 }
-BODY_COLUMNS = {  # /bodies/NAME/...: one row per time-series row (issue 16)
+BODY_COLUMNS = {  # /bodies/NAME/...: one row per time-series row (docs/bodies.md)
     "time": ("s", "simulated time at the end of the interval"),
     "x": ("m", "the body's reference point at the end of the interval"),
     "y": ("m", "the body's reference point at the end of the interval"),
@@ -178,9 +178,10 @@ class RunWriter:
     def flush(self, checkpoint: EngineState, driver: dict[str, Any], status: str,
               timing: dict[str, float] | None = None, error: str | None = None):
         """Append the buffered rows and frames and replace the checkpoint, atomically.
-        timing: wall seconds spent so far in stepping, recording and writing, over all
-        sessions of the run (attributes wall_time_*; with `updated`, the only part of the
-        file that depends on the machine). error: why the run failed (attribute `error`)."""
+        timing: wall seconds spent so far in stepping, recording and writing, summed over
+        the run's resumed segments (attributes wall_time_*; with `updated`, the only part
+        of the file that depends on the machine). error: why the run failed (attribute
+        `error`)."""
         t_start = time.perf_counter()
         exists = self.path.exists()
         with atomic_h5(self.path, append=exists) as f:
@@ -443,10 +444,11 @@ class Run:
             raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None
 
     def pair(self, k: int) -> Frame:
-        """The motion between frames k and k + 1 as a camera pair sees it (issue 17): a
-        Frame at their middle time whose positions [m] are the middles of the disks'
-        and the sphero-lines' and whose velocities [m/s] are their displacements over
-        the interval; spin the mean of the two; no contacts (stresses are the frames')."""
+        """The motion between frames k and k + 1 as a camera pair sees it (to compare with
+        PIV like for like, docs/piv.md): a Frame at their middle time whose positions [m]
+        are the middles of the disks' and the sphero-lines' and whose velocities [m/s]
+        are their displacements over the interval; spin the mean of the two; no contacts
+        (stresses are the frames')."""
         n = self.n_frames
         if not 0 <= k < n - 1:
             raise IntrudemError(f"{self.path}: no frame pair ({k}, {k + 1}) (the run has "

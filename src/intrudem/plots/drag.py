@@ -52,3 +52,46 @@ def _drop_inset(ax, events, fit):
     inset.set_xlabel("H [mm]", fontsize=7)
     inset.set_ylabel("drop [N/m]", fontsize=7)
     inset.tick_params(labelsize=6)
+
+
+def spectrum_axes(ax, wavenumber, psd, peak_wavelength=None):
+    """The premultiplied spectrum k S(k) [1] of the relative force fluctuation against the
+    wavelength 1/k [mm] (log axis), the peak marked. wavenumber (M,) [1/m], psd (M,) [m].
+    Returns the axes."""
+    ax = axes(ax, figsize=(6, 3.8))
+    k, s = np.asarray(wavenumber, dtype=float), np.asarray(psd, dtype=float)
+    on = k > 0
+    ax.semilogx(MM / k[on], k[on] * s[on], color="#1f4e79", lw=1.0)
+    if peak_wavelength is not None and np.isfinite(peak_wavelength):
+        ax.axvline(peak_wavelength * MM, color="#c0392b", ls="--", lw=0.8,
+                   label=f"peak: {peak_wavelength * MM:.3g} mm")
+        ax.legend(fontsize=8, frameon=False)
+    ax.set_xlabel("wavelength of travel [mm]")
+    ax.set_ylabel("k S(k) of F / <F> - 1")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def amplitude_axes(ax, height, amplitude, fit=None, zero_height=None, surface=None):
+    """The fluctuations' amplitude [N/m] against H [mm]: height, amplitude (B,) [m],
+    [N/m]; fit {"slope" [N/m per m], "intercept" [N/m]} drawn up to zero_height [m];
+    surface [m] marked. Returns the axes."""
+    ax = axes(ax, figsize=(6, 3.8))
+    h = np.asarray(height, dtype=float)
+    ax.plot(h * MM, amplitude, "o", ms=3, color="#1f4e79", label="std of F - <F>")
+    if fit:
+        end = zero_height if zero_height is not None and np.isfinite(zero_height) else h[-1]
+        hh = np.array([h[-1] - (h[-1] - h[0]) / 2, end])
+        ax.plot(hh * MM, fit["slope"] * hh + fit["intercept"], color="k", lw=0.9,
+                label="fit over the upper bed")
+    if zero_height is not None and np.isfinite(zero_height):
+        ax.axvline(zero_height * MM, color="#c0392b", ls="--", lw=0.8,
+                   label=f"zero at H = {zero_height * MM:.3g} mm")
+    if surface is not None:
+        ax.axvline(surface * MM, color="0.3", ls=":", lw=0.8, label="free surface")
+    ax.set_xlabel("intruder height H [mm]")
+    ax.set_ylabel("amplitude of the fluctuations [N/m]")
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=8, frameon=False)
+    ax.grid(alpha=0.3)
+    return ax

@@ -1,5 +1,5 @@
-"""`intrudem report RUN --out DIR`: every analysis of MODEL.md 9 on a run, its figures,
-summary.json and a self-contained report.html (docs/analysis.md).
+"""`intrudem report RUN --out DIR`: every analysis of docs/model.md#analyses on a run, its
+figures, summary.json and a self-contained report.html (docs/analysis.md).
 
 A pipeline of four stages, each a separate piece:
 
@@ -87,7 +87,8 @@ class ReportResults:
     maps: ReportMaps
     contacts: bool
     figures: list = dataclasses.field(default_factory=list)
-    # per frame, issue 13 (None: not computed, e.g. no contact tables)
+    # per frame, the network's, the vortices' and the by-phase analyses (None: not
+    # computed, e.g. no contact tables)
     percolation: list | None = None   # PercolationResult per frame
     fabric: list | None = None        # FabricResult per frame (regions top, left, right)
     vortices: VortexResult | None = None  # over the frames of the cone's height bins
@@ -121,8 +122,9 @@ class ReportResults:
         return out
 
     def extra_series(self) -> dict:
-        """Per-frame series of the issue-13 analyses (over the regular frames; vortices
-        over the cone bins' frames, with their own heights)."""
+        """Per-frame series of the network's, the vortices' and the by-phase analyses (over
+        the regular frames; vortices over the cone bins' frames, with their own
+        heights)."""
         out = {}
         if self.phases is not None:
             out["phase"] = list(self.phases.labels)
@@ -147,9 +149,9 @@ class ReportResults:
         return out
 
     def extra_groups(self) -> dict:
-        """summary.json's groups of the issue-13 analyses: percolation (fractions of
-        frames; chains: means over the frames that have one), fabric (per region, means
-        over frames), vortices (per tip)."""
+        """summary.json's groups of the network's, the vortices' and the by-phase analyses:
+        percolation (fractions of frames; chains: means over the frames that have one),
+        fabric (per region, means over frames), vortices (per tip)."""
         out = dict(self.intruder.groups) if self.intruder is not None else {}
         if self.phases is not None:
             out["phases"] = {"frames": dict(self.phases.counts)}
@@ -218,9 +220,9 @@ class ReportResults:
 
     def cone_angle(self) -> tuple[float, float, float, str]:
         """The study's beta [deg], its error [deg], H_beta [m] and how they were
-        measured: the medians over the loading frames fitted from the tips (MODEL.md 9;
-        error: half the interquartile range), else the fit of the height bins' mean
-        maps."""
+        measured: the medians over the loading frames fitted from the tips
+        (docs/model.md#analyses; error: half the interquartile range), else the fit of
+        the height bins' mean maps."""
         if self.cone_phase is not None:
             load = self.cone_phase.phase("loading")
             if np.isfinite(load["beta_deg"]):

@@ -1,5 +1,5 @@
-"""The report's part for intruders beyond the paper's (issue 16): a turning intruder's
-torque against its angle, a spring-driven one's stick-slip.
+"""The report's part for intruders beyond the paper's (docs/bodies.md): a turning
+intruder's torque against its angle, a spring-driven one's stick-slip.
 
 `IntruderAnalysis(...).compute(run)` gives the summary groups ("blade", "stick_slip"),
 headline rows and series; `figures(result, run, out)` draws them. `intrudem report` adds

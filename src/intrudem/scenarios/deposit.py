@@ -1,5 +1,5 @@
 """A bed of disks deposited under gravity in the cell: lattice, fall, settle (a quick
-'rain' filling; the hopper filling of MODEL.md 6 builds on the same pieces).
+'rain' filling; the hopper filling of docs/model.md#filling builds on the same pieces).
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Bed preparation (MODEL.md 6): hopper filling with clog clearing, or a quicker rain.
+"""Bed preparation (docs/model.md#filling): hopper filling with clog clearing, or a
+quicker rain.
 
 Hopper: disks on a triangular lattice in the hopper, outlet closed by a gate; settle; take
 the gate away; discharge into the cell around the intruder; when the number of disks in

@@ -1,5 +1,5 @@
-"""The pull-off test (MODEL.md 6): drive the intruder along a trajectory from a prepared
-bed, record a time series and frames into the run file, checkpoint, resume.
+"""The pull-off test (docs/model.md#pull-off): drive the intruder along a trajectory from
+a prepared bed, record a time series and frames into the run file, checkpoint, resume.
 
 The loop advances the Simulation one recording interval at a time (one `run` call, many
 jitted steps), hands the interval to the recorders, and every `checkpoint.interval`

@@ -1,16 +1,18 @@
 """What a sweep's statistics need of each finished member, without its run files
 (docs/ensembles.md): the configuration, the report's summary.json and the drag-force
-series, a few hundred kB a member against hundreds of MB of frames. A study that runs
-across sessions or machines keeps its finished members in such an archive (in git, say),
-and `intrudem ensemble` and the stiffness study read it as they read the sweep itself.
+series, a few hundred kB a member against hundreds of MB of frames. A study whose members
+run at different times or on different machines keeps its finished members in such an
+archive (in git, say), and `intrudem ensemble` and the stiffness study read it as they
+read the sweep itself.
 
     ARCHIVE/sweep.json                  the sweep's manifest, as in the sweep's folder
     ARCHIVE/MEMBER/config.toml          the member's configuration
     ARCHIVE/MEMBER/report/summary.json  its report's numbers
     ARCHIVE/MEMBER/timeseries.nc        time [s], step, intruder_height [m], drag_force
                                         [N/m]; attributes: the run's wall times
-                                        (wall_time_* [s], summed over sessions), the bed's
-                                        filling wall time (bed_wall_time [s])
+                                        (wall_time_* [s], summed over its resumed
+                                        segments), the bed's filling wall time
+                                        (bed_wall_time [s])
 """
 from __future__ import annotations
 

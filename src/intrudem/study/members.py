@@ -74,8 +74,8 @@ def read_members(folder: Path) -> tuple[list[MemberData], list[str], list[str]]:
 
 def wall_time(ts) -> tuple[float, float]:
     """(pull-off, bed) wall time [s] of a member's series (`member_series`): the run's
-    stepping, recording and writing summed over its sessions, and the bed's filling and
-    stiffening (NaN when unknown)."""
+    stepping, recording and writing summed over its resumed segments, and the bed's
+    filling and stiffening (NaN when unknown)."""
     pulloff = sum(float(v) for k, v in ts.attrs.items() if k.startswith("wall_time_"))
     return pulloff, float(ts.attrs.get("bed_wall_time", float("nan")))
 
