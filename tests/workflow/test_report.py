@@ -200,3 +200,36 @@ def test_report_writes_every_file_and_key(tmp_path):
     assert len(summary["series"]["coordination"]) == n
     r = intrudem("report", tmp_path / "nothing")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_threshold_free_measures_reach_the_summary_and_the_page(tmp_path):
+    """A saw-tooth drag force with a tooth every 2.5 mm: the report's fluctuation
+    wavelength is the tooth spacing (within 5 %: Welch's resolution with zero padding),
+    its frequency V / 2.5 mm, and the rows, groups and units reach summary.json and the
+    page; the spectrum's thousands of values stay out of the summary."""
+    import dataclasses
+
+    from intrudem.analysis import Fluctuations, TopLayers
+    from intrudem.report.pulloff import render_html
+
+    results = synthetic_results()
+    h = np.arange(0.0, 0.08, 1.2e-5)
+    f = saw_tooth(np.arange(0.01, 0.07, 2.5e-3), h)
+    fl = Fluctuations(segment=10e-3, stop=5e-3)
+    results = dataclasses.replace(
+        results, fluctuations=fl.compute(h, f, surface=0.08, velocity=1.2e-3,
+                                         start_height=0.0),
+        top_layers=TopLayers(fluctuations=fl).compute(h, f, 0.08, d_mean=3e-3,
+                                                      start_height=0.0))
+    summary = json.loads(json.dumps(results.to_dict()))
+    rows = {r["quantity"]: r for r in summary["headline"]}
+    assert math.isclose(rows["fluctuation wavelength"]["value"], 2.5, rel_tol=0.05)  # mm
+    assert math.isclose(rows["fluctuation frequency"]["value"],
+                        1.2e-3 / (rows["fluctuation wavelength"]["value"] * 1e-3),
+                        rel_tol=1e-9)
+    assert "psd" not in summary["fluctuations"] and "amplitude" in summary["fluctuations"]
+    assert summary["units"]["fluctuations.peak_wavelength"] == "m"
+    assert summary["units"]["top_layers.chains"] == "m"
+    assert math.isnan(results.top_layers.chains)  # no frames' chains given
+    page = render_html(results, tmp_path)
+    assert "fluctuation wavelength" in page and "top layer: fluctuations vanish" in page

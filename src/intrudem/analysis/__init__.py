@@ -11,6 +11,8 @@ from .contacts import (ForceNetwork, Friction, FrictionByHeight, FrictionHeightR
                        FrictionResult, NetworkResult, fabric, segments, strong_threshold)
 from .drag import (DragEvents, DragResult, PhaseResult, Sensitivity, label_phases,
                    linear_fit, smooth)
+from .fluctuations import (FluctuationResult, Fluctuations, TopLayerResult, TopLayers,
+                           fluctuations_of)
 from .network import (FabricResult, Percolation, PercolationResult, RegionalFabric,
                       RegionFabric, intruder_regions, plot_fabric, plot_percolation)
 from .result import Result
@@ -20,7 +22,8 @@ from .zones import (THRESHOLDS, ZONES, BedResult, zone_labels, MobilityZones, Zo
                     ZoneResult, ZonesByPhase, bed_state, surface_profile, zone_masks,
                     zone_thresholds)
 
-__all__ = ["PHASES", "binned", "binned_mean", "height_bins", "ConeAngle", "ConeBins", "ConeByPhase", "ConeFit",
+__all__ = ["FluctuationResult", "Fluctuations", "TopLayerResult", "TopLayers",
+           "fluctuations_of", "PHASES", "binned", "binned_mean", "height_bins", "ConeAngle", "ConeBins", "ConeByPhase", "ConeFit",
            "ConePhaseResult", "ConeResult", "ForceNetwork", "Friction", "FrictionByHeight",
            "FrictionHeightResult", "FrictionResult", "NetworkResult", "fabric", "segments",
            "strong_threshold",

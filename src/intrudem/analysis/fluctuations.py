@@ -62,6 +62,7 @@ class FluctuationResult(Result):
     start_height: float
     stop_height: float
 
+    HIDDEN = ("wavenumber", "psd")  # thousands of values: in the figure, not summary.json
     UNITS = {"wavenumber": "1/m", "psd": "m", "peak_wavelength": "m",
              "peak_frequency": "Hz", "at_bound": "1", "correlation_length": "m",
              "zero_crossing_length": "m", "relative_std": "1", "amplitude_height": "m",
@@ -339,5 +340,27 @@ def falls_through(h, p, level: float = 0.5) -> float:
     return float(h[k] + (p[k] - level) / (p[k] - p[k + 1]) * (h[k + 1] - h[k]))
 
 
+
+
+def fluctuations_of(height, force, *, surface: float, d_mean: float,
+                    start_height: float | None = None, velocity: float | None = None,
+                    frame_height=None, percolates=None,
+                    fluctuations: Fluctuations | None = None,
+                    top_layers: TopLayers | None = None):
+    """(FluctuationResult, TopLayerResult, note) of one pull-off's drag force: both None,
+    with the reason in note, where its range in the bed is too short for the spectrum
+    (a shallow bed, or a run stopped early)."""
+    fl = fluctuations or Fluctuations()
+    tl = top_layers or TopLayers(fluctuations=fl)
+    try:
+        result = fl.compute(height, force, surface=surface, velocity=velocity,
+                            start_height=start_height)
+        layers = tl.compute(height, force, surface, d_mean=d_mean, start_height=start_height,
+                            frame_height=frame_height, percolates=percolates)
+    except IntrudemError as err:
+        return None, None, str(err)
+    return result, layers, ""
+
+
 __all__ = ["Fluctuations", "FluctuationResult", "TopLayers", "TopLayerResult",
-           "crossing_height", "falls_through"]
+           "crossing_height", "falls_through", "fluctuations_of"]

@@ -213,6 +213,10 @@ def result_figures(sc: Scene) -> list[Path]:
                       sc.length, sc.thick)
     if r.drag.sensitivity is not None:
         paths += saved(out / "event_sensitivity", r.drag.plot_sensitivity())
+    if r.fluctuations is not None:
+        paths += saved(out / "spectrum", r.fluctuations.plot())
+        paths += saved(out / "amplitude",
+                       r.fluctuations.plot_amplitude(surface=r.bed.free_surface))
     for name, result in (("cone_phases", r.cone_phase), ("zone_phases", r.zones_phase),
                          ("friction_height", r.friction_height)):
         if result is not None:

@@ -1,7 +1,7 @@
 """The study's numbers that are not single analysis results but read from the report's
 groups: the force-depth slope of the top layer, the zone areas by phase, the friction
-with the intruder deeper and shallower than H_beta, the percolation height
-(docs/validation.md).
+with the intruder deeper and shallower than H_beta, the threshold-free measures of the
+fluctuations and the three top layers, the percolation height (docs/validation.md).
 
 `derived_rows(groups, thresholds)` takes summary.json's groups (drag, zones_phase,
 friction_height, percolation) and gives headline rows (quantity, value, error, unit,
@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from ..analysis.bins import PHASES
+from ..analysis.fluctuations import fluctuations_of
 from ..analysis.zones import THRESHOLDS, zone_labels
 from ..units import MM
 
@@ -51,6 +52,7 @@ def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
                              f"height bins {'below' if deeper else 'above'} H = "
                              f"{_mm(split)} mm (H_beta = {_mm(_get(fh, 'H_beta'))} mm "
                              "below the surface), weighted by frames"))
+    rows += fluctuation_rows(groups)
     by = (groups.get("percolation") or {}).get("by_height")
     if by:
         rows.append(("percolation height", percolation_height(by) * MM, None, "mm",
@@ -59,15 +61,74 @@ def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
     return rows
 
 
-def study_numbers(summary: dict) -> list[dict]:
+def fluctuation_rows(groups: dict) -> list[tuple]:
+    """Rows of the threshold-free measures and the three top layers, from the groups
+    "fluctuations" and "top_layers" (FluctuationResult and TopLayerResult as dicts)."""
+    fl, tl = groups.get("fluctuations") or {}, groups.get("top_layers") or {}
+    rows = []
+    if fl:
+        freq = _get(fl, "peak_frequency")
+        red = "; at the longest wavelength resolved: no scale of its own" \
+            if fl.get("at_bound") else ""
+        fit = fl.get("amplitude_fit") or {}
+        rows += [
+            ("fluctuation wavelength", _get(fl, "peak_wavelength") * MM, None, "mm",
+             "peak of k S(k) of F/<F> - 1 against travel (Welch, Hann segments); "
+             f"{_num(freq)} Hz at the run's velocity" + red),
+            ("fluctuation frequency", freq, None, "Hz", "V / the fluctuation wavelength"),
+            ("force autocorrelation length", _get(fl, "correlation_length") * MM, None, "mm",
+             "lag where the autocorrelation of F/<F> - 1 falls below 1/e; below 0 at "
+             f"{_mm(_get(fl, 'zero_crossing_length'))} mm"),
+            ("relative force fluctuation", _get(fl, "relative_std"), None, "1",
+             "standard deviation of F/<F> - 1, <F> the running mean"),
+            ("change of the fluctuation amplitude with H", _get(fit, "slope") / MM,
+             _get(fit, "slope_error") / MM, "N/m per mm",
+             "std of F - <F> in windows against H, fitted over the upper bed; error: fit")]
+    if tl:
+        rows += [
+            ("top layer: fluctuations vanish", _get(tl, "amplitude") * MM, None, "mm",
+             "depth where the amplitude's fit reaches zero; spread over its windows "
+             f"{_mm(_spread(tl, 'amplitude_depths'))} mm"),
+            ("top layer: last event, spread over the fraction",
+             _spread(tl, "event_depths") * MM, None, "mm",
+             "max - min of the depth above the last event, fractions "
+             + ", ".join(f"{x:g}" for x in tl.get("event_fractions") or [])),
+            ("top layer: no strong chain to a wall", _get(tl, "chains") * MM, None, "mm",
+             "depth above which fewer than half the frames have a strong chain from the "
+             f"intruder to a wall; spread over levels 1/4-3/4 "
+             f"{_mm(_spread(tl, 'chain_depths'))} mm")]
+    return rows
+
+
+def fluctuation_groups(summary: dict, height, force) -> dict:
+    """The groups "fluctuations" and "top_layers" of a summary.json that lacks them,
+    computed from the member's drag force (height, force (K,) [m], [N/m]) and the
+    summary's free surface, initial peak, frames' percolation: the report's own
+    definitions (analysis.fluctuations_of), for runs reported before them."""
+    d, run = summary.get("drag") or {}, summary.get("run") or {}
+    series = summary.get("series") or {}
+    if d.get("free_surface_height") is None or run.get("d_mean [m]") is None:
+        return {}
+    fl, tl, _ = fluctuations_of(
+        height, force, surface=d["free_surface_height"], d_mean=run["d_mean [m]"],
+        start_height=d.get("initial_peak_height"), velocity=run.get("velocity [m/s]"),
+        frame_height=series.get("frame_height [m]"), percolates=series.get("percolates"))
+    return {} if fl is None else {"fluctuations": fl.to_dict(), "top_layers": tl.to_dict()}
+
+
+def study_numbers(summary: dict, height=None, force=None) -> list[dict]:
     """The headline rows of a summary.json (dicts: quantity, value, error, unit, note),
-    with the derived rows that an older summary lacks."""
+    with the derived rows that an older summary lacks; with the member's drag force
+    (height, force), the threshold-free measures too (`fluctuation_groups`)."""
     rows = list(summary.get("headline", []))
     have = {r["quantity"] for r in rows}
     thresholds = ((summary.get("parameters") or {}).get("zones") or {}).get(
         "thresholds [v*]", THRESHOLDS)
+    groups = summary
+    if "fluctuations" not in summary and height is not None and force is not None:
+        groups = {**summary, **fluctuation_groups(summary, height, force)}
     rows += [dict(zip(("quantity", "value", "error", "unit", "note"), r))
-             for r in derived_rows(summary, thresholds) if r[0] not in have]
+             for r in derived_rows(groups, thresholds) if r[0] not in have]
     return rows
 
 
@@ -105,4 +166,16 @@ def _mm(x: float) -> str:
     return "nan" if not math.isfinite(x) else f"{x * MM:.3g}"
 
 
-__all__ = ["derived_rows", "percolation_height", "study_numbers"]
+def _num(x: float) -> str:
+    return "nan" if not math.isfinite(x) else f"{x:.3g}"
+
+
+def _spread(group: dict, key: str) -> float:
+    """max - min of the finite values of a list (NaN below two)."""
+    v = np.asarray([math.nan if x is None else x for x in group.get(key) or []], dtype=float)
+    v = v[np.isfinite(v)]
+    return float(v.max() - v.min()) if len(v) >= 2 else math.nan
+
+
+__all__ = ["derived_rows", "fluctuation_groups", "fluctuation_rows", "percolation_height",
+           "study_numbers"]

@@ -22,10 +22,12 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import (BedResult, ConeAngle, ConePhaseResult, ConeResult, DragEvents,
-                        DragResult, FabricResult, ForceNetwork, Friction, FrictionByHeight,
+                        DragResult, FabricResult, FluctuationResult, Fluctuations,
+                        ForceNetwork, Friction, FrictionByHeight,
                         FrictionHeightResult, FrictionResult, MobilityZones, NetworkResult,
                         Percolation, PercolationResult, PhaseResult, RegionalFabric,
-                        VortexResult, ZonePhaseResult, ZoneResult, ZonesByPhase, binned_mean)
+                        TopLayerResult, TopLayers, VortexResult, ZonePhaseResult, ZoneResult,
+                        ZonesByPhase, binned_mean)
 from ..analysis.result import clean
 from ..errors import IntrudemError, check_positive
 from .html import UNIT_SHOWN, embed, render
@@ -101,6 +103,11 @@ class ReportResults:
     convergence: dict | None = None
     # a turning or spring-driven intruder's torque and stick-slip (intruder_report)
     intruder: IntruderResult | None = None
+    # the threshold-free measures of the drag force and the three top layers (None,
+    # with the reason in fluctuation_note, for a pull-off too short for them)
+    fluctuations: FluctuationResult | None = None
+    top_layers: TopLayerResult | None = None
+    fluctuation_note: str = ""
 
     GROUPS = ("drag", "network", "friction", "zones", "cone", "bed")
 
@@ -117,6 +124,10 @@ class ReportResults:
         for region in (self.fabric[0].regions if self.fabric else ()):
             out.update({f"fabric.{region}.{k}": u for k, u in FabricResult.UNITS.items()})
         out.update({f"vortices.{k}": u for k, u in VortexResult.UNITS.items()})
+        for name, result in (("fluctuations", self.fluctuations),
+                             ("top_layers", self.top_layers)):
+            if result is not None:
+                out.update({f"{name}.{k}": u for k, u in type(result).UNITS.items()})
         if self.intruder is not None:
             out.update(self.intruder.units)
         return out
@@ -153,6 +164,9 @@ class ReportResults:
         percolation (fractions of frames; chains: means over the frames that have one),
         fabric (per region, means over frames), vortices (per tip)."""
         out = dict(self.intruder.groups) if self.intruder is not None else {}
+        if self.fluctuations is not None:
+            out["fluctuations"] = self.fluctuations.to_dict()
+            out["top_layers"] = self.top_layers.to_dict()
         if self.phases is not None:
             out["phases"] = {"frames": dict(self.phases.counts)}
         for name in ("cone_phase", "zones_phase", "friction_height"):
@@ -213,6 +227,8 @@ class ReportResults:
                       "force network and no friction analysis",
                       "dilatancy": "phi_start / phi_end - 1: relative growth of the bed's "
                                    "volume below its free surface",
+                      "fluctuations": self.fluctuation_note or "threshold-free measures of "
+                                      "the drag force over the pull-off in the bed",
                       "headline": "values in the units shown (lengths in mm); error: the "
                                   "spread or fit error named in note; convergence: the "
                                   "stiffness study's verdict at this run's k_n and dt "
@@ -257,8 +273,12 @@ class Report:
                  animation_frames: int = 40, percolation: Percolation | None = None,
                  fabric: RegionalFabric | None = None, vortex_options: dict | None = None,
                  intruder: IntruderAnalysis | None = None, batch: int = 16,
-                 burst_batch: int = 32):
+                 burst_batch: int = 32, fluctuations: Fluctuations | None = None,
+                 top_layers: TopLayers | None = None):
         self.drag = drag or DragEvents()
+        self.fluctuations = fluctuations or Fluctuations()
+        self.top_layers = top_layers or TopLayers(fluctuations=self.fluctuations,
+                                                  events=self.drag)
         self.intruder = intruder or IntruderAnalysis()
         self.percolation = percolation or Percolation()
         self.fabric = fabric or RegionalFabric()
@@ -299,6 +319,11 @@ class Report:
                 "fabric": {"by": self.fabric.by, "regions": "top, left, right "
                            "(analysis.intruder_regions)"},
                 "vortices": self.vortex_options or "analysis.Vortices defaults",
+                "fluctuations": self.fluctuations.parameters(),
+                "top_layers": {"windows [m]": list(self.top_layers.windows),
+                               "fractions [1]": list(self.top_layers.fractions),
+                               "levels [1]": list(self.top_layers.levels),
+                               "bin [m]": self.top_layers.bin},
                 "intruder": {"bins": self.intruder.bins,
                              "min_drop [<spring force>]": self.intruder.min_drop}}
 
@@ -331,6 +356,7 @@ class Report:
         h_beta = (cone_phase.phase("loading")["H_beta"] if cone_phase is not None
                   and np.isfinite(cone_phase.phase("loading")["H_beta"])
                   else cone.cone.H_beta)
+        fl = stages.fluctuation_stage(s, fr, dr, self.fluctuations, self.top_layers)
         friction_height = (FrictionByHeight().compute(
             fr.frictions, s.heights, H_beta=h_beta, surface=fr.surface, y_top=s.thick / 2,
             top_layer=dr.drag.summary.get("last_event_height")) if fr.frictions else None)
@@ -355,7 +381,9 @@ class Report:
             friction_height=friction_height,
             vortex_heights=s.heights[cone.frame_ks] if cone.vortex_parts else None,
             convergence=convergence_flags(cfg),
-            intruder=self.intruder.compute(run) if applies(cfg) else None)
+            intruder=self.intruder.compute(run) if applies(cfg) else None,
+            fluctuations=fl.fluctuations, top_layers=fl.top_layers,
+            fluctuation_note=fl.note)
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
@@ -381,9 +409,12 @@ class Report:
 SECTIONS = [
     ("Setup", ["setup.png"], "run", "The preparation's starting lattice, the bed at rest, "
      "and the pull-off."),
-    ("Drag force", ["drag_force.png", "event_sensitivity.png"], "drag", "Drag force "
-     "against H with the loading/rupture events; inset: their drop against H and its "
-     "linear fit; the count and spacing of events against the least relative drop."),
+    ("Drag force", ["drag_force.png", "event_sensitivity.png", "spectrum.png",
+                    "amplitude.png"], "drag", "Drag force against H with the "
+     "loading/rupture events; inset: their drop against H and its linear fit; the count "
+     "and spacing of events against the least relative drop; without a threshold: the "
+     "premultiplied spectrum of F/<F> - 1 against travel and the fluctuations' amplitude "
+     "against H, with the H where its fit over the upper bed reaches zero."),
     ("Force network", ["force_network.png", "event.png", "network_speed.png",
                        "fn_distribution.png", "network_stats.png"], "network",
      "Contacts as segments (width and colour by F_n); the largest event before its peak, "
@@ -422,6 +453,7 @@ def render_html(results: ReportResults, out: Path) -> str:
     movie = next((f for f in results.figures if f.startswith("pulloff.")), None)
     groups = [g for g in [g for _, _, g, _ in SECTIONS] + ["cone", "fabric", "phases",
                                                             "zones_phase", "friction_height",
+                                                            "fluctuations", "top_layers",
                                                             "blade"]
               if g in summary]  # the network's groups need contact tables
     return render("report.html.j2",

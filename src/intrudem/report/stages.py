@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from ..analysis import (ConeBins, ConeByPhase, ConeResult, NetworkResult, PhaseResult,
-                        Vortices, ZoneResult, bed_state, intruder_regions, label_phases)
+                        Vortices, ZoneResult, bed_state, fluctuations_of, intruder_regions,
+                        label_phases)
 from ..errors import IntrudemError
 from ..fields.cg import CoarseGraining, fields_from_run
 from ..piv.compare import lab_velocity
@@ -272,3 +273,26 @@ def cone_phase_stage(s: Setup, lab: LabStage, cone: ConeStage, drag: DragStage,
         np.concatenate(frame_maps), cone.grid.x, cone.grid.y, np.array(frame_h),
         np.array(frame_phase), y_top=s.thick / 2, length=s.length,
         cell=(-s.x_i, s.cfg.cell.width - s.x_i), surfaces=[surface - x for x in frame_h])
+
+
+@dataclasses.dataclass
+class FluctuationStage:
+    """The threshold-free measures (FluctuationResult) and the three top layers
+    (TopLayerResult), None with the reason in `note` where the pull-off is too short."""
+    fluctuations: object
+    top_layers: object
+    note: str
+
+
+def fluctuation_stage(s: Setup, fr: FrameStage, dr: DragStage, fluctuations,
+                      top_layers) -> FluctuationStage:
+    """The spectrum, autocorrelation and amplitude of the drag force, and the top layer
+    from the amplitude, the last event and the frames' strong chains."""
+    ts = s.run.timeseries
+    fl, tl, note = fluctuations_of(
+        np.asarray(ts["intruder_height"]), np.asarray(ts["drag_force"]), surface=fr.surface,
+        d_mean=s.d, start_height=dr.drag.summary["initial_peak_height"], velocity=s.speed,
+        frame_height=s.heights if fr.chains else None,
+        percolates=[c.percolates for c in fr.chains] if fr.chains else None,
+        fluctuations=fluctuations, top_layers=top_layers)
+    return FluctuationStage(fl, tl, note)

@@ -62,6 +62,12 @@ GROUPS = {
                "change of the drop with H", "top layer without events"),
     "contact network": ("coordination number Z", "strong contacts", "percolation height",
                         "frames with a strong chain from the intruder to a wall"),
+    # without a threshold: the spectrum, autocorrelation and amplitude of the drag force
+    "fluctuations": ("fluctuation wavelength", "fluctuation frequency",
+                     "force autocorrelation length", "relative force fluctuation",
+                     "change of the fluctuation amplitude with H"),
+    "top layer": ("top layer: fluctuations vanish", "top layer without events",
+                  "top layer: no strong chain to a wall"),
 }
 # the numbers users most need (drag force, zones, cone, friction mobilisation): `fast` is
 # the cheapest level at which all of them are converged (docs/validation.md). The share

@@ -127,7 +127,8 @@ class Ensemble:
         points = list(dict.fromkeys(tuple(m.values.get(k) for k in keys) for m in members))
         point_of = np.array([points.index(tuple(m.values.get(k) for k in keys))
                              for m in members])
-        heads = [{r["quantity"]: r for r in study_numbers(m.summary)} for m in members]
+        heads = [{r["quantity"]: r for r in study_numbers(m.summary, m.height, m.drag_force)}
+                 for m in members]
         quantities = list(dict.fromkeys(q for h in heads for q in h))
         unit = [next(h[q]["unit"] for h in heads if q in h) for q in quantities]
         value = np.array([[as_number(h.get(q, {}).get("value")) for q in quantities]
