@@ -354,30 +354,25 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
             use_camera_file: bool = typer.Option(True, "--camera-file/--no-camera-file",
                                                  help="take defaults from camera.json")):
     """Velocity fields of an image sequence by PIV (OpenPIV), one per image pair."""
+    # local, as in every command: the CLI loads a command's modules only when it runs
     from .io.netcdf import write_netcdf
-    from .piv.camera import (camera_source, intruder_heights, piv_settings_from_camera,
-                             read_camera)
-    from .piv.process import PIV, box_mask, image_files, image_shape, read_image
+    from .piv.camera import piv_defaults, piv_of_folder, read_camera
+    from .piv.process import PIV, fixed_mask, image_files, summary
 
     files = image_files(images)
     meta = read_camera(images) if use_camera_file else None
     _not_a_folder(out, "piv.nc")
-    shape = image_shape(files[0])  # from the header
-    kw = {"dt": 0.05, "camera_velocity": (0.0, 0.0)}
-    if meta:
-        kw.update(piv_settings_from_camera(meta, files, shape))
+    kw, shape = piv_defaults(files, meta)  # shape (rows, columns) from the first header
     given = {"dt": dt, "scale": scale, "intruder_speed": intruder_speed, "t0": t0,
              "camera_velocity": _numbers("--camera-velocity", camera_velocity, 2,
                                          "vx,vy in m/s"),
              "roi": _numbers("--roi", roi, 4, "x0,x1,y0,y1 in pixels", int),
              "origin": _numbers("--origin", origin, 2, "x,y in pixels")}
     kw.update({k: v for k, v in given.items() if v is not None})
-    if mask is not None:
-        if "," in mask and not Path(mask).exists():
-            kw["mask"] = box_mask(shape, [_numbers("--mask", mask, 4,
-                                                   "x0,x1,y0,y1 in pixels")])
-        else:
-            kw["mask"] = read_image(mask) != 0
+    if mask is not None:  # a box x0,x1,y0,y1 [px], or an image file
+        box = "," in mask and not Path(mask).exists()
+        kw["mask"] = fixed_mask(shape, _numbers("--mask", mask, 4, "x0,x1,y0,y1 in pixels")
+                                if box else mask)
     if "scale" not in kw:
         raise IntrudemError("--scale (pixels per metre) is required when the folder has no "
                             "camera.json")
@@ -389,26 +384,14 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
                                             "vx,vy in m/s"),
               **kw)
     piv.check_images(files)
-    rep = _reporter(f"PIV of {len(files) - 1} image pairs in {images} (windows "
-                    f"{'-'.join(map(str, piv.passes))} px, {piv.scale:.1f} px/m, "
-                    f"dt = {piv.dt:.4g} s)" + (", settings from camera.json" if meta else ""))
-    ds = piv.compute(files, workers=workers,
-                     intruder_height=intruder_heights(meta) if meta else None,
-                     progress=lambda done, total: rep.update(done, total,
-                                                             f"pair {done}/{total}"))
-    ds.attrs["source"] = str(images)
-    if meta:  # the run and frames the images show: compare coarse-grains the same pairs
-        ds.attrs.update(camera_source(meta))
+    rep = _reporter(f"PIV of {len(files) - 1} image pairs in {images} ({piv.describe()})"
+                    + (", settings from camera.json" if meta else ""))
+    ds = piv_of_folder(piv, files, images, meta, workers=workers,
+                       progress=lambda k, n: rep.update(k, n, f"pair {k}/{n}"))
     out.parent.mkdir(parents=True, exist_ok=True)
     write_netcdf(ds, out)
-    valid = float((ds.flag == 0).mean())
-    # the pairs PIV should not be trusted on (docs/piv.md, its measured limits)
-    doubtful = int((ds.beyond_limit.any(("y", "x")) | (ds.valid_fraction < 0.5)).sum())
-    rep.close(f"wrote {out}: {ds.sizes['time']} fields of {ds.sizes['x']} x "
-              f"{ds.sizes['y']} vectors, {100 * valid:.1f} % valid"
-              + (f"; {doubtful} pair{'s' if doubtful != 1 else ''} beyond PIV's limits "
-                 f"(displacement > {ds.attrs['displacement_limit_px']:.3g} px, or under "
-                 "half the vectors valid: beyond_limit, valid_fraction)" if doubtful else "")
+    # the fields, and the pairs PIV should not be trusted on (docs/piv.md)
+    rep.close(f"wrote {out}: {summary(ds)}"
               + ("" if ds.attrs["intruder_speed"] > 0 else "; v_star is NaN: the camera "
                  "does not move, give --intruder-speed"))
 

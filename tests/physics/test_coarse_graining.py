@@ -1,4 +1,4 @@
-"""Coarse graining against analytic results (MODEL.md 8)."""
+"""Coarse graining against analytic results (docs/coarse-graining.md)."""
 import math
 
 import numpy as np
@@ -17,7 +17,7 @@ def test_truncated_kernel_integrates_to_one():
     value, err = integrate.quad(lambda r: 2 * math.pi * r * cg.kernel(r), 0, cg.cutoff)
     assert value == pytest.approx(1.0, abs=1e-10)
     assert cg.kernel(cg.cutoff * 1.0001) == 0.0
-    # MODEL.md's normalisation for the default cut-off 4 w
+    # the normalisation of docs/coarse-graining.md for the default cut-off 4 w
     assert cg.norm == pytest.approx(1 / (2 * math.pi * cg.w ** 2 * (1 - math.exp(-8))))
 
 
@@ -173,7 +173,8 @@ def test_the_body_frame_turns_a_rigidly_rotating_bed_back_to_rest():
 def test_pair_displacement_of_a_rigid_translation_is_that_translation():
     """Disks moved rigidly by v dt between two frames (their recorded instantaneous
     velocities anything): the pair's coarse-grained velocity is v wherever there is
-    matter, to 1e-12 m/s, at the middle positions and time (issue 17)."""
+    matter, to 1e-12 m/s, at the middle positions and time (what PIV of the pair
+    measures)."""
     from intrudem.fields.cg import CoarseGraining
     from intrudem.io.runfile import Frame, pair_motion
 

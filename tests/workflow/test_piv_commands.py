@@ -69,7 +69,7 @@ def test_render_piv_compare_chain(small_run):
     assert (out / "speed_maps.png").stat().st_size > 10_000 and (out / "speed_maps.svg").exists()
     # instantaneous velocities against PIV's pair displacements: compare says so
     assert m["cg_velocity"].startswith("instant") and "like for like" in r.stdout
-    # the pairs' displacements at the pairs' middle times: like for like (issue 17)
+    # the pairs' displacements at the pairs' middle times: like for like
     pairs = root / "cg_pairs.nc"
     w = 32 / float(ds.attrs["scale"])  # the final PIV window [m]: compare's kernel width
     r = intrudem("cg", str(root / "run"), "--frame", "intruder", "--velocity", "pair",

@@ -1,5 +1,6 @@
-"""Vortices near the intruder's tips (MODEL.md 9: "velocity fields in the intruder's frame
-(vortices near its tips)"), from coarse-grained velocity fields.
+"""Vortices near the intruder's tips (docs/model.md#analyses: "velocity fields relative
+to the intruder, the vortices near its tips"; docs/analysis.md), from coarse-grained
+velocity fields.
 
     res = Vortices(length=0.01, d_mean=3e-3).compute(ds)   # ds: cg Dataset, frame 'intruder'
     res.present[:, TIPS.index("right")], res.fraction, res.plot()
@@ -20,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import IntrudemError, check_positive, check_range
+from ..plots.vortices import vortex_map_axes
 from .result import Result
 
 TIPS = ("left", "right")  # the intruder's tips, at x = -L/2 and +L/2, y = 0 (its frame)
@@ -174,8 +176,6 @@ class VortexResult(Result):
         """The vorticity map [1/s] of one frame (default: strongest_frame) with the
         detected vortices outlined, the tips and their search circles; returns the axes
         (a new Figure's when ax is None)."""
-        from ..plots.vortices import vortex_map_axes
-
         return vortex_map_axes(ax, self, self.strongest_frame() if frame is None else frame)
 
 
@@ -231,17 +231,10 @@ class Vortices:
         raise IntrudemError("vortices: the intruder's speed is unknown (no intruder_speed "
                             "attribute nor intruder_velocity_x/_y): pass speed=V [m/s]")
 
-    def compute(self, ds) -> VortexResult:
-        """ds: an xarray.Dataset of coarse-grained fields in the intruder's frame
-        (attrs['frame'] == 'intruder', as CoarseGraining(frame='intruder') and
-        fields_from_run make it), dims (time, y, x) or (y, x), uniform coordinates x, y
-        [m] from the intruder's centre, velocity_x, velocity_y [m/s] and (optional)
-        solid_fraction. cg.py stores the velocities there already relative to the
-        intruder (v_i minus its velocity); none of the measures depends on it anyway, as
-        subtracting a uniform velocity leaves grad V unchanged. Nodes with solid_fraction
-        < phi_min, or a NaN velocity, are no bed. Returns a VortexResult."""
-        from scipy import ndimage
-
+    def _bed_velocity(self, ds):
+        """(u, v, time, x, y) of a Dataset as `compute` takes it: u, v (T, ny, nx) [m/s],
+        NaN where solid_fraction < phi_min (no bed), a single field given one time;
+        time (T,) [s] (NaN when the Dataset has none); x (nx,), y (ny,) [m]."""
         frame = ds.attrs.get("frame")
         if frame != "intruder":
             raise IntrudemError(f"vortices: the fields must be in the intruder's frame "
@@ -259,58 +252,92 @@ class Vortices:
             u, v = u[None], v[None]
         time = (ds["time"].values.astype(float) if "time" in ds.dims
                 else np.array([float(ds["time"]) if "time" in ds.coords else math.nan]))
-        x, y = ds["x"].values.astype(float), ds["y"].values.astype(float)
-        dx, dy = grid_spacing(x, "x"), grid_spacing(y, "y")
+        return u, v, time, ds["x"].values.astype(float), ds["y"].values.astype(float)
 
+    def compute(self, ds) -> VortexResult:
+        """ds: an xarray.Dataset of coarse-grained fields in the intruder's frame
+        (attrs['frame'] == 'intruder', as CoarseGraining(frame='intruder') and
+        fields_from_run make it), dims (time, y, x) or (y, x), uniform coordinates x, y
+        [m] from the intruder's centre, velocity_x, velocity_y [m/s] and (optional)
+        solid_fraction. cg.py stores the velocities there already relative to the
+        intruder (v_i minus its velocity); none of the measures depends on it anyway, as
+        subtracting a uniform velocity leaves grad V unchanged. Nodes with solid_fraction
+        < phi_min, or a NaN velocity, are no bed. Returns a VortexResult."""
+        u, v, time, x, y = self._bed_velocity(ds)
+        dx, dy = grid_spacing(x, "x"), grid_spacing(y, "y")
         g = velocity_gradient(u, v, dx, dy)
         omega = vorticity(u, v, dx, dy, gradient=g)
         lam = swirling_strength(u, v, dx, dy, gradient=g)
         threshold = self.threshold * self.reference_speed(ds) / self.d_mean
-        cell = dx * dy
         X, Y = np.meshgrid(x, y)
         tips = self.tips
         near = [np.hypot(X - tx, Y - ty) <= self.search_radius for tx, ty in tips]
-
         n = len(time)
-        shape = (n, len(TIPS))
-        out = {"present": np.zeros(shape, bool), "centroid_x": np.full(shape, np.nan),
-               "centroid_y": np.full(shape, np.nan), "circulation": np.full(shape, np.nan),
-               "sense": np.zeros(shape, np.int8), "area": np.full(shape, np.nan)}
+        out = _no_vortices(n)
         count = np.zeros(n, np.int64)
         regions = np.zeros(omega.shape, np.int32)
         for k in range(n):
-            labels, found = ndimage.label(np.nan_to_num(lam[k]) > threshold)
-            if not found:
-                continue
-            index = np.arange(1, found + 1)
-            area = ndimage.sum_labels(np.ones_like(omega[k]), labels, index) * cell
-            keep = index[area >= self.min_area]
-            # the kept regions renumbered 1..m in the frame
-            lookup = np.zeros(found + 1, np.int32)
-            lookup[keep] = np.arange(1, len(keep) + 1)
-            labels = lookup[labels]
-            regions[k] = labels
-            count[k] = len(keep)
-            if not len(keep):
-                continue
-            index = np.arange(1, len(keep) + 1)
-            w = np.abs(omega[k])
-            gamma = ndimage.sum_labels(omega[k], labels, index) * cell
-            size = ndimage.sum_labels(np.ones_like(w), labels, index) * cell
-            weight = ndimage.sum_labels(w, labels, index)
-            cx = ndimage.sum_labels(w * X, labels, index) / weight
-            cy = ndimage.sum_labels(w * Y, labels, index) / weight
-            for t, mask in enumerate(near):
-                hits = np.unique(labels[mask & (labels > 0)])
-                if not len(hits):
-                    continue
-                best = hits[np.argmax(np.abs(gamma[hits - 1]))] - 1
-                out["present"][k, t] = True
-                out["centroid_x"][k, t], out["centroid_y"][k, t] = cx[best], cy[best]
-                out["circulation"][k, t] = gamma[best]
-                out["sense"][k, t] = np.sign(gamma[best])
-                out["area"][k, t] = size[best]
+            regions[k], count[k] = _vortex_regions(lam[k], threshold, self.min_area, dx * dy)
+            if count[k]:
+                _at_tips(out, k, regions[k], count[k], omega[k], (X, Y), near, dx * dy)
         return VortexResult(time=time, **out, fraction=out["present"].mean(axis=0),
                             count=count, tip_x=tips[:, 0].copy(), tip_y=tips[:, 1].copy(),
                             threshold=float(threshold), x=x, y=y, vorticity=omega,
                             regions=regions, search_radius=self.search_radius)
+
+
+def _no_vortices(n: int) -> dict[str, np.ndarray]:
+    """The per-tip arrays of VortexResult for n frames, (n, 2) each, with no vortex
+    anywhere: present False, sense 0, centroids [m], circulation [m^2/s] and area [m^2]
+    NaN."""
+    shape = (n, len(TIPS))
+    return {"present": np.zeros(shape, bool), "centroid_x": np.full(shape, np.nan),
+            "centroid_y": np.full(shape, np.nan), "circulation": np.full(shape, np.nan),
+            "sense": np.zeros(shape, np.int8), "area": np.full(shape, np.nan)}
+
+
+def _vortex_regions(lam, threshold: float, min_area: float, cell: float):
+    """(labels, m) of one frame: the connected regions (4-connected nodes) where
+    lambda_ci, lam (ny, nx) [1/s], exceeds threshold [1/s], those of at least min_area
+    [m^2] (cell: one node's area [m^2]) kept and numbered 1..m in labels (ny, nx) (0
+    outside)."""
+    from scipy import ndimage  # local: scipy.ndimage is slow to import
+
+    labels, found = ndimage.label(np.nan_to_num(lam) > threshold)
+    if not found:
+        return labels, 0
+    index = np.arange(1, found + 1)
+    area = ndimage.sum_labels(np.ones_like(lam), labels, index) * cell
+    keep = index[area >= min_area]
+    # the kept regions renumbered 1..m in the frame
+    lookup = np.zeros(found + 1, np.int32)
+    lookup[keep] = np.arange(1, len(keep) + 1)
+    return lookup[labels], len(keep)
+
+
+def _at_tips(out, k: int, labels, m: int, omega, grid, near, cell: float) -> None:
+    """Row k of out (`_no_vortices`): at each tip, of the m regions of labels (ny, nx)
+    with a node in its search circle (near: a (ny, nx) mask per tip), the one of largest
+    |circulation|: its |omega|-weighted centroid [m] (grid: X, Y (ny, nx) [m]),
+    circulation [m^2/s] (omega (ny, nx) [1/s] times the cell area [m^2]), sense and
+    area [m^2]."""
+    from scipy import ndimage  # local: scipy.ndimage is slow to import
+
+    X, Y = grid
+    index = np.arange(1, m + 1)
+    w = np.abs(omega)
+    gamma = ndimage.sum_labels(omega, labels, index) * cell
+    size = ndimage.sum_labels(np.ones_like(w), labels, index) * cell
+    weight = ndimage.sum_labels(w, labels, index)
+    cx = ndimage.sum_labels(w * X, labels, index) / weight
+    cy = ndimage.sum_labels(w * Y, labels, index) / weight
+    for t, mask in enumerate(near):
+        hits = np.unique(labels[mask & (labels > 0)])
+        if not len(hits):
+            continue
+        best = hits[np.argmax(np.abs(gamma[hits - 1]))] - 1
+        out["present"][k, t] = True
+        out["centroid_x"][k, t], out["centroid_y"][k, t] = cx[best], cy[best]
+        out["circulation"][k, t] = gamma[best]
+        out["sense"][k, t] = np.sign(gamma[best])
+        out["area"][k, t] = size[best]

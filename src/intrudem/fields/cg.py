@@ -1,17 +1,21 @@
-"""Coarse graining (MODEL.md 8): continuum fields from disk data, as xarray Datasets.
+"""Coarse graining (docs/coarse-graining.md; docs/model.md#coarse-graining): continuum
+fields from disk data, as xarray Datasets.
 
     cg = CoarseGraining(d_mean=3e-3, domain=(0.0, 0.1, 0.0, 0.16))
     ds = cg.compute(position, velocity, diameter, density=2500.0)
 
 Fields on the grid (dims y, x, coordinates in metres): density rho = sum m_i G [kg/m^2]
-(m_i = rho_s pi d_i^2 / 4, the mass of a disk of unit depth, MODEL.md 2), solid_fraction
-phi [-], momentum p [kg/(m s)], velocity V = p / rho [m/s] (NaN where rho is zero), speed
-|V| [m/s], v_star = |V| / V_intruder, and with a contact table the kinetic, contact and
-total stress tensors [N/m] (compression positive; Weinhart et al. 2016).
+(m_i = rho_s pi d_i^2 / 4, the mass of a disk of unit depth, docs/model.md#particles),
+solid_fraction phi [-], momentum p [kg/(m s)], velocity V = p / rho [m/s] (NaN where rho
+is zero), speed |V| [m/s], v_star = |V| / V_intruder, and with a contact table the
+kinetic, contact and total stress tensors [N/m] (compression positive; Weinhart et al.
+2016).
 """
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -89,14 +93,23 @@ class CoarseGraining:
         centre, needed for frame='intruder'; for frame='body' (x, y, vx, vy, angle,
         omega) [m, m/s, rad, rad/s] of its reference point; intruder_speed [m/s] for
         v_star (default |v| of the intruder, if given)."""
-        import xarray as xr
+        pos, vel, d = _checked_disks(position, velocity, diameter)
+        pos, vel, contacts, shift, intruder = self._to_frame(pos, vel, contacts, intruder)
+        out = self._spread_disks(pos, vel, d, density, second=contacts is not None)
+        ref = intruder_speed
+        if ref is None and intruder is not None:
+            ref = math.hypot(intruder[2], intruder[3])
+        data = _flow_fields(out, ref)
+        if contacts is not None:
+            data.update(self._stresses(out, data, pos, contacts, shift))
+        return self._dataset(data, ref)
 
-        pos = np.ascontiguousarray(position, dtype=float)
-        vel = np.ascontiguousarray(velocity, dtype=float)
-        d = np.asarray(diameter, dtype=float)
-        if pos.ndim != 2 or pos.shape[1] != 2 or vel.shape != pos.shape or d.shape != (len(pos),):
-            raise IntrudemError("coarse graining: position and velocity must be (N, 2) and "
-                                "diameter (N,)")
+    def _to_frame(self, pos, vel, contacts, intruder):
+        """(pos, vel, contacts, shift, intruder) in the frame of `frame`: positions (N,
+        2) [m] and velocities (N, 2) [m/s] relative to the intruder (shift (2,) [m], its
+        centre, is subtracted from the contact points too) or, for 'body', turned with
+        the body (contacts turned alike, intruder None: v_star relative to
+        intruder_speed only)."""
         shift = np.zeros(2)
         if self.frame == "intruder":
             if intruder is None:
@@ -117,40 +130,51 @@ class CoarseGraining:
             if contacts is not None:  # the same turn for the branch vectors and forces
                 contacts = _TurnedContacts(contacts, (x0, y0), turn)
             intruder = None  # v_star is relative to intruder_speed only
+        return pos, vel, contacts, shift, intruder
+
+    def _spread_disks(self, pos, vel, d, density: float, *, second: bool) -> np.ndarray:
+        """(4, ny, nx), or (7, ny, nx) with the second moments: the sums over the disks
+        (positions pos (N, 2) [m], velocities vel (N, 2) [m/s], diameters d (N,) [m],
+        grains of `density` [kg/m^3]) of m G [kg/m^2], m vx G, m vy G [kg/(m s)], area G
+        [1] and, if second, m vx vx G, m vx vy G, m vy vy G [N/m]."""
         area = 0.25 * math.pi * d ** 2
         m = density * area
         vx, vy = vel[:, 0], vel[:, 1]
         columns = [m, m * vx, m * vy, area]
-        if contacts is not None:  # the second moments, for the kinetic stress
+        if second:  # the second moments, for the kinetic stress
             columns += [m * vx * vx, m * vx * vy, m * vy * vy]
         weights = np.column_stack(columns)
-        shape = (len(self.y), len(self.x))
-        out = np.zeros((len(columns), *shape))
+        out = np.zeros((len(columns), len(self.y), len(self.x)))
         spread(pos, weights, self.x[0], self.y[0], self.dx, self.w, self.cutoff, out)
-        rho, px, py, phi = out[:4]
-        matter = rho > 0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ux = np.where(matter, px / rho, np.nan)
-            uy = np.where(matter, py / rho, np.nan)
-        speed = np.hypot(ux, uy)
-        ref = intruder_speed
-        if ref is None and intruder is not None:
-            ref = math.hypot(intruder[2], intruder[3])
-        v_star = speed / ref if ref else np.full(shape, np.nan)
-        data = {"density": rho, "solid_fraction": phi, "momentum_x": px, "momentum_y": py,
-                "velocity_x": ux, "velocity_y": uy, "speed": speed, "v_star": v_star}
-        if contacts is not None:
-            # kinetic stress sum m v'v' G = sum m v v G - p p / rho (v' = v - V(r))
-            mvxx, mvxy, mvyy = out[4:]
-            kin = {"xx": mvxx - np.where(matter, px * ux, 0.0),
-                   "xy": mvxy - np.where(matter, px * uy, 0.0),
-                   "yy": mvyy - np.where(matter, py * uy, 0.0)}
-            kin["yx"] = kin["xy"].copy()  # symmetric, but its own array
-            con = self._contact_stress(pos, contacts, shift, shape)
-            for c in COMPONENTS:
-                data[f"stress_kinetic_{c}"] = kin[c]
-                data[f"stress_contact_{c}"] = con[c]
-                data[f"stress_{c}"] = kin[c] + con[c]
+        return out
+
+    def _stresses(self, out, data, pos, contacts, shift) -> dict[str, np.ndarray]:
+        """The kinetic, contact and total stress tensors (ny, nx) [N/m], by component:
+        the kinetic one from the moments `out` (`_spread_disks` with second moments) and
+        the velocity of `data`, sum m v'v' G = sum m v v G - p p / rho (v' = v - V(r)),
+        the contact one from `_contact_stress`."""
+        px, py = out[1], out[2]
+        matter = out[0] > 0
+        ux, uy = data["velocity_x"], data["velocity_y"]
+        mvxx, mvxy, mvyy = out[4:]
+        kin = {"xx": mvxx - np.where(matter, px * ux, 0.0),
+               "xy": mvxy - np.where(matter, px * uy, 0.0),
+               "yy": mvyy - np.where(matter, py * uy, 0.0)}
+        kin["yx"] = kin["xy"].copy()  # symmetric, but its own array
+        con = self._contact_stress(pos, contacts, shift, out.shape[1:])
+        fields = {}
+        for c in COMPONENTS:
+            fields[f"stress_kinetic_{c}"] = kin[c]
+            fields[f"stress_contact_{c}"] = con[c]
+            fields[f"stress_{c}"] = kin[c] + con[c]
+        return fields
+
+    def _dataset(self, data: dict, ref):
+        """The fields `data` (ny, nx) as an xarray.Dataset on the grid x, y [m], with
+        the kernel, the reference speed ref [m/s] (None or 0: NaN) and the conventions
+        as attributes."""
+        import xarray as xr  # local: xarray (with pandas) is slow to import
+
         ds = xr.Dataset({k: (("y", "x"), v, {"units": _UNITS[k]}) for k, v in data.items()},
                         coords={"x": ("x", self.x, {"units": "m"}),
                                 "y": ("y", self.y, {"units": "m"})})
@@ -181,6 +205,34 @@ class CoarseGraining:
         spread(np.ascontiguousarray(points), np.ascontiguousarray(weights), self.x[0],
                self.y[0], self.dx, self.w, self.cutoff, out)
         return dict(zip(COMPONENTS, out))
+
+
+def _checked_disks(position, velocity, diameter):
+    """position, velocity (N, 2) [m], [m/s] as contiguous float arrays and diameter
+    (N,) [m] as floats; IntrudemError for other shapes."""
+    pos = np.ascontiguousarray(position, dtype=float)
+    vel = np.ascontiguousarray(velocity, dtype=float)
+    d = np.asarray(diameter, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] != 2 or vel.shape != pos.shape or d.shape != (len(pos),):
+        raise IntrudemError("coarse graining: position and velocity must be (N, 2) and "
+                            "diameter (N,)")
+    return pos, vel, d
+
+
+def _flow_fields(out, ref) -> dict[str, np.ndarray]:
+    """density [kg/m^2], solid_fraction [1], momentum [kg/(m s)], velocity [m/s] (NaN
+    where there is no matter), speed [m/s] and v_star [1] = speed / ref (ref [m/s]; NaN
+    without one), each (ny, nx), from the first four moments of `out`
+    (`CoarseGraining._spread_disks`)."""
+    rho, px, py, phi = out[:4]
+    matter = rho > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ux = np.where(matter, px / rho, np.nan)
+        uy = np.where(matter, py / rho, np.nan)
+    speed = np.hypot(ux, uy)
+    v_star = speed / ref if ref else np.full(rho.shape, np.nan)
+    return {"density": rho, "solid_fraction": phi, "momentum_x": px, "momentum_y": py,
+            "velocity_x": ux, "velocity_y": uy, "speed": speed, "v_star": v_star}
 
 
 class _TurnedContacts:
@@ -220,10 +272,7 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     time (what PIV of that pair measures; `Run.pair`; no stresses, frames are the pairs'
     first). Frames are done in parallel on `workers` threads (default: all cores; the
     kernel releases the GIL). progress(done, total) is called after each frame."""
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    import xarray as xr
+    import xarray as xr  # local: xarray (with pandas) is slow to import
 
     if velocity not in ("instant", "pair"):
         raise IntrudemError(f"coarse graining: velocity must be 'instant' or 'pair', got "
@@ -269,16 +318,24 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     ds = xr.concat(out, dim="time")
     ds.time.attrs["units"] = "s"
     if average:
-        means = {name: ("time", [float(ds[name].mean())], ds[name].attrs)
-                 for name in ("intruder_height", "intruder_velocity_x", "intruder_velocity_y",
-                              "intruder_angle") if name in ds.coords}
-        mean_time = float(ds.time.mean())
-        ds = ds.mean("time", keep_attrs=True).expand_dims(time=[mean_time])
-        ds = ds.assign_coords(means)
-        ds.time.attrs["units"] = "s"
-        ds.attrs["averaged_frames"] = len(frames)
+        ds = _frame_mean(ds, len(frames))
     ds.attrs["source"] = str(run.path)
     ds.attrs["frames"] = np.asarray(frames, dtype=np.int64)
     ds.attrs["velocity"] = ("pair: displacement from frame k to k + 1 over the interval, "
                             "at the middle time" if pairs else "instant: at each frame")
+    return ds
+
+
+def _frame_mean(ds, n: int):
+    """The mean of fields ds (time, y, x) over their n frames, as one time, the mean time
+    [s], with the intruder's coordinates (height [m], velocity [m/s], angle [rad])
+    averaged too."""
+    means = {name: ("time", [float(ds[name].mean())], ds[name].attrs)
+             for name in ("intruder_height", "intruder_velocity_x", "intruder_velocity_y",
+                          "intruder_angle") if name in ds.coords}
+    mean_time = float(ds.time.mean())
+    ds = ds.mean("time", keep_attrs=True).expand_dims(time=[mean_time])
+    ds = ds.assign_coords(means)
+    ds.time.attrs["units"] = "s"
+    ds.attrs["averaged_frames"] = n
     return ds

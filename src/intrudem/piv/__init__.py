@@ -1,5 +1,5 @@
 """PIV on image sequences (OpenPIV), a synthetic camera for simulations, and the
-comparison of PIV with coarse-grained fields (MODEL.md 7)."""
+comparison of PIV with coarse-grained fields (docs/piv.md; docs/model.md#piv)."""
 from .camera import Camera, render_run
 from .process import PIV, image_files, read_image
 

@@ -1,6 +1,6 @@
 """A synthetic camera: grayscale images of a simulation's beads as the experiment's camera
-sees them through the front wall (MODEL.md 7), so that the PIV chain can be run on a flow
-whose true velocities are known.
+sees them through the front wall (docs/piv.md, "The synthetic camera"), so that the PIV
+chain can be run on a flow whose true velocities are known.
 
     cam = Camera(scale=35 / 3e-3)                 # 35 px per 3 mm bead
     img = cam.image(position, diameter, corner=(0.0, 0.02), index=0)
@@ -18,11 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
+from ..io.files import replacing
 from ..kernels.render import draw_beads
+from .process import box_mask, image_shape
 
 CAMERA_FILE = "camera.json"  # the geometry and timing of a rendered sequence
 IMAGE_SIZE = (1392, 1024)    # the paper's camera, (width, height) [px]
-PX_PER_D = 35.0              # pixels per mean bead diameter (MODEL.md 7)
+PX_PER_D = 35.0              # pixels per mean bead diameter (docs/model.md#piv)
 
 
 class Camera:
@@ -128,9 +130,7 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
     (scale, frame interval, camera velocity, the intruder's pixel box as a mask, a region
     of interest inside the walls and below the free surface) to out_dir, which must not
     hold images yet. Returns the camera.json content."""
-    import imageio.v3 as iio
-
-    from ..io.files import replacing
+    import imageio.v3 as iio  # local: imageio is slow to import, and only images need it
 
     cfg = run.config
     frames = list(range(run.n_frames) if frames is None else frames)
@@ -222,8 +222,6 @@ def piv_settings_from_camera(meta: dict, files, shape: tuple[int, int]) -> dict:
     intruder_speed [m/s], the camera's mean velocity over each pair [m/s] and, when the
     file gives them, roi and mask [px]. IntrudemError when the images are not its
     frames."""
-    from .process import box_mask
-
     names = [f["file"] for f in meta["frames"]]
     if [Path(p).name for p in files] != names:
         folder = Path(files[0]).parent if len(files) else Path(".")
@@ -245,6 +243,32 @@ def piv_settings_from_camera(meta: dict, files, shape: tuple[int, int]) -> dict:
         raise IntrudemError(f"{CAMERA_FILE}: not a camera file written by intrudem render "
                             f"({err})") from None
     return kw
+
+
+def piv_defaults(files, meta: dict | None) -> tuple[dict, tuple[int, int]]:
+    """(kw, shape): the PIV keyword arguments for the images `files` before any given
+    on the command line, dt 0.05 s and a still camera overridden by camera.json's (meta,
+    from `read_camera`; None: none; `piv_settings_from_camera`), and the images'
+    (rows, columns) [px], read from the first file's header."""
+    shape = image_shape(files[0])
+    kw = {"dt": 0.05, "camera_velocity": (0.0, 0.0)}
+    if meta:
+        kw.update(piv_settings_from_camera(meta, files, shape))
+    return kw, shape
+
+
+def piv_of_folder(piv, files, folder, meta: dict | None = None, *,
+                  workers: int | None = None, progress=None):
+    """`PIV.compute` of the images `files` of `folder` (workers and progress as there),
+    with the attribute source = folder and, given camera.json's meta (`read_camera`),
+    the intruder's heights [m] and the run and frames the images show
+    (`camera_source`)."""
+    ds = piv.compute(files, workers=workers, progress=progress,
+                     intruder_height=intruder_heights(meta) if meta else None)
+    ds.attrs["source"] = str(folder)
+    if meta:  # the run and frames the images show: compare coarse-grains the same pairs
+        ds.attrs.update(camera_source(meta))
+    return ds
 
 
 def camera_source(meta: dict) -> dict:

@@ -9,26 +9,32 @@ intruder frame its intruder velocity. Their coordinates must then mean the same 
 for a camera that follows the intruder, PIV coordinates from the intruder's centre (the
 synthetic camera's origin) and coarse graining in the intruder frame (checked: the
 camera's velocity must be the intruder's); for a fixed camera, coarse graining in the lab
-frame, with the PIV origin at the lab origin (refused the other way round). v* = |V| / V_intruder on both, with the coarse-grained dataset's V_intruder.
+frame, with the PIV origin at the lab origin (refused the other way round). v* = |V| /
+V_intruder on both, with the coarse-grained dataset's V_intruder.
 """
 from __future__ import annotations
 
+import json
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 from ..analysis.bins import PHASES
+from ..analysis.drag import DragEvents, label_phases
 from ..analysis.zones import THRESHOLDS, ZONES, zone_masks, zone_thresholds
 from ..errors import IntrudemError, check_positive, is_positive
+from ..fields.cg import CoarseGraining, default_domain, fields_from_run
+from ..io.files import replacing
+from ..io.netcdf import write_netcdf
+from ..plots.piv import plot_comparison
 
 
 def phases_of_run(run, drag=None):
     """A phase_of for Comparison.compute: the loading / rupture / quiet phase of any
     time [s] of `run` (an open run file), from its drag force's events (analysis
     DragEvents, default parameters unless `drag` is given; label_phases)."""
-    from ..analysis import DragEvents, label_phases
-
     ts = run.timeseries
     result = (drag or DragEvents()).compute(
         np.asarray(ts["intruder_height"]), np.asarray(ts["drag_force"]),
@@ -94,8 +100,6 @@ def fields_for_piv(piv, whole, velocity: str = "pair", *, w=None, dx=None,
     'pair' coarse-grains each image pair's displacements over its interval, at its
     middle time (what PIV measures); 'instant' the velocities at the frames. No
     stresses."""
-    from ..fields.cg import CoarseGraining, default_domain, fields_from_run
-
     if velocity not in ("pair", "instant"):
         raise IntrudemError(f"compare: velocity must be 'pair' or 'instant', got "
                             f"{velocity!r}")
@@ -116,7 +120,7 @@ def non_affine(position, displacement, sigma: float, box=None) -> float:
     Falk and Langer's D2_min), taken at the bead and scaled by the fit's own noise: zero
     for any linear field, j for independent jitters of s.d. j. Beads with under three
     neighbours are left out."""
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # local: scipy.spatial is slow to import
 
     tree = cKDTree(position)
     near = tree.sparse_distance_matrix(tree, 3 * sigma, output_type="coo_matrix")
@@ -228,7 +232,8 @@ class Comparison:
     """Resamples a PIV and a coarse-grained dataset onto a common grid over their common
     region and measures their agreement in v*.
 
-    thresholds (low, high): the v* zones < low, low-high and > high (MODEL.md 9);
+    thresholds (low, high): the v* zones < low, low-high and > high (docs/analysis.md,
+    "Mobility zones");
     spacing [m]: of the common grid (default the coarser of the two grids)."""
 
     def __init__(self, thresholds: tuple[float, float] = THRESHOLDS,
@@ -248,36 +253,31 @@ class Comparison:
         x) point, the same for the time-mean maps under time_mean, the RMS per time, the
         grid and times used; with phase_of (times (T,) [s] -> labels (T,), e.g.
         `phases_of_run`), the same per phase under by_phase, with each time's phase;
-        common an xarray.Dataset on the
-        common grid with speed_piv, speed_cg [m/s], v_star_piv, v_star_cg [1] and
-        difference = v_star_piv - v_star_cg, dims (time, y, x)."""
-        import xarray as xr
-
-        for name, ds in (("PIV", piv), ("CG", cg)):
-            missing = [v for v in ("velocity_x", "velocity_y") if v not in ds]
-            if missing or "x" not in ds.dims or "y" not in ds.dims:
-                raise IntrudemError(f"{name} dataset: needs velocity_x, velocity_y on (y, x)")
-        if cg.attrs.get("frame") == "lab" and _moving_camera(piv):
-            raise IntrudemError("the PIV camera moves but the coarse-grained fields are in "
-                                "the lab frame; coarse-grain in the intruder frame "
-                                "(intrudem cg RUN --frame intruder)")
-        ref = cg.attrs.get("intruder_speed")
-        if not is_positive(ref):
-            ref = piv.attrs.get("intruder_speed")
-        if not is_positive(ref):
-            raise IntrudemError("compare: neither dataset gives the intruder speed for v*")
-        ref = float(ref)
+        common an xarray.Dataset on the common grid with speed_piv, speed_cg [m/s],
+        v_star_piv, v_star_cg [1] and difference = v_star_piv - v_star_cg, dims (time,
+        y, x)."""
+        _check_datasets(piv, cg)
+        ref = _reference_speed(piv, cg)
         # velocities, not speeds, are interpolated and averaged: a PIV vector is a mean
         # displacement over its pair, and |mean v| is not the mean of |v|
-        vel = {}
-        for k, ds in (("piv", piv), ("cg", cg)):
-            vx, vy = lab_velocity(ds, k)
-            v = xr.Dataset({"vx": vx, "vy": vy})
-            v = v.transpose(*[d for d in ("time", "y", "x") if d in ds.dims])
-            vel[k] = v if "time" in ds.dims else v.expand_dims(time=[0.0])
+        vel = {"piv": _lab_fields(piv, "piv"), "cg": _lab_fields(cg, "cg")}
         if cg.attrs.get("frame") == "intruder":
             self._check_camera_follows(piv, cg, ref)
         vel, times = self._align_times(vel["piv"], vel["cg"])
+        gx, gy, h = self._common_grid(piv, cg)
+        grid = {k: _resample(v, {"x": gx, "y": gy}, h) for k, v in vel.items()}
+        speed = {k: np.hypot(v.vx.values, v.vy.values) for k, v in grid.items()}
+        v_star = {k: s / ref for k, s in speed.items()}
+        if not (np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])).any():
+            raise IntrudemError("compare: no grid point where both fields are defined")
+        metrics = {**self._agreements(v_star, grid, times, ref, phase_of),
+                   **self._record(piv, cg, times, ref, (gx, gy, h))}
+        return metrics, _common_dataset(speed, v_star, times, gx, gy, ref, self.thresholds)
+
+    def _common_grid(self, piv, cg):
+        """(gx (nx,), gy (ny,), h) [m]: the common grid over the region both datasets
+        cover, of spacing h (`spacing`, default the coarsest of the two grids' spacings);
+        IntrudemError where they do not overlap."""
         x0 = max(float(piv.x.min()), float(cg.x.min()))
         x1 = min(float(piv.x.max()), float(cg.x.max()))
         y0 = max(float(piv.y.min()), float(cg.y.min()))
@@ -292,46 +292,38 @@ class Comparison:
         # clipped: a node a rounding error beyond the common region would read NaN
         gx = np.minimum(x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1), x1)
         gy = np.minimum(y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1), y1)
-        grid = {k: _resample(v, {"x": gx, "y": gy}, h) for k, v in vel.items()}
-        on = {k: np.hypot(v.vx.values, v.vy.values) for k, v in grid.items()}
-        v_star = {k: s / ref for k, s in on.items()}
+        return gx, gy, h
+
+    def _agreements(self, v_star, grid, times, ref: float, phase_of) -> dict:
+        """The metrics of agreement: over every point, of the time-mean maps (time_mean),
+        per phase (with phase_of, as for `compute`) and the RMS difference per time.
+        v_star {"piv", "cg"}: (T, ny, nx) [1]; grid: their velocities vx, vy [m/s] on
+        the common grid; times (T,) [s]; ref: the intruder speed [m/s]."""
         both = np.isfinite(v_star["piv"]) & np.isfinite(v_star["cg"])
-        if not both.any():
-            raise IntrudemError("compare: no grid point where both fields are defined")
         per_time = [self.agreement(v_star["piv"][k], v_star["cg"][k])["rms_v_star_difference"]
                     if both[k].any() else None for k in range(len(times))]
-        with np.errstate(invalid="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
-            mean = {k: np.hypot(np.nanmean(v.vx.values, axis=0),
-                                np.nanmean(v.vy.values, axis=0)) / ref
-                    for k, v in grid.items()}
-        metrics = {
+        mean = _mean_v_star(grid, ref)
+        return {
             **self.agreement(v_star["piv"], v_star["cg"]),
             "time_mean": self.agreement(mean["piv"], mean["cg"]),
             **(self._by_phase(phase_of(np.asarray(times)), v_star, grid, ref)
                if phase_of is not None else {}),
-            "rms_v_star_difference_per_time": per_time,
+            "rms_v_star_difference_per_time": per_time}
+
+    def _record(self, piv, cg, times, ref: float, grid) -> dict:
+        """The metrics' record of what was compared: the thresholds, the intruder speed
+        ref [m/s], the times [s], the common grid (gx (nx,), gy (ny,), h) [m] and the
+        datasets' frames."""
+        gx, gy, h = grid
+        return {
             "thresholds": list(self.thresholds), "intruder_speed [m/s]": ref,
             "times [s]": [float(t) for t in times],
-            "grid": {"x0 [m]": x0, "x1 [m]": float(gx[-1]), "y0 [m]": y0,
-                     "y1 [m]": float(gy[-1]), "spacing [m]": h, "nx": len(gx),
-                     "ny": len(gy)},
+            "grid": {"x0 [m]": float(gx[0]), "x1 [m]": float(gx[-1]),
+                     "y0 [m]": float(gy[0]), "y1 [m]": float(gy[-1]), "spacing [m]": h,
+                     "nx": len(gx), "ny": len(gy)},
             "frames": {"piv": piv.attrs.get("frame"), "cg": cg.attrs.get("frame"),
                        "velocities_compared_in": "lab"},
         }
-        dims = ("time", "y", "x")
-        common = xr.Dataset(
-            {"speed_piv": (dims, on["piv"], {"units": "m/s"}),
-             "speed_cg": (dims, on["cg"], {"units": "m/s"}),
-             "v_star_piv": (dims, v_star["piv"], {"units": "1"}),
-             "v_star_cg": (dims, v_star["cg"], {"units": "1"}),
-             "difference": (dims, v_star["piv"] - v_star["cg"],
-                            {"units": "1", "long_name": "v*_PIV - v*_CG"})},
-            coords={"time": ("time", np.asarray(times), {"units": "s"}),
-                    "y": ("y", gy, {"units": "m"}), "x": ("x", gx, {"units": "m"})},
-            attrs={"intruder_speed": ref, "thresholds": np.array(self.thresholds),
-                   "velocity_frame": "lab", "lengths_units": "m"})
-        return metrics, common
 
     def agreement(self, a: np.ndarray, b: np.ndarray) -> dict:
         """Agreement of two v* arrays of one shape over the points where both are
@@ -390,11 +382,7 @@ class Comparison:
             if not pick.any():
                 out[phase] = {"pairs": 0}
                 continue
-            with np.errstate(invalid="ignore"), warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                mean = {k: np.hypot(np.nanmean(v.vx.values[pick], axis=0),
-                                    np.nanmean(v.vy.values[pick], axis=0)) / ref
-                        for k, v in grid.items()}
+            mean = _mean_v_star(grid, ref, pick)
             out[phase] = {"pairs": int(pick.sum()),
                           **self.agreement(v_star["piv"][pick], v_star["cg"][pick]),
                           "time_mean": self.agreement(mean["piv"], mean["cg"])}
@@ -420,7 +408,73 @@ class Comparison:
         return {"piv": piv, "cg": cg}, [float(t) for t in piv.time.values]
 
 
+def _check_datasets(piv, cg) -> None:
+    """Both datasets have velocity_x, velocity_y on (y, x), and a moving camera's PIV
+    is not compared with lab-frame coarse graining; IntrudemError otherwise."""
+    for name, ds in (("PIV", piv), ("CG", cg)):
+        missing = [v for v in ("velocity_x", "velocity_y") if v not in ds]
+        if missing or "x" not in ds.dims or "y" not in ds.dims:
+            raise IntrudemError(f"{name} dataset: needs velocity_x, velocity_y on (y, x)")
+    if cg.attrs.get("frame") == "lab" and _moving_camera(piv):
+        raise IntrudemError("the PIV camera moves but the coarse-grained fields are in "
+                            "the lab frame; coarse-grain in the intruder frame "
+                            "(intrudem cg RUN --frame intruder)")
+
+
+def _reference_speed(piv, cg) -> float:
+    """V [m/s] of v*: the coarse-grained dataset's intruder_speed, else the PIV one's;
+    IntrudemError when neither gives a positive one."""
+    ref = cg.attrs.get("intruder_speed")
+    if not is_positive(ref):
+        ref = piv.attrs.get("intruder_speed")
+    if not is_positive(ref):
+        raise IntrudemError("compare: neither dataset gives the intruder speed for v*")
+    return float(ref)
+
+
+def _lab_fields(ds, kind: str):
+    """An xarray.Dataset of vx, vy [m/s] in the lab frame (`lab_velocity`) with dims
+    (time, y, x); a dataset without times gets one, time 0."""
+    import xarray as xr  # local: xarray (with pandas) is slow to import
+
+    vx, vy = lab_velocity(ds, kind)
+    v = xr.Dataset({"vx": vx, "vy": vy})
+    v = v.transpose(*[d for d in ("time", "y", "x") if d in ds.dims])
+    return v if "time" in ds.dims else v.expand_dims(time=[0.0])
+
+
+def _mean_v_star(grid, ref: float, pick=slice(None)) -> dict:
+    """{"piv", "cg"}: v* (ny, nx) [1] of the time-mean velocity, |mean V| / ref (ref
+    [m/s]), over the times `pick` (default all) of grid's vx, vy (T, ny, nx) [m/s]."""
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns stay NaN
+        return {k: np.hypot(np.nanmean(v.vx.values[pick], axis=0),
+                            np.nanmean(v.vy.values[pick], axis=0)) / ref
+                for k, v in grid.items()}
+
+
+def _common_dataset(speed, v_star, times, gx, gy, ref: float, thresholds):
+    """The common grid's xarray.Dataset (time, y, x): speed_piv, speed_cg [m/s] and
+    v_star_piv, v_star_cg [1] (from speed, v_star {"piv", "cg"}: (T, ny, nx)) and their
+    difference, at times (T,) [s] on gx (nx,), gy (ny,) [m]; ref [m/s]."""
+    import xarray as xr  # local: xarray (with pandas) is slow to import
+
+    dims = ("time", "y", "x")
+    return xr.Dataset(
+        {"speed_piv": (dims, speed["piv"], {"units": "m/s"}),
+         "speed_cg": (dims, speed["cg"], {"units": "m/s"}),
+         "v_star_piv": (dims, v_star["piv"], {"units": "1"}),
+         "v_star_cg": (dims, v_star["cg"], {"units": "1"}),
+         "difference": (dims, v_star["piv"] - v_star["cg"],
+                        {"units": "1", "long_name": "v*_PIV - v*_CG"})},
+        coords={"time": ("time", np.asarray(times), {"units": "s"}),
+                "y": ("y", gy, {"units": "m"}), "x": ("x", gx, {"units": "m"})},
+        attrs={"intruder_speed": ref, "thresholds": np.array(thresholds),
+               "velocity_frame": "lab", "lengths_units": "m"})
+
+
 def _resample(v, nodes: dict, h: float):
+
     """v on the common grid's nodes {dim: (n,) [m]}: along a dimension whose nodes are
     its own (to 1e-6 of the spacing h) its values as they are, along any other linear
     interpolation. Interpolating at a node that rounding puts a hair off would spread a
@@ -442,13 +496,6 @@ def _spacing(coord) -> float:
 def write_comparison(out, metrics: dict, common) -> list:
     """Write a Comparison's results to the folder `out` (created): metrics.json (atomic),
     common_grid.nc and the speed maps; returns the figure paths."""
-    import json
-    from pathlib import Path
-
-    from ..io.netcdf import write_netcdf
-    from ..io.files import replacing
-    from ..plots.piv import plot_comparison
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with replacing(out / "metrics.json") as tmp:
