@@ -1,7 +1,8 @@
-"""Rigid bodies of several sphero-lines and spring-driven bodies in the engine (issue 16):
-analytic cases (a disk at rest on an inclined plate body, torque balance, a free
-spring-mass oscillator), Newton's third law between the disks and every body, and
-determinism (threads, split runs, state files) with turning and spring-driven bodies."""
+"""Rigid bodies of several sphero-lines and spring-driven bodies in the engine
+(docs/bodies.md): analytic cases (a disk at rest on an inclined plate body, torque
+balance, a free spring-mass oscillator), Newton's third law between the disks and every
+body, and determinism (threads, split runs, state files) with turning and spring-driven
+bodies."""
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ from intrudem import ConstantVelocity, ContactLaw, Particles, Simulation, cell_w
 from intrudem.engine.bodies import cross, disk, plate, tee
 from intrudem.scenarios.deposit import triangular_lattice
 from intrudem.engine.trajectories import Rotating, Superposed
+from intrudem.kernels.layout import B_SUM_X, B_VY, B_Y, W_R, W_VY, W_X, W_Y
 
 
 def law(mu=0.5, e=0.5):
@@ -95,12 +97,12 @@ def test_a_free_spring_mass_body_oscillates_at_sqrt_k_over_m(damping):
     sim.spring_drive("bob", mass=m, stiffness=k, damping=damping,
                      anchor_velocity=(0.0, 0.0), reference=(0.1, 0.1))
     st = sim.state
-    st.body[0, 4] += 1e-3  # the reference point 1 mm above the anchor (B_Y)
-    st.walls[0, 1] += 1e-3
+    st.body[0, B_Y] += 1e-3  # the reference point 1 mm above the anchor
+    st.walls[0, W_Y] += 1e-3
     wd = math.sqrt(k / m - (damping / (2 * m)) ** 2)
     gamma, h = damping / (2 * m), 0.5 * sim.dt
     # leapfrog: the stored velocity is that of the next half step; start it there
-    st.body[0, 6] = st.walls[0, 7] = 1e-3 * math.exp(-gamma * h) * (
+    st.body[0, B_VY] = st.walls[0, W_VY] = 1e-3 * math.exp(-gamma * h) * (
         -wd * math.sin(wd * h) - gamma * math.cos(wd * h))
     period = 2 * math.pi / wd
     steps = int(round(0.6 * period / sim.dt / 100)) * 100
@@ -175,7 +177,7 @@ def test_beds_with_turning_and_spring_bodies_are_deterministic(tmp_path):
     assert np.array_equal(one.position, back.position)
     assert np.array_equal(one.state.walls, back.state.walls)
     # all but the spring forces' sums, which are over different calls
-    assert np.array_equal(one.state.body[:, :17], back.state.body[:, :17])
+    assert np.array_equal(one.state.body[:, :B_SUM_X], back.state.body[:, :B_SUM_X])
     # the plate was pulled up by the spring, the tee turned
     assert one.spring_force("blade", mean=False)[1] > 0.0
     assert one.body_pose("paddle")[2] == pytest.approx(8.0 * one.time, rel=1e-12)
@@ -194,7 +196,7 @@ def test_a_driven_body_is_where_its_pose_motion_puts_it():
         sim.run(n)
         x, y, a = motion(sim.time)
         expect = body.rows((x, y), a)
-        assert np.abs(sim.state.walls[:, 0:6] - expect).max() < 1e-12
+        assert np.abs(sim.state.walls[:, W_X:W_R + 1] - expect).max() < 1e-12
     with pytest.raises(Exception, match="belongs to a driven body"):
         sim.spring_drive("tee", mass=1.0, stiffness=1.0, anchor_velocity=(0, 0))
 

@@ -1,5 +1,5 @@
-"""Sphero-lines that turn about a pivot (issue 16): the kinematics of the turn, a turning
-plate striking a free disk (the contact meets v + omega x r), and the engine's
+"""Sphero-lines that turn about a pivot (docs/bodies.md): the kinematics of the turn, a
+turning plate striking a free disk (the contact meets v + omega x r), and the engine's
 determinism with a turning line in a bed."""
 import math
 
@@ -10,6 +10,7 @@ from intrudem import (ConstantVelocity, ContactLaw, Particles, Simulation, cell_
                       intruder)
 from intrudem.scenarios.deposit import triangular_lattice
 from intrudem.engine.state import EngineState
+from intrudem.kernels.layout import C_REBUILDS
 
 
 def turning_bed(threads, omega=20.0, n=300):
@@ -91,7 +92,7 @@ def test_turning_lines_are_bit_identical_across_threads_splits_and_states(tmp_pa
     b.run(3000)
     for n in (1, 1499, 1500):
         c.run(n)
-    assert a.state.counters[3] > 5  # rebuilds happened, some for the turn
+    assert a.state.counters[C_REBUILDS] > 5  # rebuilds happened, some for the turn
     for x, y, z in zip(state(a), state(b), state(c)):
         assert np.array_equal(x, y) and np.array_equal(x, z)
     with h5py.File(tmp_path / "s.h5", "w") as f:

@@ -10,6 +10,7 @@ import pytest
 from intrudem import (ConstantVelocity, ContactLaw, EngineState, IntrudemError, Particles,
                       Simulation, SimulationError, SpheroLine, cell_walls, intruder)
 from intrudem.engine.state import STATE_ARRAYS
+from intrudem.kernels.layout import C_PAIRS, C_REBUILD, C_REBUILDS
 from intrudem.kernels.contact import spheroline_contact
 from intrudem.scenarios.deposit import triangular_lattice
 
@@ -94,7 +95,7 @@ def test_bit_identical_for_one_and_two_threads():
     a, b = bed(1), bed(2)
     for sim in (a, b):
         sim.run(3000)
-    assert a.state.counters[3] > 5  # several rebuilds happened
+    assert a.state.counters[C_REBUILDS] > 5  # several rebuilds happened
     for x, y in zip(state(a), state(b)):
         assert np.array_equal(x, y)
 
@@ -117,7 +118,7 @@ def test_state_round_trip_keeps_exact_damping():
                    dt_fraction=0.1)
     b = Simulation.from_state(a.snapshot())
     assert b.law == a.law and b.law.exact_restitution
-    assert np.array_equal(a._work["cn_wall"], b._work["cn_wall"])
+    assert np.array_equal(a.work["cn_wall"], b.work["cn_wall"])
 
 
 def test_histories_survive_rebuilds():
@@ -126,7 +127,7 @@ def test_histories_survive_rebuilds():
     a, b = bed(1, skin=1e-6), bed(1, skin=1e-3)
     a.run(2000)
     b.run(2000)
-    assert a.state.counters[3] > 20 * b.state.counters[3]
+    assert a.state.counters[C_REBUILDS] > 20 * b.state.counters[C_REBUILDS]
     for x, y in zip(state(a), state(b)):
         assert np.array_equal(x, y)
 
@@ -139,9 +140,9 @@ def test_list_overflow_mid_run_changes_nothing(threads):
     a, b = bed(1), bed(threads)
     a.run(1)
     b.run(1)
-    npairs = int(b.state.counters[0])
-    b._grow_pairs(npairs, keep=npairs)  # full: the next rebuild with more pairs overflows
-    b.state.counters[2] = 1  # rebuilt at once (same positions: it fits), as after any regrowth
+    npairs = int(b.state.counters[C_PAIRS])
+    b.work.grow_pairs(b.state, npairs, keep=npairs)  # full: the next rebuild overflows
+    b.state.counters[C_REBUILD] = 1  # rebuilt at once (it fits), as after any regrowth
     for sim in (a, b):
         sim.run(3000)
     assert b.state.pair_i.shape[0] > npairs  # it grew, at a rebuild after the first step
@@ -150,9 +151,10 @@ def test_list_overflow_mid_run_changes_nothing(threads):
 
 
 def test_memory_grows_linearly():
-    def nbytes(n):
+    def nbytes(n):  # the state, the derived arrays and the scratch
         sim = bed(1, n=n)
-        return sum(v.nbytes for v in vars(sim).values() if isinstance(v, np.ndarray))
+        arrays = [*vars(sim.state).values(), *sim.work.arrays.values(), sim.work.cross]
+        return sum(v.nbytes for v in arrays if isinstance(v, np.ndarray))
     small, large = nbytes(200), nbytes(1600)
     assert large / small < 8 * 1.1
 
@@ -312,15 +314,15 @@ def test_team_after_a_state_with_grown_lists():
     on a team as on one thread: the team's scratch is sized to the state's lists."""
     a = bed(1)
     a.run(100)
-    n = int(a.state.counters[0])
-    a._grow_pairs(3 * a.state.pair_i.shape[0], keep=n)
-    a.state.counters[2] = 1
+    n = int(a.state.counters[C_PAIRS])
+    a.work.grow_pairs(a.state, 3 * a.state.pair_i.shape[0], keep=n)
+    a.state.counters[C_REBUILD] = 1
     st = a.snapshot()
     b, c = Simulation.from_state(st, threads=1), Simulation.from_state(st, threads=2)
-    assert c._cross.shape[0] >= 2 * c.state.pair_i.shape[0] > 2 * 3 * n
+    assert c.work.cross.shape[0] >= 2 * c.state.pair_i.shape[0] > 2 * 3 * n
     for sim in (b, c):
         sim.run(500)
-    assert c._cross.shape[0] >= 2 * c.state.pair_i.shape[0]
+    assert c.work.cross.shape[0] >= 2 * c.state.pair_i.shape[0]
     for x, y in zip(state(b), state(c)):
         assert np.array_equal(x, y)
 
@@ -399,6 +401,20 @@ def test_state_of_intrudem_0_1_continues_bit_for_bit():
         s.run(600)
     assert np.array_equal(old.position, sim.position)
     assert np.array_equal(old.mean_wall_force("intruder"), sim.mean_wall_force("intruder"))
+
+
+def test_the_state_units_name_every_column_of_the_kernel_layout():
+    """kernels/layout.py names the columns the state's units list (one unit a column)."""
+    from intrudem.kernels import layout
+
+    for name, width in (("walls", layout.N_WALL), ("params", layout.N_PARAMS),
+                        ("body", layout.N_BODY), ("wall_spin", 3)):
+        assert len(STATE_ARRAYS[name].split(",")) == width, name
+    sim = bed(1)
+    assert sim.state.walls.shape[1] == layout.N_WALL
+    assert sim.state.counters.shape == (layout.N_COUNTERS,)
+    assert sim.work.status.shape == (layout.N_STATUS,)
+    assert sim.wall_velocity("intruder") == pytest.approx((0.0, 0.05), abs=1e-12)
 
 
 def test_particles_follow_the_state():

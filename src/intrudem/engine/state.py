@@ -1,4 +1,5 @@
-"""What a system is made of: disks, sphero-lines, the contact law (MODEL.md sections 2-4)."""
+"""What a system is made of: disks, sphero-lines, the contact law (docs/model.md), and
+EngineState, everything a run needs to continue bit for bit."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
+from ..kernels.layout import N_BODY, N_WALL
 
 
 MAX_DT_FRACTION = 0.2  # the largest stable dt / dt_c of the velocity Verlet loop here
@@ -74,7 +76,8 @@ def exact_damping_ratio(restitution: float) -> float:
 
 @dataclass(frozen=True)
 class ContactLaw:
-    """Linear spring-dashpot with Coulomb friction and rolling resistance (MODEL.md 3).
+    """Linear spring-dashpot with Coulomb friction and rolling resistance (docs/model.md,
+    Contact law, Rolling resistance).
 
     kn [N/m] normal stiffness, kt [N/m] tangential stiffness, restitution [-] (sets the
     damping ratio), mu [-] Coulomb friction, kr [N m/rad] rolling stiffness, mu_roll [m]
@@ -120,7 +123,8 @@ class ContactLaw:
     @classmethod
     def from_material(cls, young: float = 64e9, d_mean: float = 3e-3, restitution: float = 0.9,
                       mu: float = 0.5, rolling: bool = True) -> "ContactLaw":
-        """MODEL.md's choices: kn = E d, kt = kn/2, kr = d^2 kn 1e-4, mu_roll = mu d 1e-2."""
+        """docs/model.md's choices: kn = E d, kt = kn/2, kr = d^2 kn 1e-4, mu_roll = mu d
+        1e-2."""
         kn = young * d_mean
         return cls(kn=kn, kt=0.5 * kn, restitution=restitution, mu=mu,
                    kr=d_mean ** 2 * kn * 1e-4 if rolling else 0.0,
@@ -217,7 +221,8 @@ class SpheroLine:
         return (0.5 * (self.p1[0] + self.p2[0]), 0.5 * (self.p1[1] + self.p2[1]))
 
     def row(self) -> np.ndarray:
-        """Kernel row [cx, cy, ux, uy, half_length, R, vx, vy]."""
+        """Kernel row (N_WALL,): [cx, cy, ux, uy, half_length, R, vx, vy] (kernels/layout.py
+        W_*) [m, m, -, -, m, m, m/s, m/s]."""
         dx = self.p2[0] - self.p1[0]
         dy = self.p2[1] - self.p1[1]
         length = math.hypot(dx, dy)
@@ -228,8 +233,8 @@ class SpheroLine:
 
 def intruder(x_centre: float, height: float, length: float = 0.010,
              thickness: float = 0.002, name: str = "intruder") -> SpheroLine:
-    """The horizontal intruder of MODEL.md 4: total length `length` [m] caps included, axis at
-    `height` [m] above the cell bottom."""
+    """The horizontal intruder of docs/model.md (Intruder): total length `length` [m] caps
+    included, axis at `height` [m] above the cell bottom."""
     half = 0.5 * (length - thickness)
     if half < 0:
         raise IntrudemError(f"intruder: length {length} m is shorter than its thickness "
@@ -318,7 +323,7 @@ STATE_ARRAYS = {
     # velocity x, y), their loads at the last step and summed over the steps of the mean
     "walls": "m, m, 1, 1, m, m, m/s, m/s", "wall_force": "N/m, N/m, N",
     "wall_force_sum": "N/m, N/m, N",
-    # kernel parameters (kernels/step.py P_*): dt, gravity, the law, skin, max overlap
+    # kernel parameters (kernels/layout.py P_*): dt, gravity, the law, skin, max overlap
     "params": "s, m/s^2, m/s^2, N/m, N/m, 1, N m/rad, m, 1, m, 1",
     # the disk pair list, its damping coefficients and contact histories
     "pos_build": "m", "pair_i": "1", "pair_j": "1", "pair_cn": "N s/m^2", "istart": "1",
@@ -326,13 +331,13 @@ STATE_ARRAYS = {
     # the disk-sphero-line list and its histories (N, W)
     "wall_build": "m", "wc_p": "1", "wc_w": "1", "wstart": "1", "wall_ft": "N/m",
     "wall_mr": "N", "wall_fn": "N/m",
-    # [pairs, wall candidates, rebuild flag, rebuilds, capacity needed]
+    # [pairs, wall candidates, rebuild flag, rebuilds, capacity needed] (layout.C_*)
     "counters": "1",
     # sphero-lines turning about a pivot (omega, pivot x, y) and the angle each has
     # swept since the last build of the lists
     "wall_spin": "rad/s, m, m", "wall_swept": "rad",
-    # spring-driven rigid bodies (B, 19), columns in kernels/step.py (B_*), and the body
-    # of each sphero-line (W,): b + 1, 0 for none
+    # spring-driven rigid bodies (B, N_BODY), columns in kernels/layout.py (B_*), and
+    # the body of each sphero-line (W,): b + 1, 0 for none
     "body": "kg/m, N/m^2, N s/m^2, m, m, m/s, m/s, m, m, m/s, m/s, 1, 1, N/m, N/m, m, m, "
             "N/m, N/m",
     "wall_body": "1",
@@ -341,7 +346,7 @@ STATE_ARRAYS = {
 # there from the number of sphero-lines)
 ADDED = {"wall_spin": (3, lambda nw: np.zeros((nw, 3))),
          "wall_swept": (3, lambda nw: np.zeros(nw)),
-         "body": (4, lambda nw: np.zeros((0, 19))),
+         "body": (4, lambda nw: np.zeros((0, N_BODY))),
          "wall_body": (4, lambda nw: np.zeros(nw, np.int64))}
 STATE_SCALARS = {"step": "1", "t0": "s", "step0": "1", "dt": "s", "steps_in_mean": "1",
                  "skin": "m", "motion_chunk": "1", "density": "kg/m^3"}
@@ -352,11 +357,12 @@ class EngineState:
     """Everything that makes a Simulation continue bit for bit, and nothing else.
 
     Arrays (STATE_ARRAYS, with units): the disks (N, 2)/(N,), the sphero-line rows
-    (W, 8), loads and turning (W, 3) with the angle swept (W,), the spring-driven bodies
-    (B, 19) and each line's body (W,), the kernel parameters, both neighbour lists with
-    their contact histories, the list counters. Scalars: the step count, the clock (time = t0 +
-    (step - step0) dt [s]), the steps summed in the mean loads, the skin [m], the motion
-    chunk, the density [kg/m^3]. Plus the contact law and the sphero-lines' names.
+    (W, N_WALL), loads and turning (W, 3) with the angle swept (W,), the spring-driven
+    bodies (B, N_BODY) and each line's body (W,), the kernel parameters, both neighbour
+    lists with their contact histories, the list counters (layouts: kernels/layout.py).
+    Scalars: the step count, the clock (`time` = t0 + (step - step0) dt [s]), the steps
+    summed in the mean loads, the skin [m], the motion chunk, the density [kg/m^3]. Plus
+    the contact law and the sphero-lines' names.
     Quantities that follow from these (masses, radii, wall damping) and the kernels'
     scratch are not state. Written and read with a format version (`to_arrays`,
     `from_arrays`)."""
@@ -403,6 +409,11 @@ class EngineState:
     skin: float = 0.0
     motion_chunk: int = 1000
     density: float = 2500.0
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]: t0 + (step - step0) dt."""
+        return self.t0 + (self.step - self.step0) * self.dt
 
     def copy(self) -> "EngineState":
         """A deep copy (the arrays copied)."""
@@ -455,6 +466,6 @@ class EngineState:
         for k in ("t0", "dt", "skin", "density"):
             values[k] = float(values[k])
         n = values["diameter"].shape[0]
-        if values["position"].shape != (n, 2) or values["walls"].shape[1:] != (8,):
+        if values["position"].shape != (n, 2) or values["walls"].shape[1:] != (N_WALL,):
             raise IntrudemError(f"{where}: engine state arrays of inconsistent shapes")
         return cls(**values)

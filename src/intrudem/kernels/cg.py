@@ -1,5 +1,5 @@
 """Coarse-graining kernel: weighted point sources spread on a rectilinear grid with a
-truncated Gaussian (MODEL.md 8). Arrays and scalars only."""
+truncated Gaussian (docs/coarse-graining.md). Arrays and scalars only."""
 import math
 
 import numpy as np

@@ -1,10 +1,13 @@
-"""Contact law and sphero-line geometry for 2D disks (MODEL.md sections 3 and 4).
+"""Contact law and sphero-line geometry for 2D disks (docs/model.md: Contact geometry,
+Contact law, Sphero-lines).
 
-Only arrays and scalars come in; nothing of intrudem is imported here.
+Only arrays and scalars come in; nothing of intrudem outside kernels/ is imported here.
 """
 import math
 
 from numba import njit
+
+from .layout import W_HALF, W_R, W_UX, W_UY, W_X, W_Y
 
 # Fused multiply-add only: no reassociation, NaN and inf keep their meaning, and the
 # same expression rounds the same way in every caller (results stay bit-reproducible).
@@ -64,8 +67,9 @@ def wall_geometry(pos, radius, walls, wc_p, wc_w, overlap, normal):
     for c in range(wc_p.shape[0]):
         p = wc_p[c]
         w = wc_w[c]
-        dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, 0], walls[w, 1],
-                                          walls[w, 2], walls[w, 3], walls[w, 4])
-        overlap[c] = dist - (radius[p] + walls[w, 5])
+        dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, W_X],
+                                          walls[w, W_Y], walls[w, W_UX], walls[w, W_UY],
+                                          walls[w, W_HALF])
+        overlap[c] = dist - (radius[p] + walls[w, W_R])
         normal[c, 0] = nx
         normal[c, 1] = ny

@@ -10,6 +10,8 @@ import math
 from numba import njit
 
 from .contact import spheroline_contact
+from .layout import (C_CANDIDATES, C_NEEDED, C_PAIRS, C_REBUILD, C_REBUILDS, W_HALF, W_R,
+                     W_UX, W_UY, W_X, W_Y)
 
 OK = 0
 PAIR_OVERFLOW = 1
@@ -122,8 +124,8 @@ def transpose_pairs(n, npairs, pair_j, jstart, jpairs):
 def build_wall_candidates(pos, radius, walls, skin, wc_p, wc_w, wstart):
     """Disk-sphero-line pairs closer than r + R + skin, sorted by particle then wall.
 
-    walls: (n_walls, 8) rows [cx, cy, ux, uy, half_length, R, vx, vy]. Returns the count,
-    or minus the count needed on overflow.
+    walls: (W, N_WALL) sphero-line rows (layout.W_*). Returns the count, or minus the
+    count needed on overflow.
     """
     n = pos.shape[0]
     cap = wc_p.shape[0]
@@ -131,9 +133,10 @@ def build_wall_candidates(pos, radius, walls, skin, wc_p, wc_w, wstart):
     for p in range(n):
         wstart[p] = count
         for w in range(walls.shape[0]):
-            dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, 0], walls[w, 1],
-                                              walls[w, 2], walls[w, 3], walls[w, 4])
-            if dist < radius[p] + walls[w, 5] + skin:
+            dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, W_X],
+                                              walls[w, W_Y], walls[w, W_UX], walls[w, W_UY],
+                                              walls[w, W_HALF])
+            if dist < radius[p] + walls[w, W_R] + skin:
                 if count < cap:
                     wc_p[count] = p
                     wc_w[count] = w
@@ -151,12 +154,12 @@ def rebuild(pos, radius, mass, walls, skin, zeta, kn,
             wc_p, wc_w, wstart, pos_build, wall_build, counters):
     """Rebuild both lists at the current positions, carrying pair histories over.
 
-    counters: [n_pairs, n_wall_candidates, rebuild_flag, n_rebuilds, capacity_needed].
-    Returns OK, PAIR_OVERFLOW or WALL_OVERFLOW (counters[4] then holds the size needed and
-    the previous lists are left intact).
+    counters: (N_COUNTERS,) slots layout.C_*. Returns OK, PAIR_OVERFLOW or WALL_OVERFLOW
+    (counters[C_NEEDED] then holds the size needed; on PAIR_OVERFLOW the previous lists
+    are left intact).
     """
     n = pos.shape[0]
-    npairs_old = counters[0]
+    npairs_old = counters[C_PAIRS]
     for k in range(npairs_old):
         old_j[k] = pair_j[k]
         old_ft[k] = pair_ft[k]
@@ -172,11 +175,11 @@ def rebuild(pos, radius, mass, walls, skin, zeta, kn,
             for k in range(istart[p], istart[p + 1]):
                 pair_i[k] = p
                 pair_j[k] = old_j[k]
-        counters[4] = -npairs
+        counters[C_NEEDED] = -npairs
         return PAIR_OVERFLOW
     nwc = build_wall_candidates(pos, radius, walls, skin, wc_p, wc_w, wstart)
     if nwc < 0:
-        counters[4] = -nwc
+        counters[C_NEEDED] = -nwc
         # the pair list is already new: keep it consistent with its histories
         nwc = 0
         status = WALL_OVERFLOW
@@ -207,13 +210,13 @@ def rebuild(pos, radius, mass, walls, skin, zeta, kn,
         pos_build[p, 0] = pos[p, 0]
         pos_build[p, 1] = pos[p, 1]
     for w in range(walls.shape[0]):
-        wall_build[w, 0] = walls[w, 0]
-        wall_build[w, 1] = walls[w, 1]
-    counters[0] = npairs
-    counters[1] = nwc
-    counters[3] += 1
+        wall_build[w, 0] = walls[w, W_X]
+        wall_build[w, 1] = walls[w, W_Y]
+    counters[C_PAIRS] = npairs
+    counters[C_CANDIDATES] = nwc
+    counters[C_REBUILDS] += 1
     if status == OK:
-        counters[2] = 0
+        counters[C_REBUILD] = 0
     return status
 
 

@@ -1,4 +1,5 @@
-"""The n-step velocity-Verlet loop (MODEL.md section 5), one jitted call between records.
+"""The n-step velocity-Verlet loop (docs/model.md, Integration), one jitted call between
+records.
 
 Order inside a step: half kick and drift of the disks, drift of the sphero-lines, disk-disk
 forces, disk-sphero-line forces with gravity and the second half kick, reactions on the
@@ -14,7 +15,7 @@ order. `run_steps_team` is the threaded one: one parallel region for all n steps
 (kernels/sync.py). Each thread owns a range of disk indices and computes the pairs whose
 second member it owns, summing every disk's forces in the serial order (`_pairs_domain`),
 so results are bit-identical for any thread count. Both loops are made of the same phase
-functions.
+functions. The rows and columns of the arrays are named in kernels/layout.py.
 """
 import math
 from collections import namedtuple
@@ -23,12 +24,16 @@ import numpy as np
 from numba import njit, prange
 
 from .contact import FMA, contact_law, spheroline_contact
+from .layout import (B_AVX, B_AVY, B_AX, B_AY, B_C, B_FREE_X, B_FREE_Y, B_FX, B_FY, B_K,
+                     B_MASS, B_OX, B_OY, B_SUM_X, B_SUM_Y, B_VX, B_VY, B_X, B_Y,
+                     C_CANDIDATES, C_PAIRS, C_REBUILD, F_NOT_FINITE, F_PAIR_OVERLAP,
+                     F_REBUILD, F_WALL_OVERLAP, N_FLAGS, P_DT, P_GX, P_GY, P_KN, P_KR,
+                     P_KT, P_MAX_OVERLAP, P_MU, P_MU_ROLL, P_SKIN, P_ZETA, SPIN_OMEGA,
+                     SPIN_PX, SPIN_PY, ST_CODE, ST_DISK, ST_DONE, ST_DRIFTED, ST_PARTNER,
+                     W_HALF, W_R, W_UX, W_UY, W_VX, W_VY, W_X, W_Y)
 from .neighbours import OK, rebuild
 from .sync import SYNC_SIZE, TIMED_OUT, barrier, cycles
 
-# rows of `params`
-P_DT, P_GX, P_GY, P_KN, P_KT, P_MU, P_KR, P_MU_ROLL, P_ZETA, P_SKIN, P_MAX_OVERLAP = range(11)
-N_PARAMS = 11
 # status codes beyond those of neighbours.rebuild
 NOT_FINITE = 3
 PAIR_OVERLAP = 4
@@ -38,7 +43,7 @@ STOP = 48  # row of the sync array: the team leaves the loop
 # the arrays of the loop, in four groups (numba takes named tuples): the disks, the disk
 # pair list with its histories and rebuild scratch, the disk-sphero-line list with the
 # lines and their loads, and the control arrays. A new array is named once here; the
-# engine fills each group by these names (engine.Simulation._groups).
+# engine fills each group by these names (engine/workspace.py).
 Disks = namedtuple("Disks", ("position", "velocity", "spin", "force", "torque", "radius",
                              "mass", "inv_mass", "inv_inertia", "cn_wall"))
 PairList = namedtuple("PairList", (
@@ -50,16 +55,6 @@ WallList = namedtuple("WallList", (
     "wall_fn", "wall_force", "wall_force_sum", "wall_spin", "wall_swept", "body",
     "wall_body"))
 Control = namedtuple("Control", ("params", "counters", "flags", "status"))
-# columns of `body` (B, N_BODY): the spring-driven rigid bodies (issue 16), each made of
-# the sphero-lines w with wall_body[w] = b + 1 (0: a line of no such body). Mass [kg/m];
-# spring stiffness K [N/m^2] and dashpot [N s/m^2]; the reference point [m] and its
-# velocity at the half step [m/s]; the spring's far end (the anchor) [m] and its
-# prescribed velocity [m/s]; free x, free y (1: integrated, 0: moves with the anchor);
-# the spring force at the last step [N/m]; the anchor's offset from the reference point
-# at zero spring force [m]; the spring force summed over the steps of the mean [N/m]
-(B_MASS, B_K, B_C, B_X, B_Y, B_VX, B_VY, B_AX, B_AY, B_AVX, B_AVY, B_FREE_X, B_FREE_Y,
- B_FX, B_FY, B_OX, B_OY, B_SUM_X, B_SUM_Y) = range(19)
-N_BODY = 19
 # indices in the hot loops are made unsigned: numba then skips the wraparound of negative
 # indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
 U = np.uint64
@@ -130,27 +125,27 @@ def _kick_drift(pos, vel, omega, force, torque, inv_mass, inv_inertia, dt):
 def _drift_walls(walls, wall_spin, wall_swept, body, dt):
     """Drift of the sphero-lines: a turning one (wall_spin: omega [rad/s], pivot x, y
     [m]) first turns by omega dt about its pivot, which then moves with it; every line
-    moves with its velocity (walls[:, 6:8], the pivot's for a turning one). A line that
-    does not turn takes the translation alone, with the arithmetic it always had."""
+    moves with its velocity (columns W_VX, W_VY; the pivot's for a turning one). A line
+    that does not turn takes the translation alone, with the arithmetic it always had."""
     for w in range(walls.shape[0]):
-        om = wall_spin[w, 0]
+        om = wall_spin[w, SPIN_OMEGA]
         if om != 0.0:
             a = om * dt
             c = math.cos(a)
             sn = math.sin(a)
-            rx = walls[w, 0] - wall_spin[w, 1]
-            ry = walls[w, 1] - wall_spin[w, 2]
-            walls[w, 0] = wall_spin[w, 1] + (c * rx - sn * ry)
-            walls[w, 1] = wall_spin[w, 2] + (sn * rx + c * ry)
-            ux = walls[w, 2]
-            uy = walls[w, 3]
-            walls[w, 2] = c * ux - sn * uy
-            walls[w, 3] = sn * ux + c * uy
+            rx = walls[w, W_X] - wall_spin[w, SPIN_PX]
+            ry = walls[w, W_Y] - wall_spin[w, SPIN_PY]
+            walls[w, W_X] = wall_spin[w, SPIN_PX] + (c * rx - sn * ry)
+            walls[w, W_Y] = wall_spin[w, SPIN_PY] + (sn * rx + c * ry)
+            ux = walls[w, W_UX]
+            uy = walls[w, W_UY]
+            walls[w, W_UX] = c * ux - sn * uy
+            walls[w, W_UY] = sn * ux + c * uy
             wall_swept[w] += abs(a)
-            wall_spin[w, 1] += dt * walls[w, 6]
-            wall_spin[w, 2] += dt * walls[w, 7]
-        walls[w, 0] += dt * walls[w, 6]
-        walls[w, 1] += dt * walls[w, 7]
+            wall_spin[w, SPIN_PX] += dt * walls[w, W_VX]
+            wall_spin[w, SPIN_PY] += dt * walls[w, W_VY]
+        walls[w, W_X] += dt * walls[w, W_VX]
+        walls[w, W_Y] += dt * walls[w, W_VY]
     for b in range(body.shape[0]):  # a spring-driven body's reference point and anchor
         body[b, B_X] += dt * body[b, B_VX]
         body[b, B_Y] += dt * body[b, B_VY]
@@ -194,8 +189,8 @@ def _spring_bodies(body, wall_body, walls, wall_force, params):
             body[b, B_VY] = body[b, B_AVY]
         for w in range(wall_body.shape[0]):
             if wall_body[w] == b + 1:
-                walls[w, 6] = body[b, B_VX]
-                walls[w, 7] = body[b, B_VY]
+                walls[w, W_VX] = body[b, B_VX]
+                walls[w, W_VY] = body[b, B_VY]
 
 
 @njit(**KW)
@@ -223,7 +218,7 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
             force[j, 1] -= fy
             torque[j] += tj
             if ov:
-                flags[0] = 1
+                flags[F_PAIR_OVERLAP] = 1
 
 
 @njit(**KW)
@@ -356,7 +351,7 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
             force[q, 1] -= fy
             torque[q] += tj
             if ov:
-                flags[0] = 1
+                flags[F_PAIR_OVERLAP] = 1
     _pairs_rows(istart[lo], istart[hi], hi, pos, vel, omega, force, torque, radius, pair_i,
                 pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, flags)
 
@@ -399,9 +394,10 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
         ri = radius[p]
         for c in range(U(wstart[p]), U(wstart[p + ONE])):
             w = U(wc_w[c])
-            dist, nx, ny = spheroline_contact(px, py, walls[w, 0], walls[w, 1],
-                                              walls[w, 2], walls[w, 3], walls[w, 4])
-            overlap = dist - (ri + walls[w, 5])
+            dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
+                                              walls[w, W_UX], walls[w, W_UY],
+                                              walls[w, W_HALF])
+            overlap = dist - (ri + walls[w, W_R])
             if overlap >= 0.0:
                 wall_ft[p, w] = 0.0
                 wall_mr[p, w] = 0.0
@@ -413,12 +409,12 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
             arm = ri + 0.5 * overlap
             # the line's material velocity at the contact point: v + omega x r about
             # its pivot (a line that does not turn: v, the arithmetic it always had)
-            wvx = walls[w, 6]
-            wvy = walls[w, 7]
+            wvx = walls[w, W_VX]
+            wvy = walls[w, W_VY]
             if turning:  # fixed for the call: the common loop never reads wall_spin
-                om_w = wall_spin[w, 0]
-                wvx -= om_w * (py - arm * ny - wall_spin[w, 2])
-                wvy += om_w * (px - arm * nx - wall_spin[w, 1])
+                om_w = wall_spin[w, SPIN_OMEGA]
+                wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
+                wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
             dvx = vx - wvx
             dvy = vy - wvy
             vn = dvx * nx + dvy * ny
@@ -434,13 +430,13 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
             fy += cfy
             tq += mr - arm * ft
             # reaction on the sphero-line; its torque is about the line's centre
-            lx = px - arm * nx - walls[w, 0]
-            ly = py - arm * ny - walls[w, 1]
+            lx = px - arm * nx - walls[w, W_X]
+            ly = py - arm * ny - walls[w, W_Y]
             wc_buf[c, 0] = -cfx
             wc_buf[c, 1] = -cfy
             wc_buf[c, 2] = -(lx * cfy - ly * cfx) - mr
             if -overlap > max_overlap * 2.0 * ri:
-                flags[1] = 1
+                flags[F_WALL_OVERLAP] = 1
         m = mass[p]
         fx += m * gx
         fy += m * gy
@@ -456,7 +452,7 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
         vel[p, 1] = vy
         omega[p] = om
         if not math.isfinite(vx + vy + px + py):  # a NaN or inf anywhere spoils the sum
-            flags[2] = 1
+            flags[F_NOT_FINITE] = 1
         # the next step's half kick and drift, predicted for the rebuild test and, with
         # `fuse`, done: the arithmetic of _kick_drift on the values just stored
         nvx = vx + half * fx * inv_mass[p]
@@ -466,7 +462,7 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
         dqx = qx - pos_build[p, 0]
         dqy = qy - pos_build[p, 1]
         if dqx * dqx + dqy * dqy > lim2:
-            flags[3] = 1
+            flags[F_REBUILD] = 1
         if fuse:
             vel[p, 0] = nvx
             vel[p, 1] = nvy
@@ -479,7 +475,7 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
 def _turning(wall_spin):
     """Does any sphero-line turn? (omega is fixed during a call.)"""
     for w in range(wall_spin.shape[0]):
-        if wall_spin[w, 0] != 0.0:
+        if wall_spin[w, SPIN_OMEGA] != 0.0:
             return True
     return False
 
@@ -489,7 +485,7 @@ def _list_stale(pos, vel, force, inv_mass, walls, pos_build, wall_build, wall_sp
                 wall_swept, params, counters):
     """Must the lists be rebuilt before the first step of a call? (The caller may have
     moved things or changed wall velocities since the last call.)"""
-    if counters[2] != 0:
+    if counters[C_REBUILD] != 0:
         return True
     dt = params[P_DT]
     half = 0.5 * dt
@@ -512,15 +508,15 @@ def _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
     lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
     moved = False
     for w in range(walls.shape[0]):
-        qx = walls[w, 0] + dt * walls[w, 6] - wall_build[w, 0]
-        qy = walls[w, 1] + dt * walls[w, 7] - wall_build[w, 1]
-        swept = wall_swept[w] + abs(wall_spin[w, 0] * dt)
+        qx = walls[w, W_X] + dt * walls[w, W_VX] - wall_build[w, 0]
+        qy = walls[w, W_Y] + dt * walls[w, W_VY] - wall_build[w, 1]
+        swept = wall_swept[w] + abs(wall_spin[w, SPIN_OMEGA] * dt)
         if swept == 0.0:
             if qx * qx + qy * qy > lim2:
                 moved = True
         else:
-            reach = walls[w, 4] + math.hypot(walls[w, 0] - wall_spin[w, 1],
-                                             walls[w, 1] - wall_spin[w, 2])
+            reach = walls[w, W_HALF] + math.hypot(walls[w, W_X] - wall_spin[w, SPIN_PX],
+                                                  walls[w, W_Y] - wall_spin[w, SPIN_PY])
             bound = math.sqrt(qx * qx + qy * qy) + swept * reach
             if bound * bound > lim2:
                 moved = True
@@ -537,7 +533,7 @@ def _wall_sum_part(part, wc_w, wc_buf, wall_force, wstart, bounds, counters):
     if part == 0:
         _wall_sum_range(0, split, True, wc_w, wc_buf, wall_force)
     else:
-        _wall_sum_range(split, counters[1], False, wc_w, wc_buf, wall_force)
+        _wall_sum_range(split, counters[C_CANDIDATES], False, wc_w, wc_buf, wall_force)
 
 
 @njit(**KW)
@@ -563,7 +559,7 @@ def _wall_sums_close(s, wall_force, wall_force_sum, status):
         wall_force_sum[w, 0] += wall_force[w, 0]
         wall_force_sum[w, 1] += wall_force[w, 1]
         wall_force_sum[w, 2] += wall_force[w, 2]
-    status[1] = s + 1
+    status[ST_DONE] = s + 1
 
 
 @njit(**KW)
@@ -591,15 +587,15 @@ def _checks_and_rebuild(disks, pairs, wl, ctl, flags):
     pair_i, pair_j, walls = pairs.pair_i, pairs.pair_j, wl.walls
     wc_p, wc_w, counters, status = wl.wc_p, wl.wc_w, ctl.counters, ctl.status
     max_overlap = ctl.params[P_MAX_OVERLAP]
-    if flags[2]:  # report the lowest index, whatever the thread count
+    if flags[F_NOT_FINITE]:  # report the lowest index, whatever the thread count
         for p in range(pos.shape[0]):
             if not (math.isfinite(vel[p, 0]) and math.isfinite(vel[p, 1])
                     and math.isfinite(pos[p, 0]) and math.isfinite(pos[p, 1])):
-                status[2] = p
-                status[3] = -1
+                status[ST_DISK] = p
+                status[ST_PARTNER] = -1
                 return NOT_FINITE
-    if flags[0]:
-        for k in range(counters[0]):
+    if flags[F_PAIR_OVERLAP]:
+        for k in range(counters[C_PAIRS]):
             i = pair_i[k]
             j = pair_j[k]
             dx = pos[i, 0] - pos[j, 0]
@@ -607,21 +603,21 @@ def _checks_and_rebuild(disks, pairs, wl, ctl, flags):
             ov = (radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy)) / (
                 2.0 * min(radius[i], radius[j]))
             if ov > max_overlap:
-                status[2] = i
-                status[3] = j
+                status[ST_DISK] = i
+                status[ST_PARTNER] = j
                 return PAIR_OVERLAP
-    if flags[1]:
-        for c in range(counters[1]):
+    if flags[F_WALL_OVERLAP]:
+        for c in range(counters[C_CANDIDATES]):
             p = wc_p[c]
             w = wc_w[c]
-            dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, 0],
-                                              walls[w, 1], walls[w, 2], walls[w, 3],
-                                              walls[w, 4])
-            if radius[p] + walls[w, 5] - dist > max_overlap * 2.0 * radius[p]:
-                status[2] = p
-                status[3] = w
+            dist, nx, ny = spheroline_contact(pos[p, 0], pos[p, 1], walls[w, W_X],
+                                              walls[w, W_Y], walls[w, W_UX], walls[w, W_UY],
+                                              walls[w, W_HALF])
+            if radius[p] + walls[w, W_R] - dist > max_overlap * 2.0 * radius[p]:
+                status[ST_DISK] = p
+                status[ST_PARTNER] = w
                 return WALL_OVERLAP
-    if flags[3]:
+    if flags[F_REBUILD]:
         return _rebuild(disks, pairs, wl, ctl)
     return OK
 
@@ -633,14 +629,14 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
     overflow had done them; none for a call of no steps, which only builds the lists).
     Returns OK or the rebuild's error code."""
     params, counters, flags, status = ctl
-    status[0] = OK
-    status[1] = 0
-    status[3] = 0
-    status[4] = 0
+    status[ST_CODE] = OK
+    status[ST_DONE] = 0
+    status[ST_PARTNER] = 0
+    status[ST_DRIFTED] = 0
     for f in range(flags.shape[0]):
         flags[f] = 0
     if drifted:
-        stale = counters[2] != 0
+        stale = counters[C_REBUILD] != 0
     else:
         stale = _list_stale(disks.position, disks.velocity, disks.force, disks.inv_mass,
                             wl.walls, pairs.pos_build, wl.wall_build, wl.wall_spin,
@@ -648,8 +644,8 @@ def _start(n_steps, drifted, disks, pairs, wl, ctl):
     if stale:
         code = _rebuild(disks, pairs, wl, ctl)
         if code != OK:
-            status[0] = code
-            status[4] = 1 if drifted else 0
+            status[ST_CODE] = code
+            status[ST_DRIFTED] = 1 if drifted else 0
             return code
     if not drifted and n_steps > 0:
         _kick_drift(disks.position, disks.velocity, disks.spin, disks.force, disks.torque,
@@ -663,8 +659,8 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     """Advance n_steps on one thread (see the module docstring for the order of a step).
     disks, pairs, wl, ctl: the Disks, PairList, WallList and Control groups.
     drifted: the previous call ended on a list overflow after the next drift.
-    status on return: [code, steps done, particle, partner, drifted]; status[4] = 1 with an
-    overflow code: the positions were already drifted into the next step."""
+    status on return (layout.ST_*): [code, steps done, disk, partner, drifted]; drifted
+    = 1 with an overflow code: the positions were already drifted into the next step."""
     pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
      jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
@@ -677,32 +673,32 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     bodies = body.shape[0] > 0
     if _start(n_steps, drifted, disks, pairs, wl, ctl) != OK:
         return
-    fl = flags[:4]
+    fl = flags[:N_FLAGS]
     for s in range(n_steps):
         fuse = s + 1 < n_steps
         _zero_forces(0, n, force, torque)
-        _pairs_rows(0, counters[0], n, pos, vel, omega, force, torque, radius, pair_i,
+        _pairs_rows(0, counters[C_PAIRS], n, pos, vel, omega, force, torque, radius, pair_i,
                     pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
         # no stored cross pairs on one thread: an empty range (pair_i stands in for cross)
         _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
                    wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
                    params, fl)
-        _wall_sum_range(0, counters[1], True, wc_w, wc_buf, wall_force)
+        _wall_sum_range(0, counters[C_CANDIDATES], True, wc_w, wc_buf, wall_force)
         _wall_sums_close(s, wall_force, wall_force_sum, status)
         if bodies:  # their kick needs this step's reactions, the rebuild test its result
             _spring_bodies(body, wall_body, walls, wall_force, params)
         if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
-            fl[3] = 1
+            fl[F_REBUILD] = 1
         if fuse:
             _drift_walls(walls, wall_spin, wall_swept, body, dt)
-        if fl[0] | fl[1] | fl[2] | fl[3]:
+        if fl[F_PAIR_OVERLAP] | fl[F_WALL_OVERLAP] | fl[F_NOT_FINITE] | fl[F_REBUILD]:
             code = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
-            for f in range(4):
+            for f in range(N_FLAGS):
                 fl[f] = 0
             if code != OK:
-                status[0] = code
-                status[4] = 1 if fuse else 0
+                status[ST_CODE] = code
+                status[ST_DRIFTED] = 1 if fuse else 0
                 return
 
 
@@ -720,7 +716,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
     `team` threads). Scratch: sync int64 (SYNC_SIZE,) for the barrier, cross int64 (pair
     capacity x 2,) and bounds int64 (4, team + 1) for _plan_team, share float64 (2,
     team + 1) and clock int64 (2, team) for _balance (kept across calls); ctl.flags has
-    two sets of four, one per step parity. Same results, bit for bit, as run_steps;
+    two sets of N_FLAGS, one per step parity. Same results, bit for bit, as run_steps;
     drifted and status as there.
 
     Inside the parallel loop, every read of an array that a called function may change
@@ -747,7 +743,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             fuse = s + 1 < n_steps
             # the flags of step s: a thread may raise the next step's while another
             # still reads these
-            fl = flags[4 * (s % 2):4 * (s % 2) + 4]
+            fl = flags[N_FLAGS * (s % 2):N_FLAGS * (s % 2) + N_FLAGS]
             # each thread: the pairs whose second member is in [lo, hi) of row 0, the
             # disks of row 1; planned anew after each rebuild
             c0 = cycles()
@@ -771,7 +767,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
                 # with spring-driven bodies the test waits for their kick (below)
                 if not bodies and _walls_moved(walls, wall_build, wall_spin, wall_swept,
                                                params):
-                    fl[3] = 1
+                    fl[F_REBUILD] = 1
                 _wall_sum_part(0, wc_w, wc_buf, wall_force, wstart, bounds, counters)
             if not barrier(sync, team):
                 break
@@ -779,7 +775,8 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             # after the one below: every thread reads the same and takes the same path.
             # Spring-driven bodies take the slow path every step: their kick and the
             # rebuild test that follows it are done by `last`, before the third barrier
-            slow = bodies or (fl[0] | fl[1] | fl[2] | fl[3]) != 0
+            slow = bodies or (fl[F_PAIR_OVERLAP] | fl[F_WALL_OVERLAP] | fl[F_NOT_FINITE]
+                              | fl[F_REBUILD]) != 0
             if last:  # meanwhile the others go on with the next step's pairs
                 if team > 1:
                     _wall_sum_part(1, wc_w, wc_buf, wall_force, wstart, bounds, counters)
@@ -787,17 +784,17 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
                 if bodies:
                     _spring_bodies(body, wall_body, walls, wall_force, params)
                     if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
-                        fl[3] = 1
+                        fl[F_REBUILD] = 1
                 if fuse:
                     _drift_walls(walls, wall_spin, wall_swept, body, dt)
             if slow:
                 if last:
                     end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
                     if end != OK:
-                        status[0] = end
-                        status[4] = 1 if fuse else 0
+                        status[ST_CODE] = end
+                        status[ST_DRIFTED] = 1 if fuse else 0
                         sync[STOP] = 1
-                    elif fl[3]:
+                    elif fl[F_REBUILD]:
                         _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart,
                                    cross, bounds, share, clock)
                 if not barrier(sync, team):
@@ -805,7 +802,7 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
                 if _stopped(sync):
                     break
                 if last:  # everyone has read them
-                    for f in range(4):
+                    for f in range(N_FLAGS):
                         fl[f] = 0
     if sync[TIMED_OUT] != 0:
-        status[0] = TEAM_FAILED
+        status[ST_CODE] = TEAM_FAILED
