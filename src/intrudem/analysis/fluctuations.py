@@ -27,8 +27,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.ndimage import uniform_filter1d
-from scipy.signal import welch
 
 from ..errors import IntrudemError, check_positive, check_range
 from .drag import DragEvents, linear_fit
@@ -116,6 +114,8 @@ class Fluctuations:
         """height (K,) [m] rising, force (K,) [N/m]; surface [m]: the free surface;
         velocity [m/s]: for the frequency; start_height [m]: the initial peak's H (the
         range starts `start` above it; default the first sample)."""
+        from scipy.ndimage import uniform_filter1d  # scipy loads in seconds: when used
+
         h, f = _series(height, force)
         lo = (h[0] if start_height is None else float(start_height)) + self.start
         hi = float(surface) - self.stop
@@ -141,6 +141,8 @@ class Fluctuations:
     def _spectrum(self, rel, dh):
         """Welch's PSD of rel (cycles per metre, [m]) and the peak wavelength of k S(k)
         over the wavenumbers above the lowest resolved one."""
+        from scipy.signal import welch  # scipy.signal loads in seconds: when used
+
         n = min(int(round(self.segment / dh)), len(rel))
         # zero padding to PAD x the segment: the peak is located between the segment's
         # own wavenumbers (1 / segment apart), not resolved any finer

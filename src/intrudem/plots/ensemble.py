@@ -12,6 +12,9 @@ from .common import figure, save
 from ..units import MM
 
 CM2 = 1e4  # m^2 -> cm^2
+# fewer beds than this: no interval band (a t interval on 2 or 3 beds spans several
+# standard deviations, often through a physical bound); their own curves instead
+MIN_BAND = 4
 COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
 
 
@@ -21,31 +24,40 @@ def _label(result, p: int) -> str:
                      f"{k.split('.')[-1]} = {v}" for k, v in values.items()) or "all beds"
 
 
-def _band(ax, result, name: str, x, scale: float, members: bool):
-    """Mean of `name` per point with its interval as a band; members thin."""
+def _band(ax, result, name: str, x, scale: float, members: bool,
+          bounds: tuple[float, float] = (-math.inf, math.inf)):
+    """Mean of `name` per point; its interval as a band where it rests on MIN_BAND beds
+    or more, clipped to the quantity's physical `bounds` (in the plotted unit); members
+    thin (always with fewer beds: the beds themselves are then the spread shown)."""
     ds = result.dataset
     prefix = f"{name}_"
     for p in range(len(ds.point)):
         colour = COLOURS[p % len(COLOURS)]
-        if members:
-            for m in np.flatnonzero(ds.member_point.values == p):
-                ax.plot(x, ds[name].values[m] * scale, color=colour, lw=0.4, alpha=0.35)
         n = int(np.nanmax(ds[f"{prefix}n"].values[p])) if ds[f"{prefix}n"].size else 0
+        if members or n < MIN_BAND:
+            for m in np.flatnonzero(ds.member_point.values == p):
+                ax.plot(x, ds[name].values[m] * scale, color=colour, lw=0.5, alpha=0.55)
         ax.plot(x, ds[f"{prefix}mean"].values[p] * scale, color=colour, lw=1.6,
-                label=f"{_label(result, p)} (mean of {n} beds)")
-        ax.fill_between(x, ds[f"{prefix}ci_low"].values[p] * scale,
-                        ds[f"{prefix}ci_high"].values[p] * scale, color=colour, alpha=0.25,
-                        lw=0)
+                label=f"{_label(result, p)} (mean of {n} bed{'s' if n != 1 else ''})")
+        if n >= MIN_BAND:
+            lo = np.clip(ds[f"{prefix}ci_low"].values[p] * scale, *bounds)
+            hi = np.clip(ds[f"{prefix}ci_high"].values[p] * scale, *bounds)
+            ax.fill_between(x, lo, hi, color=colour, alpha=0.25, lw=0)
+
+
+def _band_note(ds) -> str:
+    return (f"band: {100 * ds.attrs['confidence']:g} % interval over {MIN_BAND} or more "
+            f"beds, within the physical bounds; thin: each bed")
 
 
 def drag_force(result, path) -> list[Path]:
     ds = result.dataset
     fig = figure(figsize=(8, 4.5))
     ax = fig.add_subplot()
-    _band(ax, result, "drag_force", ds.H.values * MM, 1.0, members=True)
-    ax.set(xlabel="intruder height H [mm]", ylabel="drag force F [N/m]",
-           title=f"F(H): mean per 1 mm of H over beds, band: "
-                 f"{100 * ds.attrs['confidence']:g} % interval; thin: each bed")
+    _band(ax, result, "drag_force", ds.H.values * MM, 1.0, members=True,
+          bounds=(0.0, math.inf))
+    ax.set(xlabel="intruder height H [mm]", ylabel="drag force F [N/m]")
+    ax.set_title("F(H): mean per 1 mm of H over beds; " + _band_note(ds), fontsize=9)
     ax.legend(fontsize=8)
     return save(fig, path)
 
@@ -56,18 +68,20 @@ def height_curves(result, path) -> list[Path]:
     fig = figure(figsize=(10, 7))
     axs = fig.subplots(2, 2, sharex=True).ravel()
     x = ds.H_bin.values * MM
-    panels = [("beta", 1.0, "cone angle beta [deg] (loading frames, median per bin)"),
-              ("slow_area", CM2, "slow zone area [cm$^2$]"),
-              ("intermediate_area", CM2, "intermediate zone area [cm$^2$]"),
-              ("fast_area", CM2, "fast zone area [cm$^2$]")]
-    for ax, (name, scale, ylabel) in zip(axs, panels):
-        _band(ax, result, name, x, scale, members=True)
+    area = (0.0, math.inf)
+    panels = [("beta", 1.0, "cone angle beta [deg] (loading frames, median per bin)",
+               (0.0, 90.0)),
+              ("slow_area", CM2, "slow zone area [cm$^2$]", area),
+              ("intermediate_area", CM2, "intermediate zone area [cm$^2$]", area),
+              ("fast_area", CM2, "fast zone area [cm$^2$]", area)]
+    for ax, (name, scale, ylabel, bounds) in zip(axs, panels):
+        _band(ax, result, name, x, scale, members=True, bounds=bounds)
         ax.set(ylabel=ylabel)
     for ax in axs[2:]:
         ax.set_xlabel("intruder height H [mm]")
     axs[0].legend(fontsize=7)
-    fig.suptitle(f"against H, {ds.H_bin.values[1] - ds.H_bin.values[0]:.3g} m bins: mean "
-                 f"over beds and {100 * ds.attrs['confidence']:g} % interval")
+    fig.suptitle(f"against H, {(ds.H_bin.values[1] - ds.H_bin.values[0]) * MM:.3g} mm "
+                 "bins: mean over beds; " + _band_note(ds), fontsize=9)
     return save(fig, path)
 
 
@@ -102,15 +116,17 @@ def members(result, path) -> list[Path]:
                     color=colour, ms=4)
             m, lo, hi = (ds[s].values[p, j] for s in ("mean", "ci_low", "ci_high"))
             if np.isfinite(m):
-                err = [[m - lo], [hi - m]] if np.isfinite(lo) else None
+                err = ([[m - lo], [hi - m]] if np.isfinite(lo) and len(v) >= MIN_BAND
+                       else None)
                 ax.errorbar([p + 0.3], [m], yerr=err, fmt="s", color="k", ms=3,
                             capsize=2)
         _title(ax, ds, j)
         ax.set_xticks(range(len(ds.point)))
         ax.set_xticklabels([_label(result, p) for p in range(len(ds.point))], fontsize=5)
         ax.tick_params(labelsize=6)
-    fig.suptitle(f"headline numbers per bed (dots) and their mean with its "
-                 f"{100 * ds.attrs['confidence']:g} % interval (black)")
+    fig.suptitle(f"headline numbers per bed (dots) and their mean (black), with its "
+                 f"{100 * ds.attrs['confidence']:g} % interval where {MIN_BAND} or more beds "
+                 "give it")
     return save(fig, path)
 
 
@@ -132,8 +148,13 @@ def against(result, key: str, path) -> list[Path]:
             ps = sorted(ps, key=lambda p: x[p] if numeric else str(x[p]))
             xs = x[ps] if numeric else np.arange(len(ps))
             m, lo, hi = (ds[s].values[ps, j] for s in ("mean", "ci_low", "ci_high"))
+            n = np.array([np.sum(ds.member_point.values == p) for p in ps])
             err = np.vstack([m - lo, hi - m])
-            err = np.where(np.isfinite(err), err, 0.0)
+            err = np.where(np.isfinite(err) & (n >= MIN_BAND), err, 0.0)
+            for xp, p in zip(xs, ps):  # the beds themselves
+                v = ds.value.values[ds.member_point.values == p, j]
+                ax.plot(np.full(len(v), xp), v, ".", ms=2.5, alpha=0.6,
+                        color=COLOURS[g % len(COLOURS)])
             label = ", ".join(f"{k.split('.')[-1]} = {v}" for k, v in zip(others, rest))
             ax.errorbar(xs, m, yerr=err, fmt="o-", ms=3, capsize=2, lw=0.8,
                         color=COLOURS[g % len(COLOURS)], label=label or None)
@@ -147,8 +168,9 @@ def against(result, key: str, path) -> list[Path]:
     fig.supxlabel(key, fontsize=8)  # every panel shares it
     if others:
         axs[0].legend(fontsize=5)
-    fig.suptitle(f"headline numbers against {key}: mean over beds and "
-                 f"{100 * ds.attrs['confidence']:g} % interval")
+    fig.suptitle(f"headline numbers against {key}: each bed (dots), the mean over beds "
+                 f"and its {100 * ds.attrs['confidence']:g} % interval where {MIN_BAND} or "
+                 "more beds give it")
     return save(fig, path)
 
 
@@ -161,3 +183,85 @@ def draw(result, out: Path) -> list[Path]:
     for key in result.keys:
         paths += against(result, key, out / f"against_{key.replace('.', '_')}")[:1]
     return paths
+
+
+def paired_differences(path, levels, quantities, units, reference, diff, half, verdict,
+                       tolerance: float) -> list[Path]:
+    """The stiffness study's comparisons as its verdicts make them: per quantity, the
+    difference of each level from the reference d (levels (P,) [N/m]; diff, half
+    (P, Q), in the quantity's unit) and its half-width h_d, both as a share of the
+    reference's |mean| (reference (Q,)), with the tolerance (+-tolerance) shaded and
+    each level's verdict (P, Q) as its marker. Returns the PNG and SVG paths."""
+    levels = np.asarray(levels, dtype=float)
+    fig, axs = _grid(len(quantities))
+    marker = {"converged": ("o", "#2e7d32"), "not converged": ("X", "#c62828"),
+              "not shown": ("s", "0.55"), "reference": ("*", "k")}
+    for j, ax in enumerate(axs[:len(quantities)]):
+        scale = 100.0 / abs(reference[j]) if reference[j] else math.nan
+        ax.axhspan(-100 * tolerance, 100 * tolerance, color="#c8e6c9", alpha=0.6, lw=0)
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        for p, kn in enumerate(levels):
+            sym, colour = marker.get(str(verdict[p, j]), ("o", "0.3"))
+            d, h = diff[p, j] * scale, half[p, j] * scale
+            if str(verdict[p, j]) == "reference":
+                ax.plot([kn], [0.0], sym, color=colour, ms=6)
+                continue
+            if np.isfinite(d):
+                ax.errorbar([kn], [d], yerr=[[h if np.isfinite(h) else 0.0]] * 2,
+                            fmt=sym, color=colour, ms=4, capsize=2, lw=0.8)
+        ax.set_xscale("log")
+        ax.set_title(textwrap.fill(f"{quantities[j]} [{units[j]}]", 34), fontsize=7)
+        ax.tick_params(labelsize=6)
+    fig.supxlabel("contact stiffness k_n [N/m]", fontsize=8)
+    fig.supylabel("(level - reference) / |reference| [%]", fontsize=8)
+    fig.suptitle(f"paired differences from the reference and their 95 % half-widths, as "
+                 f"the verdicts use them; shaded: +-{100 * tolerance:g} %; circle "
+                 "converged, cross not converged, square not shown", fontsize=8)
+    return save(fig, path)
+
+
+def drag_differences(path, height, drag, member_level, seeds, levels, ref: int,
+                     bin: float = 5e-3) -> list[Path]:
+    """F(H) of the stiffness study: above, the reference level's beds (thin) and their
+    mean; below, each level's paired difference from the reference, bed by bed (thin,
+    the same seed at both levels) and their mean, in bins of `bin` [m] of H. height (H,)
+    [m]; drag (members, H) [N/m]; member_level, seeds (members,); levels (P,) [N/m]."""
+    fig = figure(figsize=(8, 6.5))
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(1.2, 1))
+    h = np.asarray(height, dtype=float)
+    edges = np.arange(h.min() - 0.5 * (h[1] - h[0]), h.max() + bin, bin)
+    idx = np.digitize(h, edges) - 1
+    centres = 0.5 * (edges[:-1] + edges[1:]) * MM
+
+    def binned(f):
+        return np.array([np.nanmean(f[idx == b]) if np.any(idx == b) else np.nan
+                         for b in range(len(centres))])
+
+    ref_members = np.flatnonzero(member_level == ref)
+    for m in ref_members:
+        top.plot(h * MM, drag[m], color="k", lw=0.5, alpha=0.5)
+    top.plot(h * MM, np.nanmean(drag[ref_members], axis=0), color="k", lw=1.6,
+             label=f"k_n = {levels[ref]:.3g} N/m: mean of {len(ref_members)} beds "
+                   "(thin: each bed)")
+    top.set(ylabel="drag force F [N/m]")
+    top.set_ylim(bottom=0.0)
+    top.legend(fontsize=8)
+    ref_of = {int(seeds[m]): m for m in ref_members}
+    for p, kn in enumerate(levels):
+        if p == ref:
+            continue
+        colour = COLOURS[p % len(COLOURS)]
+        pairs = [(m, ref_of[int(seeds[m])]) for m in np.flatnonzero(member_level == p)
+                 if int(seeds[m]) in ref_of]
+        if not pairs:
+            continue
+        diffs = np.array([binned(drag[m] - drag[r]) for m, r in pairs])
+        for d in diffs:
+            bottom.plot(centres, d, color=colour, lw=0.5, alpha=0.5)
+        bottom.plot(centres, np.nanmean(diffs, axis=0), color=colour, lw=1.6,
+                    label=f"k_n = {kn:.3g} N/m: mean of {len(pairs)} paired beds")
+    bottom.axhline(0.0, color="0.4", lw=0.6)
+    bottom.set(xlabel="intruder height H [mm]",
+               ylabel=f"F(level) - F(reference) [N/m]\n(same bed, {bin * MM:g} mm bins)")
+    bottom.legend(fontsize=7)
+    return save(fig, path)
