@@ -76,7 +76,7 @@ def main() -> None:
                     default=ROOT / "docs" / "convergence" / "archive" / "convergence")
     ap.add_argument("--out", default="runs/convergence", help="the sweep's folder")
     ap.add_argument("--minutes", type=float, default=165.0,
-                    help="wall minutes each core may run this session")
+                    help="wall minutes each core may run now")
     ap.add_argument("--cores", type=int, default=2)
     args = ap.parse_args()
 
@@ -93,7 +93,7 @@ def main() -> None:
         print(f"core {k + 1}: {', '.join(f'{n} ({minutes[n]:.0f} min)' for n in names)}"
               f" -- {total:.0f} min")
     if left:
-        print(f"later sessions: {', '.join(left)}")
+        print(f"later: {', '.join(left)}")
     sweep = args.sweep.relative_to(ROOT)
     archive = (args.archive.relative_to(ROOT) if args.archive.is_relative_to(ROOT)
                else args.archive)

@@ -31,7 +31,8 @@ app.add_typer(config_app, name="config")
 app.add_typer(export_app, name="export")
 
 CONFIG_HELP = f"a TOML file or a preset name ({', '.join(PRESETS)})"
-ZONE_LIMITS = ",".join(f"{t:g}" for t in THRESHOLDS)  # MODEL.md 9, analysis/zones.py
+# the zone limits of docs/model.md#analyses (analysis/zones.py)
+ZONE_LIMITS = ",".join(f"{t:g}" for t in THRESHOLDS)
 
 
 def _fail(message: str, code: int = 2):

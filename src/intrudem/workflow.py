@@ -19,6 +19,7 @@ title (`progress.Reporter` is one); without it nothing is shown and warnings go 
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 from pathlib import Path
@@ -195,19 +196,18 @@ def _checkpoint_on_signals(run):
 
 
 def _drive(run, run_dir: Path, progress: Progress | None, notes=()) -> str:
-    """Run a started or resumed PullOff to its end or to a signal; plot the drag force
-    of a complete run into RUN_DIR/drag_force.png."""
+    """Run a started or resumed PullOff to its end or to a signal; a complete run ends
+    with the figure of its motion in RUN_DIR (`closing_figure`)."""
     cfg = run.cfg
     total = expected_records(run.driver, cfg.pulloff.velocity, run.sim.dt)
-    bar = _open(progress, f"pull-off in {run_dir}: V = {cfg.pulloff.velocity * MM:g} mm/s, "
+    bar = _open(progress, f"pull-off in {run_dir}: {_motion_title(cfg)}, "
                           f"{len(run.sim.mass)} disks, dt = {run.sim.dt:.3g} s")
     for note in notes:
         bar.warn(note)
 
     def show(sim, driver, row):
         bar.update(driver["records"], total,
-                   f"t = {sim.time:.3f} s  H = {row.get('intruder_height', 0) * MM:.2f} mm"
-                   f"  drag = {row.get('drag_force', 0):.3g} N/m  {sim.thread_note}",
+                   f"t = {sim.time:.3f} s  {_progress_numbers(cfg, row)}  {sim.thread_note}",
                    step=sim.step)
 
     with _checkpoint_on_signals(run):
@@ -253,13 +253,28 @@ def closing_figure(r, run_dir: Path) -> tuple[Path, str]:
     return png, key
 
 
+def _progress_numbers(cfg, row: dict) -> str:
+    """The numbers of a progress line that fit the motion: a turning intruder's angle
+    and torque, a spring-driven one's height and spring force, a pulled one's height
+    and drag force. row: the time series' last sample."""
+    p = cfg.pulloff
+    if p.motion == "rotate" or p.turns:
+        return (f"angle = {math.degrees(row.get('intruder_angle', 0.0)):.1f} deg  "
+                f"torque = {row.get('torque', 0.0) * MN_M:.3g} mN m/m")
+    height = f"H = {row.get('intruder_height', 0.0) * MM:.2f} mm"
+    if p.drive == "spring":
+        return f"{height}  spring force = {row.get('spring_force', 0.0):.3g} N/m"
+    return f"{height}  drag = {row.get('drag_force', 0.0):.3g} N/m"
+
+
 def _motion_title(cfg) -> str:
     """The motion in a few words: "V = 1.2 mm/s", "omega = 1 rad/s", "spring K = ..."."""
     p = cfg.pulloff
     if p.motion == "rotate":
         return (f"omega = {p.omega:g} rad/s" if p.omega else "an angle program")
     if p.drive == "spring":
-        return f"pulled through a spring K = {p.spring_stiffness:g} N/m^2 at {p.velocity * MM:g} mm/s"
+        return (f"pulled through a spring K = {p.spring_stiffness:g} N/m^2 at "
+                f"{p.velocity * MM:g} mm/s")
     return f"V = {p.velocity * MM:g} mm/s"
 
 

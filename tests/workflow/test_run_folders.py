@@ -476,14 +476,14 @@ def test_a_bad_stored_configuration_is_reported_as_itself(small, reference, tmp_
 def test_ctrl_c_during_the_preparation_writes_no_bed(tmp_path, monkeypatch):
     """prepare_bed turns Ctrl-C into errors.Interrupted (a KeyboardInterrupt that says
     what was lost), which the CLI reports with exit 130; no bed file is left."""
-    import intrudem.scenarios.fill as fill
+    import intrudem.workflow as workflow
     from intrudem.errors import Interrupted
     from intrudem.workflow import prepare_bed
 
     def ctrl_c(cfg, progress=None):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(fill, "prepare", ctrl_c)
+    monkeypatch.setattr(workflow, "prepare", ctrl_c)  # the filling, as the workflow calls it
     bars = _Bars()
     with pytest.raises(Interrupted, match="no bed was written"):
         prepare_bed(config.from_dict(SMALL), tmp_path / "beds" / "bed.h5", progress=bars)

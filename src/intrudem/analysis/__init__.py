@@ -23,7 +23,8 @@ from .zones import (THRESHOLDS, ZONES, BedResult, zone_labels, MobilityZones, Zo
                     zone_thresholds)
 
 __all__ = ["FluctuationResult", "Fluctuations", "TopLayerResult", "TopLayers",
-           "fluctuations_of", "PHASES", "binned", "binned_mean", "height_bins", "ConeAngle", "ConeBins", "ConeByPhase", "ConeFit",
+           "fluctuations_of", "PHASES", "binned", "binned_mean", "height_bins", "ConeAngle",
+           "ConeBins", "ConeByPhase", "ConeFit",
            "ConePhaseResult", "ConeResult", "ForceNetwork", "Friction", "FrictionByHeight",
            "FrictionHeightResult", "FrictionResult", "NetworkResult", "fabric", "segments",
            "strong_threshold",

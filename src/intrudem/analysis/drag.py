@@ -157,6 +157,21 @@ AUTO_FLOOR = 0.05  # default floor of a drop, as a fraction of the mean |drag fo
 SENSITIVITY_FRACTIONS = tuple(np.round(np.arange(0.05, 0.501, 0.05), 2))
 
 
+def force_series(height, force, who: str, rising: bool = False):
+    """height, force as float arrays (K,) [m], [N/m], checked: the same shape, K >= 5,
+    finite, and with `rising` H increasing from sample to sample; IntrudemError
+    naming `who` otherwise."""
+    h = np.asarray(height, dtype=float)
+    f = np.asarray(force, dtype=float)
+    if h.shape != f.shape or h.ndim != 1 or len(h) < 5:
+        raise IntrudemError(f"{who}: height and force must be (K,) with K >= 5")
+    if not (np.all(np.isfinite(h)) and np.all(np.isfinite(f))):
+        raise IntrudemError(f"{who}: height and force must be finite")
+    if rising and np.any(np.diff(h) <= 0):
+        raise IntrudemError(f"{who}: height must rise from sample to sample")
+    return h, f
+
+
 class DragEvents:
     """Loading/rupture events of the drag force F(H) and the figures of the signal
     (the one definition of an event: the report, benchmarks and tests call it).
@@ -285,12 +300,7 @@ class DragEvents:
         """height (K,) [m] rising, force (K,) [N/m]; d_mean [m] for spacings in
         diameters; velocity [m/s] of the intruder, for the event frequency (NaN without
         it); surface [m]: the bed's free surface, for the top layer."""
-        h = np.asarray(height, dtype=float)
-        f = np.asarray(force, dtype=float)
-        if h.shape != f.shape or h.ndim != 1 or len(h) < 5:
-            raise IntrudemError("drag events: height and force must be (K,) with K >= 5")
-        if not (np.all(np.isfinite(h)) and np.all(np.isfinite(f))):
-            raise IntrudemError("drag events: height and force must be finite")
+        h, f = force_series(height, force, "drag events")
         fs = smooth(h, f, self.smoothing)
         cand = self._candidates(h, fs)
         c_peaks, c_ends, c_drops, local, floor, k0 = cand

@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from ..errors import IntrudemError, check_positive, check_range
-from .drag import DragEvents, linear_fit
+from .drag import DragEvents, force_series, linear_fit
 from .result import Result
 
 PAD = 8  # Welch segments zero-padded to this many times their length
@@ -116,7 +116,7 @@ class Fluctuations:
         range starts `start` above it; default the first sample)."""
         from scipy.ndimage import uniform_filter1d  # scipy loads in seconds: when used
 
-        h, f = _series(height, force)
+        h, f = force_series(height, force, "fluctuations", rising=True)
         lo = (h[0] if start_height is None else float(start_height)) + self.start
         hi = float(surface) - self.stop
         dh = float(np.median(np.diff(h)))
@@ -165,18 +165,6 @@ class Fluctuations:
         fit = linear_fit(ah[sel], amp[sel])
         slope, icpt = fit["slope"], fit["intercept"]
         return fit, (-icpt / slope if slope < 0 else math.nan)
-
-
-def _series(height, force):
-    h = np.asarray(height, dtype=float)
-    f = np.asarray(force, dtype=float)
-    if h.shape != f.shape or h.ndim != 1 or len(h) < 5:
-        raise IntrudemError("fluctuations: height and force must be (K,) with K >= 5")
-    if not (np.all(np.isfinite(h)) and np.all(np.isfinite(f))):
-        raise IntrudemError("fluctuations: height and force must be finite")
-    if np.any(np.diff(h) <= 0):
-        raise IntrudemError("fluctuations: height must rise from sample to sample")
-    return h, f
 
 
 def _uniform(h, f, lo, hi, dh):

@@ -1,8 +1,9 @@
-"""Settings of a run: the validated schema (`Config`, schema.py), the presets and the
-loading of TOML files and dicts (schema.py), and the cell's geometry that follows from
-them (geometry.py: walls, intruder, the hopper's lattice), the numbers that follow from
-them (physics.py: contact laws, time steps) and the checks across sections (checks.py). The constants and choices
-are those of docs/model.md; docs/configuration.md lists every key."""
+"""Settings of a run: the validated schema (`Config`), the presets and the loading of
+TOML files and dicts (schema.py); what follows from them: the cell's geometry
+(geometry.py: walls, intruder, the hopper's lattice) and the numbers (physics.py:
+contact laws, time steps); the checks across sections (checks.py); sweep files and
+manifests (sweep.py). The constants and choices are those of docs/model.md;
+docs/configuration.md lists every key."""
 from .physics import PAPER_DT
 from .schema import (FAST_KN, PRESETS, SOFT_FILL_KN, Config, flatten, from_dict, from_toml,
                      load, preset, reference_markdown, usable_threads)

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..errors import IntrudemError
 from ..engine.state import ContactLaw
+from ..engine.team import usable_threads
 from . import physics
 from .checks import check
 from ..engine import bodies
@@ -381,13 +382,6 @@ class Config(_Section):
     def flat(self) -> dict[str, Any]:
         """The full configuration as {'section.key': value} (None values left out)."""
         return flatten(_drop_none(self.model_dump(mode="json")))
-
-
-def usable_threads(threads: int) -> int:
-    """`threads`, at most the threads numba can use on this machine, at least 1."""
-    import numba
-
-    return max(1, min(threads, numba.config.NUMBA_NUM_THREADS))
 
 
 def flatten(table: dict, prefix: str = "") -> dict[str, Any]:

@@ -1,4 +1,4 @@
-"""Rigid bodies made of sphero-lines (issue 16): an intruder of any shape as segments in
+"""Rigid bodies made of sphero-lines (docs/bodies.md): an intruder of any shape as segments in
 its own frame, each swept by a disk of its rounding radius (a sphero-polygon).
 
     blade = plate(0.02, 0.002, angle=30.0, name="blade")        # the paper's plate, tilted

@@ -14,13 +14,25 @@ from ..kernels import step as kstep
 from ..kernels.sync import SYNC_SIZE
 
 
+def thread_limit() -> int:
+    """The threads numba can use on this machine (NUMBA_NUM_THREADS): the one cap."""
+    return int(numba.config.NUMBA_NUM_THREADS)
+
+
+def usable_threads(threads: int) -> int:
+    """`threads`, at most `thread_limit()`, at least 1: a configuration's threads on
+    this machine (results do not depend on them)."""
+    return max(1, min(threads, thread_limit()))
+
+
 def checked_threads(threads: int) -> int:
-    """`threads` as an int, refused below 1 or above the threads numba has here."""
+    """`threads` as an int, refused below 1 or above `thread_limit()`: threads asked for
+    on the command line."""
     if threads < 1:
         raise IntrudemError(f"threads must be >= 1, got {threads}")
-    if threads > numba.config.NUMBA_NUM_THREADS:
-        raise IntrudemError(f"threads = {threads} exceeds the "
-                            f"{numba.config.NUMBA_NUM_THREADS} threads numba can use here")
+    if threads > thread_limit():
+        raise IntrudemError(f"threads = {threads} exceeds the {thread_limit()} threads "
+                            "numba can use here")
     return int(threads)
 
 

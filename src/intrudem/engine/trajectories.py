@@ -1,7 +1,7 @@
 """Prescribed motions of a kinematically driven sphero-line (the intruder).
 
 A trajectory maps time t [s] to the position (x, y) [m] of the line's centre; a pose
-motion (Rotating, AngleProgram, Superposed; issue 16) to the position and the angle
+motion (Rotating, AngleProgram, Superposed; docs/bodies.md) to the position and the angle
 (x, y, angle [rad]) of a rigid body's reference point (bodies.py), for the engine to
 drive once it turns bodies. The engine
 moves the line at constant velocity between positions sampled at fixed step multiples, so
@@ -50,7 +50,7 @@ class Cyclic:
                 self.centre[1] + self.amplitude * math.sin(2.0 * math.pi * t / self.period))
 
 
-# ---- poses: position and angle of a rigid body's reference point (issue 16, bodies.py)
+# ---- poses: position and angle of a rigid body's reference point (bodies.py, docs/bodies.md)
 
 def pose(motion, t: float) -> tuple[float, float, float]:
     """(x [m], y [m], angle [rad]) of `motion` at t [s]: a pose motion returns all three;

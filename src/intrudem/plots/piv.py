@@ -6,14 +6,13 @@ from pathlib import Path
 import numpy as np
 
 from ..units import MM
+from .common import figure, save
 
 
 def plot_comparison(common, metrics: dict, path: str | Path) -> list[Path]:
     """Time-mean speed of PIV and of coarse graining [mm/s] on the common grid, with the
     v* zone boundaries, and v*_PIV - v*_CG; saved as PNG and SVG beside each other
     (path without suffix or with .png). Returns the paths."""
-    from .common import figure, save
-
     mean = common.mean("time")
     x, y = common.x.values * MM, common.y.values * MM
     speeds = [mean.speed_piv.values * MM, mean.speed_cg.values * MM]

@@ -10,7 +10,9 @@ import numpy as np
 from ..analysis import plot_fabric, plot_percolation, segments
 from ..config.geometry import lattice_sites, walls_for
 from ..progress import stage_updates
-from ..plots.report import (MM, animation, cone, force_network, friction, intruder_flow, network_over_speed, saved, series, setup_snapshots, space_time, zone_maps)
+from ..plots.report import (MM, animation, cone, force_network, friction, intruder_flow,
+                            network_over_speed, saved, series, setup_snapshots, space_time,
+                            zone_maps)
 
 
 def _event_frames(ev: dict, heights: np.ndarray, bursts=None):
@@ -203,9 +205,9 @@ def result_figures(sc: Scene) -> list[Path]:
     r, h, out, m = sc.results, sc.heights, sc.out, sc.results.maps
     paths = saved(out / "zone_areas", r.zones.plot(height=h))
     phi = r.series["solid_fraction"]
-    paths += series(out / "solid_fraction", h, [("solid fraction of the bed", phi),
-                                                ("dilatancy phi_0 / phi - 1", phi[0] / phi - 1)],
-                    "")
+    paths += series(out / "solid_fraction", h,
+                    [("solid fraction of the bed", phi),
+                     ("dilatancy phi_0 / phi - 1", phi[0] / phi - 1)], "")
     if len(r.cone.fits):
         paths += saved(out / "cone_angle", r.cone.plot())
         paths += cone(out / "cone", list(zip(m.cone_labels, m.cone_v_star, r.cone.fits)),

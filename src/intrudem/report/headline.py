@@ -74,7 +74,10 @@ def headline_rows(r) -> list[tuple]:
         rows.append(("frames with a vortex at the left / right tip",
                      v["fraction"][0], None, "1",
                      f"right: {_g(v['fraction'][1])}; of {v['frames']} frames"))
-    rows += derived_rows({"drag": d, **extra}, r.zones.thresholds)
+    # the per-frame zone areas, as summary.json's series holds them
+    series = {"frame_height [m]": r.series["frame_height"],
+              **{f"zones_{k}": getattr(r.zones, k) for k in type(r.zones).UNITS}}
+    rows += derived_rows({"drag": d, **extra, "series": series}, r.zones.thresholds)
     if r.intruder is not None:
         rows += r.intruder.rows
     return rows

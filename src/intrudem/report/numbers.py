@@ -52,12 +52,35 @@ def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
                              f"height bins {'below' if deeper else 'above'} H = "
                              f"{_mm(split)} mm (H_beta = {_mm(_get(fh, 'H_beta'))} mm "
                              "below the surface), weighted by frames"))
+    rows += zone_growth_rows(groups, thresholds)
     rows += fluctuation_rows(groups)
     by = (groups.get("percolation") or {}).get("by_height")
     if by:
         rows.append(("percolation height", percolation_height(by) * MM, None, "mm",
                      "H where the share of frames with a strong chain to a wall falls "
                      "through 1/2 (linear between height bins)"))
+    return rows
+
+
+def zone_growth_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
+    """How each zone's area grows with H: the slope [cm^2 per mm] of a straight line
+    through its per-frame area against the frame's H (summary.json's series)."""
+    series = groups.get("series") or {}
+    h = series.get("frame_height [m]")
+    rows = []
+    for zone, label in zone_labels(thresholds).items():
+        area = series.get(f"zones_{zone}_area")
+        if h is None or area is None:
+            continue
+        x = np.asarray(h, dtype=float)
+        y = np.asarray([math.nan if v is None else v for v in area], dtype=float)
+        ok = np.isfinite(x) & np.isfinite(y)
+        if ok.sum() < 3:
+            continue
+        slope = float(np.polyfit(x[ok], y[ok], 1)[0])  # [m^2 / m]
+        rows.append((f"growth of the {label} zone area with H", slope * 1e4 / MM, None,
+                     "cm^2 per mm", "slope of a straight line through the area of each "
+                     "frame against H"))
     return rows
 
 

@@ -1,10 +1,11 @@
 """`intrudem report RUN --out DIR`: every analysis of docs/model.md#analyses on a run, its
 figures, summary.json and a self-contained report.html (docs/analysis.md).
 
-A pipeline of four stages, each a separate piece:
+A pipeline of separate pieces (docs/architecture.md, "The report"):
 
-    analyses (intrudem.analysis)  ->  ReportResults  ->  figures (plots/report.draw)
-                                                     ->  report.html (templates/report.html.j2)
+    stages (report.stages)  ->  ReportResults  ->  figures (report.figures.draw)
+                                               ->  headline (report.headline)
+                                               ->  summary.json, report.html (report.page)
 
     run, rep = open_run("runs/quick"), Report(drag=DragEvents(min_separation=2e-3))
     results = rep.compute(run)                       # numbers and maps, no files
@@ -32,7 +33,7 @@ from ..analysis.result import clean
 from ..errors import IntrudemError, check_positive
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
-from .verdicts import FLAGGED, convergence_flags, status_of
+from .verdicts import FLAGGED, beside_study, convergence_flags, status_of
 from .turning import CAPTION, FIGURES, IntruderAnalysis, IntruderResult, applies
 from .headline import headline_rows, headline_sentences
 from .page import key_rows, write_page
@@ -458,6 +459,7 @@ def render_html(results: ReportResults, out: Path) -> str:
               if g in summary]  # the network's groups need contact tables
     return render("report.html.j2",
         path=results.run["path"], sentences=text,
+        study=beside_study(rows, flags, _g),
         headline=[(q, _g(v), _g(e, 2) if e is not None else "", UNIT_SHOWN.get(u, u), note,
                    status_of(flags, q)) for q, v, e, u, note in rows],
         convergence=flags, flagged=FLAGGED,

@@ -228,7 +228,7 @@ class IntruderAnalysis:
                        f"torque on it is {_g(result.torque.mean_torque * MN_M)} mN m/m."],
             headline=[(q, _g(v), "", UNIT_SHOWN.get(u, u), note, "")
                       for q, v, _, u, note in result.rows],
-            convergence={"note": "No stiffness study covers a turning intruder."},
+            convergence={"note": "No stiffness study covers a turning intruder."}, study=[],
             flagged=FLAGGED,
             sections=[{"title": "Intruder: torque", "caption": CAPTION_TURN,
                        "figures": [e for e in (embed(p) for p in paths

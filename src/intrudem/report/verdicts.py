@@ -7,10 +7,27 @@ from __future__ import annotations
 import json
 from importlib import resources
 
+from ..analysis.zones import zone_labels
+
 FLAGGED = ("not converged", "not shown", "not studied")  # flagged in reports
 CONVERGED = ("converged", "reference")
 NO_DIFFERENCE = CONVERGED + ("not shown",)  # no difference from the reference shown
 SHIPPED = "convergence.json"  # intrudem/data/: the verdicts of the study
+_ZONES = tuple(zone_labels().values())
+# the study's findings in the paper's order: the headline table of the study
+# (docs/validation.md) and of every report, beside the study's beds
+FINDINGS = (
+    "solid fraction at the start", "initial peak force", "mean drag force <F>",
+    "fluctuation wavelength", "fluctuation frequency", "relative force fluctuation",
+    "change of the fluctuation amplitude with H", "top layer: fluctuations vanish",
+    "top layer without events", "top layer: no strong chain to a wall",
+    "cone opening angle beta", "cone truncated by the walls above H_beta",
+    *(f"{z} zone" for z in _ZONES),
+    *(f"growth of the {z} zone area with H" for z in _ZONES),
+    "sliding contacts", "mean |mu*| in the bulk", "mean |mu*| at the walls",
+    *(f"mean |mu*| {where}, intruder {side} than H_beta"
+      for where in ("in the bulk", "at the walls") for side in ("deeper", "shallower")),
+    "percolation height")
 # the parts of a configuration that make the study's system (a run of another system
 # gets the verdicts with a note)
 SYSTEM = ("particles", "cell", "material", "intruder", "bodies", "pulloff")
@@ -56,14 +73,27 @@ def convergence_flags(cfg, verdicts: dict | None = None) -> dict:
         n = study["members_waiting"]
         notes.append(f"the study is incomplete ({n} member{'s' if n != 1 else ''} "
                      "waiting): provisional verdicts")
-    numbers = {}
+    numbers, values = {}, {}
+    ref = study.get("reference [N/m]")
     for q, entry in study["numbers"].items():
         if level is None:
             numbers[q] = "not shown"
         else:
             numbers[q] = entry["verdicts"][levels.index(level)]
+        values[q] = {"level": _stats(entry, levels, level),
+                     "reference": _stats(entry, levels, ref)}
     return {**out, "study": study["source"], "level [N/m]": level, "numbers": numbers,
-            "note": "; ".join(notes)}
+            "reference [N/m]": ref, "confidence": study.get("confidence", 0.95),
+            "values": values, "note": "; ".join(notes)}
+
+
+def _stats(entry: dict, levels: list, level) -> dict | None:
+    """The study's mean, interval half-width and beds of one quantity at `level` (None
+    where the level is not the study's or the shipped table has no values)."""
+    if level is None or level not in levels or "mean" not in entry:
+        return None
+    k = levels.index(level)
+    return {"mean": entry["mean"][k], "half": entry["half"][k], "beds": entry["beds"][k]}
 
 
 def status_of(flags: dict, quantity: str) -> str:
@@ -79,5 +109,30 @@ def study_system(cfg) -> dict:
     return {k: v for k, v in flat.items() if k.split(".")[0] in SYSTEM}
 
 
-__all__ = ["CONVERGED", "FLAGGED", "NO_DIFFERENCE", "SHIPPED", "SYSTEM", "convergence_flags",
+def beside_study(rows: list[tuple], flags: dict, fmt) -> list[tuple]:
+    """The study's findings among a run's headline rows (quantity, value, error, unit,
+    note), each beside the study's beds: (quantity, the run's value, the study's mean
+    +- half-width (beds) at the run's level and at the reference, unit, verdict). fmt:
+    a number formatter. Empty without shipped values."""
+    values = flags.get("values") or {}
+    if not values:
+        return []
+    by_name = {r[0]: r for r in rows}
+
+    def shown(stats):
+        if not stats or stats["mean"] is None:
+            return "-"
+        half = "" if stats["half"] is None else f" &plusmn; {fmt(stats['half'], 2)}"
+        return f"{fmt(stats['mean'])}{half} ({stats['beds']} beds)"
+
+    out = []
+    for q in FINDINGS:
+        if q in by_name and q in values:
+            r = by_name[q]
+            out.append((q, fmt(r[1]), shown(values[q]["level"]),
+                        shown(values[q]["reference"]), r[3], status_of(flags, q)))
+    return out
+
+
+__all__ = ["CONVERGED", "FINDINGS", "FLAGGED", "beside_study", "NO_DIFFERENCE", "SHIPPED", "SYSTEM", "convergence_flags",
            "shipped", "status_of", "study_system"]

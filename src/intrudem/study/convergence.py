@@ -138,6 +138,12 @@ def gather(folders: list[Path]):
     return members, waiting, pooled, sorted(planned)
 
 
+def _half(level: dict) -> float | None:
+    """Half the width of a level's interval (None where it has none)."""
+    lo, hi = level["ci_low"], level["ci_high"]
+    return None if lo is None or hi is None else 0.5 * (hi - lo)
+
+
 def signature(cfg) -> dict[str, Any]:
     """The configuration as flat keys, without what the study varies or ignores: seed,
     time.threads, contact.kn; the filling's k_n as the one used (a plain filling at
@@ -333,7 +339,9 @@ class ConvergenceResult:
 
     def verdicts(self) -> dict:
         """The shipped table (data/convergence.json): the levels, the study's system and
-        time-step rule, and per quantity its verdict at each level."""
+        time-step rule, and per quantity at each level its verdict and the beds' mean,
+        the half-width of its interval and the number of beds (the reports show them
+        beside a run's own value)."""
         ds = self.ensemble.dataset
         first = ds.member.values[0]
         return {"format": 1, "source": ds.attrs["source"], "key": KEY,
@@ -344,9 +352,11 @@ class ConvergenceResult:
                 "confidence": ds.attrs["confidence"], "tolerance": self.tolerance,
                 "dt_fraction": self.config.time_step / self.config.dt_critical,
                 "system": study_system(self.config), "first_member": str(first),
-                "numbers": {r["quantity"]: {"unit": r["unit"],
-                                            "verdicts": [lv["verdict"] for lv in r["levels"]]}
-                            for r in self.rows()}}
+                "numbers": {r["quantity"]: {
+                    "unit": r["unit"], "verdicts": [lv["verdict"] for lv in r["levels"]],
+                    "mean": [lv["mean"] for lv in r["levels"]],
+                    "half": [_half(lv) for lv in r["levels"]],
+                    "beds": [lv["n"] for lv in r["levels"]]} for r in self.rows()}}
 
     def figures(self, out: Path) -> list[Path]:
         """The study's own figures: the paired differences with their half-widths
