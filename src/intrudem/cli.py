@@ -551,13 +551,17 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
 @_command(app, "archive", out="folder")
 def archive_cmd(folder: Path = typer.Argument(..., help="a sweep's folder"),
                 out: Path = typer.Option(..., help="the archive's folder (new, or an "
-                                         "archive of the same sweep to add to)")):
+                                         "archive of the same sweep to add to)"),
+                only: Optional[list[str]] = typer.Option(
+                    None, "--only", help="keep only the members whose name matches this "
+                    "shell-style "
+                    "pattern (repeatable): the archive's sweep has these alone")):
     """Keep what `intrudem ensemble` needs of each finished member (its configuration,
     summary.json and drag-force series; no run files), to carry a sweep across
     machines."""
     from .study.archive import archive
 
-    new, kept, elsewhere, left = archive(folder, out)
+    new, kept, elsewhere, left = archive(folder, out, only)
     typer.echo(f"{out}: {_count(len(new), 'member')} archived, {len(kept)} already there, "
                f"{len(elsewhere)} archived from elsewhere, {len(left)} not finished"
                + (f" ({', '.join(left)})" if left else ""))

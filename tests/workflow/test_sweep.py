@@ -374,3 +374,25 @@ def test_only_runs_the_members_asked_for(swept, tmp_path):
     r = intrudem("sweep", path, "--out", tmp_path / "new", "--only", "seed-9")
     assert r.returncode == 2 and "--only 'seed-9' matches no member" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "new").exists()
+
+
+def test_an_archive_of_some_members_lists_those_alone(swept, tmp_path):
+    """`intrudem archive --only`: the archive's manifest holds the members asked for, and
+    the ensemble of the archive counts no other as waiting; a pattern matching nothing
+    is refused before anything is written."""
+    out, _ = swept
+    arch = tmp_path / "some"
+    r = intrudem("archive", out, "--out", arch, "--only", MEMBERS[0], "--only", MEMBERS[2])
+    assert r.returncode == 0, r.stderr
+    assert "2 members archived, 0 already there, 0 archived from elsewhere, 0 not " \
+        "finished" in r.stdout
+    manifest = json.loads((arch / "sweep.json").read_text())
+    assert [m["name"] for m in manifest["members"]] == [MEMBERS[0], MEMBERS[2]]
+    assert sorted(p.name for p in arch.iterdir() if p.is_dir()) == sorted(
+        [MEMBERS[0], MEMBERS[2]])
+    r = intrudem("ensemble", arch, "--out", tmp_path / "ens", "--interval", "t")
+    assert r.returncode == 0, r.stderr
+    assert "2 of 2 members" in r.stdout
+    r = intrudem("archive", out, "--out", tmp_path / "none", "--only", "nothing-*")
+    assert r.returncode == 2 and "matches no member" in r.stderr
+    assert not (tmp_path / "none").exists()

@@ -16,6 +16,7 @@ read the sweep itself.
 """
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -31,22 +32,30 @@ def archived(out: Path) -> set[str]:
     return {p.parent.parent.name for p in Path(out).glob("*/report/summary.json")}
 
 
-def archive(folder: Path, out: Path) -> tuple[list[str], list[str], list[str], list[str]]:
+def archive(folder: Path, out: Path, only: list[str] | None = None
+            ) -> tuple[list[str], list[str], list[str], list[str]]:
     """Copy into OUT what `read_members` needs of every finished member of the sweep in
     FOLDER. Members already in OUT are left as they are (bit-identical runs give the same
     files); OUT holding another sweep is refused before anything is written. Returns
     (members archived now, members already there, members not finished here but archived
-    from elsewhere, members not finished)."""
+    from elsewhere, members not finished). only: shell-style patterns of the members the
+    archive keeps (the others of FOLDER are not part of the study it holds: its manifest
+    lists these alone); None: all."""
     folder, out = Path(folder), Path(out)
     if not (folder / MANIFEST).is_file():
         raise IntrudemError(f"{folder}: not a sweep's folder (no {MANIFEST})")
-    sweep = from_manifest(folder)
+    sweep = from_manifest(folder).select(only)
     if (out / MANIFEST).is_file() and not same_members(from_manifest(out), sweep):
         raise IntrudemError(f"{out} archives another sweep (its members differ); give "
                             "another --out")
     done, waiting, _ = read_members(folder)
+    names = {m.name for m in sweep.members}
+    done, waiting = [m for m in done if m.name in names], [w for w in waiting if w in names]
     out.mkdir(parents=True, exist_ok=True)
-    if not (out / MANIFEST).is_file():
+    if not (out / MANIFEST).is_file() and only:
+        with replacing(out / MANIFEST) as tmp:
+            tmp.write_text(json.dumps(sweep.manifest(), indent=1))
+    elif not (out / MANIFEST).is_file():
         shutil.copyfile(folder / MANIFEST, out / MANIFEST)
     new, kept, have = [], [], archived(out)
     for m in done:
