@@ -23,6 +23,7 @@ from ..engine.bodies import rotation
 from ..config.schema import Config, from_toml
 from ..errors import IntrudemError
 from ..engine.state import Contacts, EngineState
+from ..kernels.layout import N_WALL, W_VX, W_VY, W_X, W_Y
 from .files import atomic_h5, fault_point, open_h5, read_state, write_state
 
 # 2: frames/walls, the intruder's velocity in the time series, the contacts' rolling
@@ -78,6 +79,7 @@ FRAME_SCALARS = {"time": "s", "step": "1", "intruder_height": "m",
                  "contact_start": "1", "contact_count": "1",
                  "burst": "1 (index of the burst the frame belongs to, -1: a regular frame)"}
 FRAME_ARRAYS = {"position": ("m", 2), "velocity": ("m/s", 2), "spin": ("rad/s", 0)}
+# the units of the columns W_X ... W_VY of a sphero-line row (kernels/layout.py)
 WALL_COLUMNS = "m, m, 1, 1, m, m, m/s, m/s"
 WALL_COLUMN_NAMES = ("centre x, centre y, unit axis x, unit axis y, half length, radius "
                      "(half thickness), velocity x, velocity y")
@@ -161,7 +163,7 @@ class RunWriter:
                        units)
         for name, (units, cols) in FRAME_ARRAYS.items():
             _resizable(fr, name, (n, cols) if cols else (n,), np.float64, units)
-        ds = _resizable(fr, "walls", (len(wall_names), 8), np.float64, WALL_COLUMNS,
+        ds = _resizable(fr, "walls", (len(wall_names), N_WALL), np.float64, WALL_COLUMNS,
                         "every sphero-line's row at the frame (pose and velocity from "
                         "then on), in the order of /walls/name")
         ds.attrs["columns"] = WALL_COLUMN_NAMES
@@ -251,7 +253,8 @@ def pair_motion(a: "Frame", b: "Frame", wall_names) -> "Frame":
     walls = None
     if a.walls is not None and b.walls is not None:
         walls = 0.5 * (a.walls + b.walls)
-        walls[:, 6:8] = (b.walls[:, 0:2] - a.walls[:, 0:2]) / dt
+        xy, v = slice(W_X, W_Y + 1), slice(W_VX, W_VY + 1)
+        walls[:, v] = (b.walls[:, xy] - a.walls[:, xy]) / dt
     empty = Contacts(**{name: np.zeros((0, cols) if cols else 0, dtype)
                         for name, (_, cols, dtype) in CONTACT_FIELDS.items()},
                      wall_names=list(wall_names))
