@@ -106,8 +106,8 @@ class Fluctuations:
         return {"trend [m]": self.trend, "segment [m]": self.segment,
                 "window [m]": self.window, "start [m]": self.start, "stop [m]": self.stop,
                 "fit_from [1]": self.fit_from,
-                "method": "Welch (Hann, 50 % overlap) of F / <F> - 1, <F> the running "
-                          "mean over trend; peak of k S(k)"}
+                "method": "Welch (Hann, 50 % overlap, zero-padded 8x) of F / <F> - 1, <F> "
+                          "the running mean over trend; peak of k S(k)"}
 
     def compute(self, height, force, *, surface: float, velocity: float | None = None,
                 start_height: float | None = None) -> FluctuationResult:
@@ -139,8 +139,9 @@ class Fluctuations:
                                  float(grid[0]), float(grid[-1]))
 
     def _spectrum(self, rel, dh):
-        """Welch's PSD of rel (cycles per metre, [m]) and the peak wavelength of k S(k)
-        over the wavenumbers above the lowest resolved one."""
+        """Welch's PSD of rel (wavenumbers in cycles per metre, PSD [m]), the wavelength
+        [m] of the peak of k S(k) over every wavenumber but 0, and whether that peak lies
+        at or beyond the longest wavelength a segment resolves."""
         from scipy.signal import welch  # scipy.signal loads in seconds: when used
 
         n = min(int(round(self.segment / dh)), len(rel))
