@@ -284,3 +284,29 @@ def test_derived_rows_from_the_groups():
     numbers = study_numbers(summary)
     assert [r["value"] for r in numbers if r["quantity"].startswith("force-depth")] == [9.0]
     assert len(numbers) == len(rows)
+
+
+def test_a_member_waiting_in_one_folder_but_finished_in_another_is_not_waiting(tmp_path):
+    """Two archives of the study, each listing two beds and holding one: pooled, both
+    beds are finished and none waits; alone, the first waits for the other's bed."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from intrudem.study.convergence import gather
+
+    src = Path(__file__).parents[2] / "docs" / "convergence" / "archive" / "convergence"
+    manifest = json.loads((src / "sweep.json").read_text())
+    names = ["contact.kn=3e+06_seed-1", "contact.kn=3e+06_seed-2"]
+    for folder, have in (("a", names[:1]), ("b", names[1:])):
+        d = tmp_path / folder
+        d.mkdir()
+        listed = [e for e in manifest["members"] if e["name"] in names]
+        (d / "sweep.json").write_text(json.dumps({**manifest, "members": listed}))
+        for n in have:
+            shutil.copytree(src / n, d / n)
+    members, waiting, pooled, planned = gather([tmp_path / "a", tmp_path / "b"])
+    assert sorted(m.name for m in members) == names and waiting == [] and pooled == []
+    assert planned == [3e6]
+    _, waiting, _, _ = gather([tmp_path / "a"])
+    assert waiting == ["a/contact.kn=3e+06_seed-2"]

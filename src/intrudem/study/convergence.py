@@ -105,16 +105,21 @@ class Convergence:
 
 
 def gather(folders: list[Path]):
-    """(members sorted by k_n and seed, with values {KEY: k_n}; names waiting; names
-    left out as duplicates of a seed already counted at their level; the levels planned,
-    finished or not)."""
+    """(members sorted by k_n and seed, with values {KEY: k_n}; names waiting (a member
+    unfinished in one folder but finished in another is not); names left out as
+    duplicates of a seed already counted at their level; the levels planned, finished or
+    not)."""
     members, waiting, pooled, seen, planned = [], [], [], {}, set()
     reference = None
+    unfinished = []  # (name, (k_n, seed) or None): waiting unless another folder ran it
     for folder in map(Path, folders):
         done, wait, _ = read_members(folder)
-        waiting += [f"{folder.name}/{w}" for w in wait]
+        listed = {}
         if (folder / MANIFEST).exists():
-            planned |= {m.config.law.kn for m in from_manifest(folder).members}
+            listed = {m.name: (m.config.law.kn, m.seed)
+                      for m in from_manifest(folder).members}
+            planned |= {kn for kn, _ in listed.values()}
+        unfinished += [(f"{folder.name}/{w}", listed.get(w)) for w in wait]
         for m in done:
             cfg = m.config
             sig = signature(cfg)
@@ -134,6 +139,7 @@ def gather(folders: list[Path]):
             seen[kn, m.seed] = f"{folder.name}/{m.name}"
             members.append(dataclasses.replace(m, values={KEY: kn}))
             planned.add(kn)
+    waiting = [name for name, key in unfinished if key not in seen]
     members.sort(key=lambda m: (m.values[KEY], m.seed))
     return members, waiting, pooled, sorted(planned)
 
