@@ -30,6 +30,7 @@ import numpy as np
 
 from ..errors import IntrudemError, check_positive, check_range
 from .drag import DragEvents, force_series, linear_fit
+from ..plots.drag import amplitude_axes, spectrum_axes
 from .result import Result
 
 PAD = 8  # Welch segments zero-padded to this many times their length
@@ -73,14 +74,10 @@ class FluctuationResult(Result):
     def plot(self, ax=None):
         """The premultiplied spectrum k S(k) against the wavelength [mm]; returns the
         axes (a new Figure's when ax is None)."""
-        from ..plots.drag import spectrum_axes
-
         return spectrum_axes(ax, self.wavenumber, self.psd, self.peak_wavelength)
 
     def plot_amplitude(self, ax=None, surface: float | None = None):
         """The amplitude [N/m] against H [mm] with its fit and zero; returns the axes."""
-        from ..plots.drag import amplitude_axes
-
         return amplitude_axes(ax, self.amplitude_height, self.amplitude, self.amplitude_fit,
                               self.amplitude_zero_height, surface)
 
