@@ -277,8 +277,7 @@ def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
         picked = [k % r.n_frames for k in picked if k % r.n_frames < r.n_frames - 1]
     ds = fields_from_run(r, cg, picked, stresses=stresses, average=average,
                          velocity=velocity,
-                         progress=lambda done, total: rep.update(done, total,
-                                                                 f"frame {done}/{total}"))
+                         progress=rep)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_netcdf(ds, out)
     rep.close(f"wrote {out}: {', '.join(ds.data_vars)[:80]}...")
@@ -312,8 +311,7 @@ def render_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
     rep = _reporter(f"rendering {len(picked)} frames of {r.path} at {width} x {height} px")
     meta = render_run(r, out, frames=picked, px_per_d=px_per_d, size=(width, height),
                       anchor=anchor, noise=noise, seed=seed,
-                      progress=lambda done, total: rep.update(done, total,
-                                                              f"image {done}/{total}"))
+                      progress=rep)
     rep.close(f"wrote {len(picked)} images and camera.json to {out} (frame interval "
               f"{meta['dt']:.4g} s, {meta['scale']:.1f} px/m)")
 
@@ -388,7 +386,7 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
     rep = _reporter(f"PIV of {len(files) - 1} image pairs in {images} ({piv.describe()})"
                     + (", settings from camera.json" if meta else ""))
     ds = piv_of_folder(piv, files, images, meta, workers=workers,
-                       progress=lambda k, n: rep.update(k, n, f"pair {k}/{n}"))
+                       progress=rep)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_netcdf(ds, out)
     # the fields, and the pairs PIV should not be trusted on (docs/piv.md)

@@ -271,7 +271,7 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
     displacements from frame k to k + 1 over the interval, at the middle positions and
     time (what PIV of that pair measures; `Run.pair`; no stresses, frames are the pairs'
     first). Frames are done in parallel on `workers` threads (default: all cores; the
-    kernel releases the GIL). progress(done, total) is called after each frame."""
+    kernel releases the GIL). progress: a Bar (intrudem.progress), told after each frame."""
     import xarray as xr  # local: xarray (with pandas) is slow to import
 
     if velocity not in ("instant", "pair"):
@@ -314,7 +314,7 @@ def fields_from_run(run, cg: CoarseGraining, frames=None, *, stresses: bool = Tr
         for n, ds in enumerate(pool.map(one, frames)):  # in order
             out.append(ds)
             if progress:
-                progress(n + 1, len(frames))
+                progress.update(n + 1, len(frames), f"frame {n + 1}/{len(frames)}")
     ds = xr.concat(out, dim="time")
     ds.time.attrs["units"] = "s"
     if average:

@@ -170,7 +170,7 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
                             "intruder_height": float(y), "camera_velocity": [vx, vy],
                             "corner": [float(corner[0]), float(corner[1])]})
         if progress:
-            progress(n + 1, len(frames))
+            progress.update(n + 1, len(frames), f"image {n + 1}/{len(frames)}")
 
     # the region of interest: inside the side walls and below the free surface by one
     # mean diameter, over the whole sequence (the surface sinks in the rising camera)

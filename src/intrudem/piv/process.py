@@ -336,7 +336,7 @@ class PIV:
         valid_fraction (of the nodes not masked, those not replaced).
 
         images: paths or 2D arrays (at least two); pairs run in `workers` processes
-        (default all cores); progress(done, total) after each pair; intruder_height:
+        (default all cores); progress: a Bar (intrudem.progress), told after each pair; intruder_height:
         (n_images,) [m], stored per pair if given."""
         images = list(images)
         shape = self.check_images(images)
@@ -537,7 +537,7 @@ def _map(fn, jobs, workers, progress):
         for n, job in enumerate(jobs):
             out.append(fn(job))
             if progress:
-                progress(n + 1, len(jobs))
+                progress.update(n + 1, len(jobs), f"pair {n + 1}/{len(jobs)}")
         return out
     # spawn: a forked copy of a process that runs numba's thread pool can deadlock
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -545,5 +545,5 @@ def _map(fn, jobs, workers, progress):
         for n, res in enumerate(pool.map(fn, jobs)):
             out.append(res)
             if progress:
-                progress(n + 1, len(jobs))
+                progress.update(n + 1, len(jobs), f"pair {n + 1}/{len(jobs)}")
         return out
