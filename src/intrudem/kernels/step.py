@@ -103,6 +103,55 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, excessive
 
 
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def _wall_force(c, p, px, py, vx, vy, om, ri, cn, walls, turning, wall_spin, wc_w, wc_buf,
+                wall_ft, wall_mr, wall_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap):
+    """Force on disk p (at px, py [m], moving vx, vy [m/s], om [rad/s], radius ri [m])
+    from the sphero-line of its contact c, the history (F_t, M_r, F_n) stored and the
+    reaction on the line put in wc_buf[c] (its torque about the line's centre): (active,
+    fx, fy, torque on the disk, excessive), excessive when the overlap exceeds
+    max_overlap times the diameter; zeros for an open contact."""
+    w = U(wc_w[c])
+    dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
+                                      walls[w, W_UX], walls[w, W_UY], walls[w, W_HALF])
+    overlap = dist - (ri + walls[w, W_R])
+    if overlap >= 0.0:
+        wall_ft[p, w] = 0.0
+        wall_mr[p, w] = 0.0
+        wall_fn[p, w] = 0.0
+        wc_buf[c, 0] = 0.0
+        wc_buf[c, 1] = 0.0
+        wc_buf[c, 2] = 0.0
+        return False, 0.0, 0.0, 0.0, False
+    arm = ri + 0.5 * overlap
+    # the line's material velocity at the contact point: v + omega x r about its pivot
+    # (a line that does not turn: v, the arithmetic it always had)
+    wvx = walls[w, W_VX]
+    wvy = walls[w, W_VY]
+    if turning:  # fixed for the call: the common loop never reads wall_spin
+        om_w = wall_spin[w, SPIN_OMEGA]
+        wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
+        wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
+    dvx = vx - wvx
+    dvy = vy - wvy
+    vn = dvx * nx + dvy * ny
+    vt = dvy * nx - dvx * ny - arm * om
+    fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w], kn, cn,
+                             kt, mu, kr, mu_roll, dt)
+    wall_ft[p, w] = ft
+    wall_mr[p, w] = mr
+    wall_fn[p, w] = fn
+    cfx = fn * nx - ft * ny
+    cfy = fn * ny + ft * nx
+    # reaction on the sphero-line; its torque is about the line's centre
+    lx = px - arm * nx - walls[w, W_X]
+    ly = py - arm * ny - walls[w, W_Y]
+    wc_buf[c, 0] = -cfx
+    wc_buf[c, 1] = -cfy
+    wc_buf[c, 2] = -(lx * cfy - ly * cfx) - mr
+    return True, cfx, cfy, mr - arm * ft, -overlap > max_overlap * 2.0 * ri
+
+
 # the phases are compiled once and called by both loops (not inlined): the same machine
 # code, hence the same rounding, for one thread and for a team
 KW = dict(cache=True, error_model="numpy", fastmath=FMA)
@@ -393,50 +442,15 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
         om = omega[p]
         ri = radius[p]
         for c in range(U(wstart[p]), U(wstart[p + ONE])):
-            w = U(wc_w[c])
-            dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
-                                              walls[w, W_UX], walls[w, W_UY],
-                                              walls[w, W_HALF])
-            overlap = dist - (ri + walls[w, W_R])
-            if overlap >= 0.0:
-                wall_ft[p, w] = 0.0
-                wall_mr[p, w] = 0.0
-                wall_fn[p, w] = 0.0
-                wc_buf[c, 0] = 0.0
-                wc_buf[c, 1] = 0.0
-                wc_buf[c, 2] = 0.0
-                continue
-            arm = ri + 0.5 * overlap
-            # the line's material velocity at the contact point: v + omega x r about
-            # its pivot (a line that does not turn: v, the arithmetic it always had)
-            wvx = walls[w, W_VX]
-            wvy = walls[w, W_VY]
-            if turning:  # fixed for the call: the common loop never reads wall_spin
-                om_w = wall_spin[w, SPIN_OMEGA]
-                wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
-                wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
-            dvx = vx - wvx
-            dvy = vy - wvy
-            vn = dvx * nx + dvy * ny
-            vt = dvy * nx - dvx * ny - arm * om
-            fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
-                                     kn, cn_wall[p], kt, mu, kr, mu_roll, dt)
-            wall_ft[p, w] = ft
-            wall_mr[p, w] = mr
-            wall_fn[p, w] = fn
-            cfx = fn * nx - ft * ny
-            cfy = fn * ny + ft * nx
-            fx += cfx
-            fy += cfy
-            tq += mr - arm * ft
-            # reaction on the sphero-line; its torque is about the line's centre
-            lx = px - arm * nx - walls[w, W_X]
-            ly = py - arm * ny - walls[w, W_Y]
-            wc_buf[c, 0] = -cfx
-            wc_buf[c, 1] = -cfy
-            wc_buf[c, 2] = -(lx * cfy - ly * cfx) - mr
-            if -overlap > max_overlap * 2.0 * ri:
-                flags[F_WALL_OVERLAP] = 1
+            active, cfx, cfy, ctq, excessive = _wall_force(
+                c, p, px, py, vx, vy, om, ri, cn_wall[p], walls, turning, wall_spin, wc_w,
+                wc_buf, wall_ft, wall_mr, wall_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
+            if active:
+                fx += cfx
+                fy += cfy
+                tq += ctq
+                if excessive:
+                    flags[F_WALL_OVERLAP] = 1
         m = mass[p]
         fx += m * gx
         fy += m * gy
@@ -709,6 +723,39 @@ def _stopped(sync):
     return sync[STOP] != 0
 
 
+@njit(**KW)
+def _team_step_end(s, fuse, team, bounds, wl, ctl, fl):
+    """The serial end of step s, done by one thread of the team: the reactions on the
+    sphero-lines summed, the spring-driven bodies kicked (their lines' move then tested
+    for a rebuild, raising fl[F_REBUILD]) and, with `fuse`, the lines' next drift."""
+    params, counters, status = ctl.params, ctl.counters, ctl.status
+    if team > 1:
+        _wall_sum_part(1, wl.wc_w, wl.wc_buf, wl.wall_force, wl.wstart, bounds, counters)
+    _wall_sums_close(s, wl.wall_force, wl.wall_force_sum, status)
+    if wl.body.shape[0] > 0:
+        _spring_bodies(wl.body, wl.wall_body, wl.walls, wl.wall_force, params)
+        if _walls_moved(wl.walls, wl.wall_build, wl.wall_spin, wl.wall_swept, params):
+            fl[F_REBUILD] = 1
+    if fuse:
+        _drift_walls(wl.walls, wl.wall_spin, wl.wall_swept, wl.body, params[P_DT])
+
+
+@njit(**KW)
+def _team_slow_step(fuse, team, sync, cross, bounds, share, clock, disks, pairs, wl, ctl,
+                    fl):
+    """A step that raised a flag, done by one thread of the team: the checks and the
+    rebuild, then either the team told to stop (status names the error) or, after a
+    rebuild, the work planned anew."""
+    end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
+    if end != OK:
+        ctl.status[ST_CODE] = end
+        ctl.status[ST_DRIFTED] = 1 if fuse else 0
+        sync[STOP] = 1
+    elif fl[F_REBUILD]:
+        _plan_team(team, pairs.pair_i, pairs.pair_j, pairs.istart, pairs.jstart,
+                   pairs.jpairs, wl.wstart, cross, bounds, share, clock)
+
+
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=FMA)
 def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, disks, pairs,
                    wl, ctl):
@@ -717,19 +764,16 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
     capacity x 2,) and bounds int64 (4, team + 1) for _plan_team, share float64 (2,
     team + 1) and clock int64 (2, team) for _balance (kept across calls); ctl.flags has
     two sets of N_FLAGS, one per step parity. Same results, bit for bit, as run_steps;
-    drifted and status as there.
-
-    Inside the parallel loop, every read of an array that a called function may change
-    (the lists, the plan) goes through a function or depends on the thread index: numba
-    hoists loop-invariant reads out of a parallel loop's body without seeing the writes
-    made inside calls."""
+    drifted and status as there. Inside the parallel loop, every read of an array that a
+    called function may change (the lists, the plan) goes through a function or depends
+    on the thread index: numba hoists loop-invariant reads out of a parallel loop's body
+    without seeing the writes made inside calls."""
     pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
      jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
      wall_force_sum, wall_spin, wall_swept, body, wall_body) = wl
     params, counters, flags, status = ctl
-    dt = params[P_DT]
     turning = _turning(wall_spin)
     bodies = body.shape[0] > 0
     for r in range(SYNC_SIZE):
@@ -778,25 +822,11 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             slow = bodies or (fl[F_PAIR_OVERLAP] | fl[F_WALL_OVERLAP] | fl[F_NOT_FINITE]
                               | fl[F_REBUILD]) != 0
             if last:  # meanwhile the others go on with the next step's pairs
-                if team > 1:
-                    _wall_sum_part(1, wc_w, wc_buf, wall_force, wstart, bounds, counters)
-                _wall_sums_close(s, wall_force, wall_force_sum, status)
-                if bodies:
-                    _spring_bodies(body, wall_body, walls, wall_force, params)
-                    if _walls_moved(walls, wall_build, wall_spin, wall_swept, params):
-                        fl[F_REBUILD] = 1
-                if fuse:
-                    _drift_walls(walls, wall_spin, wall_swept, body, dt)
+                _team_step_end(s, fuse, team, bounds, wl, ctl, fl)
             if slow:
                 if last:
-                    end = _checks_and_rebuild(disks, pairs, wl, ctl, fl)
-                    if end != OK:
-                        status[ST_CODE] = end
-                        status[ST_DRIFTED] = 1 if fuse else 0
-                        sync[STOP] = 1
-                    elif fl[F_REBUILD]:
-                        _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart,
-                                   cross, bounds, share, clock)
+                    _team_slow_step(fuse, team, sync, cross, bounds, share, clock, disks,
+                                    pairs, wl, ctl, fl)
                 if not barrier(sync, team):
                     break
                 if _stopped(sync):
