@@ -29,6 +29,9 @@ config_app = typer.Typer(no_args_is_help=True, help="Presets and configuration f
 export_app = typer.Typer(no_args_is_help=True, help="Export a run for other tools.")
 app.add_typer(config_app, name="config")
 app.add_typer(export_app, name="export")
+experiment_app = typer.Typer(no_args_is_help=True,
+                             help="Measured pull-offs: experiment folders.")
+app.add_typer(experiment_app, name="experiment")
 
 CONFIG_HELP = f"a TOML file or a preset name ({', '.join(PRESETS)})"
 # the zone limits of docs/model.md#analyses (analysis/zones.py)
@@ -649,6 +652,60 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
               f"figures: {d['events']} events, spacing "
               f"{(d['event_spacing'] or float('nan')) * 1e3:.2f} mm, beta "
               f"{beta or float('nan'):.1f} deg")
+
+
+# ---------------------------------------------------------------- experiments
+@_command(experiment_app, "new")
+def experiment_new(folder: Path = typer.Argument(..., help="the experiment folder")):
+    """Write a commented experiment.toml into a folder, to fill in."""
+    from .experiment.schema import EXPERIMENT_FILE, template
+    from .io.files import replacing
+
+    target = folder / EXPERIMENT_FILE
+    if target.exists():
+        raise IntrudemError(f"{target} exists; nothing written")
+    folder.mkdir(parents=True, exist_ok=True)
+    with replacing(target) as tmp:
+        tmp.write_text(template())
+    typer.echo(f"wrote {target}: fill it in, add the force log and the images, then run "
+               f"intrudem experiment check {folder}")
+
+
+@_command(experiment_app, "check")
+def experiment_check(folder: Path = typer.Argument(..., help="the experiment folder")):
+    """Check an experiment folder: experiment.toml, the force log and the images."""
+    from .experiment.folder import open_experiment
+
+    e = open_experiment(folder)
+    cfg, log = e.config, e.log
+    h = e.height_at(e.image_times[[0, -1]]) if cfg.camera else None
+    images = (f"{_count(len(e.images), 'image')} every {cfg.camera.interval:g} s, "
+              f"{len(cfg.camera.dropped)} dropped, H = {h[0] * 1e3:.1f} to "
+              f"{h[1] * 1e3:.1f} mm" if cfg.camera else "no images")
+    typer.echo(f"{folder}: valid ({len(log.time)} force samples over "
+               f"{log.time[-1] - log.time[0]:.1f} s, tare {cfg.force.tare}; {images})")
+
+
+@_command(experiment_app, "synthesize", out="folder")
+def experiment_synthesize(
+        run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+        out: Path = typer.Argument(..., help="the experiment folder to create"),
+        burst: int = typer.Option(0, help="the burst of frames to film; -1: every frame "
+                                  "(evenly spaced in time)"),
+        width: int = typer.Option(1392, help="image width [px]"),
+        height: int = typer.Option(1024, help="image height [px]"),
+        px_per_d: float = typer.Option(35.0, help="pixels per mean bead diameter"),
+        seed: int = typer.Option(0, help="of the noise, the highlights and the dropped "
+                                 "images")):
+    """Make an experiment folder from a run, with a real experiment's imperfections."""
+    from .experiment.synthetic import Imperfections, make_synthetic
+    from .io.runfile import open_run
+
+    with open_run(run) as r:
+        bar = _reporter(f"synthetic experiment from {r.path}")
+        make_synthetic(r, out, Imperfections(seed=seed), burst=None if burst < 0 else burst,
+                       size=(width, height), px_per_d=px_per_d, progress=bar)
+    bar.close(f"wrote {out}: experiment.toml, force.csv and images/")
 
 
 @_command(app)

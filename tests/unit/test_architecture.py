@@ -23,14 +23,16 @@ ALLOWED = {
     "plots": {"base", "engine"},
     "analysis": {"base", "engine", "fields", "plots"},
     "piv": {"base", "engine", "io", "fields", "plots", "analysis"},
-    "report": {"base", "engine", "config", "io", "fields", "plots", "analysis", "piv"},
+    "experiment": {"base", "engine", "config", "io", "fields", "plots", "analysis", "piv"},
+    "report": {"base", "engine", "config", "io", "fields", "plots", "analysis", "piv",
+               "experiment"},
     "workflow": {"base", "engine", "config", "io", "fields", "scenarios", "plots", "analysis"},
     "sweep": {"base", "engine", "config", "io", "report", "workflow"},
     "study": {"base", "engine", "config", "io", "fields", "plots", "analysis", "report",
               "sweep"},
     "cli": {"base", "engine", "config", "io", "fields", "scenarios", "plots", "analysis",
-            "piv", "report", "workflow", "sweep", "study"},
-    "api": {"base", "engine", "io"},  # the package's own __init__: intrudem.Simulation ...
+            "piv", "experiment", "report", "workflow", "sweep", "study"},
+    "api": {"base", "engine", "io", "experiment"},  # the package's own __init__: intrudem.Simulation ...
 }
 # the old paths of intrudem 0.2, forwarding to the new ones (a DeprecationWarning each)
 DEPRECATED = ("state", "bodies", "trajectories", "geometry", "cg", "surface",
@@ -39,7 +41,7 @@ DEPRECATED = ("state", "bodies", "trajectories", "geometry", "cg", "surface",
 # modules that read results and never drive a simulation: they must not reach the
 # drivers (scenarios) nor the workflow
 READERS = ("io.runfile", "io.netcdf", "io.vtk", "fields", "piv", "analysis", "plots",
-           "report", "study")
+           "experiment", "report", "study")
 
 
 def _module(path: Path) -> str:

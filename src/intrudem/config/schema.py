@@ -495,10 +495,10 @@ def from_dict(data: dict[str, Any], source: str = "configuration") -> Config:
     try:
         return Config.model_validate(data)
     except ValidationError as err:
-        raise IntrudemError(f"{source}: {_first_error(err)}") from None
+        raise IntrudemError(f"{source}: {first_error(err)}") from None
 
 
-def _first_error(err: ValidationError) -> str:
+def first_error(err: ValidationError) -> str:
     e = err.errors()[0]
     loc = ".".join(str(p) for p in e["loc"])
     msg = e["msg"].removeprefix("Value error, ")
