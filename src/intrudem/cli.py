@@ -595,7 +595,8 @@ def ensemble_cmd(folder: Path = typer.Argument(..., help="a sweep's folder (or a
 
 # ---------------------------------------------------------------- report
 @_command(app, "report", out="folder")
-def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
+def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5, or an "
+                                          "experiment folder"),
                out: Optional[Path] = typer.Option(None, help="folder for the report; "
                                                   "default RUN_DIR/report"),
                fraction: float = typer.Option(0.2, help="least drop of a rupture, as a "
@@ -619,22 +620,31 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
                thresholds: str = typer.Option(ZONE_LIMITS, help="v* zone limits"),
                snapshot_height: Optional[float] = typer.Option(
                    None, help="H of the single-frame figures [m]; default mid-depth"),
-               animation_frames: int = typer.Option(40, help="frames of the movie; 0: none")):
-    """Every analysis of the study on a run: figures, summary.json, report.html."""
+               animation_frames: int = typer.Option(40, help="frames of the movie; 0: none"),
+               windows: Optional[str] = typer.Option(
+                   None, help="an experiment's PIV windows [px], coarse to fine, e.g. "
+                   "64,32 (the default)")):
+    """Every analysis of the study on a run or an experiment: figures, summary.json,
+    report.html."""
     from .analysis import DragEvents, Friction, MobilityZones
+    from .experiment.schema import EXPERIMENT_FILE
     from .io.runfile import open_run, run_file
     from .progress import Reporter
     from .report.pulloff import Report
 
+    drag = DragEvents(fraction=fraction, window=window, floor=floor,
+                      max_drop_length=max_drop_length, min_separation=separation,
+                      smoothing=smoothing,
+                      fit_range=_numbers("--fit-range", fit_range, 2, "H0,H1 in metres"))
+    zones = MobilityZones(_numbers("--thresholds", thresholds, 2, "low,high"))
+    if (run / EXPERIMENT_FILE).is_file():
+        piv = {"windows": _numbers("--windows", windows, None, "in px", int)} if windows \
+            else {}
+        return _experiment_report(run, out, drag, zones, piv)
     r = open_run(run)
     target = out if out is not None else run_file(run).parent / "report"
     rep = Report(
-        drag=DragEvents(fraction=fraction, window=window, floor=floor,
-                        max_drop_length=max_drop_length, min_separation=separation,
-                        smoothing=smoothing,
-                        fit_range=_numbers("--fit-range", fit_range, 2, "H0,H1 in metres")),
-        friction=Friction(sliding),
-        zones=MobilityZones(_numbers("--thresholds", thresholds, 2, "low,high")),
+        drag=drag, friction=Friction(sliding), zones=zones,
         snapshot_height=snapshot_height, animation_frames=animation_frames)
     bar = Reporter(f"report on {r.path}: {r.n_frames} frames, {len(r.diameter)} disks")
     summary = rep.make(r, target, progress=bar)
@@ -706,6 +716,24 @@ def experiment_synthesize(
         make_synthetic(r, out, Imperfections(seed=seed), burst=None if burst < 0 else burst,
                        size=(width, height), px_per_d=px_per_d, progress=bar)
     bar.close(f"wrote {out}: experiment.toml, force.csv and images/")
+
+
+def _experiment_report(folder: Path, out: Path | None, drag, zones, piv: dict):
+    """`intrudem report` on an experiment folder (report.experiment)."""
+    from .experiment.folder import open_experiment
+    from .report.experiment import ExperimentReport
+
+    exp = open_experiment(folder)
+    target = out if out is not None else folder / "report"
+    bar = _reporter(f"report on the experiment {folder}: {len(exp.log.time)} force samples, "
+                    f"{_count(len(exp.images), 'image')}")
+    summary = ExperimentReport(drag=drag, zones=zones, piv=piv).make(exp, target,
+                                                                    progress=bar)
+    d = summary["drag"]
+    bar.close(f"wrote {target}/report.html, summary.json and {len(summary['figures'])} "
+              f"figures: {d['events']} events, spacing "
+              f"{(d['event_spacing'] or float('nan')) * 1e3:.2f} mm, mean drag "
+              f"{d['mean_force']:.4g} N/m")
 
 
 @_command(app)

@@ -188,9 +188,14 @@ class Experiment:
 
     def drag_series(self, interval: float = RECORD_INTERVAL) -> tuple[np.ndarray, np.ndarray]:
         """(H [m], drag force [N/m]) of the moving samples (`moving`) averaged over
-        blocks of `interval` [s], as a run records its drag force (the mean over each
-        recording interval, docs/model.md#drag-force): the same series for the same
-        analyses; a last, partial block is dropped."""
+        blocks of `interval` [s] (`drag_blocks`)."""
+        return self.drag_blocks(interval)[1:]
+
+    def drag_blocks(self, interval: float = RECORD_INTERVAL) -> tuple[np.ndarray, ...]:
+        """(time [s], H [m], drag force [N/m]) of the moving samples (`moving`) averaged
+        over blocks of `interval` [s], as a run records its drag force (the mean over
+        each recording interval, docs/model.md#drag-force): the same series for the
+        same analyses; a last, partial block is dropped."""
         check_positive("interval", interval, "s")
         t = self.log.time[self.moving]
         n = max(int(round(interval * self.config.force.sampling_rate)), 1)
@@ -198,9 +203,10 @@ class Experiment:
         if blocks < 2:
             raise IntrudemError(f"{self.log.path}: fewer than two {interval:g} s blocks "
                                 "while the intruder moves in the bed")
-        h = self.height_at(t)[:blocks * n].reshape(blocks, n).mean(axis=1)
-        f = self.drag_per_depth[self.moving][:blocks * n].reshape(blocks, n).mean(axis=1)
-        return h, f
+        def means(a):
+            return a[:blocks * n].reshape(blocks, n).mean(axis=1)
+
+        return means(t), means(self.height_at(t)), means(self.drag_per_depth[self.moving])
 
     @property
     def force(self):

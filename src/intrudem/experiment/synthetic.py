@@ -77,7 +77,9 @@ def force_log(run, imp: Imperfections) -> tuple[np.ndarray, np.ndarray, np.ndarr
     ts = run.timeseries
     t_run = ts.time.values - d["t0"]  # from the motion's start
     rng = np.random.default_rng([imp.seed, 1])
-    t = np.arange(0.0, imp.still + t_run[-1], 1.0 / imp.sampling_rate)
+    # to the last sample or frame, whichever is later (the log must cover the images)
+    t_end = max(t_run[-1], float(run.frame_time[-1]) - d["t0"])
+    t = np.arange(0.0, imp.still + t_end + 1.5 / imp.sampling_rate, 1.0 / imp.sampling_rate)
     moving = t >= imp.still
     drag = np.where(moving, np.interp(t - imp.still, t_run, ts["drag_force"].values), 0.0)
     force = imp.depth * drag + imp.offset + imp.drift * t + rng.normal(0.0, imp.noise,
@@ -169,6 +171,12 @@ def _experiment_toml(run, meta: dict, imp: Imperfections, start: float, surface:
                      frames, dropped) -> str:
     cfg, d = run.config, run.driver
     frame_t = float(run.frame_time[frames[0]]) - d["t0"]
+    # a linear drift is tared away when the log ends with the intruder out of the bed
+    window = min(1.0, 0.9 * start)
+    ts = run.timeseries
+    h_end = float(np.interp(ts.time.values[-1] - window, ts.time.values,
+                            ts["intruder_height"].values))
+    out_at_end = h_end - 0.5 * cfg.intruder.thickness >= surface
     data = {
         "name": f"synthetic from {Path(run.path).parent.name}",
         "cell": {"width": cfg.cell.width, "depth": 0.050, "fill_height": surface},
@@ -179,8 +187,9 @@ def _experiment_toml(run, meta: dict, imp: Imperfections, start: float, surface:
                      "velocity": float(cfg.pulloff.velocity)},
         "force": {"file": "force.csv", "sampling_rate": imp.sampling_rate,
                   "range": imp.range, "resolution": imp.resolution,
-                  "motion_start": start, "tare": "before_and_after",
-                  "tare_window": min(1.0, 0.9 * start)},
+                  "motion_start": start,
+                  "tare": "before_and_after" if out_at_end else "before_motion",
+                  "tare_window": window},
         "camera": {"folder": "images", "interval": float(meta["dt"]),
                    "first_image": start + frame_t, "scale": float(meta["scale"]),
                    "origin": [float(v) for v in meta["origin"]],
