@@ -706,7 +706,9 @@ def experiment_synthesize(
         height: int = typer.Option(1024, help="image height [px]"),
         px_per_d: float = typer.Option(35.0, help="pixels per mean bead diameter"),
         seed: int = typer.Option(0, help="of the noise, the highlights and the dropped "
-                                 "images")):
+                                 "images"),
+        tare: str = typer.Option("before_motion", help="the tare rule written into "
+                                 "experiment.toml: before_motion or before_and_after")):
     """Make an experiment folder from a run, with a real experiment's imperfections."""
     from .experiment.synthetic import Imperfections, make_synthetic
     from .io.runfile import open_run
@@ -714,7 +716,7 @@ def experiment_synthesize(
     with open_run(run) as r:
         bar = _reporter(f"synthetic experiment from {r.path}")
         make_synthetic(r, out, Imperfections(seed=seed), burst=None if burst < 0 else burst,
-                       size=(width, height), px_per_d=px_per_d, progress=bar)
+                       size=(width, height), px_per_d=px_per_d, tare=tare, progress=bar)
     bar.close(f"wrote {out}: experiment.toml, force.csv and images/")
 
 
@@ -734,6 +736,37 @@ def _experiment_report(folder: Path, out: Path | None, drag, zones, piv: dict):
               f"figures: {d['events']} events, spacing "
               f"{(d['event_spacing'] or float('nan')) * 1e3:.2f} mm, mean drag "
               f"{d['mean_force']:.4g} N/m")
+
+
+@_command(app, "compare-experiment", out="folder")
+def compare_experiment_cmd(
+        experiment: Path = typer.Argument(..., help="an experiment folder"),
+        reference: Path = typer.Argument(..., help="a run folder, or an ensemble's folder "
+                                         "(ensemble.nc from intrudem ensemble)"),
+        out: Optional[Path] = typer.Option(None, help="folder of the page; default "
+                                           "EXPERIMENT/versus"),
+        point: Optional[int] = typer.Option(None, help="the ensemble's point, when it has "
+                                            "several"),
+        windows: Optional[str] = typer.Option(None, help="PIV windows [px], coarse to "
+                                              "fine, e.g. 64,32 (the default)")):
+    """An experiment beside a run or an ensemble: F(H), every headline number, v* maps
+    at matched H, zones and cone against H."""
+    from .experiment.folder import open_experiment
+    from .report.experiment import ExperimentReport
+    from .report.versus import Versus
+
+    exp = open_experiment(experiment)
+    piv = {"windows": _numbers("--windows", windows, None, "in px", int)} if windows else {}
+    target = out if out is not None else experiment / "versus"
+    bar = _reporter(f"{experiment} beside {reference}")
+    vs = Versus(ExperimentReport(piv=piv), point=point)
+    result = vs.compute(exp, reference, progress=bar)
+    vs.write(result, target)
+    inside = [r for r in result.rows if r["inside"] is not None]
+    tail = (f"; {sum(r['inside'] for r in inside)} of {len(inside)} numbers inside the "
+            "ensemble's interval" if result.kind == "ensemble" else "")
+    bar.close(f"wrote {target}/versus.html, versus.json and {len(result.figures)} "
+              f"figures{tail}")
 
 
 @_command(app)

@@ -229,3 +229,45 @@ def test_bad_images_are_one_line(tmp_path, problem, words):
     with pytest.raises(IntrudemError) as err:
         open_experiment(root)
     assert words in str(err.value) and "\n" not in str(err.value)
+
+
+# ---------------------------------------------------------------- beside an ensemble
+def test_numbers_beside_an_ensemble_are_inside_or_outside_its_interval(tmp_path):
+    """An ensemble.nc (the names intrudem ensemble writes) with intervals around the
+    experiment's own values for two quantities, and one that excludes it: each row says
+    inside or outside; a quantity the ensemble lacks has no verdict."""
+    import xarray as xr
+
+    from intrudem.report.experiment import ExperimentReport, headline
+    from intrudem.report.versus import Versus
+
+    t = np.arange(0.0, START + 20.0, 1.0 / RATE)
+    h = H0 + V * np.clip(t - START, 0.0, None)
+    drag = np.where(t >= START, saw_tooth(H0 + 1e-3 * np.arange(1, 20) + 0.3e-3, h), 0.0)
+    exp = open_experiment(folder(tmp_path, DEPTH * drag + 3.0, t))
+    rows = {q: v for q, v, *_ in headline(ExperimentReport().compute(exp))}
+    mean, events = rows["mean drag force <F>"], rows["loading/rupture events"]
+    quantities = ["mean drag force <F>", "loading/rupture events", "initial peak force"]
+    lo = np.array([[mean - 1.0, events - 5.0, rows["initial peak force"] + 10.0]])
+    hi = np.array([[mean + 1.0, events + 5.0, rows["initial peak force"] + 20.0]])
+    H = np.linspace(0.01, 0.03, 21)
+    ds = xr.Dataset(
+        {"mean": (("point", "quantity"), 0.5 * (lo + hi)),
+         "ci_low": (("point", "quantity"), lo), "ci_high": (("point", "quantity"), hi),
+         "n": (("point", "quantity"), np.full((1, 3), 6)),
+         "drag_force_mean": (("point", "H"), np.full((1, 21), 70.0)),
+         "drag_force_ci_low": (("point", "H"), np.full((1, 21), 65.0)),
+         "drag_force_ci_high": (("point", "H"), np.full((1, 21), 75.0))},
+        coords={"quantity": quantities, "unit": ("quantity", ["N/m", "count", "N/m"]),
+                "H": H, "point": [0], "member_point": ("member", [0] * 6)},
+        attrs={"confidence": 0.95, "interval": "t"})
+    ds.to_netcdf(tmp_path / "ensemble.nc")
+    result = Versus().compute(exp, tmp_path)
+    verdict = {r["quantity"]: r["inside"] for r in result.rows}
+    assert verdict["mean drag force <F>"] is True
+    assert verdict["loading/rupture events"] is True
+    assert verdict["initial peak force"] is False
+    assert verdict["event spacing"] is None  # not in this ensemble
+    Versus().write(result, tmp_path / "out")
+    html = (tmp_path / "out" / "versus.html").read_text()
+    assert "outside" in html and "inside" in html

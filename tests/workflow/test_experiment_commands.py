@@ -78,6 +78,16 @@ def test_synthesize_check_and_report(small_run, tmp_path):
     assert "Not measured" in html and "mean drag force" in html
     r = intrudem("experiment", "synthesize", small_run / "run", exp)
     assert r.returncode == 2 and "exists" in r.stderr
+    # beside the run it was made from: the same numbers by the same code, the run's maps
+    # matched by H; the mean drag agrees to 5 % (the sensor's noise and drift left)
+    r = intrudem("compare-experiment", exp, small_run / "run", "--windows", "32,16")
+    assert r.returncode == 0, r.stderr
+    vs = json.loads((exp / "versus" / "versus.json").read_text())
+    rows = {row["quantity"]: row for row in vs["numbers"]}
+    mean = rows["mean drag force <F>"]
+    assert mean["experiment"] == pytest.approx(mean["reference"], rel=0.05)
+    assert len(vs["maps"]) >= 1 and vs["maps"][0]["points"] > 0
+    assert {"drag_force.png", "v_star_maps.png"} <= set(vs["figures"])
 
 
 def test_new_writes_a_template_once(tmp_path):

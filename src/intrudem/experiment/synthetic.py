@@ -109,14 +109,16 @@ def degrade(img: np.ndarray, imp: Imperfections, wall_columns: tuple[float, floa
 
 def make_synthetic(run, out, imp: Imperfections | None = None, *, burst: int | None = 0,
                    size: tuple[int, int] = IMAGE_SIZE, px_per_d: float = PX_PER_D,
-                   progress=None) -> Path:
+                   tare: str = "before_motion", progress=None) -> Path:
     """Write an experiment folder `out` (which must not exist) made from `run`; it is
     built in a temporary folder beside it and renamed when complete, so a failure leaves
-    nothing. burst: the burst to film (None: all frames, evenly spaced in time).
-    Returns out."""
+    nothing. burst: the burst to film (None: all frames, evenly spaced in time); tare:
+    the rule written into experiment.toml. Returns out."""
     import imageio.v3 as iio  # local: imageio is slow to import, and only images need it
 
     imp = imp or Imperfections()
+    if tare not in ("before_motion", "before_and_after"):
+        raise IntrudemError(f"tare {tare!r}: give before_motion or before_and_after")
     out = Path(out)
     if out.exists():
         raise IntrudemError(f"{out} exists; make a synthetic experiment in a new folder")
@@ -147,7 +149,7 @@ def make_synthetic(run, out, imp: Imperfections | None = None, *, burst: int | N
         surface = free_surface(first.position, 0.5 * run.diameter, (0.0, cfg.cell.width),
                                max(int(cfg.cell.width / (2 * cfg.particles.d_mean)), 1),
                                margin=2 * cfg.particles.d_mean)
-        toml = _experiment_toml(run, meta, imp, start, surface, frames, dropped)
+        toml = _experiment_toml(run, meta, imp, start, surface, frames, dropped, tare)
         (tmp / EXPERIMENT_FILE).write_text(toml)
         tmp.rename(out)
     except BaseException:
@@ -168,15 +170,10 @@ def _drop(n: int, imp: Imperfections) -> list[int]:
 
 
 def _experiment_toml(run, meta: dict, imp: Imperfections, start: float, surface: float,
-                     frames, dropped) -> str:
+                     frames, dropped, tare: str) -> str:
     cfg, d = run.config, run.driver
     frame_t = float(run.frame_time[frames[0]]) - d["t0"]
-    # a linear drift is tared away when the log ends with the intruder out of the bed
     window = min(1.0, 0.9 * start)
-    ts = run.timeseries
-    h_end = float(np.interp(ts.time.values[-1] - window, ts.time.values,
-                            ts["intruder_height"].values))
-    out_at_end = h_end - 0.5 * cfg.intruder.thickness >= surface
     data = {
         "name": f"synthetic from {Path(run.path).parent.name}",
         "cell": {"width": cfg.cell.width, "depth": 0.050, "fill_height": surface},
@@ -188,7 +185,7 @@ def _experiment_toml(run, meta: dict, imp: Imperfections, start: float, surface:
         "force": {"file": "force.csv", "sampling_rate": imp.sampling_rate,
                   "range": imp.range, "resolution": imp.resolution,
                   "motion_start": start,
-                  "tare": "before_and_after" if out_at_end else "before_motion",
+                  "tare": tare,
                   "tare_window": window},
         "camera": {"folder": "images", "interval": float(meta["dt"]),
                    "first_image": start + frame_t, "scale": float(meta["scale"]),

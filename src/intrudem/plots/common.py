@@ -23,13 +23,36 @@ def axes(ax=None, **kw):
     return ax if ax is not None else figure(**kw).add_subplot()
 
 
+def panel_grid(rows: int, cols: int, width: float, height: float, title_room: float = 0.5):
+    """(Figure, axes (rows * cols,)) of equal panels `width` x `height` [in] on a fixed
+    grid, with room for a title of `title_room` [in] at the top. No layout engine: a
+    constrained layout of dozens of panels costs most of the figure's drawing time and
+    gains nothing on equal panels (`save` then keeps the page as laid out)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width * cols, height * rows + title_room))
+    top = 1.0 - title_room / (height * rows + title_room)
+    axs = fig.subplots(rows, cols, squeeze=False, gridspec_kw=dict(
+        left=0.45 / (width * cols), right=1.0 - 0.1 / (width * cols), top=top - 0.25 / (
+            height * rows), bottom=0.7 / (height * rows), hspace=0.75, wspace=0.45))
+    return fig, axs.ravel()
+
+
 def save(fig, path, dpi: int = 150) -> list[Path]:
     """PNG (at dpi) and SVG of a figure beside each other (path without suffix or with
     one); returns both paths. The figure is not registered with pyplot: it is freed with
     its last reference."""
     path = Path(path).with_suffix("")
     out = [path.with_suffix(".png"), path.with_suffix(".svg")]
-    # "tight": equal-aspect maps leave no empty band around them
-    for p, kw in ((out[0], {"dpi": dpi}), (out[1], {})):
-        fig.savefig(p, bbox_inches="tight", pad_inches=0.04, **kw)
+    if fig.get_layout_engine() is None:  # a fixed grid (panel_grid): kept as laid out
+        fig.savefig(out[0], dpi=dpi)
+        fig.savefig(out[1])
+        return out
+    # "tight": equal-aspect maps leave no empty band around them. The layout and the
+    # tight box are found once, for the PNG; the SVG reuses both (laying out again
+    # would give the same page and costs as much as drawing it)
+    fig.savefig(out[0], dpi=dpi, bbox_inches="tight", pad_inches=0.04)
+    box = fig.get_tightbbox().padded(0.04)
+    fig.set_layout_engine("none")
+    fig.savefig(out[1], bbox_inches=box)
     return out

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import figure, save
+from .common import figure, panel_grid, save
 from ..units import MM
 
 CM2 = 1e4  # m^2 -> cm^2
@@ -88,8 +88,7 @@ def height_curves(result, path) -> list[Path]:
 def _grid(n: int):
     cols = min(5, n)
     rows = math.ceil(n / cols)
-    fig = figure(figsize=(2.6 * cols, 2.1 * rows))
-    axs = np.atleast_1d(fig.subplots(rows, cols)).ravel()
+    fig, axs = panel_grid(rows, cols, 2.6, 2.1)
     for ax in axs[n:]:
         ax.set_visible(False)
     return fig, axs

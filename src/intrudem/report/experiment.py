@@ -28,8 +28,10 @@ from ..analysis.result import clean
 from ..experiment.folder import RECORD_INTERVAL
 from ..progress import stage_updates
 from ..units import MM
+from .headline import drag_rows
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
+from .numbers import fluctuation_rows
 from .page import key_rows, write_page
 
 # what an experiment cannot measure, and why (the report's "not measured" list)
@@ -39,6 +41,10 @@ NOT_MEASURED = {
     "force-network percolation and fabric": "needs the contacts",
     "solid fraction and dilatancy": "the camera sees only the beads at the front wall",
 }
+
+
+# rows of a run's headline that need the contacts
+NEEDS_CONTACTS = ("top layer: no strong chain to a wall",)
 
 
 @dataclasses.dataclass
@@ -91,19 +97,22 @@ class ExperimentReport:
     """The analyses of an experiment, with the run report's defaults: drag (DragEvents),
     fluctuations (Fluctuations), top_layers (TopLayers), zones (MobilityZones),
     cone_angle (ConeByPhase); average [s]: the block of the drag series; piv: options
-    of the PIV (windows, overlap ...); workers: its processes."""
+    of the PIV (windows, overlap ...); workers: its processes; images: analyse the
+    images (False: the force alone)."""
 
     def __init__(self, drag: DragEvents | None = None,
                  fluctuations: Fluctuations | None = None,
                  top_layers: TopLayers | None = None, zones: MobilityZones | None = None,
                  cone: ConeByPhase | None = None, average: float = RECORD_INTERVAL,
-                 piv: dict | None = None, workers: int | None = None):
+                 piv: dict | None = None, workers: int | None = None,
+                 images: bool = True):
         self.drag = drag or DragEvents()
         self.fluctuations = fluctuations or Fluctuations()
         self.top_layers = top_layers or TopLayers(fluctuations=self.fluctuations)
         self.zones = zones or MobilityZones()
         self.cone = cone or ConeByPhase()
         self.average, self.piv_options, self.workers = average, dict(piv or {}), workers
+        self.images = images
 
     def compute(self, exp, progress=None) -> ExperimentResults:
         say = stage_updates(progress)
@@ -117,7 +126,7 @@ class ExperimentReport:
             start_height=drag.summary["initial_peak_height"],
             fluctuations=self.fluctuations, top_layers=self.top_layers)
         say("drag force", 2, 2)
-        piv = self._piv(exp, drag, t, progress) if exp.images else None
+        piv = self._piv(exp, drag, t, progress) if exp.images and self.images else None
         info = {"path": str(exp.path), "name": cfg.name, "samples": len(exp.log.time),
                 "blocks": len(t), "images": len(exp.images), "d_mean": d, "velocity": v,
                 "intruder_depth": cfg.intruder.depth, "intruder_length":
@@ -212,36 +221,22 @@ SECTIONS = [
 
 
 def headline(r: ExperimentResults) -> list[tuple]:
-    """(quantity, value, unit, note) of the study's numbers that an experiment gives."""
-    d = r.drag.summary
-    rows = [("mean drag force <F>", d["mean_force"], "N/m", "force / intruder depth"),
-            ("initial peak force", d["initial_peak_force"], "N/m",
-             f"at H = {_g(d['initial_peak_height'] * MM)} mm"),
-            ("loading/rupture events", d["events"], "count",
-             f"drops > {_g(d['fraction'])} of the local mean"),
-            ("event spacing", d["event_spacing"] * MM, "mm",
-             f"{_g(d['event_frequency'])} Hz")]
-    if r.fluctuations is not None:
-        s = r.fluctuations.to_dict()
-        rows += [("fluctuation peak wavelength", s.get("peak_wavelength", math.nan) * MM,
-                  "mm", "premultiplied spectrum"),
-                 ("autocorrelation length", s.get("correlation_length", math.nan) * MM,
-                  "mm", "")]
-    if r.top_layers is not None:
-        t = r.top_layers
-        rows += [("top layer: amplitude reaches zero", t.amplitude * MM, "mm",
-                  f"below the free surface; spread {_g(t.spread('amplitude') * MM)} mm "
-                  "over the window"),
-                 ("top layer: last event", t.events * MM, "mm",
-                  f"spread {_g(t.spread('events') * MM)} mm over the fraction")]
+    """(quantity, value, error, unit, note) of the study's numbers that an experiment
+    gives, named and written as in a run's headline (report.headline, report.numbers)."""
+    rows = drag_rows(r.drag.summary)
+    groups = {name: res.to_dict() for name, res in (("fluctuations", r.fluctuations),
+                                                     ("top_layers", r.top_layers)) if res}
+    rows += [row for row in fluctuation_rows(groups) if row[0] not in NEEDS_CONTACTS]
     if r.piv is not None:
-        z = r.piv["zones"].to_dict()
-        rows += [(f"{name} zone", z[f"{name}_fraction"], "1", "share of the measured area")
-                 for name in ("slow", "intermediate", "fast")]
+        z = r.piv["zones"]
+        zd = z.to_dict()
+        rows += [(f"{label} zone", zd[f"{zone}_fraction"], None, "1",
+                  "share of the area PIV measures, mean over the image pairs")
+                 for zone, label in z.labels().items()]
         if r.piv["cone"] is not None:
             c = r.piv["cone"].to_dict().get("loading", {})
-            rows.append(("cone opening angle beta", c.get("beta_deg", math.nan), "deg",
-                         "loading frames, from the tips"))
+            rows.append(("cone opening angle beta", c.get("beta_deg", math.nan), None,
+                         "deg", "median over the loading pairs, fitted from the tips"))
     return rows
 
 
@@ -253,8 +248,8 @@ def _html(r: ExperimentResults, summary: dict, out: Path) -> str:
               if g in summary]
     return render("experiment.html.j2", path=r.experiment["path"],
                   name=r.experiment["name"], note=r.note,
-                  headline=[(q, _g(v), UNIT_SHOWN.get(u, u), n)
-                            for q, v, u, n in headline(r)],
+                  headline=[(q, _g(v), _g(e, 2) if e is not None else "",
+                             UNIT_SHOWN.get(u, u), n) for q, v, e, u, n in headline(r)],
                   not_measured=list(NOT_MEASURED.items()), sections=sections,
                   tables=[(g, key_rows(summary, g)) for g in groups],
                   parameters=json.dumps(summary["parameters"], indent=1))

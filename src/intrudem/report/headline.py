@@ -21,15 +21,12 @@ def cone_rows(r) -> list[tuple]:
              f"{r.cone.bins} bins; averaging widens the mobilised region")]
 
 
-def headline_rows(r) -> list[tuple]:
-    """The study's table of a ReportResults `r`: rows of (quantity, value, error, unit,
-    note), lengths in mm; NaN where the run does not give the number (a turning or
-    spring-driven intruder's rows at the end)."""
-    d, f, n, z, b = (r.drag.summary, r.friction, r.network,
-                     r.zones.to_dict(), r.bed)
+def drag_rows(d: dict) -> list[tuple]:
+    """The drag force's rows of the headline table, from a DragResult's summary `d`: a
+    run's and an experiment's alike."""
     mm = MM
     fit = d.get("amplitude_fit") or {}
-    rows = [
+    return [
         ("mean drag force <F>", d["mean_force"], d.get("force_std"), "N/m",
          "error: standard deviation of F over the pull-off"),
         ("initial peak force", d["initial_peak_force"], None, "N/m",
@@ -44,7 +41,17 @@ def headline_rows(r) -> list[tuple]:
         ("change of the drop with H", fit.get("slope", math.nan) / mm,
          fit.get("slope_error", math.nan) / mm, "N/m per mm", "error: fit"),
         ("top layer without events", d.get("top_layer_depth", math.nan) * mm, None,
-         "mm", "depth below the free surface"),
+         "mm", "depth below the free surface")]
+
+
+def headline_rows(r) -> list[tuple]:
+    """The study's table of a ReportResults `r`: rows of (quantity, value, error, unit,
+    note), lengths in mm; NaN where the run does not give the number (a turning or
+    spring-driven intruder's rows at the end)."""
+    d, f, n, z, b = (r.drag.summary, r.friction, r.network,
+                     r.zones.to_dict(), r.bed)
+    rows = [
+        *drag_rows(d),
         *cone_rows(r),
         ("sliding contacts", f.sliding_fraction, None, "1",
          "|mu*| >= sliding, mean over frames"),
