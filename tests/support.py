@@ -2,10 +2,12 @@
 `intrudem` command in a subprocess, the bit-for-bit comparison of two runs, synthetic
 drag forces, cones and contact tables."""
 import math
+from pathlib import Path
 import subprocess
 import sys
 
 import numpy as np
+import tomli_w
 
 from intrudem.io.runfile import CONTACT_FIELDS
 from intrudem.engine.state import Contacts
@@ -22,6 +24,39 @@ SMALL = {
     "recording": {"interval": 0.004, "frame_interval": 0.001},
     "checkpoint": {"interval": 1e-6},  # a checkpoint after every sample
 }
+
+
+# the sweep tests' sweep file: 2 seeds x 2 pull-off speeds over SMALL
+SWEEP = """base = "small.toml"
+[sweep]
+seeds = 2
+"pulloff.velocity" = [0.02, 0.03]
+"""
+
+
+def write_sweep(folder: Path, text: str = SWEEP, base: dict = SMALL) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "small.toml").write_text(tomli_w.dumps(base))
+    (folder / "sweep.toml").write_text(text)
+    return folder / "sweep.toml"
+
+
+# the small bed, deeper, pulled 8 mm and filmed every 0.01 s: long enough for drag events
+# (ruptures) within the filmed pairs (the camera, PIV and experiment tests)
+FILMED = {**SMALL, "particles": {"count": 150},
+          "pulloff": {"velocity": 0.02, "duration": 0.4},
+          "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
+                        "contacts": False},
+          "checkpoint": {"interval": 120.0}}
+
+
+def run_folder(root: Path, config: dict) -> Path:
+    """`intrudem run` of `config` into root/run (root/small.toml its file); returns root."""
+    cfg = root / "small.toml"
+    cfg.write_text(tomli_w.dumps(config))
+    r = intrudem("run", str(cfg), "--out", str(root / "run"))
+    assert r.returncode == 0, r.stderr
+    return root
 
 
 def intrudem(*args, **kw):

@@ -4,30 +4,16 @@ import json
 
 import numpy as np
 import pytest
-import tomli_w
 
 from intrudem import open_experiment, open_run
 from intrudem.analysis import DragEvents
 from intrudem.experiment.synthetic import Imperfections, make_synthetic
 
-from support import SMALL, intrudem
-
-# a small bed filmed every 0.01 s over 8 mm of pull (as the PIV commands' tests)
-CONFIG = {**SMALL, "particles": {"count": 150},
-          "pulloff": {"velocity": 0.02, "duration": 0.4},
-          "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
-                        "contacts": False},
-          "checkpoint": {"interval": 120.0}}
-
+from support import FILMED, intrudem, run_folder
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("exprun")
-    cfg = root / "small.toml"
-    cfg.write_text(tomli_w.dumps(CONFIG))
-    r = intrudem("run", str(cfg), "--out", str(root / "run"))
-    assert r.returncode == 0, r.stderr
-    return root
+    return run_folder(tmp_path_factory.mktemp("exprun"), FILMED)
 
 
 def test_perfect_synthetic_experiment_recovers_the_runs_drag(small_run, tmp_path):

@@ -5,32 +5,17 @@ import math
 
 import numpy as np
 import pytest
-import tomli_w
 import xarray as xr
 
 from intrudem.io.netcdf import read_netcdf, write_netcdf
 
-from support import SMALL, intrudem
+from support import FILMED, intrudem, run_folder
 
 
 # ------------------------------------------------------------------ command line
-# the workflow tests' small bed, deeper, pulled 8 mm and filmed every 0.01 s: long enough
-# for drag events (ruptures) within the filmed pairs
-SMALL = {**SMALL, "particles": {"count": 150},
-         "pulloff": {"velocity": 0.02, "duration": 0.4},
-         "recording": {"interval": 0.002, "frame_every": "time", "frame_interval": 0.01,
-                       "contacts": False},
-         "checkpoint": {"interval": 120.0}}
-
-
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("pivrun")
-    cfg = root / "small.toml"
-    cfg.write_text(tomli_w.dumps(SMALL))
-    r = intrudem("run", str(cfg), "--out", str(root / "run"))
-    assert r.returncode == 0, r.stderr
-    return root
+    return run_folder(tmp_path_factory.mktemp("pivrun"), FILMED)
 
 
 def test_render_piv_compare_chain(small_run):
