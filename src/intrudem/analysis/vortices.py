@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import IntrudemError, check_positive, check_range
 from ..plots.vortices import vortex_map_axes
+from .bins import binned_mean
 from .result import Result
 
 TIPS = ("left", "right")  # the intruder's tips, at x = -L/2 and +L/2, y = 0 (its frame)
@@ -166,6 +167,22 @@ class VortexResult(Result):
         present = joined["present"]
         fraction = present.mean(axis=0) if len(present) else np.full(len(TIPS), np.nan)
         return dataclasses.replace(parts[0], **joined, fraction=fraction)
+
+    def summary(self, heights=None) -> dict:
+        """summary.json's vortices group: per tip the share of frames with a vortex and
+        the mean |circulation| [m^2/s] of those that have one, the threshold [1/s], the
+        frame count and, given each frame's H (heights (T,) [m]), the share per height
+        bin (bins.binned_mean)."""
+        out = {"tips": list(self.tips), "fraction": self.fraction,
+               "threshold": self.threshold, "frames": len(self.time),
+               "mean_abs_circulation": [
+                   float(np.nanmean(np.abs(self.circulation[:, t])))
+                   if np.any(self.present[:, t]) else math.nan
+                   for t in range(len(self.tips))]}
+        if heights is not None and len(heights):
+            out["by_height"] = {tip: binned_mean(heights, self.present[:, t].astype(float))
+                                for t, tip in enumerate(self.tips)}
+        return out
 
     def strongest_frame(self) -> int:
         """The frame with the largest |circulation| at a tip (0 when there is none)."""

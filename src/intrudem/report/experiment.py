@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import (ConeByPhase, DragEvents, Fluctuations, MobilityZones, TopLayers,
-                        label_phases)
+                        Vortices, label_phases)
 from ..analysis.fluctuations import fluctuations_of
 from ..analysis.result import clean
 from ..experiment.folder import RECORD_INTERVAL
@@ -88,6 +88,11 @@ class ExperimentResults:
             units.update({f"zones.{k}": u for k, u in z.UNITS.items()})
             if self.piv["cone"] is not None:
                 groups["cone_phase"] = self.piv["cone"].to_dict()
+            if self.piv["vortices"] is not None:
+                groups["vortices"] = self.piv["vortices"].summary(self.piv["height"])
+                units.update({"vortices.fraction": "1", "vortices.threshold": "1/s",
+                              "vortices.mean_abs_circulation": "m^2/s",
+                              "vortices.frames": "count"})
         return clean({**groups, "not_measured": NOT_MEASURED, "note": self.note,
                       "parameters": self.parameters, "units": units,
                       "figures": self.figures})
@@ -159,8 +164,14 @@ class ExperimentReport:
                 v_star, x, y, heights, phases, y_top=0.5 * cfg.intruder.thickness,
                 length=cfg.intruder.length, cell=(-xi, cfg.cell.width - xi),
                 surfaces=[cfg.cell.fill_height - hh for hh in heights])
+        vortices = None
+        if cfg.camera.follows_intruder:  # grad v does not see the camera's velocity
+            fields = ds[["velocity_x", "velocity_y"]].assign_attrs(
+                frame="intruder", intruder_speed=cfg.intruder.velocity)
+            vortices = Vortices(cfg.intruder.length, cfg.beads.diameter).compute(fields)
         return {"time": ds.time.values, "height": heights, "phases": phases,
                 "v_star": v_star, "x": x, "y": y, "zones": zones, "cone": cone,
+                "vortices": vortices,
                 "valid_fraction": float(np.nanmean(ds.valid_fraction.values))}
 
     def write(self, results: ExperimentResults, out) -> dict:
@@ -205,6 +216,8 @@ def _figures(r: ExperimentResults, out: Path) -> list[Path]:
                            [(-L / 2, L / 2, -T, T)] * len(maps), (x[0], x[-1]))
         if p["cone"] is not None:
             paths += save(p["cone"].plot().figure, out / "cone_phases")
+        if p["vortices"] is not None and len(p["vortices"].time):
+            paths += save(p["vortices"].plot().figure, out / "vortices")
     return paths
 
 
@@ -217,6 +230,10 @@ SECTIONS = [
     ("Mobility zones and cone (PIV)", ["zones.png", "zone_areas.png", "cone_phases.png"],
      "v* zones of the PIV fields at three heights, their shares of the measured area "
      "against H, and the cone angle fitted from the tips per phase against H."),
+    ("Vortices at the intruder's tips (PIV)", ["vortices.png"],
+     "Vorticity of the PIV fields at the pair of the strongest tip vortex, with the "
+     "detected vortices (swirling strength above its threshold) and the tips' search "
+     "circles."),
 ]
 
 
@@ -237,6 +254,11 @@ def headline(r: ExperimentResults) -> list[tuple]:
             c = r.piv["cone"].to_dict().get("loading", {})
             rows.append(("cone opening angle beta", c.get("beta_deg", math.nan), None,
                          "deg", "median over the loading pairs, fitted from the tips"))
+        if r.piv["vortices"] is not None:
+            f = r.piv["vortices"].fraction
+            rows.append(("frames with a vortex at the left / right tip", f[0], None, "1",
+                         f"right: {_g(f[1])}; of {len(r.piv['vortices'].time)} image "
+                         "pairs"))
     return rows
 
 
@@ -244,8 +266,8 @@ def _html(r: ExperimentResults, summary: dict, out: Path) -> str:
     sections = [{"title": t, "caption": c,
                  "figures": [e for e in (embed(out / n) for n in names) if e]}
                 for t, names, c in SECTIONS]
-    groups = [g for g in ("experiment", "drag", "fluctuations", "top_layers", "zones")
-              if g in summary]
+    groups = [g for g in ("experiment", "drag", "fluctuations", "top_layers", "zones",
+                          "vortices") if g in summary]
     return render("experiment.html.j2", path=r.experiment["path"],
                   name=r.experiment["name"], note=r.note,
                   headline=[(q, _g(v), _g(e, 2) if e is not None else "",

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -180,17 +179,7 @@ class ReportResults:
         if self.fabric:
             out["fabric"] = FabricResult.mean(self.fabric).to_dict()
         if self.vortices is not None:
-            v = self.vortices
-            out["vortices"] = {"tips": list(v.tips), "fraction": v.fraction,
-                               "threshold": v.threshold, "frames": len(v.time),
-                               "mean_abs_circulation": [
-                                   float(np.nanmean(np.abs(v.circulation[:, t])))
-                                   if np.any(v.present[:, t]) else math.nan
-                                   for t in range(len(v.tips))]}
-            if self.vortex_heights is not None and len(self.vortex_heights):
-                out["vortices"]["by_height"] = {
-                    tip: binned_mean(self.vortex_heights, v.present[:, t].astype(float))
-                    for t, tip in enumerate(v.tips)}
+            out["vortices"] = self.vortices.summary(self.vortex_heights)
         return out
 
     def to_dict(self) -> dict:
