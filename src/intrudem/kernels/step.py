@@ -103,55 +103,6 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, excessive
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
-def _wall_force(c, p, px, py, vx, vy, om, ri, cn, walls, turning, wall_spin, wc_w, wc_buf,
-                wall_ft, wall_mr, wall_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap):
-    """Force on disk p (at px, py [m], moving vx, vy [m/s], om [rad/s], radius ri [m])
-    from the sphero-line of its contact c, the history (F_t, M_r, F_n) stored and the
-    reaction on the line put in wc_buf[c] (its torque about the line's centre): (active,
-    fx, fy, torque on the disk, excessive), excessive when the overlap exceeds
-    max_overlap times the diameter; zeros for an open contact."""
-    w = U(wc_w[c])
-    dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
-                                      walls[w, W_UX], walls[w, W_UY], walls[w, W_HALF])
-    overlap = dist - (ri + walls[w, W_R])
-    if overlap >= 0.0:
-        wall_ft[p, w] = 0.0
-        wall_mr[p, w] = 0.0
-        wall_fn[p, w] = 0.0
-        wc_buf[c, 0] = 0.0
-        wc_buf[c, 1] = 0.0
-        wc_buf[c, 2] = 0.0
-        return False, 0.0, 0.0, 0.0, False
-    arm = ri + 0.5 * overlap
-    # the line's material velocity at the contact point: v + omega x r about its pivot
-    # (a line that does not turn: v, the arithmetic it always had)
-    wvx = walls[w, W_VX]
-    wvy = walls[w, W_VY]
-    if turning:  # fixed for the call: the common loop never reads wall_spin
-        om_w = wall_spin[w, SPIN_OMEGA]
-        wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
-        wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
-    dvx = vx - wvx
-    dvy = vy - wvy
-    vn = dvx * nx + dvy * ny
-    vt = dvy * nx - dvx * ny - arm * om
-    fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w], kn, cn,
-                             kt, mu, kr, mu_roll, dt)
-    wall_ft[p, w] = ft
-    wall_mr[p, w] = mr
-    wall_fn[p, w] = fn
-    cfx = fn * nx - ft * ny
-    cfy = fn * ny + ft * nx
-    # reaction on the sphero-line; its torque is about the line's centre
-    lx = px - arm * nx - walls[w, W_X]
-    ly = py - arm * ny - walls[w, W_Y]
-    wc_buf[c, 0] = -cfx
-    wc_buf[c, 1] = -cfy
-    wc_buf[c, 2] = -(lx * cfy - ly * cfx) - mr
-    return True, cfx, cfy, mr - arm * ft, -overlap > max_overlap * 2.0 * ri
-
-
 # the phases are compiled once and called by both loops (not inlined): the same machine
 # code, hence the same rounding, for one thread and for a team
 KW = dict(cache=True, error_model="numpy", fastmath=FMA)
@@ -410,65 +361,65 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
                torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
                wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
                params, flags):
-    """Disks p0..p1-1: the stored pairs cross[u0:u1] with higher pair domains added to
-    their pair forces (a team; they end each disk's row, in increasing pair index), the
-    sphero-line contacts and their reactions, gravity, the second half kick, and the
-    checks for non-finite values and list rebuilds; with `fuse`, also the next step's
-    first half kick and drift (the same arithmetic as _kick_drift, one pass less).
-
-    An open pair stored zeros, and s + 0.0 is s exactly (a sum begun at +0.0 is never
-    -0.0), so the team's sums match the serial loop's bit for bit."""
-    dt = params[P_DT]
-    half = 0.5 * dt
-    gx, gy = params[P_GX], params[P_GY]
-    kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
+    """Disks p0..p1-1: their pair sums with the higher domains' pairs cross[u0:u1] added
+    (a team's), sphero-line contacts and their reactions, gravity, the second half kick,
+    the checks; with `fuse` the next step's half kick and drift (_kick_drift's arithmetic).
+    An open pair stored zeros and s + 0.0 is s, so a team's sums are the serial loop's."""
+    dt, half = params[P_DT], 0.5 * params[P_DT]
+    gx, gy, kn, kt, mu = params[P_GX], params[P_GY], params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_MAX_OVERLAP]
-    lim2 = 0.25 * params[P_SKIN] * params[P_SKIN]
-    u = u0
+    lim2, u = 0.25 * params[P_SKIN] * params[P_SKIN], u0
     for p in range(U(p0), U(p1)):
-        fx = force[p, 0]
-        fy = force[p, 1]
-        tq = torque[p]
+        fx, fy, tq = force[p, 0], force[p, 1], torque[p]
         while u < u1 and pair_i[cross[u]] == p:
             k = U(cross[u])
-            fx += pair_buf[k, 0]
-            fy += pair_buf[k, 1]
-            tq += pair_buf[k, 2]
+            fx, fy, tq = fx + pair_buf[k, 0], fy + pair_buf[k, 1], tq + pair_buf[k, 2]
             u += 1
-        px = pos[p, 0]
-        py = pos[p, 1]
-        vx = vel[p, 0]
-        vy = vel[p, 1]
-        om = omega[p]
-        ri = radius[p]
+        px, py, vx, vy = pos[p, 0], pos[p, 1], vel[p, 0], vel[p, 1]
+        om, ri = omega[p], radius[p]
         for c in range(U(wstart[p]), U(wstart[p + ONE])):
-            active, cfx, cfy, ctq, excessive = _wall_force(
-                c, p, px, py, vx, vy, om, ri, cn_wall[p], walls, turning, wall_spin, wc_w,
-                wc_buf, wall_ft, wall_mr, wall_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
-            if active:
-                fx += cfx
-                fy += cfy
-                tq += ctq
-                if excessive:
-                    flags[F_WALL_OVERLAP] = 1
-        m = mass[p]
-        fx += m * gx
-        fy += m * gy
-        force[p, 0] = fx
-        force[p, 1] = fy
-        torque[p] = tq
-        # each half kick is written out whole: contracted into one fused multiply-add
-        # it rounds as in _kick_drift (a kick computed once and added twice would not)
+            w = U(wc_w[c])
+            dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
+                                              walls[w, W_UX], walls[w, W_UY],
+                                              walls[w, W_HALF])
+            overlap = dist - (ri + walls[w, W_R])
+            if overlap >= 0.0:
+                wall_ft[p, w] = wall_mr[p, w] = wall_fn[p, w] = 0.0
+                wc_buf[c, 0] = wc_buf[c, 1] = wc_buf[c, 2] = 0.0
+                continue
+            arm = ri + 0.5 * overlap
+            # the line's material velocity at the contact, v + omega x r about its pivot
+            wvx = walls[w, W_VX]
+            wvy = walls[w, W_VY]
+            if turning:  # fixed for the call: the common loop never reads wall_spin
+                om_w = wall_spin[w, SPIN_OMEGA]
+                wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
+                wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
+            dvx = vx - wvx
+            dvy = vy - wvy
+            vn = dvx * nx + dvy * ny
+            vt = dvy * nx - dvx * ny - arm * om
+            fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
+                                     kn, cn_wall[p], kt, mu, kr, mu_roll, dt)
+            wall_ft[p, w], wall_mr[p, w], wall_fn[p, w] = ft, mr, fn
+            cfx, cfy = fn * nx - ft * ny, fn * ny + ft * nx
+            fx, fy, tq = fx + cfx, fy + cfy, tq + (mr - arm * ft)
+            # reaction on the sphero-line; its torque is about the line's centre
+            lx = px - arm * nx - walls[w, W_X]
+            ly = py - arm * ny - walls[w, W_Y]
+            wc_buf[c, 0], wc_buf[c, 1], wc_buf[c, 2] = -cfx, -cfy, -(lx * cfy - ly * cfx) - mr
+            if -overlap > max_overlap * 2.0 * ri:
+                flags[F_WALL_OVERLAP] = 1
+        fx, fy = fx + mass[p] * gx, fy + mass[p] * gy
+        force[p, 0], force[p, 1], torque[p] = fx, fy, tq
+        # each half kick written out whole rounds as in _kick_drift (fused multiply-adds)
         vx += half * fx * inv_mass[p]
         vy += half * fy * inv_mass[p]
         om += half * tq * inv_inertia[p]
-        vel[p, 0] = vx
-        vel[p, 1] = vy
-        omega[p] = om
+        vel[p, 0], vel[p, 1], omega[p] = vx, vy, om
         if not math.isfinite(vx + vy + px + py):  # a NaN or inf anywhere spoils the sum
             flags[F_NOT_FINITE] = 1
-        # the next step's half kick and drift, predicted for the rebuild test and, with
-        # `fuse`, done: the arithmetic of _kick_drift on the values just stored
+        # the next step's half kick and drift: the rebuild test's prediction, done if fused
         nvx = vx + half * fx * inv_mass[p]
         nvy = vy + half * fy * inv_mass[p]
         qx = px + dt * nvx
