@@ -271,3 +271,36 @@ def test_numbers_beside_an_ensemble_are_inside_or_outside_its_interval(tmp_path)
     Versus().write(result, tmp_path / "out")
     html = (tmp_path / "out" / "versus.html").read_text()
     assert "outside" in html and "inside" in html
+
+
+def test_curves_beside_an_ensemble_are_binned_on_its_bins(tmp_path):
+    """The experiment's per-pair zone shares and per-frame beta, binned on the ensemble's
+    10 mm H bins: each bin's value is the mean (shares) or median (beta) of the pairs in
+    it, the ensemble's mean and interval ride along, and a curve the ensemble lacks
+    (an older intrudem's) is left out."""
+    import xarray as xr
+
+    from intrudem.report.versus import _beside_ensemble, height_series
+    from intrudem.analysis.zones import ZoneResult
+
+    heights = np.array([0.012, 0.014, 0.018, 0.022, 0.027])  # [m]: bins 10-20, 20-30 mm
+    share = np.array([0.1, 0.2, 0.6, 0.3, 0.5])
+    zones = ZoneResult(*[share] * 6, bed_area=np.ones(5))
+
+    class Cone:  # the per-frame part of a ConePhaseResult
+        frame_heights = heights
+        frame_beta_deg = np.array([20.0, 30.0, 70.0, 40.0, 99.0])
+        labels = ["loading", "loading", "loading", "loading", "rupture"]
+
+    c = np.array([0.005, 0.015, 0.025])
+    ds = xr.Dataset({f"{name}_{s}": (("point", "H_bin"), np.full((1, 3), v))
+                     for name in ("slow_fraction", "beta")
+                     for s, v in (("mean", 0.4), ("ci_low", 0.3), ("ci_high", 0.5),
+                                  ("n", 6))}, coords={"H_bin": c, "point": [0]})
+    curves = _beside_ensemble(height_series(Cone(), zones, heights), ds, 0)
+    assert set(curves) == {"slow_fraction", "beta"}
+    slow = curves["slow_fraction"]["binned"]
+    np.testing.assert_allclose(slow["experiment"], [np.nan, 0.3, 0.4], atol=1e-12)
+    np.testing.assert_allclose(slow["low"], 0.3)
+    beta = curves["beta"]["binned"]["experiment"]  # the rupture frame is left out
+    np.testing.assert_allclose(beta, [np.nan, 30.0, 40.0], atol=1e-12)

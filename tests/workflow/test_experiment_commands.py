@@ -73,7 +73,14 @@ def test_synthesize_check_and_report(small_run, tmp_path):
     mean = rows["mean drag force <F>"]
     assert mean["experiment"] == pytest.approx(mean["reference"], rel=0.05)
     assert len(vs["maps"]) >= 1 and vs["maps"][0]["points"] > 0
-    assert {"drag_force.png", "v_star_maps.png"} <= set(vs["figures"])
+    assert {"drag_force.png", "v_star_maps.png", "height_curves.png"} <= set(vs["figures"])
+    # the zones' shares per 10 mm of H: the PIV of the run's own images against the
+    # coarse graining of the same pairs, within 0.1 of the area (docs/experiments.md)
+    for zone in ("slow", "intermediate", "fast"):
+        c = vs["curves"][f"{zone}_fraction"]
+        e, ref = np.array(c["experiment"], float), np.array(c["reference"], float)
+        both = np.isfinite(e) & np.isfinite(ref)
+        assert both.any() and np.max(np.abs(e[both] - ref[both])) < 0.1, (zone, e, ref)
 
 
 def test_new_writes_a_template_once(tmp_path):

@@ -14,6 +14,10 @@ from ..errors import IntrudemError
 
 PHASES = ("loading", "rupture", "quiet")  # force builds, force drops, no events (top layer)
 
+# [m]: the H bins of the curves against H (beta, the zones) of ensembles and of an
+# experiment beside a run: a few bins over a pull-off, each with enough frames for a median
+HEIGHT_BIN = 1e-2
+
 
 def check_phase_labels(labels, frames: int, who: str) -> np.ndarray:
     """labels (F,) as an array of str; IntrudemError unless there are `frames` of them,

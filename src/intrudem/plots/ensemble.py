@@ -15,6 +15,7 @@ CM2 = 1e4  # m^2 -> cm^2
 # fewer beds than this: no interval band (a t interval on 2 or 3 beds spans several
 # standard deviations, often through a physical bound); their own curves instead
 MIN_BAND = 4
+BETA_BOUNDS = (0.0, 90.0)  # [deg]: the band of the cone angle drawn within these
 COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
 
 
@@ -26,23 +27,33 @@ def _label(result, p: int) -> str:
 
 def _band(ax, result, name: str, x, scale: float, members: bool,
           bounds: tuple[float, float] = (-math.inf, math.inf)):
-    """Mean of `name` per point; its interval as a band where it rests on MIN_BAND beds
-    or more, clipped to the quantity's physical `bounds` (in the plotted unit); members
-    thin (always with fewer beds: the beds themselves are then the spread shown)."""
-    ds = result.dataset
-    prefix = f"{name}_"
-    for p in range(len(ds.point)):
-        colour = COLOURS[p % len(COLOURS)]
-        n = int(np.nanmax(ds[f"{prefix}n"].values[p])) if ds[f"{prefix}n"].size else 0
-        if members or n < MIN_BAND:
-            for m in np.flatnonzero(ds.member_point.values == p):
-                ax.plot(x, ds[name].values[m] * scale, color=colour, lw=0.5, alpha=0.55)
-        ax.plot(x, ds[f"{prefix}mean"].values[p] * scale, color=colour, lw=1.6,
-                label=f"{_label(result, p)} (mean of {n} bed{'s' if n != 1 else ''})")
-        if n >= MIN_BAND:
-            lo = np.clip(ds[f"{prefix}ci_low"].values[p] * scale, *bounds)
-            hi = np.clip(ds[f"{prefix}ci_high"].values[p] * scale, *bounds)
-            ax.fill_between(x, lo, hi, color=colour, alpha=0.25, lw=0)
+    """Mean of `name` per point with its band or beds (point_band)."""
+    for p in range(len(result.dataset.point)):
+        point_band(ax, result.dataset, name, p, x, scale, members, bounds,
+                   COLOURS[p % len(COLOURS)], _label(result, p))
+
+
+def point_band(ax, ds, name: str, p: int, x, scale: float, members: bool,
+               bounds: tuple[float, float], colour, label: str) -> int:
+    """Point p's mean of `name` over beds (ds: an ensemble.nc dataset) against x; its
+    interval as a band where it rests on MIN_BAND beds or more, clipped to the
+    quantity's physical `bounds` (in the plotted unit); the beds thin (always with fewer
+    beds: the beds themselves are then the spread shown). Returns the number of beds."""
+    n_key = f"{name}_n"
+    if n_key in ds and ds[n_key].size:
+        n = int(np.nanmax(ds[n_key].values[p]))
+    else:
+        n = int(np.sum(ds.member_point.values == p))
+    if (members or n < MIN_BAND) and name in ds:
+        for m in np.flatnonzero(ds.member_point.values == p):
+            ax.plot(x, ds[name].values[m] * scale, color=colour, lw=0.5, alpha=0.55)
+    ax.plot(x, ds[f"{name}_mean"].values[p] * scale, color=colour, lw=1.6,
+            label=f"{label} (mean of {n} bed{'s' if n != 1 else ''})")
+    if n >= MIN_BAND:
+        lo = np.clip(ds[f"{name}_ci_low"].values[p] * scale, *bounds)
+        hi = np.clip(ds[f"{name}_ci_high"].values[p] * scale, *bounds)
+        ax.fill_between(x, lo, hi, color=colour, alpha=0.25, lw=0)
+    return n
 
 
 def _band_note(ds) -> str:
@@ -70,7 +81,7 @@ def height_curves(result, path) -> list[Path]:
     x = ds.H_bin.values * MM
     area = (0.0, math.inf)
     panels = [("beta", 1.0, "cone angle beta [deg] (loading frames, median per bin)",
-               (0.0, 90.0)),
+               BETA_BOUNDS),
               ("slow_area", CM2, "slow zone area [cm$^2$]", area),
               ("intermediate_area", CM2, "intermediate zone area [cm$^2$]", area),
               ("fast_area", CM2, "fast zone area [cm$^2$]", area)]

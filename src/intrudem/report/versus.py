@@ -23,7 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.bins import HEIGHT_BIN, binned
 from ..analysis.fluctuations import fluctuations_of
+from ..analysis.zones import ZONES
 from ..analysis.result import clean
 from ..errors import IntrudemError
 from ..units import MM
@@ -32,6 +34,7 @@ from .headline import drag_rows
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
 from .numbers import fluctuation_rows
+from ..plots.ensemble import BETA_BOUNDS, point_band
 
 ENSEMBLE_FILE = "ensemble.nc"
 MATCH = 0.5e-3  # [m]: the largest H difference of a run's frame pair matched to an image pair
@@ -42,8 +45,11 @@ class VersusResult:
     """kind: 'run' or 'ensemble'; reference: its path (and point); experiment: the
     ExperimentResults; rows: per quantity {quantity, unit, experiment, reference,
     low, high, n, inside} (low/high: the ensemble's interval, None beside a run);
-    curves: name -> {H [m], experiment, reference, low, high} for F(H), beta(H) and
-    the zone areas; maps: [(H [m], PIV v* map, the run's v* map)] on the PIV's grid
+    curves: name -> {H [m], experiment, reference_H [m], reference} for F(H) (with
+    low, high and n beside an ensemble), and for beta (loading frames) and the zones'
+    shares of the area measured, each series also in bins of H (binned: {H [m],
+    experiment, reference[, low, high, n]}); ensemble: the ensemble's dataset and
+    point (None beside a run); maps: [(H [m], PIV v* map, the run's v* map)] on the PIV's grid
     (x, y [m] from the intruder's centre) with their agreement (Comparison.agreement);
     figures: file names."""
 
@@ -54,17 +60,78 @@ class VersusResult:
     curves: dict
     maps: list
     grid: tuple | None
+    ensemble: tuple | None = None
     figures: list = dataclasses.field(default_factory=list)
 
     def to_dict(self) -> dict:
         return clean({"kind": self.kind, "reference": self.reference,
                       "experiment": self.experiment.experiment, "numbers": self.rows,
                       "maps": [{"height [m]": h, **a} for h, _, _, a in self.maps],
+                      "curves": {name: c["binned"] for name, c in self.curves.items()
+                                 if "binned" in c},
                       "figures": self.figures})
 
 
 def _rows_by_name(rows) -> dict:
     return {q: (v, u) for q, v, _, u, _ in rows}
+
+
+def height_series(cone, zones, heights) -> dict:
+    """name -> (H (F,) [m], value (F,), statistic per H bin): beta [deg] of the loading
+    frames of a ConePhaseResult (cone; None: none), by its median as an ensemble bins it,
+    and each zone's share of the area measured [1] of a ZoneResult over frames at
+    heights (F,) [m], by the mean."""
+    out = {}
+    if cone is not None:
+        loading = np.asarray(cone.labels) == "loading"
+        out["beta"] = (np.asarray(cone.frame_heights)[loading],
+                       np.asarray(cone.frame_beta_deg)[loading], np.median)
+    for z in ZONES:
+        out[f"{z}_fraction"] = (np.asarray(heights), getattr(zones, f"{z}_fraction"),
+                                np.mean)
+    return out
+
+
+def _edges(h_lo: float, h_hi: float) -> np.ndarray:
+    """The HEIGHT_BIN edges [m] counted from H = 0 (an ensemble's) over [h_lo, h_hi]."""
+    e = np.arange(0.0, h_hi + HEIGHT_BIN, HEIGHT_BIN)
+    return e[max(int(np.searchsorted(e, h_lo, side="right")) - 1, 0):]
+
+
+def _beside_run(mine: dict, theirs: dict) -> dict:
+    """The curves of height_series of the experiment (mine) and the run (theirs), each
+    also in HEIGHT_BIN bins of H."""
+    curves = {}
+    for name, (h, v, stat) in mine.items():
+        if name not in theirs or not len(h) or not len(theirs[name][0]):
+            continue
+        hr, vr, _ = theirs[name]
+        edges = _edges(min(np.min(h), np.min(hr)), max(np.max(h), np.max(hr)))
+        b = binned(h, v, edges, stat)
+        curves[name] = {"H": h, "experiment": v, "reference_H": hr, "reference": vr,
+                        "binned": {"H [m]": b["H [m]"], "experiment": b["value"],
+                                   "reference": binned(hr, vr, edges, stat)["value"]}}
+    return curves
+
+
+def _beside_ensemble(mine: dict, ds, p: int) -> dict:
+    """The curves of height_series of the experiment (mine) in the ensemble's H bins,
+    beside the ensemble's mean, interval and beds (the curves it has)."""
+    if "H_bin" not in ds.coords or ds.sizes["H_bin"] < 2:
+        return {}
+    c = ds.H_bin.values
+    edges = np.append(c - 0.5 * (c[1] - c[0]), c[-1] + 0.5 * (c[1] - c[0]))
+    curves = {}
+    for name, (h, v, stat) in mine.items():
+        if f"{name}_mean" not in ds or not len(h):  # an ensemble of an older intrudem
+            continue
+        curves[name] = {"H": h, "experiment": v, "reference_H": c,
+                        "reference": ds[f"{name}_mean"].values[p], "binned": {
+                            "H [m]": c, "experiment": binned(h, v, edges, stat)["value"],
+                            **{k: ds[f"{name}_{s}"].values[p] for k, s in (
+                                ("reference", "mean"), ("low", "ci_low"),
+                                ("high", "ci_high"), ("n", "n"))}}}
+    return curves
 
 
 class Versus:
@@ -170,6 +237,7 @@ class Versus:
         zd = zones.to_dict()
         rows = {f"{label} zone": (zd[f"{z}_fraction"], "1")
                 for z, label in zones.labels().items()}
+        cone = None
         if exp.config.camera.follows_intruder:
             phases = label_phases(ds.time.values, drag, axis=drag_time).labels
             xi = exp.config.intruder_x
@@ -186,12 +254,8 @@ class Versus:
         e_idx = np.flatnonzero(near)
         maps = [(float(p["height"][e_idx[k]]), p["v_star"][e_idx[k]], onto[k],
                  comparison.agreement(p["v_star"][e_idx[k]], onto[k])) for k in picks]
-        curve = {f"{z}_fraction": {"H": p["height"][near],
-                                   "experiment": getattr(er.piv["zones"],
-                                                         f"{z}_fraction")[near],
-                                   "reference_H": ds.intruder_height.values,
-                                   "reference": getattr(zones, f"{z}_fraction")}
-                 for z in zones.labels()}
+        curve = _beside_run(height_series(p["cone"], p["zones"], p["height"]),
+                            height_series(cone, zones, ds.intruder_height.values))
         return maps, rows, curve
 
     # ----------------------------------------------------------------- an ensemble
@@ -228,10 +292,13 @@ class Versus:
             "reference_H": ds.H.values, "reference": ds["drag_force_mean"].values[p],
             "low": ds["drag_force_ci_low"].values[p],
             "high": ds["drag_force_ci_high"].values[p], "n": n_beds}}
+        if er.piv is not None:
+            curves.update(_beside_ensemble(
+                height_series(er.piv["cone"], er.piv["zones"], er.piv["height"]), ds, p))
         ref = {"path": str(path), "point": p, "beds": n_beds,
                "interval": ds.attrs.get("interval", ""),
                "confidence": float(ds.attrs.get("confidence", math.nan))}
-        return VersusResult("ensemble", ref, er, rows, curves, [], None)
+        return VersusResult("ensemble", ref, er, rows, curves, [], None, (ds, p))
 
     # ----------------------------------------------------------------- files
     def write(self, result: VersusResult, out) -> dict:
@@ -255,14 +322,10 @@ def _figures(r: VersusResult, out: Path) -> list[Path]:
     paths = []
     c = r.curves["drag_force"]
     ax = figure(figsize=(8, 4.5)).add_subplot()
-    if "low" in c:
-        n = c.get("n", 0)
-        ax.plot(c["reference_H"] * MM, c["reference"], color="#1f4e79", lw=1.2,
-                label=f"ensemble mean ({n} bed{'s' if n != 1 else ''})")
-        if n >= 4:  # an interval from fewer beds is no band (docs/ensembles.md)
-            ax.fill_between(c["reference_H"] * MM, c["low"], c["high"], color="#1f4e79",
-                            alpha=0.2, label=f"{100 * r.reference['confidence']:g} % "
-                            "interval of the mean")
+    if r.ensemble is not None:  # its beds thin, a band from MIN_BAND beds on
+        ds, p = r.ensemble
+        point_band(ax, ds, "drag_force", p, c["reference_H"] * MM, 1.0, True,
+                   (0.0, math.inf), REFERENCE, "ensemble")
     else:
         ax.plot(c["reference_H"] * MM, c["reference"], color="#1f4e79", lw=0.8,
                 label="run")
@@ -287,20 +350,49 @@ def _figures(r: VersusResult, out: Path) -> list[Path]:
         paths += zone_maps(out / "v_star_maps", panels, x, y,
                            r.experiment.parameters["zones"]["thresholds"],
                            [box] * len(panels), (x[0], x[-1]))
-    zone_curves = {k: v for k, v in r.curves.items() if k.endswith("_fraction")}
-    if zone_curves:
-        ax = figure(figsize=(7, 4)).add_subplot()
-        for k, (name, cv) in enumerate(zone_curves.items()):
-            colour = ("#1f4e79", "#f2c14e", "#c0392b")[k % 3]
-            ax.plot(cv["H"] * MM, cv["experiment"], "o", ms=3, color=colour,
-                    label=f"{name.removesuffix('_fraction')}: experiment")
-            ax.plot(cv["reference_H"] * MM, cv["reference"], "-", lw=1, color=colour,
-                    label=f"{name.removesuffix('_fraction')}: run")
-        ax.set_xlabel("intruder height H [mm]")
-        ax.set_ylabel("share of the area PIV measures")
-        ax.legend(fontsize=7, ncol=3)
-        paths += save(ax.figure, out / "zone_fractions")
+    if any(k in r.curves for k in HEIGHT_PANELS):
+        paths += _height_curves(r, out / "height_curves")
     return paths
+
+
+REFERENCE, EXPERIMENT = "#1f4e79", "#c0392b"
+# the curves against H: name -> (axis label, physical bounds)
+HEIGHT_PANELS = {"beta": ("beta [deg], loading frames", BETA_BOUNDS),
+                 **{f"{z}_fraction": (f"{z} zone share [1]", (0.0, 1.0)) for z in ZONES}}
+
+
+def _height_curves(r: VersusResult, path: Path) -> list[Path]:
+    """beta and the zones' shares against H: the experiment's image pairs (dots) and
+    their means per bin (line), beside the run's frames and bins or the ensemble's
+    beds and mean (point_band)."""
+    from ..plots.common import panel_grid, save
+
+    fig, axs = panel_grid(2, 2, 4.6, 3.0)
+    for ax, (name, (label, bounds)) in zip(axs, HEIGHT_PANELS.items()):
+        c = r.curves.get(name)
+        if c is None:
+            ax.set_visible(False)
+            continue
+        b = c["binned"]
+        ax.plot(c["H"] * MM, c["experiment"], ".", ms=3, alpha=0.5, color=EXPERIMENT)
+        ax.plot(b["H [m]"] * MM, b["experiment"], "o-", ms=3, lw=1.2, color=EXPERIMENT,
+                label="experiment (per bin)")
+        if r.ensemble is not None:
+            ds, p = r.ensemble
+            point_band(ax, ds, name, p, c["reference_H"] * MM, 1.0, True, bounds,
+                       REFERENCE, "ensemble")
+        else:
+            ax.plot(c["reference_H"] * MM, c["reference"], ".", ms=3, alpha=0.5,
+                    color=REFERENCE)
+            ax.plot(b["H [m]"] * MM, b["reference"], "s-", ms=3, lw=1.2,
+                    color=REFERENCE, label="run (per bin)")
+        ax.set(xlabel="intruder height H [mm]", ylabel=label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{r.experiment.experiment['name']} beside the {r.kind}: dots each image "
+                 f"pair or frame, lines per {HEIGHT_BIN * MM:g} mm of H; zone shares of the area "
+                 "measured", fontsize=9)
+    return save(fig, path)
 
 
 def _html(r: VersusResult, out: Path) -> str:

@@ -26,6 +26,8 @@ from ..analysis.result import clean
 from ..errors import IntrudemError, as_number, check_positive, is_positive
 from .members import MemberData, read_members
 from ..analysis import binned
+from ..analysis.bins import HEIGHT_BIN
+from ..analysis.zones import ZONES
 from ..io.files import replacing
 from ..io.netcdf import write_netcdf
 from ..plots.ensemble import draw
@@ -42,6 +44,9 @@ CURVES = {
     "intermediate_area": ("zones_intermediate_area", "frame_height [m]", "m^2", np.mean,
                           None),
     "fast_area": ("zones_fast_area", "frame_height [m]", "m^2", np.mean, None),
+    # the shares of the bed's area: what an experiment's PIV field is compared by
+    **{f"{z}_fraction": (f"zones_{z}_fraction", "frame_height [m]", "1", np.mean, None)
+       for z in ZONES},
 }
 STATS = ("mean", "std", "sem", "ci_low", "ci_high", "n")
 
@@ -98,7 +103,7 @@ class Ensemble:
     interval: "bootstrap" or "t" (see `bed_statistics`)."""
 
     def __init__(self, confidence: float = 0.95, resamples: int = 9999, seed: int = 0,
-                 drag_bin: float = 1e-3, height_bin: float = 1e-2,
+                 drag_bin: float = 1e-3, height_bin: float = HEIGHT_BIN,
                  interval: str = "bootstrap"):
         if not (is_positive(confidence) and confidence < 1):
             raise IntrudemError(f"confidence must lie strictly between 0 and 1, got "
