@@ -389,6 +389,7 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
                 continue
             arm = ri + 0.5 * overlap
             # the line's material velocity at the contact, v + omega x r about its pivot
+            # (two lines: as one tuple, LLVM fuses the multiply-adds below otherwise)
             wvx = walls[w, W_VX]
             wvy = walls[w, W_VY]
             if turning:  # fixed for the call: the common loop never reads wall_spin
