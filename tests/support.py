@@ -26,7 +26,11 @@ SMALL = {
 }
 
 
-# the sweep tests' sweep file: 2 seeds x 2 pull-off speeds over SMALL
+# SMALL checkpointed only at its end: each checkpoint rewrites the run file, which
+# triples a SMALL run's time; for the tests that kill nothing
+SMALL_UNKILLED = {**SMALL, "checkpoint": {"interval": 600.0}}
+
+# the sweep tests' sweep file: 2 seeds x 2 pull-off speeds over the small bed
 SWEEP = """base = "small.toml"
 [sweep]
 seeds = 2
@@ -34,7 +38,7 @@ seeds = 2
 """
 
 
-def write_sweep(folder: Path, text: str = SWEEP, base: dict = SMALL) -> Path:
+def write_sweep(folder: Path, text: str = SWEEP, base: dict = SMALL_UNKILLED) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "small.toml").write_text(tomli_w.dumps(base))
     (folder / "sweep.toml").write_text(text)

@@ -12,7 +12,7 @@ import pytest
 
 from intrudem.io.runfile import open_run
 
-from support import SWEEP, assert_identical, intrudem, write_sweep
+from support import SMALL, SWEEP, assert_identical, intrudem, write_sweep
 
 SLOW = SWEEP.replace("[0.02, 0.03]", "[0.005]")  # a quarter of the speed: caught mid-run
 SLOW_MEMBERS = ["pulloff.velocity=0.005_seed-3", "pulloff.velocity=0.005_seed-4"]
@@ -22,7 +22,7 @@ SLOW_MEMBERS = ["pulloff.velocity=0.005_seed-3", "pulloff.velocity=0.005_seed-4"
 def slow_serial(tmp_path_factory):
     """The slow members run on their own with `intrudem run`."""
     root = tmp_path_factory.mktemp("slow")
-    write_sweep(root, SLOW)
+    write_sweep(root, SLOW, base=SMALL)
     from intrudem.sweep import load_sweep
 
     for m in load_sweep(root / "sweep.toml").members:
@@ -62,7 +62,7 @@ def test_killed_worker_resumes_its_member(slow_serial, tmp_path):
     """SIGKILL of the worker process in the middle of a pull-off: Dask starts a new
     worker and reruns the task, which resumes the member from its checkpoint; both
     members end bit-identical to serial runs."""
-    path = write_sweep(tmp_path, SLOW)
+    path = write_sweep(tmp_path, SLOW, base=SMALL)
     sweep, worker = start_and_catch(path, tmp_path / "out")
     worker.kill()
     _, err = sweep.communicate(timeout=300)
@@ -77,7 +77,7 @@ def test_killed_client_then_resume(slow_serial, tmp_path):
     continues the members from their checkpoints."""
     import psutil
 
-    path = write_sweep(tmp_path, SLOW)
+    path = write_sweep(tmp_path, SLOW, base=SMALL)
     out = tmp_path / "out"
     sweep, worker = start_and_catch(path, out)
     sweep.kill()
@@ -96,7 +96,7 @@ def test_an_existing_dask_cluster(slow_serial, tmp_path):
     of this test), and its workers are probed for the folder first."""
     from distributed import LocalCluster
 
-    path = write_sweep(tmp_path, SLOW.replace("seeds = 2", "seeds = 1"))
+    path = write_sweep(tmp_path, SLOW.replace("seeds = 2", "seeds = 1"), base=SMALL)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                       dashboard_address=":0") as cluster:
         r = intrudem("sweep", path, "--out", tmp_path / "out", "--no-report",
