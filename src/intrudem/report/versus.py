@@ -357,26 +357,30 @@ def _figures(r: VersusResult, out: Path) -> list[Path]:
 
 REFERENCE, EXPERIMENT = "#1f4e79", "#c0392b"
 # the curves against H: name -> (axis label, physical bounds)
-HEIGHT_PANELS = {"beta": ("beta [deg], loading frames", BETA_BOUNDS),
-                 **{f"{z}_fraction": (f"{z} zone share [1]", (0.0, 1.0)) for z in ZONES}}
+HEIGHT_PANELS = {"beta": ("cone angle beta [deg], loading frames", BETA_BOUNDS),
+                 **{f"{z}_fraction": (f"{z} zone: share of the area [1]", (0.0, 1.0))
+                    for z in ZONES}}
 
 
 def _height_curves(r: VersusResult, path: Path) -> list[Path]:
     """beta and the zones' shares against H: the experiment's image pairs (dots) and
-    their means per bin (line), beside the run's frames and bins or the ensemble's
+    their bins (bars), beside the run's frames and bins or the ensemble's
     beds and mean (point_band)."""
     from ..plots.common import panel_grid, save
 
-    fig, axs = panel_grid(2, 2, 4.6, 3.0)
+    fig, axs = panel_grid(2, 2, 4.6, 3.0, title_room=0.7)
     for ax, (name, (label, bounds)) in zip(axs, HEIGHT_PANELS.items()):
         c = r.curves.get(name)
         if c is None:
             ax.set_visible(False)
             continue
         b = c["binned"]
+        centre = np.asarray(b["H [m]"], float)
+        width = centre[1] - centre[0] if len(centre) > 1 else HEIGHT_BIN
+        lo, hi = centre - width / 2, centre + width / 2  # each bin drawn as a bar
         ax.plot(c["H"] * MM, c["experiment"], ".", ms=3, alpha=0.5, color=EXPERIMENT)
-        ax.plot(b["H [m]"] * MM, b["experiment"], "o-", ms=3, lw=1.2, color=EXPERIMENT,
-                label="experiment (per bin)")
+        ax.hlines(b["experiment"], lo * MM, hi * MM, color=EXPERIMENT, lw=2,
+                  label="experiment, per bin")
         if r.ensemble is not None:
             ds, p = r.ensemble
             point_band(ax, ds, name, p, c["reference_H"] * MM, 1.0, True, bounds,
@@ -384,14 +388,15 @@ def _height_curves(r: VersusResult, path: Path) -> list[Path]:
         else:
             ax.plot(c["reference_H"] * MM, c["reference"], ".", ms=3, alpha=0.5,
                     color=REFERENCE)
-            ax.plot(b["H [m]"] * MM, b["reference"], "s-", ms=3, lw=1.2,
-                    color=REFERENCE, label="run (per bin)")
-        ax.set(xlabel="intruder height H [mm]", ylabel=label)
+            ax.hlines(b["reference"], lo * MM, hi * MM, color=REFERENCE, lw=2,
+                      label="run, per bin")
+        ax.set_xlabel("intruder height H [mm]")
+        ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f"{r.experiment.experiment['name']} beside the {r.kind}: dots each image "
-                 f"pair or frame, lines per {HEIGHT_BIN * MM:g} mm of H; zone shares of the area "
-                 "measured", fontsize=9)
+                 f"pair or frame, bars their bins of H; zone shares of the area measured",
+                 fontsize=9)
     return save(fig, path)
 
 
