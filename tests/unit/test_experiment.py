@@ -304,3 +304,12 @@ def test_curves_beside_an_ensemble_are_binned_on_its_bins(tmp_path):
     np.testing.assert_allclose(slow["low"], 0.3)
     beta = curves["beta"]["binned"]["experiment"]  # the rupture frame is left out
     np.testing.assert_allclose(beta, [np.nan, 30.0, 40.0], atol=1e-12)
+    # and drawn over the ensemble's mean (its beds' band from 4 beds on)
+    from types import SimpleNamespace
+
+    from intrudem.report.versus import VersusResult, _height_curves
+
+    er = SimpleNamespace(experiment={"name": "e1"})
+    result = VersusResult("ensemble", {}, er, [], curves, [], None, (ds, 0))
+    paths = _height_curves(result, tmp_path / "height_curves")
+    assert (tmp_path / "height_curves.png").is_file() and len(paths) == 2
