@@ -80,13 +80,14 @@ class ZoneResult(Result):
         """Each zone's name with its v* range, for legends."""
         return zone_labels(self.thresholds)
 
-    def plot(self, ax=None, height=None):
-        """The zones' shares of the bed's area against H [mm] (height (n,) [m]; the frame
-        index without it); returns the axes (a new Figure's when ax is None)."""
+    def plot(self, ax=None, height=None, area: str = "the bed's area"):
+        """The zones' shares of `area` (what the maps cover: the bed's, or the area PIV
+        measures) against H [mm] (height (n,) [m]; the frame index without it); returns
+        the axes (a new Figure's when ax is None)."""
         x = np.arange(len(np.atleast_1d(self.bed_area))) if height is None else height
         return series_axes(ax, x, [(label, getattr(self, f"{z}_fraction")) for z, label
                                    in self.labels().items()],
-                           "share of the bed's area", height=height is not None)
+                           f"share of {area}", height=height is not None)
 
 
 class MobilityZones:

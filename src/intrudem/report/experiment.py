@@ -207,7 +207,7 @@ def _figures(r: ExperimentResults, out: Path) -> list[Path]:
                       out / "amplitude")
     if r.piv is not None:
         p = r.piv
-        paths += save(p["zones"].plot(height=p["height"]).figure, out / "zone_areas")
+        paths += save(p["zones"].plot(height=p["height"], area="the area PIV measures").figure, out / "zone_areas")
         picks = sorted({int(k) for k in np.linspace(0, len(p["time"]) - 1, 3)})
         maps = [(f"H = {p['height'][k] * MM:.1f} mm", p["v_star"][k]) for k in picks]
         x, y = p["x"], p["y"]
