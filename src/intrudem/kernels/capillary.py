@@ -1,0 +1,48 @@
+"""Pendular liquid bridges between two grains (docs/model.md, "Capillary bridges"): the
+attraction of a bridge against the gap, the gap at which it ruptures and the work of
+pulling it apart. Scalars in, scalars out, like `contact_law`.
+
+Only arrays and scalars come in; nothing of intrudem outside kernels/ is imported here.
+"""
+import math
+
+from numba import njit
+
+from .contact import FMA
+
+# the closed form of Willett et al. (2000), eq. 12, in the full gap: 1 / (1 + A s + B s^2)
+# with s the gap scaled by sqrt(R*/V) (their half-gap form has 2.1 and 10)
+WILLETT_A = 1.05
+WILLETT_B = 2.5
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def bridge_force(gap, r_star, volume, gamma_cos):
+    """[N] attraction of a bridge of `volume` [m^3] between grains of effective radius
+    r_star [m] (2 R1 R2 / (R1 + R2); R for a grain and a flat wall) at surface gap
+    `gap` [m] (0 or less in contact: the force at contact); gamma_cos [N/m]: surface
+    tension times the cosine of the contact angle. Willett et al. (2000), closed form."""
+    s = max(gap, 0.0) * math.sqrt(r_star / volume)
+    return 2.0 * math.pi * r_star * gamma_cos / (1.0 + WILLETT_A * s + WILLETT_B * s * s)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def rupture_gap(r_star, volume, theta):
+    """[m] the gap at which the bridge breaks: (1 + theta / 2) (V*^(1/3) + V*^(2/3) / 10)
+    r_star, V* = volume / r_star^3 (Willett et al. 2000, eq. 15; its first term is Lian
+    et al.'s 1993 rule); theta [rad] the contact angle."""
+    v = volume / (r_star * r_star * r_star)
+    return (1.0 + 0.5 * theta) * (v ** (1.0 / 3.0) + 0.1 * v ** (2.0 / 3.0)) * r_star
+
+
+@njit(cache=True, error_model="numpy", fastmath=FMA)
+def bridge_work(gap0, gap1, r_star, volume, gamma_cos):
+    """[J] the work of the bridge's force from gap0 to gap1 [m] (0 <= gap0 <= gap1): the
+    integral of bridge_force, in closed form (the denominator's discriminant
+    4 B - A^2 is positive, so it integrates to an arctangent)."""
+    k = math.sqrt(r_star / volume)
+    root = math.sqrt(4.0 * WILLETT_B - WILLETT_A * WILLETT_A)
+    f0 = 2.0 * math.pi * r_star * gamma_cos
+    a1 = math.atan((2.0 * WILLETT_B * k * gap1 + WILLETT_A) / root)
+    a0 = math.atan((2.0 * WILLETT_B * k * gap0 + WILLETT_A) / root)
+    return f0 / k * 2.0 / root * (a1 - a0)
