@@ -257,7 +257,9 @@ def test_numbers_beside_an_ensemble_are_inside_or_outside_its_interval(tmp_path)
          "n": (("point", "quantity"), np.full((1, 3), 6)),
          "drag_force_mean": (("point", "H"), np.full((1, 21), 70.0)),
          "drag_force_ci_low": (("point", "H"), np.full((1, 21), 65.0)),
-         "drag_force_ci_high": (("point", "H"), np.full((1, 21), 75.0))},
+         "drag_force_ci_high": (("point", "H"), np.full((1, 21), 75.0)),
+         "drag_force_n": (("point", "H"), np.full((1, 21), 6)),
+         "drag_force": (("member", "H"), np.full((6, 21), 70.0))},
         coords={"quantity": quantities, "unit": ("quantity", ["N/m", "count", "N/m"]),
                 "H": H, "point": [0], "member_point": ("member", [0] * 6)},
         attrs={"confidence": 0.95, "interval": "t"})
@@ -296,7 +298,10 @@ def test_curves_beside_an_ensemble_are_binned_on_its_bins(tmp_path):
     ds = xr.Dataset({f"{name}_{s}": (("point", "H_bin"), np.full((1, 3), v))
                      for name in ("slow_fraction", "beta")
                      for s, v in (("mean", 0.4), ("ci_low", 0.3), ("ci_high", 0.5),
-                                  ("n", 6))}, coords={"H_bin": c, "point": [0]})
+                                  ("n", 6))}, coords={"H_bin": c, "point": [0],
+                                                      "member_point": ("member", [0] * 6)})
+    for name in ("slow_fraction", "beta"):  # each bed's curve, as intrudem ensemble writes
+        ds[name] = (("member", "H_bin"), np.full((6, 3), 0.4))
     curves = _beside_ensemble(height_series(Cone(), zones, heights), ds, 0)
     assert set(curves) == {"slow_fraction", "beta"}
     slow = curves["slow_fraction"]["binned"]

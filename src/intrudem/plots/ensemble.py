@@ -39,12 +39,8 @@ def point_band(ax, ds, name: str, p: int, x, scale: float, members: bool,
     interval as a band where it rests on MIN_BAND beds or more, clipped to the
     quantity's physical `bounds` (in the plotted unit); the beds thin (always with fewer
     beds: the beds themselves are then the spread shown). Returns the number of beds."""
-    n_key = f"{name}_n"
-    if n_key in ds and ds[n_key].size:
-        n = int(np.nanmax(ds[n_key].values[p]))
-    else:
-        n = int(np.sum(ds.member_point.values == p))
-    if (members or n < MIN_BAND) and name in ds:
+    n = int(np.nanmax(ds[f"{name}_n"].values[p])) if ds[f"{name}_n"].size else 0
+    if members or n < MIN_BAND:
         for m in np.flatnonzero(ds.member_point.values == p):
             ax.plot(x, ds[name].values[m] * scale, color=colour, lw=0.5, alpha=0.55)
     ax.plot(x, ds[f"{name}_mean"].values[p] * scale, color=colour, lw=1.6,
