@@ -64,5 +64,6 @@ def initial_state(particles: Particles, walls: list[SpheroLine], law: ContactLaw
         wall_mr=np.zeros((n, nw)), wall_fn=np.zeros((n, nw)), counters=counters,
         wall_spin=np.zeros((nw, 3)), wall_swept=np.zeros(nw),
         body=np.zeros((0, N_BODY)), wall_body=np.zeros(nw, np.int64),
+        pair_wet=np.zeros(pair_cap, np.uint8), wall_wet=np.zeros((n, nw), np.uint8),
         law=law, wall_names=wall_names, dt=dt, skin=skin,
         motion_chunk=int(motion_chunk), density=float(particles.density))

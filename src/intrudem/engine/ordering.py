@@ -8,8 +8,9 @@ from ..kernels.layout import C_PAIRS, C_REBUILD
 from .state import EngineState
 from .workspace import Workspace
 
+# the state's arrays with a row per disk
 PER_DISK = ("position", "velocity", "spin", "diameter", "force", "torque", "pos_build",
-            "wall_ft", "wall_mr", "wall_fn")  # the state's arrays with a row per disk
+            "wall_ft", "wall_mr", "wall_fn", "wall_wet")
 
 
 def sort_spatially(state: EngineState, work: Workspace) -> np.ndarray:
@@ -36,12 +37,14 @@ def sort_spatially(state: EngineState, work: Workspace) -> np.ndarray:
     k = int(st.counters[C_PAIRS])
     i, j = new_index[st.pair_i[:k]], new_index[st.pair_j[:k]]
     ft, mr, fn = st.pair_ft[:k].copy(), st.pair_mr[:k].copy(), st.pair_fn[:k].copy()
+    wet = st.pair_wet[:k].copy()
     swap = i > j
     i, j = np.where(swap, j, i), np.where(swap, i, j)
     mr = np.where(swap, -mr, mr)
     rows = np.lexsort((j, i))
     st.pair_i[:k], st.pair_j[:k] = i[rows], j[rows]
     st.pair_ft[:k], st.pair_mr[:k], st.pair_fn[:k] = ft[rows], mr[rows], fn[rows]
+    st.pair_wet[:k] = wet[rows]
     st.istart[:] = np.searchsorted(st.pair_i[:k], np.arange(n + 1))
     st.counters[C_REBUILD] = 1
     return order

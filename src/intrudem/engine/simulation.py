@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import IntrudemError, check_positive
 from ..kernels import step as kstep
 from ..kernels.layout import W_UX, W_UY, W_VX, W_VY, W_X, W_Y
-from . import observables as obs, ordering, springs
+from . import bridges as wet, observables as obs, ordering, springs
 from .build import initial_state
 from .motions import Motions, Trajectory
 from .names import body_names, wall_index
@@ -222,6 +222,24 @@ class Simulation:
         order = ordering.sort_spatially(self.state, self.work)
         advance(self.state, self.work, self.team, 0)  # rebuilt, histories kept by (i, j)
         return order
+
+    # ---------------------------------------------------------------- liquid bridges
+    def set_bridges(self, law: "wet.BridgeLaw | None", *, wet_gaps: bool = False) -> int:
+        """Make the bed wet with `law` (engine/bridges.py; None: dry again, every bridge
+        erased). From now on each contact forms a bridge; with `wet_gaps` the bed is
+        also wetted as it lies, a bridge at every gap below its rupture distance.
+        Returns the number of bridges formed at once (0 without wet_gaps); the forces
+        are evaluated again, bridges included, for the next half kick."""
+        wet.set_bridges(self.state, law, self.work["radius"])
+        advance(self.state, self.work, self.team, 0)  # the lists with the bridges' reach
+        formed = wet.wet_bed(self.state, self.work["radius"]) if wet_gaps and law else 0
+        evaluate_initial_forces(self.state, self.work, self.team)
+        return formed
+
+    def bridges(self) -> dict[str, np.ndarray]:
+        """The liquid bridges now: i, j (a disk, or -1 - w for sphero-line w), gap [m]
+        (<= 0 in contact) and attraction [N/m], (M,) each."""
+        return wet.bridges(self.state, self.work["radius"])
 
     # ---------------------------------------------------------------- exact state
     def snapshot(self) -> EngineState:

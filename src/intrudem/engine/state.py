@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import IntrudemError, check_positive
-from ..kernels.layout import N_BODY, N_WALL
+from ..kernels.layout import N_BODY, N_PARAMS, N_WALL
 
 
 MAX_DT_FRACTION = 0.2  # the largest stable dt / dt_c of the velocity Verlet loop here
@@ -309,9 +309,10 @@ class Contacts:
 
 # ------------------------------------------------------------------ the engine's state
 STATE_FORMAT = "intrudem-engine-state"
-STATE_VERSION = 4  # 1: the attribute dump of earlier versions (read, never written);
+STATE_VERSION = 5  # 1: the attribute dump of earlier versions (read, never written);
 # 2: without the sphero-lines' turning (wall_spin, wall_swept: read as zeros); 3: without
-# spring-driven bodies (body, wall_body: read as none)
+# spring-driven bodies (body, wall_body: read as none); 4: without liquid bridges
+# (pair_wet, wall_wet: read as none; params: the 11 rows of a dry bed)
 
 # array fields of EngineState: name -> units (those a user may want to read; "1" for the
 # lists, whose layout is in kernels/neighbours.py)
@@ -323,8 +324,9 @@ STATE_ARRAYS = {
     # velocity x, y), their loads at the last step and summed over the steps of the mean
     "walls": "m, m, 1, 1, m, m, m/s, m/s", "wall_force": "N/m, N/m, N",
     "wall_force_sum": "N/m, N/m, N",
-    # kernel parameters (kernels/layout.py P_*): dt, gravity, the law, skin, max overlap
-    "params": "s, m/s^2, m/s^2, N/m, N/m, 1, N m/rad, m, 1, m, 1",
+    # kernel parameters (kernels/layout.py P_*): dt, gravity, the law, skin, max overlap,
+    # the bridges (gamma cos(theta) per depth, volume, contact angle, the lists' reach)
+    "params": "s, m/s^2, m/s^2, N/m, N/m, 1, N m/rad, m, 1, m, 1, N/m^2, m^3, rad, m",
     # the disk pair list, its damping coefficients and contact histories
     "pos_build": "m", "pair_i": "1", "pair_j": "1", "pair_cn": "N s/m^2", "istart": "1",
     "jstart": "1", "jpairs": "1", "pair_ft": "N/m", "pair_mr": "N", "pair_fn": "N/m",
@@ -341,13 +343,18 @@ STATE_ARRAYS = {
     "body": "kg/m, N/m^2, N s/m^2, m, m, m/s, m/s, m, m, m/s, m/s, 1, 1, N/m, N/m, m, m, "
             "N/m, N/m",
     "wall_body": "1",
+    # the liquid bridges (1: a bridge) of the disk pairs (pair list) and of the disks
+    # with each sphero-line (N, W)
+    "pair_wet": "1", "wall_wet": "1",
 }
 # arrays a state of an earlier format lacks: name -> (format that added it, its value
-# there from the number of sphero-lines)
-ADDED = {"wall_spin": (3, lambda nw: np.zeros((nw, 3))),
-         "wall_swept": (3, lambda nw: np.zeros(nw)),
-         "body": (4, lambda nw: np.zeros((0, N_BODY))),
-         "wall_body": (4, lambda nw: np.zeros(nw, np.int64))}
+# there from the arrays it has)
+ADDED = {"wall_spin": (3, lambda a: np.zeros((len(a["walls"]), 3))),
+         "wall_swept": (3, lambda a: np.zeros(len(a["walls"]))),
+         "body": (4, lambda a: np.zeros((0, N_BODY))),
+         "wall_body": (4, lambda a: np.zeros(len(a["walls"]), np.int64)),
+         "pair_wet": (5, lambda a: np.zeros(len(a["pair_i"]), np.uint8)),
+         "wall_wet": (5, lambda a: np.zeros(a["wall_ft"].shape, np.uint8))}
 STATE_SCALARS = {"step": "1", "t0": "s", "step0": "1", "dt": "s", "steps_in_mean": "1",
                  "skin": "m", "motion_chunk": "1", "density": "kg/m^3"}
 
@@ -399,6 +406,8 @@ class EngineState:
     wall_swept: np.ndarray
     body: np.ndarray
     wall_body: np.ndarray
+    pair_wet: np.ndarray
+    wall_wet: np.ndarray
     law: ContactLaw
     wall_names: list[str]
     step: int = 0
@@ -448,10 +457,12 @@ class EngineState:
         try:
             values = {k: np.array(arrays[k][()]) for k in STATE_ARRAYS
                       if not (k in ADDED and version < ADDED[k][0])}
-            nw = values["walls"].shape[0]
             for k, (since, value) in ADDED.items():
-                if version < since:  # an older run: nothing turns, no spring bodies
-                    values[k] = value(nw)
+                if version < since:  # an older run: nothing turns, no bodies, dry
+                    values[k] = value(values)
+            if version < 5:  # a dry bed's parameters: no bridges
+                values["params"] = np.concatenate(
+                    [values["params"], np.zeros(N_PARAMS - len(values["params"]))])
             for k in STATE_SCALARS:
                 name = old.get(k, k) if version == 1 else k
                 values[k] = arrays[name][()].item()

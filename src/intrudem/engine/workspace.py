@@ -15,7 +15,7 @@ from ..kernels.layout import (N_FLAGS, N_STATUS, P_DT, P_KN, P_KR, P_KT, P_MU, P
                               P_ZETA)
 from .state import STATE_ARRAYS, ContactLaw, EngineState, disk_inertia, disk_mass
 
-PAIR_ARRAYS = ("pair_i", "pair_j", "pair_cn", "pair_ft", "pair_mr", "pair_fn")
+PAIR_ARRAYS = ("pair_i", "pair_j", "pair_cn", "pair_ft", "pair_mr", "pair_fn", "pair_wet")
 DERIVED = ("radius", "mass", "inv_mass", "inv_inertia", "cn_wall")  # (N,) each
 
 
@@ -55,6 +55,7 @@ class Workspace:
         a["old_ft"] = np.zeros(cap)
         a["old_mr"] = np.zeros(cap)
         a["old_fn"] = np.zeros(cap)
+        a["old_wet"] = np.zeros(cap, np.uint8)
         a["old_istart"] = np.zeros(state.istart.shape[0], np.int64)
         a["wc_buf"] = np.zeros((state.wc_p.shape[0], 3))
         self.cross = np.zeros(2 * cap, np.int64)

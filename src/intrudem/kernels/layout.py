@@ -18,9 +18,15 @@ C_PAIRS, C_CANDIDATES, C_REBUILD, C_REBUILDS, C_NEEDED = range(5)
 N_COUNTERS = 5
 
 # rows of `params` (N_PARAMS,): dt [s], gravity x, y [m/s^2], k_n [N/m], k_t [N/m],
-# mu [-], k_r [N m/rad], mu_roll [m], zeta [-], skin [m], max overlap [-]
-P_DT, P_GX, P_GY, P_KN, P_KT, P_MU, P_KR, P_MU_ROLL, P_ZETA, P_SKIN, P_MAX_OVERLAP = range(11)
-N_PARAMS = 11
+# mu [-], k_r [N m/rad], mu_roll [m], zeta [-], skin [m], max overlap [-]; the liquid
+# bridges (docs/model.md, Capillary bridges): surface tension times the cosine of the
+# contact angle per metre of depth [N/m^2] (0: a dry bed), the liquid volume of a
+# bridge [m^3], the contact angle [rad], and the reach of the lists beyond the skin
+# [m] (the largest rupture gap; 0 when dry)
+(P_DT, P_GX, P_GY, P_KN, P_KT, P_MU, P_KR, P_MU_ROLL, P_ZETA, P_SKIN, P_MAX_OVERLAP,
+ P_BRIDGE_GC, P_BRIDGE_VOLUME, P_BRIDGE_THETA, P_BRIDGE_REACH) = range(15)
+N_PARAMS = 15
+N_PARAMS_DRY = 11  # the rows of states written before the bridges
 
 # slots of `status` (N_STATUS,) int64, what a call of the loop returns: its code (OK, an
 # overflow or an error), the steps done, the disk and the partner an error names (a

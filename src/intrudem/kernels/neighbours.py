@@ -148,11 +148,13 @@ def build_wall_candidates(pos, radius, walls, skin, wc_p, wc_w, wstart):
 
 
 @njit(cache=True)
-def rebuild(pos, radius, mass, walls, skin, zeta, kn,
-            pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, istart, jstart, jpairs,
-            old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next,
-            wc_p, wc_w, wstart, pos_build, wall_build, counters):
-    """Rebuild both lists at the current positions, carrying pair histories over.
+def rebuild(pos, radius, mass, walls, skin, reach, zeta, kn,
+            pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, istart, jstart,
+            jpairs, old_j, old_ft, old_mr, old_fn, old_wet, old_istart, cell_head,
+            cell_next, wc_p, wc_w, wstart, pos_build, wall_build, counters):
+    """Rebuild both lists at the current positions, carrying pair histories (and
+    bridges) over. The lists hold the pairs within skin + reach [m] of touching: reach
+    is the largest gap a liquid bridge spans (0 for a dry bed).
 
     counters: (N_COUNTERS,) slots layout.C_*. Returns OK, PAIR_OVERFLOW or WALL_OVERFLOW
     (counters[C_NEEDED] then holds the size needed; on PAIR_OVERFLOW the previous lists
@@ -165,9 +167,10 @@ def rebuild(pos, radius, mass, walls, skin, zeta, kn,
         old_ft[k] = pair_ft[k]
         old_mr[k] = pair_mr[k]
         old_fn[k] = pair_fn[k]
+        old_wet[k] = pair_wet[k]
     for p in range(n + 1):
         old_istart[p] = istart[p]
-    npairs = build_pairs(pos, radius, skin, pair_i, pair_j, istart, cell_head, cell_next)
+    npairs = build_pairs(pos, radius, skin + reach, pair_i, pair_j, istart, cell_head, cell_next)
     if npairs < 0:  # restore the old list so that the state stays consistent
         for p in range(n + 1):
             istart[p] = old_istart[p]
@@ -177,7 +180,7 @@ def rebuild(pos, radius, mass, walls, skin, zeta, kn,
                 pair_j[k] = old_j[k]
         counters[C_NEEDED] = -npairs
         return PAIR_OVERFLOW
-    nwc = build_wall_candidates(pos, radius, walls, skin, wc_p, wc_w, wstart)
+    nwc = build_wall_candidates(pos, radius, walls, skin + reach, wc_p, wc_w, wstart)
     if nwc < 0:
         counters[C_NEEDED] = -nwc
         # the pair list is already new: keep it consistent with its histories
@@ -198,10 +201,12 @@ def rebuild(pos, radius, mass, walls, skin, zeta, kn,
                 pair_ft[k] = old_ft[a]
                 pair_mr[k] = old_mr[a]
                 pair_fn[k] = old_fn[a]
+                pair_wet[k] = old_wet[a]
             else:
                 pair_ft[k] = 0.0
                 pair_mr[k] = 0.0
                 pair_fn[k] = 0.0
+                pair_wet[k] = 0
             mi = mass[i]
             mj = mass[j]
             pair_cn[k] = 2.0 * zeta * math.sqrt(kn * mi * mj / (mi + mj))

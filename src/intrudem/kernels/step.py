@@ -23,11 +23,13 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
+from .capillary import bridge_force, rupture_gap
 from .contact import FMA, contact_law, spheroline_contact
 from .layout import (B_AVX, B_AVY, B_AX, B_AY, B_C, B_FREE_X, B_FREE_Y, B_FX, B_FY, B_K,
                      B_MASS, B_OX, B_OY, B_SUM_X, B_SUM_Y, B_VX, B_VY, B_X, B_Y,
                      C_CANDIDATES, C_PAIRS, C_REBUILD, F_NOT_FINITE, F_PAIR_OVERLAP,
-                     F_REBUILD, F_WALL_OVERLAP, N_FLAGS, P_DT, P_GX, P_GY, P_KN, P_KR,
+                     F_REBUILD, F_WALL_OVERLAP, N_FLAGS, P_BRIDGE_GC, P_BRIDGE_REACH,
+                     P_BRIDGE_THETA, P_BRIDGE_VOLUME, P_DT, P_GX, P_GY, P_KN, P_KR,
                      P_KT, P_MAX_OVERLAP, P_MU, P_MU_ROLL, P_SKIN, P_ZETA, SPIN_OMEGA,
                      SPIN_PX, SPIN_PY, ST_CODE, ST_DISK, ST_DONE, ST_DRIFTED, ST_PARTNER,
                      W_HALF, W_R, W_UX, W_UY, W_VX, W_VY, W_X, W_Y)
@@ -49,11 +51,11 @@ Disks = namedtuple("Disks", ("position", "velocity", "spin", "force", "torque", 
 PairList = namedtuple("PairList", (
     "pos_build", "pair_i", "pair_j", "pair_cn", "pair_ft", "pair_mr", "pair_fn", "pair_buf",
     "istart", "jstart", "jpairs", "old_j", "old_ft", "old_mr", "old_fn", "old_istart",
-    "cell_head", "cell_next"))
+    "cell_head", "cell_next", "pair_wet", "old_wet"))
 WallList = namedtuple("WallList", (
     "walls", "wall_build", "wc_p", "wc_w", "wstart", "wc_buf", "wall_ft", "wall_mr",
     "wall_fn", "wall_force", "wall_force_sum", "wall_spin", "wall_swept", "body",
-    "wall_body"))
+    "wall_body", "wall_wet"))
 Control = namedtuple("Control", ("params", "counters", "flags", "status"))
 # indices in the hot loops are made unsigned: numba then skips the wraparound of negative
 # indices that it adds to every signed access (mixing kinds promotes to float: use ONE)
@@ -63,10 +65,15 @@ ONE = np.uint64(1)
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap):
-    """Force on i from j for pair k, its history (F_t, M_r, F_n) stored: (active, fx, fy,
-    torque_i, torque_j, excessive), excessive when the overlap exceeds max_overlap times
-    the smaller diameter; zeros for an open pair."""
+                pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
+                theta):
+    """Force on i from j for pair k, its history (F_t, M_r, F_n, bridge) stored: (active,
+    fx, fy, torque_i, torque_j, excessive), excessive when the overlap exceeds
+    max_overlap times the smaller diameter; zeros for an open pair without a bridge.
+    With gc > 0 (a wet bed: gamma cos(theta) per depth [N/m^2], bridge volume [m^3],
+    contact angle [rad]) a contact forms a bridge, whose attraction acts in contact
+    and across the gap until it ruptures; the Coulomb and rolling limits follow the
+    repulsive force alone (pair_fn)."""
     i = U(pair_i[k])  # unsigned: no negative-index wraparound on each access (11 %)
     j = U(pair_j[k])
     dx = pos[i, 0] - pos[j, 0]
@@ -79,6 +86,13 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
         pair_ft[k] = 0.0
         pair_mr[k] = 0.0
         pair_fn[k] = 0.0
+        if gc > 0.0 and pair_wet[k] != 0:
+            dist = math.sqrt(r2)
+            r_star = 2.0 * ri * rj / rsum
+            if dist - rsum < rupture_gap(r_star, volume, theta):
+                fb = bridge_force(dist - rsum, r_star, volume, gc) / dist
+                return True, -fb * dx, -fb * dy, 0.0, 0.0, False
+            pair_wet[k] = 0  # ruptured: erased until the two touch again
         return False, 0.0, 0.0, 0.0, 0.0, False
     dist = math.sqrt(r2)
     inv = 1.0 / dist
@@ -96,6 +110,12 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
                              kn, pair_cn[k], kt, mu, kr, mu_roll, dt)
     fx = fn * nx - ft * ny
     fy = fn * ny + ft * nx
+    if gc > 0.0:  # a contact wets: the bridge's attraction at contact, F(0)
+        # added apart: the dry expressions above keep their rounding (fused products)
+        pair_wet[k] = 1
+        fb = bridge_force(0.0, 2.0 * ri * rj / rsum, volume, gc)
+        fx -= fb * nx
+        fy -= fb * ny
     excessive = -overlap > max_overlap * 2.0 * min(ri, rj)
     pair_ft[k] = ft
     pair_mr[k] = mr
@@ -195,20 +215,21 @@ def _spring_bodies(body, wall_body, walls, wall_force, params):
 
 @njit(**KW)
 def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
-                pair_ft, pair_mr, pair_fn, params, flags):
+                pair_ft, pair_mr, pair_fn, pair_wet, params, flags):
     """Disk-disk forces of pairs k0..k1-1 whose second member is below `hi`, both sides
     added straight into force and torque in increasing pair order (the serial loop:
     every pair, hi = n; a team member: its own rows)."""
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
+    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
     for k in range(U(k0), U(k1)):
         j = U(pair_j[k])
         if j >= hi:  # a pair with a higher domain: its thread computes it
             continue
         active, fx, fy, ti, tj, ov = _pair_force(
             k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+            pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume, theta)
         if active:
             i = U(pair_i[k])
             force[i, 0] += fx
@@ -324,7 +345,8 @@ def _plan_team(team, pair_i, pair_j, istart, jstart, jpairs, wstart, cross, boun
 
 @njit(**KW)
 def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i, pair_j,
-                  pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, cross, params, flags):
+                  pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, pair_buf, istart, cross,
+                  params, flags):
     """Disk-disk forces on the disks [lo, hi) of one thread, summed in the serial order.
 
     A disk's pairs, in increasing pair index, are those with lower disks (i, q), i < q,
@@ -336,12 +358,13 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
+    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
     _zero_forces(lo, hi, force, torque)
     for c in range(U(c0), U(c1)):
         k = U(cross[c])
         active, fx, fy, ti, tj, ov = _pair_force(
             k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+            pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume, theta)
         pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
         pair_buf[k, 1] = fy
         pair_buf[k, 2] = ti
@@ -353,21 +376,82 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
             if ov:
                 flags[F_PAIR_OVERLAP] = 1
     _pairs_rows(istart[lo], istart[hi], hi, pos, vel, omega, force, torque, radius, pair_i,
-                pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, flags)
+                pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, params, flags)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def _disk_walls(p, fx, fy, tq, ri, cn, pos, vel, omega, walls, turning, wall_spin, wc_w,
+                wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_wet, params, flags):
+    """The sphero-line contacts (and bridges) of disk p added to its sums fx, fy, tq,
+    their reactions stored in wc_buf, their histories in wall_ft/mr/fn/wet: returns the
+    new sums. A bridge to a flat side acts like one to a grain of twice the radius
+    (r* = 2 r, the limit of 2 r1 r2 / (r1 + r2)); otherwise as between disks."""
+    dt, kn, kt, mu = params[P_DT], params[P_KN], params[P_KT], params[P_MU]
+    kr, mu_roll, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_MAX_OVERLAP]
+    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    px, py, vx, vy, om = pos[p, 0], pos[p, 1], vel[p, 0], vel[p, 1], omega[p]
+    for c in range(U(wstart[p]), U(wstart[p + ONE])):
+        w = U(wc_w[c])
+        dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
+                                          walls[w, W_UX], walls[w, W_UY], walls[w, W_HALF])
+        overlap = dist - (ri + walls[w, W_R])
+        arm = ri + 0.5 * overlap  # to the contact point, or the middle of the gap
+        if overlap >= 0.0:
+            wall_ft[p, w] = wall_mr[p, w] = wall_fn[p, w] = 0.0
+            wc_buf[c, 0] = wc_buf[c, 1] = wc_buf[c, 2] = 0.0
+            if gc > 0.0 and wall_wet[p, w] != 0:
+                if overlap < rupture_gap(2.0 * ri, volume, theta):
+                    fb = bridge_force(overlap, 2.0 * ri, volume, gc)  # along -n, no torque
+                    lx = px - arm * nx - walls[w, W_X]
+                    ly = py - arm * ny - walls[w, W_Y]
+                    wc_buf[c, 0], wc_buf[c, 1] = fb * nx, fb * ny
+                    wc_buf[c, 2] = fb * (lx * ny - ly * nx)
+                    fx, fy = fx - fb * nx, fy - fb * ny
+                else:
+                    wall_wet[p, w] = 0
+            continue
+        # the line's material velocity at the contact, v + omega x r about its pivot
+        # (two lines: as one tuple, LLVM fuses the multiply-adds below otherwise)
+        wvx = walls[w, W_VX]
+        wvy = walls[w, W_VY]
+        if turning:  # fixed for the call: the common loop never reads wall_spin
+            om_w = wall_spin[w, SPIN_OMEGA]
+            wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
+            wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
+        dvx = vx - wvx
+        dvy = vy - wvy
+        vn = dvx * nx + dvy * ny
+        vt = dvy * nx - dvx * ny - arm * om
+        fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
+                                 kn, cn, kt, mu, kr, mu_roll, dt)
+        wall_ft[p, w], wall_mr[p, w], wall_fn[p, w] = ft, mr, fn
+        cfx, cfy = fn * nx - ft * ny, fn * ny + ft * nx
+        if gc > 0.0:  # a contact wets: the bridge's attraction at contact, F(0)
+            wall_wet[p, w] = 1
+            fb = bridge_force(0.0, 2.0 * ri, volume, gc)
+            cfx, cfy = cfx - fb * nx, cfy - fb * ny
+        fx, fy, tq = fx + cfx, fy + cfy, tq + (mr - arm * ft)
+        # reaction on the sphero-line; its torque is about the line's centre
+        lx = px - arm * nx - walls[w, W_X]
+        ly = py - arm * ny - walls[w, W_Y]
+        wc_buf[c, 0], wc_buf[c, 1], wc_buf[c, 2] = -cfx, -cfy, -(lx * cfy - ly * cfx) - mr
+        if -overlap > max_overlap * 2.0 * ri:
+            flags[F_WALL_OVERLAP] = 1
+    return fx, fy, tq
 
 
 @njit(**KW)
 def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, force,
                torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
                wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
-               params, flags):
+               wall_wet, params, flags):
     """Disks p0..p1-1: their pair sums with the higher domains' pairs cross[u0:u1] added
-    (a team's), sphero-line contacts and their reactions, gravity, the second half kick,
-    the checks; with `fuse` the next step's half kick and drift (_kick_drift's arithmetic).
-    An open pair stored zeros and s + 0.0 is s, so a team's sums are the serial loop's."""
+    (a team's), sphero-line contacts and their reactions (_disk_walls), gravity, the
+    second half kick, the checks; with `fuse` the next step's half kick and drift
+    (_kick_drift's arithmetic). An open pair stored zeros and s + 0.0 is s, so a team's
+    sums are the serial loop's."""
     dt, half = params[P_DT], 0.5 * params[P_DT]
-    gx, gy, kn, kt, mu = params[P_GX], params[P_GY], params[P_KN], params[P_KT], params[P_MU]
-    kr, mu_roll, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_MAX_OVERLAP]
+    gx, gy = params[P_GX], params[P_GY]
     lim2, u = 0.25 * params[P_SKIN] * params[P_SKIN], u0
     for p in range(U(p0), U(p1)):
         fx, fy, tq = force[p, 0], force[p, 1], torque[p]
@@ -375,42 +459,10 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
             k = U(cross[u])
             fx, fy, tq = fx + pair_buf[k, 0], fy + pair_buf[k, 1], tq + pair_buf[k, 2]
             u += 1
-        px, py, vx, vy = pos[p, 0], pos[p, 1], vel[p, 0], vel[p, 1]
-        om, ri = omega[p], radius[p]
-        for c in range(U(wstart[p]), U(wstart[p + ONE])):
-            w = U(wc_w[c])
-            dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
-                                              walls[w, W_UX], walls[w, W_UY],
-                                              walls[w, W_HALF])
-            overlap = dist - (ri + walls[w, W_R])
-            if overlap >= 0.0:
-                wall_ft[p, w] = wall_mr[p, w] = wall_fn[p, w] = 0.0
-                wc_buf[c, 0] = wc_buf[c, 1] = wc_buf[c, 2] = 0.0
-                continue
-            arm = ri + 0.5 * overlap
-            # the line's material velocity at the contact, v + omega x r about its pivot
-            # (two lines: as one tuple, LLVM fuses the multiply-adds below otherwise)
-            wvx = walls[w, W_VX]
-            wvy = walls[w, W_VY]
-            if turning:  # fixed for the call: the common loop never reads wall_spin
-                om_w = wall_spin[w, SPIN_OMEGA]
-                wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
-                wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
-            dvx = vx - wvx
-            dvy = vy - wvy
-            vn = dvx * nx + dvy * ny
-            vt = dvy * nx - dvx * ny - arm * om
-            fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
-                                     kn, cn_wall[p], kt, mu, kr, mu_roll, dt)
-            wall_ft[p, w], wall_mr[p, w], wall_fn[p, w] = ft, mr, fn
-            cfx, cfy = fn * nx - ft * ny, fn * ny + ft * nx
-            fx, fy, tq = fx + cfx, fy + cfy, tq + (mr - arm * ft)
-            # reaction on the sphero-line; its torque is about the line's centre
-            lx = px - arm * nx - walls[w, W_X]
-            ly = py - arm * ny - walls[w, W_Y]
-            wc_buf[c, 0], wc_buf[c, 1], wc_buf[c, 2] = -cfx, -cfy, -(lx * cfy - ly * cfx) - mr
-            if -overlap > max_overlap * 2.0 * ri:
-                flags[F_WALL_OVERLAP] = 1
+        fx, fy, tq = _disk_walls(p, fx, fy, tq, radius[p], cn_wall[p], pos, vel, omega,
+                                 walls, turning, wall_spin, wc_w, wstart, wc_buf, wall_ft,
+                                 wall_mr, wall_fn, wall_wet, params, flags)
+        px, py, vx, vy, om = pos[p, 0], pos[p, 1], vel[p, 0], vel[p, 1], omega[p]
         fx, fy = fx + mass[p] * gx, fy + mass[p] * gy
         force[p, 0], force[p, 1], torque[p] = fx, fy, tq
         # each half kick written out whole rounds as in _kick_drift (fused multiply-adds)
@@ -532,12 +584,13 @@ def _wall_sums_close(s, wall_force, wall_force_sum, status):
 def _rebuild(disks, pairs, wl, ctl):
     """neighbours.rebuild on the groups: returns OK or an overflow code."""
     p = ctl.params
-    code = rebuild(disks.position, disks.radius, disks.mass, wl.walls, p[P_SKIN], p[P_ZETA],
-                   p[P_KN], pairs.pair_i, pairs.pair_j, pairs.pair_cn, pairs.pair_ft,
-                   pairs.pair_mr, pairs.pair_fn, pairs.istart, pairs.jstart, pairs.jpairs,
-                   pairs.old_j, pairs.old_ft, pairs.old_mr, pairs.old_fn, pairs.old_istart,
-                   pairs.cell_head, pairs.cell_next, wl.wc_p, wl.wc_w, wl.wstart,
-                   pairs.pos_build, wl.wall_build, ctl.counters)
+    code = rebuild(disks.position, disks.radius, disks.mass, wl.walls, p[P_SKIN],
+                   p[P_BRIDGE_REACH], p[P_ZETA], p[P_KN], pairs.pair_i, pairs.pair_j,
+                   pairs.pair_cn, pairs.pair_ft, pairs.pair_mr, pairs.pair_fn,
+                   pairs.pair_wet, pairs.istart, pairs.jstart, pairs.jpairs, pairs.old_j,
+                   pairs.old_ft, pairs.old_mr, pairs.old_fn, pairs.old_wet,
+                   pairs.old_istart, pairs.cell_head, pairs.cell_next, wl.wc_p, wl.wc_w,
+                   wl.wstart, pairs.pos_build, wl.wall_build, ctl.counters)
     if code == OK:  # the lines' turn is counted from this build on
         for w in range(wl.wall_swept.shape[0]):
             wl.wall_swept[w] = 0.0
@@ -629,9 +682,10 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
     = 1 with an overflow code: the positions were already drifted into the next step."""
     pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
-     jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
+     jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, pair_wet,
+     old_wet) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
-     wall_force_sum, wall_spin, wall_swept, body, wall_body) = wl
+     wall_force_sum, wall_spin, wall_swept, body, wall_body, wall_wet) = wl
     params, counters, flags, status = ctl
     n = pos.shape[0]
     dt = params[P_DT]
@@ -644,12 +698,12 @@ def run_steps(n_steps, drifted, disks, pairs, wl, ctl):
         fuse = s + 1 < n_steps
         _zero_forces(0, n, force, torque)
         _pairs_rows(0, counters[C_PAIRS], n, pos, vel, omega, force, torque, radius, pair_i,
-                    pair_j, pair_cn, pair_ft, pair_mr, pair_fn, params, fl)
+                    pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, params, fl)
         # no stored cross pairs on one thread: an empty range (pair_i stands in for cross)
         _particles(0, n, fuse, 0, 0, pair_i, pair_i, pair_buf, pos, vel, omega, force,
                    torque, radius, mass, inv_mass, inv_inertia, cn_wall, walls, turning,
                    wall_spin, pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn,
-                   params, fl)
+                   wall_wet, params, fl)
         _wall_sum_range(0, counters[C_CANDIDATES], True, wc_w, wc_buf, wall_force)
         _wall_sums_close(s, wall_force, wall_force_sum, status)
         if bodies:  # their kick needs this step's reactions, the rebuild test its result
@@ -722,9 +776,10 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
     without seeing the writes made inside calls."""
     pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, cn_wall = disks
     (pos_build, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_buf, istart, jstart,
-     jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next) = pairs
+     jpairs, old_j, old_ft, old_mr, old_fn, old_istart, cell_head, cell_next, pair_wet,
+     old_wet) = pairs
     (walls, wall_build, wc_p, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_force,
-     wall_force_sum, wall_spin, wall_swept, body, wall_body) = wl
+     wall_force_sum, wall_spin, wall_swept, body, wall_body, wall_wet) = wl
     params, counters, flags, status = ctl
     turning = _turning(wall_spin)
     bodies = body.shape[0] > 0
@@ -745,7 +800,8 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             c0 = cycles()
             _pairs_domain(bounds[0, t], bounds[0, t + 1], bounds[2, t], bounds[2, t + 1],
                           pos, vel, omega, force, torque, radius, pair_i, pair_j, pair_cn,
-                          pair_ft, pair_mr, pair_fn, pair_buf, istart, cross, params, fl)
+                          pair_ft, pair_mr, pair_fn, pair_wet, pair_buf, istart, cross,
+                          params, fl)
             c1 = cycles()
             clock[0, t] += c1 - c0
             if not barrier(sync, team):
@@ -754,8 +810,8 @@ def run_steps_team(n_steps, drifted, team, sync, cross, bounds, share, clock, di
             _particles(bounds[1, t], bounds[1, t + 1], fuse, bounds[3, t], bounds[3, t + 1],
                        cross, pair_i, pair_buf, pos, vel, omega, force, torque, radius, mass,
                        inv_mass, inv_inertia, cn_wall, walls, turning, wall_spin,
-                       pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, params,
-                       fl)
+                       pos_build, wc_w, wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_wet,
+                       params, fl)
             c1 = cycles()
             clock[1, t] += c1 - c0
             last = t == team - 1  # does the serial work: its data are at hand
