@@ -147,7 +147,19 @@ def config_show(preset: str = typer.Argument(..., help="paper, stiff, fast or qu
     from .config import schema as cfgmod
 
     cfg = cfgmod.preset(preset)
-    typer.echo(f"# {preset}: {restitution_line(cfg.law)}\n" + cfg.to_toml(), nl=False)
+    typer.echo(f"# {preset}: {restitution_line(cfg.law)}\n# {bond_line(cfg)}\n"
+               + cfg.to_toml(), nl=False)
+
+
+def bond_line(cfg) -> str:
+    """The bed's Bond number and its bridges, in words (or that it is dry)."""
+    law = cfg.bridge_law
+    if law is None:
+        return "a dry bed (Bond number 0)"
+    return (f"a wet bed: Bond number {cfg.bond_number:.3g} of the model ({1.5 * cfg.bond_number:.3g} "
+            f"for the 3D beads), gamma = {law.tension:.3g} N/m, theta = "
+            f"{cfg.capillary.contact_angle:g} deg, {law.volume:.3g} m^3 per bridge, wetted "
+            f"{'as it lies' if cfg.capillary.wetting == 'settled' else 'while filling'}")
 
 
 def restitution_line(law) -> str:
@@ -166,6 +178,7 @@ def config_check(config: str = typer.Argument(..., help=CONFIG_HELP)):
                f"dt = {cfg.time_step:.3g} s = {cfg.time_step / cfg.dt_critical:.3g} dt_c, "
                f"{cfg.preparation.method} filling)")
     typer.echo(restitution_line(cfg.law))
+    typer.echo(bond_line(cfg))
 
 
 # ---------------------------------------------------------------- preparation, pull-off

@@ -298,6 +298,7 @@ def _summary(r) -> dict[str, Any]:
            "restitution [-]": cfg.law.restitution,
            "damping": cfg.material.damping, "zeta [-]": cfg.law.zeta,
            "effective_restitution [-]": cfg.law.effective_restitution,
+           "bond_number [-]": cfg.bond_number,
            "bed_height [m]": r.attrs.get("bed_height"), "bed_clogs": r.attrs.get("bed_clogs"),
            "samples": n, "frames": r.n_frames,
            "wall_time [s]": {k: r.attrs.get(f"wall_time_{k}") for k in

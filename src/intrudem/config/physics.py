@@ -5,11 +5,16 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import math
+
+from ..engine.bridges import BridgeLaw
 from ..engine.state import ContactLaw, critical_time_step, disk_mass
 
 if TYPE_CHECKING:
     from .schema import Config
 
+GRAVITY = 9.81  # [m/s^2], as the scenarios' (docs/model.md)
+BRIDGE_VOLUME_FRACTION = 1e-3  # a bridge's liquid / the mean bead's volume, by default
 PAPER_DT = 1e-7  # [s], the paper's time step (docs/model.md#time-step)
 FILL_DT_FRACTION = 0.1  # dt / dt_c of a soft filling, at its own k_n
 
@@ -31,6 +36,41 @@ def law_with(cfg: "Config", kn: float) -> ContactLaw:
                       exact_restitution=cfg.material.damping == "exact",
                       kr=c.kr_factor * d ** 2 * kn if c.rolling else 0.0,
                       mu_roll=c.mu_roll_factor * cfg.material.mu * d if c.rolling else 0.0)
+
+
+def _mean_grain(cfg: "Config") -> tuple[float, float]:
+    """(R [m], weight per metre of depth [N/m]) of the mean grain."""
+    d = cfg.particles.d_mean
+    return 0.5 * d, float(disk_mass(d, cfg.particles.density)) * GRAVITY
+
+
+def bridge_law(cfg: "Config") -> BridgeLaw | None:
+    """The liquid bridges of capillary.* (None: dry). The 3D bridge's force [N] is
+    spread over one bead per mean diameter of depth (depth = d_mean); a Bond number
+    Bo sets the surface tension so that two mean grains in contact attract with Bo
+    times a mean grain's weight: 2 pi R gamma cos(theta) / d_mean = Bo m g."""
+    c = cfg.capillary
+    if c.bond_number in (None, 0.0) and c.surface_tension is None:
+        return None
+    d = cfg.particles.d_mean
+    theta = math.radians(c.contact_angle)
+    volume = c.volume if c.volume is not None else BRIDGE_VOLUME_FRACTION * math.pi * d ** 3 / 6
+    tension = c.surface_tension
+    if tension is None:
+        r, weight = _mean_grain(cfg)
+        tension = c.bond_number * weight * d / (2.0 * math.pi * r * math.cos(theta))
+    return BridgeLaw(tension=tension, contact_angle=theta, volume=volume, depth=d)
+
+
+def bond_number(cfg: "Config") -> float:
+    """Bo [-] of the model: F(0) between two mean grains / a mean grain's weight (per
+    metre of depth both); 0 for a dry bed. A bead of the 3D bed weighs 2/3 of the disk
+    per bead diameter of depth, so its 3D Bond number is 1.5 Bo."""
+    law = bridge_law(cfg)
+    if law is None:
+        return 0.0
+    r, weight = _mean_grain(cfg)
+    return law.force(0.0, r) / weight
 
 
 def soft_filling(cfg: "Config") -> bool:

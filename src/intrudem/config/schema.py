@@ -244,6 +244,33 @@ class Recording(_Section):
                                   "burst [s] (the experiment's camera: 20 images/s)")
 
 
+class Capillary(_Section):
+    """Liquid bridges between the grains (docs/model.md#capillary-bridges,
+    docs/cohesion.md): give the Bond number, or the liquid's surface tension (with the
+    contact angle and the bridge volume). No key: a dry bed."""
+    law: Literal["willett"] = Field("willett", description="the bridge's force against "
+                                    "the gap: Willett et al. (2000), closed form")
+    bond_number: Optional[float] = Field(
+        None, ge=0, description="Bo: the bridge's pull at contact between two mean grains "
+        "/ a mean grain's weight [-] (of the 2D model; x 1.5 for 3D beads); 0: dry")
+    surface_tension: Optional[float] = Field(
+        None, gt=0, description="gamma [N/m] (instead of bond_number; water: 0.072)")
+    contact_angle: float = Field(0.0, ge=0, lt=90, description="theta [deg]")
+    volume: Optional[float] = Field(
+        None, gt=0, description="liquid of one bridge [m^3]; default 1e-3 of the mean "
+        "bead's volume")
+    wetting: Literal["settled", "filling"] = Field(
+        "settled", description="settled: the dry bed wetted as it lies (bridges at every "
+        "contact and gap below rupture), the same bed for every Bo; filling: bridges "
+        "form from the first contact of the filling on")
+
+    @model_validator(mode="after")
+    def _one(self):
+        if self.bond_number is not None and self.surface_tension is not None:
+            raise ValueError("give bond_number or surface_tension, not both")
+        return self
+
+
 class Checkpoint(_Section):
     interval: float = Field(120.0, gt=0, description="wall-clock seconds between checkpoints")
 
@@ -262,6 +289,7 @@ class Config(_Section):
                                    "([[bodies]] tables, docs/bodies.md)")
     pulloff: PullOff = PullOff()
     recording: Recording = Recording()
+    capillary: Capillary = Capillary()
     checkpoint: Checkpoint = Checkpoint()
 
     @model_validator(mode="after")
@@ -349,6 +377,18 @@ class Config(_Section):
         return physics.fill_time_step(self)
 
     @property
+    def bridge_law(self):
+        """The liquid bridges (engine.BridgeLaw), None for a dry bed
+        (physics.bridge_law)."""
+        return physics.bridge_law(self)
+
+    @property
+    def bond_number(self) -> float:
+        """Bo [-] of the model: a bridge's pull at contact between two mean grains over
+        a mean grain's weight (0: dry; physics.bond_number)."""
+        return physics.bond_number(self)
+
+    @property
     def dt_critical(self) -> float:
         """dt_c [s] (physics.dt_critical)."""
         return physics.dt_critical(self)
@@ -368,11 +408,14 @@ class Config(_Section):
         for body in d["bodies"]:  # a body's motion begins with the pull-off
             for name in BODY_MOTION:
                 body.pop(name, None)
-        return {k: d[k] for k in BED_SECTIONS}
+        wet = self.capillary.wetting == "filling" and self.bridge_law is not None
+        return {k: d[k] for k in BED_SECTIONS + (("capillary",) if wet else ())}
 
-    @staticmethod
-    def is_bed_key(key: str) -> bool:
-        """Whether the dotted key (e.g. 'contact.kn') is one a prepared bed depends on."""
+    def is_bed_key(self, key: str) -> bool:
+        """Whether the dotted key (e.g. 'contact.kn') is one a prepared bed depends on
+        (the bridges' keys only when the bed is filled wet)."""
+        if key.split(".")[0] == "capillary":
+            return key == "capillary.wetting" or self.capillary.wetting == "filling"
         return key not in NOT_BED and key.split(".")[0] in BED_SECTIONS
 
     def to_toml(self) -> str:
@@ -473,6 +516,13 @@ PRESETS: dict[str, dict[str, Any]] = {
                    "pulloff": {"drive": "spring", "spring_stiffness": 2000.0},
                    "recording": {"interval": 0.01, "frame_every": "time",
                                  "frame_interval": 0.5}},
+    # `fast`'s bed wetted as it lies, Bo = 1: each bridge can carry the weight of a
+    # grain, the pendular state of a moist powder that still flows under its own
+    # weight but holds a steeper slope (docs/cohesion.md)
+    "cohesive": {"contact": {"kn": FAST_KN}, "time": {"dt_fraction": 0.1, "threads": 2},
+                 "preparation": {"fill_kn": SOFT_FILL_KN},
+                 "recording": {"burst_every": BURST_EVERY},
+                 "capillary": {"bond_number": 1.0}},
     # demonstration: 400 disks rained around the intruder, pulled through a ~4 cm bed
     "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
               "time": {"dt_fraction": 0.1},
@@ -483,8 +533,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 
 def preset(name: str) -> Config:
-    """A built-in configuration by name: 'paper', 'stiff', 'fast', 'quick', 'blade' or
-    'stick-slip'."""
+    """A built-in configuration by name: 'paper', 'stiff', 'fast', 'cohesive', 'quick',
+    'blade' or 'stick-slip'."""
     if name not in PRESETS:
         raise IntrudemError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
     return from_dict(PRESETS[name], source=f"preset {name}")

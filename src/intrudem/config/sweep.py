@@ -145,7 +145,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
     else:
         points = list(itertools.product(*swept.values()))
     start_dump = start.model_dump(mode="json")
-    bed_keys = [k for k in keys if Config.is_bed_key(k)]
+    bed_keys = [k for k in keys if start.is_bed_key(k)]
     members: list[Member] = []
     for point in points or [()]:
         values = dict(zip(keys, point))

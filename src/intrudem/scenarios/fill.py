@@ -65,6 +65,8 @@ def prepare(cfg: Config, progress: Progress | None = None) -> tuple[Simulation, 
     sim = Simulation(Particles(sites, d, pc.density), walls_for(cfg), cfg.fill_law,
                      dt=cfg.fill_time_step, force_dt=cfg.time.force_dt and not soft,
                      threads=cfg.threads, max_overlap=p.max_overlap)
+    if cfg.capillary.wetting == "filling" and cfg.bridge_law is not None:
+        sim.set_bridges(cfg.bridge_law)  # wet from the first contact on
     sim.adapt_threads()  # the faster of cfg.threads and one: results do not change
     report = progress or (lambda phase, sim, left: None)
     clogs = 0

@@ -302,6 +302,10 @@ class PullOff:
         run_dir.mkdir(parents=True, exist_ok=True)
         sim = Simulation.from_state(bed.state, threads=cfg.threads)
         sim.max_overlap = cfg.time.max_overlap
+        if cfg.capillary.wetting == "settled" and cfg.bridge_law is not None:
+            # the dry bed wetted as it lies; no settling after: the bridges press the
+            # contacts by F(0) / k_n, 1e-5 of a diameter at Bo = 1 and k_n = 1.2e7 N/m
+            sim.set_bridges(cfg.bridge_law, wet_gaps=True)
         driver = plan(cfg, sim, bed.bed_top)
         motions, bodies = drives(cfg, driver)
         for name, motion in motions.items():
