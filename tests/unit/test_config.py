@@ -208,3 +208,44 @@ def test_contacts_with_an_unknown_wall_names_the_known_ones():
     with pytest.raises(IntrudemError, match="no sphero-line called 'gate'; known: left, "
                                             "intruder"):
         c.with_wall("gate")
+
+
+@pytest.mark.parametrize("capillary, key", [
+    ({"surface_tension": -0.07}, "capillary.surface_tension"),
+    ({"surface_tension": float("inf")}, "capillary.surface_tension"),
+    ({"surface_tension": float("nan")}, "capillary.surface_tension"),
+    ({"surface_tension": 0.07, "contact_angle": 90.0}, "capillary.contact_angle"),
+    ({"surface_tension": 0.07, "contact_angle": -5.0}, "capillary.contact_angle"),
+    ({"bond_number": 1.0, "volume": 0.0}, "capillary.volume"),
+    ({"bond_number": 1.0, "volume": -1e-12}, "capillary.volume"),
+    ({"bond_number": 1.0, "surface_tension": 0.07}, "bond_number or surface_tension"),
+    ({"bond_number": -1.0}, "capillary.bond_number"),
+    ({"law": "rabinovich", "bond_number": 1.0}, "capillary.law"),
+])
+def test_bad_capillary_keys_are_one_line_naming_the_key(capillary, key):
+    with pytest.raises(IntrudemError) as err:
+        config.from_dict({"capillary": capillary})
+    message = str(err.value)
+    assert key in message and "\n" not in message
+
+
+def test_the_bond_number_sets_the_bridge_and_the_surface_tension_gives_it():
+    """Bo = 1: two mean grains in contact attract with one mean grain's weight (1e-12);
+    water on 3 mm glass beads (0.072 N/m, 20 deg) is Bo = 2 pi R gamma cos(theta) / d
+    / (rho pi R^2 g) = gamma cos(theta) / (rho R^2 g) in the model (1e-12); no key and
+    Bo = 0 are dry."""
+    cfg = config.from_dict({"capillary": {"bond_number": 1.0}})
+    r = cfg.particles.d_mean / 2
+    weight = cfg.particles.density * math.pi * r ** 2 * 9.81
+    assert cfg.bridge_law.force(0.0, r) == pytest.approx(weight, rel=1e-12)
+    water = config.from_dict({"capillary": {"surface_tension": 0.072, "contact_angle": 20.0}})
+    expected = 0.072 * math.cos(math.radians(20)) / (cfg.particles.density * r ** 2 * 9.81)
+    assert water.bond_number == pytest.approx(expected, rel=1e-12)
+    assert config.preset("fast").bridge_law is None
+    assert config.from_dict({"capillary": {"bond_number": 0.0}}).bridge_law is None
+    # a bed wetted as it lies is the dry bed: the bridges are no key of the bed
+    assert config.preset("cohesive").bed_sections() == config.preset("fast").bed_sections()
+    filled = config.from_dict({"capillary": {"bond_number": 1.0, "wetting": "filling"}})
+    assert "capillary" in filled.bed_sections()
+    assert filled.is_bed_key("capillary.bond_number")
+    assert not cfg.is_bed_key("capillary.bond_number")

@@ -403,6 +403,30 @@ def test_state_of_intrudem_0_1_continues_bit_for_bit():
     assert np.array_equal(old.mean_wall_force("intruder"), sim.mean_wall_force("intruder"))
 
 
+def test_a_state_of_format_4_reads_as_a_dry_bed_and_continues_bit_for_bit():
+    """A state written before the liquid bridges (format 4: no pair_wet, wall_wet, the
+    11 parameter rows of a dry bed) is read with no bridges and goes on exactly as the
+    state it came from."""
+    from intrudem.kernels.layout import N_PARAMS, N_PARAMS_DRY
+
+    sim = bed(1)
+    sim.run(100)
+    arrays = sim.state.to_arrays()
+    assert not np.any(arrays["params"][N_PARAMS_DRY:])  # a dry bed's bridge rows are 0
+    for name in ("pair_wet", "wall_wet"):
+        del arrays[name]
+    arrays["params"] = arrays["params"][:N_PARAMS_DRY]
+    arrays["format_version"] = np.array(4)
+    old = EngineState.from_arrays(arrays)
+    assert old.params.shape == (N_PARAMS,) and not old.pair_wet.any()
+    assert old.wall_wet.shape == sim.state.wall_ft.shape
+    again = Simulation.from_state(old, motions=sim.motions)
+    for s in (sim, again):
+        s.run(300)
+    assert np.array_equal(again.position, sim.position)
+    assert np.array_equal(again.state.pair_ft, sim.state.pair_ft)
+
+
 def test_the_state_units_name_every_column_of_the_kernel_layout():
     """kernels/layout.py names the columns the state's units list (one unit a column)."""
     from intrudem.kernels import layout

@@ -19,7 +19,7 @@ WILLETT_B = 2.5
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def bridge_force(gap, r_star, volume, gamma_cos):
     """[N] attraction of a bridge of `volume` [m^3] between grains of effective radius
-    r_star [m] (2 R1 R2 / (R1 + R2); R for a grain and a flat wall) at surface gap
+    r_star [m] (2 R1 R2 / (R1 + R2); 2 R for a grain and a flat wall) at surface gap
     `gap` [m] (0 or less in contact: the force at contact); gamma_cos [N/m]: surface
     tension times the cosine of the contact angle. Willett et al. (2000), closed form."""
     s = max(gap, 0.0) * math.sqrt(r_star / volume)
