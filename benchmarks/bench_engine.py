@@ -2,6 +2,7 @@
 
     python benchmarks/bench_engine.py --steps 20000 --json [--particles N] [--threads 1 2]
     python benchmarks/bench_engine.py --busy --no-lammps   # the other core loaded meanwhile
+    python benchmarks/bench_engine.py --wet 1 --no-lammps  # and the same bed wet, Bo = 1
 
 The 1600-disk bed (0.1 m cell, 2-4 mm disks, intruder at rest on the bottom) is deposited
 with a soft k_n, stiffened to k_n = 1.92e8 N/m, and cached in benchmarks/_cache/. With
@@ -73,6 +74,14 @@ def tiled(position, diameter, n_target):
     return np.concatenate(pos), np.concatenate(d), nx * WIDTH, ny * height, walls
 
 
+def bridge_law(bond: float):
+    """The bridges of Bond number `bond` of the configuration's 2-4 mm grains (those of
+    this bed; docs/cohesion.md)."""
+    from intrudem.config import schema
+
+    return schema.from_dict({"capillary": {"bond_number": bond}}).bridge_law
+
+
 def busy_core(steps: int) -> subprocess.Popen:
     """Another one-thread simulation of the same bed, in its own process, to load the
     other core while the engine is timed (ends when the caller terminates it)."""
@@ -99,6 +108,9 @@ def main(argv=None):
                     help="steps per engine call (a pull-off calls every 1000 steps)")
     ap.add_argument("--adaptive", action="store_true",
                     help="also time the most threads with adapt_threads (runs do)")
+    ap.add_argument("--wet", type=float, default=None, metavar="BO",
+                    help="also time the bed wetted as it lies at Bond number BO (liquid "
+                         "bridges, docs/cohesion.md), alternating with the dry one")
     ap.add_argument("--quiet", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if min(args.steps, args.particles, *args.threads, args.repeat, args.chunk) < 1:
@@ -114,6 +126,11 @@ def main(argv=None):
     if args.adaptive and top > 1:  # the faster of `top` threads and one, as runs do
         sims[f"{top}_adaptive"] = Simulation(Particles(position, diameter), walls, PAPER,
                                              dt=DT, threads=top).adapt_threads(every=5.0)
+    if args.wet is not None:
+        for t in args.threads:
+            sims[f"{t}_wet"] = wet = Simulation(Particles(position, diameter), walls, PAPER,
+                                                dt=DT, threads=t)
+            wet.set_bridges(bridge_law(args.wet), wet_gaps=True)
     for sim in sims.values():
         sim.run(500)  # compile (cached after the first time)
         for _ in range(20):  # the team's load balance adapts at each call, as in a run
@@ -166,7 +183,12 @@ def main(argv=None):
             out[f"threads_{t}"]["note"] = sims[t].thread_note
     first = args.threads[0]
     for t in list(sims)[1:]:
-        out[f"speedup_{t}_vs_{first}_threads"] = rate[t] / rate[first]
+        if isinstance(t, str) and t.endswith("_wet"):
+            dry = int(t.split("_")[0])
+            out[f"wet_cost_{dry}_threads"] = rate[dry] / rate[t]  # > 1: wet is slower
+            out[f"threads_{t}"]["bridges"] = len(sims[t].bridges()["i"])
+        else:
+            out[f"speedup_{t}_vs_{first}_threads"] = rate[t] / rate[first]
     if peers:
         median = float(np.median([p["lammps_seconds"] for p in peers]))
         lammps_rate = peers[0]["lammps_particles"] * args.steps / median

@@ -63,10 +63,51 @@ def run_folder(root: Path, config: dict) -> Path:
     return root
 
 
+# commands run in a process of their own even without options: a sweep starts a Dask
+# cluster of processes and stops them (and may be killed by a test)
+OWN_PROCESS = {"sweep"}
+
+
 def intrudem(*args, **kw):
-    """Run the `intrudem` command in a subprocess; returns the CompletedProcess."""
+    """Run the `intrudem` command; returns a CompletedProcess (args, returncode, stdout,
+    stderr). In this process through the app's entry point (CliRunner: the same code,
+    without the 2-3 s of imports a new interpreter pays), unless options of
+    subprocess.run are given (an environment with a fault to inject, ...) or the
+    command is in OWN_PROCESS. An exception escaping the app is printed to stderr with
+    its traceback, as a process would."""
+    if kw or str(args[0]) in OWN_PROCESS:
+        return intrudem_process(*args, **kw)
+    return intrudem_here(*args)
+
+
+def intrudem_process(*args, **kw):
+    """Run the `intrudem` command in a subprocess (`python -m intrudem.cli`)."""
     return subprocess.run([sys.executable, "-m", "intrudem.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=600, **kw)
+
+
+def intrudem_here(*args):
+    """Run the `intrudem` command in this process (CliRunner), the signal handlers it
+    sets restored after."""
+    import signal
+    import traceback
+
+    from typer.testing import CliRunner
+
+    from intrudem.cli import app
+
+    argv = [str(a) for a in args]
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        r = CliRunner().invoke(app, argv)
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+    stderr = r.stderr
+    if r.exception is not None and not isinstance(r.exception, SystemExit):
+        stderr += "Traceback (most recent call last):\n" + "".join(
+            traceback.format_exception(r.exception))
+    return subprocess.CompletedProcess(["intrudem", *argv], r.exit_code, r.stdout, stderr)
 
 
 def assert_identical(a, b):

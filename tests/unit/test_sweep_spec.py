@@ -78,10 +78,25 @@ def test_a_key_whose_base_value_is_a_default_still_makes_its_own_beds(tmp_path):
                     '"pulloff.velocity" = [1e-3, 2e-3]\n')
     s = load_sweep(path)
     assert sorted(s.beds()) == ["contact.kn=1.2e+07_seed-0", "contact.kn=3e+06_seed-0"]
-    assert config.Config.is_bed_key("contact.kn") and config.Config.is_bed_key("seed")
-    assert not config.Config.is_bed_key("time.threads")
-    assert not config.Config.is_bed_key("pulloff.velocity")
+    base = config.Config()
+    assert base.is_bed_key("contact.kn") and base.is_bed_key("seed")
+    assert not base.is_bed_key("time.threads")
+    assert not base.is_bed_key("pulloff.velocity")
 
+
+
+@pytest.mark.parametrize("wetting, beds", [
+    ("settled", ["seed-1", "seed-2"]),
+    ("filling", [f"capillary.bond_number={b}_seed-{s}" for b in (0.5, 2) for s in (1, 2)]),
+])
+def test_a_bond_number_sweep_shares_the_dry_beds_unless_filled_wet(tmp_path, wetting,
+                                                                   beds):
+    """Wetted as it lies, every Bond number starts from its seed's dry bed; filled wet,
+    each Bond number needs a bed of its own."""
+    path = tmp_path / "s.toml"
+    path.write_text(f'base = "cohesive"\nseed = 1\n[capillary]\nwetting = "{wetting}"\n'
+                    '[sweep]\nseeds = 2\n"capillary.bond_number" = [0.5, 2.0]\n')
+    assert sorted(load_sweep(path).beds()) == sorted(beds)
 
 class RecordingClient:
     """Stands in for a Dask client: records each submitted task's key and priority."""

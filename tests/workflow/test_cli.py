@@ -2,7 +2,7 @@
 
 import pytest
 
-from support import intrudem
+from support import intrudem, intrudem_process
 
 
 def one_line_error(r, code=2):
@@ -51,17 +51,18 @@ def test_config_check_names_the_problem(tmp_path, edit, message):
 
 
 def test_unknown_preset_and_missing_files(tmp_path):
-    assert "unknown preset" in one_line_error(intrudem("config", "show", "slow"))
+    """In a process of its own, as a user runs it: one line, exit 2, no traceback."""
+    assert "unknown preset" in one_line_error(intrudem_process("config", "show", "slow"))
     assert "no such configuration file" in one_line_error(
-        intrudem("config", "check", str(tmp_path / "none.toml")))
+        intrudem_process("config", "check", str(tmp_path / "none.toml")))
     junk = tmp_path / "junk.h5"
     junk.write_bytes(b"not hdf5 at all")
-    assert "not a readable HDF5 run file" in one_line_error(intrudem("info", str(junk)))
+    assert "not a readable HDF5 run file" in one_line_error(intrudem_process("info", str(junk)))
     assert junk.read_bytes() == b"not hdf5 at all"
-    assert "no such run folder" in one_line_error(intrudem("resume", str(tmp_path / "x")))
-    assert "not a run folder" in one_line_error(intrudem("resume", str(tmp_path)))
+    assert "no such run folder" in one_line_error(intrudem_process("resume", str(tmp_path / "x")))
+    assert "not a run folder" in one_line_error(intrudem_process("resume", str(tmp_path)))
     assert "no such bed file" in one_line_error(
-        intrudem("run", "quick", "--out", str(tmp_path / "r"), "--bed", str(junk) + "x"))
+        intrudem_process("run", "quick", "--out", str(tmp_path / "r"), "--bed", str(junk) + "x"))
 
 
 def test_a_run_folder_in_use_is_refused(tmp_path):

@@ -91,6 +91,14 @@ CONTACT_FIELDS = {  # name: (units, columns, dtype)
     "normal_force": ("N/m", 0, np.float64), "tangential_force": ("N/m", 0, np.float64),
     "rolling_moment": ("N", 0, np.float64), "mu_star": ("1", 0, np.float64),
 }
+# the liquid bridges of a wet bed at each frame (frames/bridges, with frames/bridge_start
+# and bridge_count; only in runs of a wet bed)
+BRIDGE_FIELDS = {  # name: (units, dtype)
+    "i": ("1 (disk index)", np.int32),
+    "j": ("1 (disk index, or -1-w for sphero-line w of /walls)", np.int32),
+    "gap": ("m (surface gap; negative when touching)", np.float64),
+    "force": ("N/m (the bridge's attraction)", np.float64),
+}
 
 
 # Datasets are chunked and not compressed: deflate (level 4, shuffled) made the frames of
@@ -170,6 +178,12 @@ class RunWriter:
         c = fr.create_group("contacts")
         for name, (units, cols, dtype) in CONTACT_FIELDS.items():
             _resizable(c, name, (cols,) if cols else (), dtype, units)
+        if self.cfg.bridge_law is not None:  # a wet bed: its bridges at each frame
+            for name in ("bridge_start", "bridge_count"):
+                _resizable(fr, name, (), np.int64, "1")
+            b = fr.create_group("bridges")
+            for name, (units, dtype) in BRIDGE_FIELDS.items():
+                _resizable(b, name, (), dtype, units)
 
     def add(self, group: str, data: dict):
         """Buffer a time-series row (group 'timeseries'), a frame ('frames') or the
@@ -220,6 +234,12 @@ class RunWriter:
                 for name in CONTACT_FIELDS:
                     if c and name in fr["contacts"]:
                         _append(fr["contacts"][name], c[name])
+                if "bridges" in fr:
+                    b = frame["bridges"]
+                    _append(fr["bridge_start"], np.array([fr["bridges/i"].shape[0]]))
+                    _append(fr["bridge_count"], np.array([len(b["i"])]))
+                    for name in BRIDGE_FIELDS:
+                        _append(fr["bridges"][name], b[name])
             if "checkpoint" in f:
                 del f["checkpoint"]
             g = f.create_group("checkpoint")
@@ -326,6 +346,9 @@ class Run:
                                 else np.full(len(self.frame_time), -1, np.int64))
             self._contact_start = fr["contact_start"][()]
             self._contact_count = fr["contact_count"][()]
+            wet = "bridges" in fr
+            self._bridge_start = fr["bridge_start"][()] if wet else None
+            self._bridge_count = fr["bridge_count"][()] if wet else None
             self._frame_step = fr["step"][()]
             self._index = np.arange(len(self.frame_time))  # file frame of each frame k
             self._owner = True  # closes the file (a `frames` view shares it)
@@ -397,8 +420,9 @@ class Run:
         view._owner = False
         view._index = self._index[index]
         for name in ("frame_time", "frame_height", "frame_burst", "_contact_start",
-                     "_contact_count", "_frame_step"):
-            setattr(view, name, getattr(self, name)[index])
+                     "_contact_count", "_frame_step", "_bridge_start", "_bridge_count"):
+            if getattr(self, name) is not None:
+                setattr(view, name, getattr(self, name)[index])
         return view
 
     def __enter__(self) -> "Run":
@@ -445,6 +469,21 @@ class Run:
                          fr["velocity"][k], fr["spin"][k], contacts, walls)
         except (KeyError, OSError, ValueError, IndexError) as err:
             raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None
+
+    def bridges(self, k: int) -> dict[str, np.ndarray] | None:
+        """The liquid bridges at frame k: i, j (a disk, or -1 - w for sphero-line w),
+        gap [m] (negative when touching) and force [N/m] (the attraction), (M,) each;
+        None for a dry bed."""
+        if self._bridge_start is None:
+            return None
+        n = self.n_frames
+        if not -n <= k < n:
+            raise IntrudemError(f"{self.path}: frame {k} out of range (the run has {n})")
+        k %= n
+        a = int(self._bridge_start[k])
+        b = a + int(self._bridge_count[k])
+        table = self._file["frames/bridges"]
+        return {name: table[name][a:b] for name in BRIDGE_FIELDS}
 
     def pair(self, k: int) -> Frame:
         """The motion between frames k and k + 1 as a camera pair sees it (to compare with

@@ -134,8 +134,7 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Rectangle
 
-    cmap = ListedColormap(ZONE_COLOURS)
-    cmap.set_over(ZONE_COLOURS[-1])
+    cmap = ListedColormap(ZONE_COLOURS).with_extremes(over=ZONE_COLOURS[-1])
     top = 2 * thresholds[1]  # the colour bar's fast band; larger v* take its colour
     norm = BoundaryNorm([0, thresholds[0], thresholds[1], top], 3)
     fig = figure(figsize=(3.2 * len(maps) + 1,
@@ -217,6 +216,31 @@ def network_over_speed(path, x, y, speed_star, segs, fn, walls, names, iy, cell,
     _frame_axes(ax, cell, top, title)
     fig.colorbar(im, ax=ax, label="coarse-grained v* (log)", shrink=0.6)
     fig.colorbar(lc, ax=ax, label="F$_n$ [N/m]", shrink=0.6)
+    return save(fig, path)
+
+
+def bridge_network(path, segs, fn, bridge_segs, stretched, force, at_walls, walls, names,
+                   iy, cell, top, title) -> list[Path]:
+    """The liquid bridges of a wet bed over its force network (grey): bridges between
+    disks as segments centre to centre (bridge_segs (B, 2, 2) [m]), coloured by their
+    attraction `force` (B,) [N/m], dashed where the two no longer touch (`stretched`
+    (B,) bool); disks bridged to a sphero-line as dots (at_walls (K, 2) [m])."""
+    from matplotlib.collections import LineCollection
+
+    fig = figure(figsize=(6, 7))
+    ax = fig.subplots()
+    _network(ax, segs, fn, cmap="Greys")
+    vmax = float(force.max()) if len(force) else 1.0
+    for sel, style in ((~stretched, "solid"), (stretched, (0, (2, 1)))):
+        lc = LineCollection(bridge_segs[sel] * MM, linewidths=1.2, linestyles=style,
+                            cmap="Blues", array=force[sel], rasterized=True)
+        lc.set_clim(0, vmax)
+        ax.add_collection(lc)
+    ax.scatter(at_walls[:, 0] * MM, at_walls[:, 1] * MM, s=6, c="tab:blue",
+               label="bridged to a wall or the intruder")
+    draw_walls(ax, walls, names, iy)
+    _frame_axes(ax, cell, top, title)
+    fig.colorbar(lc, ax=ax, label="bridge force [N/m] (dashed: across a gap)", shrink=0.6)
     return save(fig, path)
 
 

@@ -10,9 +10,9 @@ import numpy as np
 from ..analysis import plot_fabric, plot_percolation, segments
 from ..config.geometry import lattice_sites, walls_for
 from ..progress import stage_updates
-from ..plots.report import (MM, animation, cone, force_network, friction, intruder_flow,
-                            network_over_speed, saved, series, setup_snapshots, space_time,
-                            zone_maps)
+from ..plots.report import (MM, animation, bridge_network, cone, force_network, friction,
+                            intruder_flow, network_over_speed, saved, series,
+                            setup_snapshots, space_time, zone_maps)
 
 
 def _event_frames(ev: dict, heights: np.ndarray, bursts=None):
@@ -96,6 +96,7 @@ def draw(results, run, out, animation_frames: int = 40, progress=None,
     paths += zone_figures(sc)
     say("figures", 6, 12)
     paths += contact_figures(sc)
+    paths += bridge_figures(sc)
     say("figures", 9, 12)
     paths += result_figures(sc)
     say("figures", 11, 12)
@@ -168,6 +169,21 @@ def zone_figures(sc: Scene) -> list[Path]:
                                np.hypot(vx[sub], vy[sub]) / sc.speed, length, thick,
                                f"intruder's frame, frames about H = {hb * MM:.0f} mm")
     return paths
+
+
+def bridge_figures(sc: Scene) -> list[Path]:
+    """A wet bed's bridges at the snapshot over its force network (with contact
+    tables)."""
+    bridges = sc.run.bridges(sc.results.maps.snapshot)
+    if bridges is None or not sc.results.contacts:
+        return []
+    pos, j = sc.snap.position, bridges["j"]
+    disks = j >= 0
+    segs = np.stack([pos[bridges["i"][disks]], pos[j[disks]]], axis=1)
+    return bridge_network(sc.out / "bridges", sc.segs, sc.fn, segs,
+                          bridges["gap"][disks] > 0, bridges["force"][disks],
+                          pos[bridges["i"][~disks]], *sc.walls, sc.snap.intruder_height,
+                          sc.cell, sc.view, sc.at)
 
 
 def contact_figures(sc: Scene) -> list[Path]:

@@ -413,6 +413,9 @@ SECTIONS = [
     ("Friction mobilisation", ["friction.png", "mu_star.png", "friction_height.png"],
      "friction", "mu* at the contacts and the Coulomb cone; mean |mu*| against H; mean "
      "|mu*| and the sliding fraction in height bins, with H_beta and the top layer."),
+    ("Liquid bridges", ["bridges.png"], "bridges", "A wet bed's bridges at the snapshot "
+     "height over its force network: between disks centre to centre, coloured by their "
+     "attraction, dashed across a gap; dots: disks bridged to a wall or the intruder."),
     ("Mobility zones and cone", ["zones.png", "zone_areas.png", "cone.png",
                                  "cone_angle.png", "centre_line.png", "intruder_flow.png"],
      "zones", "v* zones at several heights, their areas, the cone angle, the centre-line "

@@ -104,9 +104,13 @@ def status_of(flags: dict, quantity: str) -> str:
 
 
 def study_system(cfg) -> dict:
-    """The study's system as flat keys: particles, cell, material, intruder, pull-off."""
+    """The study's system as flat keys: particles, cell, material, intruder, pull-off,
+    and for a wet bed its Bond number (the study's beds are dry)."""
     flat = cfg.flat()
-    return {k: v for k, v in flat.items() if k.split(".")[0] in SYSTEM}
+    out = {k: v for k, v in flat.items() if k.split(".")[0] in SYSTEM}
+    if cfg.bridge_law is not None:
+        out["capillary.bond_number"] = cfg.bond_number
+    return out
 
 
 def beside_study(rows: list[tuple], flags: dict, fmt) -> list[tuple]:

@@ -205,7 +205,7 @@ class FrameRecorder:
                 "intruder_height": float(sim.body_pose(INTRUDER)[1]),
                 "position": sim.position.copy(), "velocity": sim.velocity.copy(),
                 "spin": sim.spin.copy(), "walls": sim.walls, "burst": self._burst,
-                "contacts": table}
+                "contacts": table, "bridges": sim.bridges()}
 
 
 def plan(cfg: Config, sim: Simulation, bed_top: float) -> dict[str, Any]:
