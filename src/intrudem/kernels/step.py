@@ -65,15 +65,10 @@ ONE = np.uint64(1)
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
-                theta):
-    """Force on i from j for pair k, its history (F_t, M_r, F_n, bridge) stored: (active,
-    fx, fy, torque_i, torque_j, excessive), excessive when the overlap exceeds
-    max_overlap times the smaller diameter; zeros for an open pair without a bridge.
-    With gc > 0 (a wet bed: gamma cos(theta) per depth [N/m^2], bridge volume [m^3],
-    contact angle [rad]) a contact forms a bridge, whose attraction acts in contact
-    and across the gap until it ruptures; the Coulomb and rolling limits follow the
-    repulsive force alone (pair_fn)."""
+                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap):
+    """Force on i from j for pair k, its history (F_t, M_r, F_n) stored: (active, fx, fy,
+    torque_i, torque_j, excessive), excessive when the overlap exceeds max_overlap times
+    the smaller diameter; zeros for an open pair."""
     i = U(pair_i[k])  # unsigned: no negative-index wraparound on each access (11 %)
     j = U(pair_j[k])
     dx = pos[i, 0] - pos[j, 0]
@@ -86,13 +81,6 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
         pair_ft[k] = 0.0
         pair_mr[k] = 0.0
         pair_fn[k] = 0.0
-        if gc > 0.0 and pair_wet[k] != 0:
-            dist = math.sqrt(r2)
-            r_star = 2.0 * ri * rj / rsum
-            if dist - rsum < rupture_gap(r_star, volume, theta):
-                fb = bridge_force(dist - rsum, r_star, volume, gc) / dist
-                return True, -fb * dx, -fb * dy, 0.0, 0.0, False
-            pair_wet[k] = 0  # ruptured: erased until the two touch again
         return False, 0.0, 0.0, 0.0, 0.0, False
     dist = math.sqrt(r2)
     inv = 1.0 / dist
@@ -110,17 +98,44 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
                              kn, pair_cn[k], kt, mu, kr, mu_roll, dt)
     fx = fn * nx - ft * ny
     fy = fn * ny + ft * nx
-    if gc > 0.0:  # a contact wets: the bridge's attraction at contact, F(0)
-        # added apart: the dry expressions above keep their rounding (fused products)
-        pair_wet[k] = 1
-        fb = bridge_force(0.0, 2.0 * ri * rj / rsum, volume, gc)
-        fx -= fb * nx
-        fy -= fb * ny
     excessive = -overlap > max_overlap * 2.0 * min(ri, rj)
     pair_ft[k] = ft
     pair_mr[k] = mr
     pair_fn[k] = fn
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, excessive
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def _pair_force_wet(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                    pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
+                    theta):
+    """_pair_force in a wet bed (gc: gamma cos(theta) per depth [N/m^2], the bridge's
+    volume [m^3], contact angle [rad]): a contact forms a bridge (pair_wet), whose
+    attraction acts in contact, on top of the contact's force, and across the gap until
+    it ruptures; the Coulomb and rolling limits follow the repulsive force alone
+    (pair_fn). A function apart, so that a dry bed runs _pair_force's code alone (the
+    branches of both in one function slowed the dry loop threefold)."""
+    active, fx, fy, ti, tj, excessive = _pair_force(
+        k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+        kn, kt, mu, kr, mu_roll, dt, max_overlap)
+    if not active and pair_wet[k] == 0:
+        return active, fx, fy, ti, tj, excessive
+    i = U(pair_i[k])
+    j = U(pair_j[k])
+    dx = pos[i, 0] - pos[j, 0]
+    dy = pos[i, 1] - pos[j, 1]
+    rsum = radius[i] + radius[j]
+    dist = math.sqrt(dx * dx + dy * dy)
+    r_star = 2.0 * radius[i] * radius[j] / rsum
+    if active:  # in contact: the bridge forms, or holds, with its force at contact
+        pair_wet[k] = 1
+        fb = bridge_force(0.0, r_star, volume, gc) / dist
+    elif dist - rsum < rupture_gap(r_star, volume, theta):
+        fb = bridge_force(dist - rsum, r_star, volume, gc) / dist
+    else:  # ruptured: erased until the two touch again
+        pair_wet[k] = 0
+        return active, fx, fy, ti, tj, excessive
+    return True, fx - fb * dx, fy - fb * dy, ti, tj, excessive
 
 
 # the phases are compiled once and called by both loops (not inlined): the same machine
@@ -223,13 +238,20 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
     gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    wet = gc > 0.0
     for k in range(U(k0), U(k1)):
         j = U(pair_j[k])
         if j >= hi:  # a pair with a higher domain: its thread computes it
             continue
-        active, fx, fy, ti, tj, ov = _pair_force(
-            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-            pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume, theta)
+        if wet:
+            active, fx, fy, ti, tj, ov = _pair_force_wet(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
+                theta)
+        else:
+            active, fx, fy, ti, tj, ov = _pair_force(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
         if active:
             i = U(pair_i[k])
             force[i, 0] += fx
@@ -359,12 +381,19 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
     gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    wet = gc > 0.0
     _zero_forces(lo, hi, force, torque)
     for c in range(U(c0), U(c1)):
         k = U(cross[c])
-        active, fx, fy, ti, tj, ov = _pair_force(
-            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-            pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume, theta)
+        if wet:
+            active, fx, fy, ti, tj, ov = _pair_force_wet(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
+                theta)
+        else:
+            active, fx, fy, ti, tj, ov = _pair_force(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
         pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
         pair_buf[k, 1] = fy
         pair_buf[k, 2] = ti
