@@ -410,35 +410,22 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def _disk_walls(p, fx, fy, tq, ri, cn, pos, vel, omega, walls, turning, wall_spin, wc_w,
-                wstart, wc_buf, wall_ft, wall_mr, wall_fn, wall_wet, params, flags):
-    """The sphero-line contacts (and bridges) of disk p added to its sums fx, fy, tq,
-    their reactions stored in wc_buf, their histories in wall_ft/mr/fn/wet: returns the
-    new sums. A bridge to a flat side acts like one to a grain of twice the radius
-    (r* = 2 r, the limit of 2 r1 r2 / (r1 + r2)); otherwise as between disks."""
+                wstart, wc_buf, wall_ft, wall_mr, wall_fn, params, flags):
+    """The sphero-line contacts of disk p added to its sums fx, fy, tq, their reactions
+    stored in wc_buf, their histories in wall_ft/mr/fn: returns the new sums."""
     dt, kn, kt, mu = params[P_DT], params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_MAX_OVERLAP]
-    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
     px, py, vx, vy, om = pos[p, 0], pos[p, 1], vel[p, 0], vel[p, 1], omega[p]
     for c in range(U(wstart[p]), U(wstart[p + ONE])):
         w = U(wc_w[c])
         dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
                                           walls[w, W_UX], walls[w, W_UY], walls[w, W_HALF])
         overlap = dist - (ri + walls[w, W_R])
-        arm = ri + 0.5 * overlap  # to the contact point, or the middle of the gap
         if overlap >= 0.0:
             wall_ft[p, w] = wall_mr[p, w] = wall_fn[p, w] = 0.0
             wc_buf[c, 0] = wc_buf[c, 1] = wc_buf[c, 2] = 0.0
-            if gc > 0.0 and wall_wet[p, w] != 0:
-                if overlap < rupture_gap(2.0 * ri, volume, theta):
-                    fb = bridge_force(overlap, 2.0 * ri, volume, gc)  # along -n, no torque
-                    lx = px - arm * nx - walls[w, W_X]
-                    ly = py - arm * ny - walls[w, W_Y]
-                    wc_buf[c, 0], wc_buf[c, 1] = fb * nx, fb * ny
-                    wc_buf[c, 2] = fb * (lx * ny - ly * nx)
-                    fx, fy = fx - fb * nx, fy - fb * ny
-                else:
-                    wall_wet[p, w] = 0
             continue
+        arm = ri + 0.5 * overlap
         # the line's material velocity at the contact, v + omega x r about its pivot
         # (two lines: as one tuple, LLVM fuses the multiply-adds below otherwise)
         wvx = walls[w, W_VX]
@@ -455,10 +442,6 @@ def _disk_walls(p, fx, fy, tq, ri, cn, pos, vel, omega, walls, turning, wall_spi
                                  kn, cn, kt, mu, kr, mu_roll, dt)
         wall_ft[p, w], wall_mr[p, w], wall_fn[p, w] = ft, mr, fn
         cfx, cfy = fn * nx - ft * ny, fn * ny + ft * nx
-        if gc > 0.0:  # a contact wets: the bridge's attraction at contact, F(0)
-            wall_wet[p, w] = 1
-            fb = bridge_force(0.0, 2.0 * ri, volume, gc)
-            cfx, cfy = cfx - fb * nx, cfy - fb * ny
         fx, fy, tq = fx + cfx, fy + cfy, tq + (mr - arm * ft)
         # reaction on the sphero-line; its torque is about the line's centre
         lx = px - arm * nx - walls[w, W_X]
@@ -467,6 +450,40 @@ def _disk_walls(p, fx, fy, tq, ri, cn, pos, vel, omega, walls, turning, wall_spi
         if -overlap > max_overlap * 2.0 * ri:
             flags[F_WALL_OVERLAP] = 1
     return fx, fy, tq
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def _disk_bridges(p, fx, fy, ri, pos, walls, wc_w, wstart, wc_buf, wall_wet, params):
+    """A wet bed's bridges between disk p and the sphero-lines, after its contacts
+    (_disk_walls): each contact forms a bridge, whose attraction acts in contact and
+    across the gap until it ruptures; added to the sums fx, fy (along -n, through the
+    disk's centre: no torque) and to the reactions in wc_buf. Returns the new sums. A
+    bridge to a line acts like one to a grain of twice the radius (r* = 2 r, the limit
+    of 2 r1 r2 / (r1 + r2) for a flat side). Apart from _disk_walls for the reason
+    given at _pair_force_wet."""
+    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    px, py = pos[p, 0], pos[p, 1]
+    for c in range(U(wstart[p]), U(wstart[p + ONE])):
+        w = U(wc_w[c])
+        dist, nx, ny = spheroline_contact(px, py, walls[w, W_X], walls[w, W_Y],
+                                          walls[w, W_UX], walls[w, W_UY], walls[w, W_HALF])
+        gap = dist - (ri + walls[w, W_R])
+        if gap < 0.0:  # in contact: the bridge forms, or holds, with its force at contact
+            wall_wet[p, w] = 1
+            fb = bridge_force(0.0, 2.0 * ri, volume, gc)
+        elif wall_wet[p, w] != 0 and gap < rupture_gap(2.0 * ri, volume, theta):
+            fb = bridge_force(gap, 2.0 * ri, volume, gc)
+        else:  # never touched, or ruptured: erased until the two touch again
+            wall_wet[p, w] = 0
+            continue
+        arm = ri + 0.5 * gap  # to the contact point, or the middle of the gap
+        lx = px - arm * nx - walls[w, W_X]
+        ly = py - arm * ny - walls[w, W_Y]
+        wc_buf[c, 0] += fb * nx
+        wc_buf[c, 1] += fb * ny
+        wc_buf[c, 2] += fb * (lx * ny - ly * nx)
+        fx, fy = fx - fb * nx, fy - fb * ny
+    return fx, fy
 
 
 @njit(**KW)
@@ -482,6 +499,7 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
     dt, half = params[P_DT], 0.5 * params[P_DT]
     gx, gy = params[P_GX], params[P_GY]
     lim2, u = 0.25 * params[P_SKIN] * params[P_SKIN], u0
+    wet = params[P_BRIDGE_GC] > 0.0
     for p in range(U(p0), U(p1)):
         fx, fy, tq = force[p, 0], force[p, 1], torque[p]
         while u < u1 and pair_i[cross[u]] == p:
@@ -490,7 +508,10 @@ def _particles(p0, p1, fuse, u0, u1, cross, pair_i, pair_buf, pos, vel, omega, f
             u += 1
         fx, fy, tq = _disk_walls(p, fx, fy, tq, radius[p], cn_wall[p], pos, vel, omega,
                                  walls, turning, wall_spin, wc_w, wstart, wc_buf, wall_ft,
-                                 wall_mr, wall_fn, wall_wet, params, flags)
+                                 wall_mr, wall_fn, params, flags)
+        if wet:
+            fx, fy = _disk_bridges(p, fx, fy, radius[p], pos, walls, wc_w, wstart, wc_buf,
+                                   wall_wet, params)
         px, py, vx, vy, om = pos[p, 0], pos[p, 1], vel[p, 0], vel[p, 1], omega[p]
         fx, fy = fx + mass[p] * gx, fy + mass[p] * gy
         force[p, 0], force[p, 1], torque[p] = fx, fy, tq
