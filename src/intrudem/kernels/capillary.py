@@ -31,8 +31,15 @@ def rupture_gap(r_star, volume, theta):
     """[m] the gap at which the bridge breaks: (1 + theta / 2) (V*^(1/3) + V*^(2/3) / 10)
     r_star, V* = volume / r_star^3 (Willett et al. 2000, eq. 15; its first term is Lian
     et al.'s 1993 rule); theta [rad] the contact angle."""
-    v = volume / (r_star * r_star * r_star)
-    return (1.0 + 0.5 * theta) * (v ** (1.0 / 3.0) + 0.1 * v ** (2.0 / 3.0)) * r_star
+    return rupture_gap_cbrt(r_star, volume ** (1.0 / 3.0), theta)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def rupture_gap_cbrt(r_star, cbrt_volume, theta):
+    """rupture_gap from the cube root of the volume [m], (1 + theta / 2) (V^(1/3) +
+    V^(2/3) / (10 r_star)): the same gap without a power per call (the kernels take
+    the root once per step)."""
+    return (1.0 + 0.5 * theta) * (cbrt_volume + 0.1 * cbrt_volume * cbrt_volume / r_star)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FMA)

@@ -23,7 +23,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from .capillary import bridge_force, rupture_gap
+from .capillary import bridge_force, rupture_gap_cbrt
 from .contact import FMA, contact_law, spheroline_contact
 from .layout import (B_AVX, B_AVY, B_AX, B_AY, B_C, B_FREE_X, B_FREE_Y, B_FX, B_FY, B_K,
                      B_MASS, B_OX, B_OY, B_SUM_X, B_SUM_Y, B_VX, B_VY, B_X, B_Y,
@@ -105,21 +105,17 @@ def _pair_force(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pa
     return True, fx, fy, mr - ai * ft, -mr - aj * ft, excessive
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
-def _pair_force_wet(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                    pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
-                    theta):
-    """_pair_force in a wet bed (gc: gamma cos(theta) per depth [N/m^2], the bridge's
-    volume [m^3], contact angle [rad]): a contact forms a bridge (pair_wet), whose
+@njit(cache=True, inline="never", error_model="numpy", fastmath=FMA)
+def _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j, pair_wet, gc, volume,
+                 cbrt_volume, theta):
+    """The bridge of pair k of a wet bed added to its contact force fx, fy (from
+    _pair_force; active: in contact): a contact forms a bridge (pair_wet), whose
     attraction acts in contact, on top of the contact's force, and across the gap until
-    it ruptures; the Coulomb and rolling limits follow the repulsive force alone
-    (pair_fn). A function apart, so that a dry bed runs _pair_force's code alone (the
-    branches of both in one function slowed the dry loop threefold)."""
-    active, fx, fy, ti, tj, excessive = _pair_force(
-        k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-        kn, kt, mu, kr, mu_roll, dt, max_overlap)
-    if not active and pair_wet[k] == 0:
-        return active, fx, fy, ti, tj, excessive
+    it ruptures; the Coulomb and rolling limits stay those of the repulsive force alone
+    (pair_fn). gc: gamma cos(theta) per depth [N/m^2]; volume [m^3] and its cube root
+    [m]; theta [rad]. Returns (active, fx, fy). Called only for a pair in contact or
+    bridged, and not inlined: its code inside the pair loop made the loop several times
+    slower, wet or dry."""
     i = U(pair_i[k])
     j = U(pair_j[k])
     dx = pos[i, 0] - pos[j, 0]
@@ -130,12 +126,12 @@ def _pair_force_wet(k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft
     if active:  # in contact: the bridge forms, or holds, with its force at contact
         pair_wet[k] = 1
         fb = bridge_force(0.0, r_star, volume, gc) / dist
-    elif dist - rsum < rupture_gap(r_star, volume, theta):
+    elif dist - rsum < rupture_gap_cbrt(r_star, cbrt_volume, theta):
         fb = bridge_force(dist - rsum, r_star, volume, gc) / dist
     else:  # ruptured: erased until the two touch again
         pair_wet[k] = 0
-        return active, fx, fy, ti, tj, excessive
-    return True, fx - fb * dx, fy - fb * dy, ti, tj, excessive
+        return active, fx, fy
+    return True, fx - fb * dx, fy - fb * dy
 
 
 # the phases are compiled once and called by both loops (not inlined): the same machine
@@ -239,19 +235,17 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
         params[P_MAX_OVERLAP]
     gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
     wet = gc > 0.0
+    cbrt_volume = volume ** (1.0 / 3.0)  # once per call, not per bridge
     for k in range(U(k0), U(k1)):
         j = U(pair_j[k])
         if j >= hi:  # a pair with a higher domain: its thread computes it
             continue
-        if wet:
-            active, fx, fy, ti, tj, ov = _pair_force_wet(
-                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
-                theta)
-        else:
-            active, fx, fy, ti, tj, ov = _pair_force(
-                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        active, fx, fy, ti, tj, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        if wet and (active or pair_wet[k] != 0):
+            active, fx, fy = _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j,
+                                          pair_wet, gc, volume, cbrt_volume, theta)
         if active:
             i = U(pair_i[k])
             force[i, 0] += fx
@@ -382,18 +376,16 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
         params[P_MAX_OVERLAP]
     gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
     wet = gc > 0.0
+    cbrt_volume = volume ** (1.0 / 3.0)  # once per call, not per bridge
     _zero_forces(lo, hi, force, torque)
     for c in range(U(c0), U(c1)):
         k = U(cross[c])
-        if wet:
-            active, fx, fy, ti, tj, ov = _pair_force_wet(
-                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                pair_fn, pair_wet, kn, kt, mu, kr, mu_roll, dt, max_overlap, gc, volume,
-                theta)
-        else:
-            active, fx, fy, ti, tj, ov = _pair_force(
-                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
-                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        active, fx, fy, ti, tj, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        if wet and (active or pair_wet[k] != 0):
+            active, fx, fy = _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j,
+                                          pair_wet, gc, volume, cbrt_volume, theta)
         pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
         pair_buf[k, 1] = fy
         pair_buf[k, 2] = ti
@@ -460,8 +452,9 @@ def _disk_bridges(p, fx, fy, ri, pos, walls, wc_w, wstart, wc_buf, wall_wet, par
     disk's centre: no torque) and to the reactions in wc_buf. Returns the new sums. A
     bridge to a line acts like one to a grain of twice the radius (r* = 2 r, the limit
     of 2 r1 r2 / (r1 + r2) for a flat side). Apart from _disk_walls for the reason
-    given at _pair_force_wet."""
+    given at _pair_bridge."""
     gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    cbrt_volume = volume ** (1.0 / 3.0)
     px, py = pos[p, 0], pos[p, 1]
     for c in range(U(wstart[p]), U(wstart[p + ONE])):
         w = U(wc_w[c])
@@ -471,7 +464,7 @@ def _disk_bridges(p, fx, fy, ri, pos, walls, wc_w, wstart, wc_buf, wall_wet, par
         if gap < 0.0:  # in contact: the bridge forms, or holds, with its force at contact
             wall_wet[p, w] = 1
             fb = bridge_force(0.0, 2.0 * ri, volume, gc)
-        elif wall_wet[p, w] != 0 and gap < rupture_gap(2.0 * ri, volume, theta):
+        elif wall_wet[p, w] != 0 and gap < rupture_gap_cbrt(2.0 * ri, cbrt_volume, theta):
             fb = bridge_force(gap, 2.0 * ri, volume, gc)
         else:  # never touched, or ruptured: erased until the two touch again
             wall_wet[p, w] = 0
