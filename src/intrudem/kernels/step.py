@@ -233,9 +233,10 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
-    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
-    wet = gc > 0.0
-    cbrt_volume = volume ** (1.0 / 3.0)  # once per call, not per bridge
+    if params[P_BRIDGE_GC] > 0.0:  # a wet bed: the loop with bridges, apart
+        _pairs_rows_wet(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                        pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, params, flags)
+        return
     for k in range(U(k0), U(k1)):
         j = U(pair_j[k])
         if j >= hi:  # a pair with a higher domain: its thread computes it
@@ -243,9 +244,6 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
         active, fx, fy, ti, tj, ov = _pair_force(
             k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
             kn, kt, mu, kr, mu_roll, dt, max_overlap)
-        if wet and (active or pair_wet[k] != 0):
-            active, fx, fy = _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j,
-                                          pair_wet, gc, volume, cbrt_volume, theta)
         if active:
             i = U(pair_i[k])
             force[i, 0] += fx
@@ -256,6 +254,82 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
             torque[j] += tj
             if ov:
                 flags[F_PAIR_OVERLAP] = 1
+
+
+@njit(**KW)
+def _pairs_rows_wet(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                    pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, params, flags):
+    """_pairs_rows of a wet bed: each pair's contact force, then its bridge
+    (_pair_bridge). A loop of its own: with the bridges' call inside it, the dry loop
+    ran 5 to 15 % slower."""
+    kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
+    kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
+        params[P_MAX_OVERLAP]
+    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    cbrt_volume = volume ** (1.0 / 3.0)  # once per call, not per bridge
+    for k in range(U(k0), U(k1)):
+        j = U(pair_j[k])
+        if j >= hi:
+            continue
+        active, fx, fy, ti, tj, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        if active or pair_wet[k] != 0:
+            active, fx, fy = _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j,
+                                          pair_wet, gc, volume, cbrt_volume, theta)
+        if active:
+            _add_pair(U(pair_i[k]), j, fx, fy, ti, tj, ov, force, torque, flags)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def _add_pair(i, j, fx, fy, ti, tj, ov, force, torque, flags):
+    """Pair (i, j)'s force on i, fx, fy, and its torques added to both sides."""
+    force[i, 0] += fx
+    force[i, 1] += fy
+    torque[i] += ti
+    force[j, 0] -= fx
+    force[j, 1] -= fy
+    torque[j] += tj
+    if ov:
+        flags[F_PAIR_OVERLAP] = 1
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def _cross_pair(k, active, fx, fy, ti, tj, ov, pair_j, pair_buf, force, torque, flags):
+    """A pair from a lower domain: its i side stored in pair_buf (zeros for an open
+    pair), its j side added."""
+    pair_buf[k, 0] = fx
+    pair_buf[k, 1] = fy
+    pair_buf[k, 2] = ti
+    if active:
+        q = U(pair_j[k])
+        force[q, 0] -= fx
+        force[q, 1] -= fy
+        torque[q] += tj
+        if ov:
+            flags[F_PAIR_OVERLAP] = 1
+
+
+@njit(**KW)
+def _cross_pairs_wet(c0, c1, pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                     pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, pair_buf, cross, params,
+                     flags):
+    """_pairs_domain's pairs from lower domains in a wet bed, bridges included (a loop
+    of its own, as _pairs_rows_wet)."""
+    kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
+    kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
+        params[P_MAX_OVERLAP]
+    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
+    cbrt_volume = volume ** (1.0 / 3.0)
+    for c in range(U(c0), U(c1)):
+        k = U(cross[c])
+        active, fx, fy, ti, tj, ov = _pair_force(
+            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
+            kn, kt, mu, kr, mu_roll, dt, max_overlap)
+        if active or pair_wet[k] != 0:
+            active, fx, fy = _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j,
+                                          pair_wet, gc, volume, cbrt_volume, theta)
+        _cross_pair(k, active, fx, fy, ti, tj, ov, pair_j, pair_buf, force, torque, flags)
 
 
 @njit(**KW)
@@ -374,28 +448,19 @@ def _pairs_domain(lo, hi, c0, c1, pos, vel, omega, force, torque, radius, pair_i
     kn, kt, mu = params[P_KN], params[P_KT], params[P_MU]
     kr, mu_roll, dt, max_overlap = params[P_KR], params[P_MU_ROLL], params[P_DT], \
         params[P_MAX_OVERLAP]
-    gc, volume, theta = params[P_BRIDGE_GC], params[P_BRIDGE_VOLUME], params[P_BRIDGE_THETA]
-    wet = gc > 0.0
-    cbrt_volume = volume ** (1.0 / 3.0)  # once per call, not per bridge
     _zero_forces(lo, hi, force, torque)
-    for c in range(U(c0), U(c1)):
-        k = U(cross[c])
-        active, fx, fy, ti, tj, ov = _pair_force(
-            k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
-            kn, kt, mu, kr, mu_roll, dt, max_overlap)
-        if wet and (active or pair_wet[k] != 0):
-            active, fx, fy = _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j,
-                                          pair_wet, gc, volume, cbrt_volume, theta)
-        pair_buf[k, 0] = fx  # zeros for an open pair (_pair_force)
-        pair_buf[k, 1] = fy
-        pair_buf[k, 2] = ti
-        if active:
-            q = U(pair_j[k])
-            force[q, 0] -= fx
-            force[q, 1] -= fy
-            torque[q] += tj
-            if ov:
-                flags[F_PAIR_OVERLAP] = 1
+    if params[P_BRIDGE_GC] > 0.0:  # a wet bed: the loop with bridges, apart (as in rows)
+        _cross_pairs_wet(c0, c1, pos, vel, omega, force, torque, radius, pair_i, pair_j,
+                         pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, pair_buf, cross,
+                         params, flags)
+    else:
+        for c in range(U(c0), U(c1)):
+            k = U(cross[c])
+            active, fx, fy, ti, tj, ov = _pair_force(
+                k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr,
+                pair_fn, kn, kt, mu, kr, mu_roll, dt, max_overlap)
+            _cross_pair(k, active, fx, fy, ti, tj, ov, pair_j, pair_buf, force, torque,
+                        flags)
     _pairs_rows(istart[lo], istart[hi], hi, pos, vel, omega, force, torque, radius, pair_i,
                 pair_j, pair_cn, pair_ft, pair_mr, pair_fn, pair_wet, params, flags)
 
