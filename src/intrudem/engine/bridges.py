@@ -85,6 +85,16 @@ def bridge_law(state: EngineState) -> tuple[float, float, float] | None:
     return float(p[P_BRIDGE_GC]), float(p[P_BRIDGE_VOLUME]), float(p[P_BRIDGE_THETA])
 
 
+def _gaps(state: EngineState, radius: np.ndarray, i, j, wp, ww):
+    """Surface gaps [m] (< 0 in contact) and effective radii r* [m] of the disk pairs
+    (i, j), then of the disk-sphero-line pairs (wp, ww) (r* = 2 r against a line)."""
+    gap = np.hypot(*(state.position[i] - state.position[j]).T) - radius[i] - radius[j]
+    r_star = 2.0 * radius[i] * radius[j] / (radius[i] + radius[j])
+    overlap, normal = np.zeros(len(wp)), np.zeros((len(wp), 2))
+    wall_geometry(state.position, radius, state.walls, wp, ww, overlap, normal)
+    return np.concatenate([gap, overlap]), np.concatenate([r_star, 2.0 * radius[wp]])
+
+
 def wet_bed(state: EngineState, radius: np.ndarray) -> int:
     """Wet a bed as it lies: a bridge at every contact and every gap below its rupture
     distance, in the current lists (built at most skin/2 ago, with the reach of the
@@ -95,19 +105,13 @@ def wet_bed(state: EngineState, radius: np.ndarray) -> int:
     _, volume, theta = wet
     if state.counters[C_REBUILD]:
         raise IntrudemError("wetting a bed whose lists are stale: advance 0 steps first")
-    k = int(state.counters[C_PAIRS])
-    i, j = state.pair_i[:k], state.pair_j[:k]
-    gap = np.hypot(*(state.position[i] - state.position[j]).T) - radius[i] - radius[j]
-    r_star = 2.0 * radius[i] * radius[j] / (radius[i] + radius[j])
-    limit = np.array([rupture_gap(r, volume, theta) for r in r_star])
-    state.pair_wet[:k] = gap < limit
-    nwc = int(state.counters[C_CANDIDATES])
+    k, nwc = int(state.counters[C_PAIRS]), int(state.counters[C_CANDIDATES])
     wp, ww = state.wc_p[:nwc], state.wc_w[:nwc]
-    overlap, normal = np.zeros(nwc), np.zeros((nwc, 2))
-    wall_geometry(state.position, radius, state.walls, wp, ww, overlap, normal)
-    limit = np.array([rupture_gap(2.0 * r, volume, theta) for r in radius[wp]])
-    state.wall_wet[wp, ww] = overlap < limit
-    return int(state.pair_wet[:k].sum()) + int(np.count_nonzero(overlap < limit))
+    gaps, stars = _gaps(state, radius, state.pair_i[:k], state.pair_j[:k], wp, ww)
+    formed = gaps < np.array([rupture_gap(r, volume, theta) for r in stars])
+    state.pair_wet[:k] = formed[:k]
+    state.wall_wet[wp, ww] = formed[k:]
+    return int(np.count_nonzero(formed))
 
 
 def bridges(state: EngineState, radius: np.ndarray) -> dict[str, np.ndarray]:
@@ -117,13 +121,8 @@ def bridges(state: EngineState, radius: np.ndarray) -> dict[str, np.ndarray]:
     k = int(state.counters[C_PAIRS])
     sel = np.nonzero(state.pair_wet[:k])[0]
     i, j = state.pair_i[sel], state.pair_j[sel]
-    gap = np.hypot(*(state.position[i] - state.position[j]).T) - radius[i] - radius[j]
-    r_star = 2.0 * radius[i] * radius[j] / (radius[i] + radius[j])
     wp, ww = np.nonzero(state.wall_wet)
-    overlap, normal = np.zeros(len(wp)), np.zeros((len(wp), 2))
-    wall_geometry(state.position, radius, state.walls, wp, ww, overlap, normal)
-    gaps = np.concatenate([gap, overlap])
-    stars = np.concatenate([r_star, 2.0 * radius[wp]])
+    gaps, stars = _gaps(state, radius, i, j, wp, ww)
     force = (np.zeros(len(gaps)) if wet is None else
              np.array([bridge_force(g, r, wet[1], wet[0]) for g, r in zip(gaps, stars)]))
     return {"i": np.concatenate([i, wp]), "j": np.concatenate([j, -1 - ww]), "gap": gaps,
