@@ -168,3 +168,52 @@ def contact_table(rows):
     return Contacts(i=a[:, 0].astype(int), j=a[:, 1].astype(int), point=np.zeros((len(a), 2)),
                     normal=a[:, 2:4], overlap=zero, normal_force=a[:, 4],
                     tangential_force=a[:, 5], rolling_moment=zero, mu_star=a[:, 6])
+
+
+# where tests leave what a person may want to look at (screenshots): build/ is ignored by git
+ARTEFACTS = Path(__file__).resolve().parents[1] / "build" / "test-artefacts"
+
+
+def chromium() -> str | None:
+    """The Chromium (or Chrome) on this machine, None when there is none."""
+    import shutil
+
+    return next(filter(None, map(shutil.which, ("chromium", "chromium-browser",
+                                                "google-chrome"))), None)
+
+
+def browser_check(page: Path, screenshot: Path, width: int = 1280) -> dict:
+    """Open the HTML file `page` in headless Chromium (playwright) at `width` px and
+    report {'console': [console messages of level error and page errors], 'failed':
+    [requests that failed], 'broken_images': [src of images that did not load],
+    'scroll_width': the page's width [px], 'images': count}; a full-page screenshot goes
+    to `screenshot`. Skips the test, with the reason, when playwright or Chromium is
+    missing."""
+    import pytest
+
+    sync_api = pytest.importorskip("playwright.sync_api",
+                                   reason="playwright is not installed")
+    browser_path = chromium()
+    if browser_path is None:
+        pytest.skip("no Chromium on this machine (Debian: apt-get install chromium)")
+    out = {"console": [], "failed": []}
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=browser_path,
+                                    args=["--no-sandbox", "--disable-gpu"])
+        try:
+            view = browser.new_page(viewport={"width": width, "height": 900})
+            view.on("console", lambda m: m.type == "error" and out["console"].append(m.text))
+            view.on("pageerror", lambda e: out["console"].append(str(e)))
+            view.on("requestfailed", lambda r: out["failed"].append(r.url))
+            view.goto(Path(page).resolve().as_uri(), wait_until="load")
+            out.update(view.evaluate("""() => ({
+                scroll_width: document.documentElement.scrollWidth,
+                images: document.images.length,
+                broken_images: Array.from(document.images)
+                    .filter(i => !(i.complete && i.naturalWidth > 0))
+                    .map(i => (i.getAttribute('src') || '').slice(0, 60))})"""))
+            screenshot.parent.mkdir(parents=True, exist_ok=True)
+            view.screenshot(path=str(screenshot), full_page=True)
+        finally:
+            browser.close()
+    return out

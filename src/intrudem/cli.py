@@ -78,8 +78,12 @@ def _command(group: typer.Typer, name: str | None = None, *,
 
 
 @app.callback()
-def _main():
+def _main(svg: bool = typer.Option(False, "--svg", help="also write every figure as SVG "
+                                   "beside its PNG (for print)")):
     """2D DEM of an intruder pulled through a granular bed."""
+    from .plots.common import VECTOR
+
+    VECTOR.set(svg)  # for this command (each call sets it: tests call the app in process)
     # SIGTERM (a batch system, a shutdown) stops like Ctrl-C; the pull-off loop
     # (workflow) replaces both with a handler that checkpoints first
     signal.signal(signal.SIGTERM, signal.default_int_handler)
@@ -142,13 +146,23 @@ def _not_a_folder(out: Path, example: str):
 
 # ---------------------------------------------------------------- config
 @_command(config_app, "show")
-def config_show(preset: str = typer.Argument(..., help="paper, stiff, fast or quick")):
+def config_show(preset: str = typer.Argument(..., help="a preset: paper, stiff, fast, "
+                                              "cohesive, quick, blade or stick-slip")):
     """Print a preset as TOML, to start one's own file from."""
     from .config import schema as cfgmod
 
     cfg = cfgmod.preset(preset)
     typer.echo(f"# {preset}: {restitution_line(cfg.law)}\n# {bond_line(cfg)}\n"
                + cfg.to_toml(), nl=False)
+
+
+@_command(config_app, "keys")
+def config_keys():
+    """Print every configuration key with its default and meaning (Markdown tables, made
+    from the schema; the documentation site shows the same)."""
+    from .config import reference_markdown
+
+    typer.echo(reference_markdown())
 
 
 def bond_line(cfg) -> str:

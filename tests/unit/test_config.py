@@ -134,9 +134,16 @@ def test_every_shape_builds_its_body():
     assert body.segments[0][0] == pytest.approx((0.0, -0.003 * 2 ** 0.5), abs=1e-15)
 
 
-def test_docs_list_every_key():
-    text = (Path(__file__).parents[2] / "docs" / "configuration.md").read_text()
-    assert config.reference_markdown() in text
+def test_every_key_is_in_the_reference():
+    text = config.reference_markdown()
+    assert "### [[bodies]]" in text
+    for key in config.preset("fast").flat().keys() - {"bodies"}:  # [[bodies]]: a list
+        section, _, name = key.rpartition(".")
+        assert f"| `{name}` |" in text.split(f"### [{section}]" if section else
+                                             "### top level")[1], key
+    # the documentation site fills the marker of docs/configuration.md with it
+    page = (Path(__file__).parents[2] / "docs" / "configuration.md").read_text()
+    assert "<!-- every key: generated from intrudem.config.reference_markdown() -->" in page
 
 
 @pytest.mark.parametrize("data, message", [

@@ -45,7 +45,11 @@ for cfg in (BLADE, SPRING, BODIES, TEE):
 def test_a_turning_or_sprung_intruder_runs_resumes_and_reports(tmp_path, name, cfg):
     path = tmp_path / f"{name}.toml"
     path.write_text(tomli_w.dumps(cfg))
-    whole = intrudem("run", path, "--out", tmp_path / "whole")
+    # the whole run checkpointed only at its end (a checkpoint after every sample, which
+    # the cut run needs, triples a small run's time and changes none of its numbers)
+    unkilled = tmp_path / f"{name}-unkilled.toml"
+    unkilled.write_text(tomli_w.dumps({**cfg, "checkpoint": {"interval": 600.0}}))
+    whole = intrudem("run", unkilled, "--out", tmp_path / "whole")
     assert whole.returncode == 0, whole.stderr
     # killed at the 20th sample's checkpoint, then resumed: the same series bit for bit
     cut = intrudem("run", path, "--out", tmp_path / "cut", "--bed",

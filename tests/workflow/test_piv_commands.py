@@ -51,7 +51,9 @@ def test_render_piv_compare_chain(small_run):
     for key in ("rms_v_star_difference", "correlation", "zone_iou", "grid", "points"):
         assert key in m
     assert 0 <= m["rms_v_star_difference"] < 1.0 and m["points"] > 100
-    assert (out / "speed_maps.png").stat().st_size > 10_000 and (out / "speed_maps.svg").exists()
+    # PNG alone unless --svg
+    assert (out / "speed_maps.png").stat().st_size > 10_000
+    assert not (out / "speed_maps.svg").exists()
     # instantaneous velocities against PIV's pair displacements: compare says so
     assert m["cg_velocity"].startswith("instant") and "like for like" in r.stdout
     # the pairs' displacements at the pairs' middle times: like for like

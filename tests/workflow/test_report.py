@@ -124,7 +124,7 @@ def test_report_writes_every_file_and_key(tmp_path):
     cfg.write_text(tomli_w.dumps(REPORT_RUN))
     r = intrudem("run", cfg, "--out", tmp_path / "run")
     assert r.returncode == 0, r.stderr
-    r = intrudem("report", tmp_path / "run", "--animation-frames", "5",
+    r = intrudem("--svg", "report", tmp_path / "run", "--animation-frames", "5",
                  "--floor", "2")
     assert r.returncode == 0, r.stderr
     out = tmp_path / "run" / "report"

@@ -13,7 +13,8 @@ from intrudem.config.schema import load
 from intrudem.io.bed import Bed
 from intrudem.io.runfile import open_run
 
-from support import SWEEP, assert_identical, intrudem, write_sweep
+from support import (ARTEFACTS, SWEEP, assert_identical, browser_check, intrudem,
+                     write_sweep)
 
 MEMBERS = ["pulloff.velocity=0.02_seed-3", "pulloff.velocity=0.02_seed-4",
            "pulloff.velocity=0.03_seed-3", "pulloff.velocity=0.03_seed-4"]
@@ -94,12 +95,35 @@ def test_a_member_locked_by_another_process_is_left_alone(tmp_path):
     assert open_run(out / "pulloff.velocity=0.03_seed-3").status == "complete"
 
 
-def test_ensemble_of_the_sweep(swept, tmp_path):
-    out, _ = swept
-    r = intrudem("ensemble", out, "--out", tmp_path / "ens", "--resamples", "999")
+@pytest.fixture(scope="module")
+def ensembled(swept, tmp_path_factory):
+    """The ensemble of the sweep with Student intervals (folder)."""
+    out = tmp_path_factory.mktemp("ensemble") / "ens"
+    r = intrudem("ensemble", swept[0], "--out", out, "--interval", "t")
     assert r.returncode == 0, r.stderr
     assert "4 of 4 members" in r.stdout
-    ds = xr.open_dataset(tmp_path / "ens" / "ensemble.nc")
+    return out
+
+
+@pytest.mark.parametrize("page", ["member", "ensemble"])
+def test_pages_in_a_browser(swept, ensembled, page):
+    """A member's report.html and the ensemble.html in headless Chromium at 1280 px:
+    every image loads, no console error, no horizontal scrolling; the screenshot is
+    kept under build/test-artefacts/browser."""
+    html = (swept[0] / MEMBERS[0] / "report" / "report.html" if page == "member"
+            else ensembled / "ensemble.html")
+    shot = ARTEFACTS / "browser" / f"{page}.png"
+    seen = browser_check(html, shot)
+    assert seen["images"] >= (10 if page == "member" else 3)
+    assert seen["broken_images"] == [] and seen["failed"] == []
+    assert seen["console"] == []
+    assert seen["scroll_width"] <= 1280
+    assert shot.stat().st_size > 10_000
+
+
+def test_ensemble_of_the_sweep(swept, ensembled, tmp_path):
+    out = swept[0]
+    ds = xr.open_dataset(ensembled / "ensemble.nc")
     assert ds.sizes["member"] == 4 and ds.sizes["point"] == 2
     assert list(ds["pulloff.velocity"].values) == [0.02, 0.03]
     q = list(ds.quantity.values).index("mean drag force <F>")
@@ -110,15 +134,13 @@ def test_ensemble_of_the_sweep(swept, tmp_path):
             for s in (3, 4)]
         assert ds["mean"].values[p, q] == pytest.approx(np.mean(values), rel=1e-12)
         assert ds["std"].values[p, q] == pytest.approx(np.std(values, ddof=1), rel=1e-12)
-        assert ds["ci_low"].values[p, q] <= ds["mean"].values[p, q] <= \
-            ds["ci_high"].values[p, q]
     assert ds["drag_force_mean"].dims == ("point", "H")
     assert ds["drag_force"].attrs["units"] == "N/m"
-    html = (tmp_path / "ens" / "ensemble.html").read_text()
+    html = (ensembled / "ensemble.html").read_text()
     assert "4 of 4 members finished" in html and "mean drag force" in html
-    assert (tmp_path / "ens" / "against_pulloff_velocity.png").is_file()
+    assert (ensembled / "against_pulloff_velocity.png").is_file()
     # every row carries the stiffness study's status, in ensemble.json and the page
-    points = json.loads((tmp_path / "ens" / "ensemble.json").read_text())["points"]
+    points = json.loads((ensembled / "ensemble.json").read_text())["points"]
     from intrudem.study.convergence import status_of
 
     flags = points[0]["convergence"]
@@ -127,11 +149,14 @@ def test_ensemble_of_the_sweep(swept, tmp_path):
         status_of(flags, r["quantity"]) for r in points[0]["numbers"]]
     assert "<th>in k_n</th>" in html
     # Student intervals on two beds: mean +- t(0.975, 1) sem, t = 12.706
-    r = intrudem("ensemble", out, "--out", tmp_path / "ens-t", "--interval", "t")
+    assert float(ds["ci_high"][0, q] - ds["mean"][0, q]) == pytest.approx(
+        12.7062 * float(ds["sem"][0, q]), rel=1e-4)
+    # bootstrap intervals (the default) bracket the mean
+    r = intrudem("ensemble", out, "--out", tmp_path / "ens-b", "--resamples", "999")
     assert r.returncode == 0, r.stderr
-    t = xr.open_dataset(tmp_path / "ens-t" / "ensemble.nc")
-    assert float(t["ci_high"][0, q] - t["mean"][0, q]) == pytest.approx(
-        12.7062 * float(t["sem"][0, q]), rel=1e-4)
+    b = xr.open_dataset(tmp_path / "ens-b" / "ensemble.nc")
+    assert np.all(b["ci_low"].values[:, q] <= b["mean"].values[:, q])
+    assert np.all(b["mean"].values[:, q] <= b["ci_high"].values[:, q])
     r = intrudem("ensemble", out, "--interval", "normal")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
@@ -198,7 +223,7 @@ def test_a_folder_of_another_sweep_is_refused_untouched(swept, tmp_path):
     assert not (out / "pulloff.velocity=0.04_seed-3").exists()
 
 
-def test_an_archive_gives_the_ensemble_of_the_sweep(swept, tmp_path):
+def test_an_archive_gives_the_ensemble_of_the_sweep(swept, ensembled, tmp_path):
     """`intrudem archive` keeps what the ensemble needs: the ensemble of the archive, with
     no run file in it, equals the sweep's; adding to it keeps what is there; an archive
     of another sweep is refused untouched."""
@@ -224,11 +249,10 @@ def test_an_archive_gives_the_ensemble_of_the_sweep(swept, tmp_path):
     assert not list(arch.rglob("*.h5"))
     size = sum(p.stat().st_size for p in (arch / MEMBERS[0]).rglob("*") if p.is_file())
     assert size < (out / MEMBERS[0] / "run.h5").stat().st_size / 5
-    for folder, target in ((out, tmp_path / "from-sweep"), (arch, tmp_path / "from-arch")):
-        r = intrudem("ensemble", folder, "--out", target, "--interval", "t")
-        assert r.returncode == 0, r.stderr
-        assert "4 of 4 members" in r.stdout
-    a = xr.open_dataset(tmp_path / "from-sweep" / "ensemble.nc")
+    r = intrudem("ensemble", arch, "--out", tmp_path / "from-arch", "--interval", "t")
+    assert r.returncode == 0, r.stderr
+    assert "4 of 4 members" in r.stdout
+    a = xr.open_dataset(ensembled / "ensemble.nc")
     b = xr.open_dataset(tmp_path / "from-arch" / "ensemble.nc")
     for name in ("value", "drag_force", "mean", "ci_low", "drag_force_mean"):
         np.testing.assert_array_equal(a[name].values, b[name].values)

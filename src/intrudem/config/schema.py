@@ -137,8 +137,8 @@ class Shape(_Section):
     angle: float = Field(0.0, description="the body's angle at the start, counter-clockwise "
                          "[deg] (a plate's inclination)")
     vertices: Optional[list[list[float]]] = Field(
-        None, description="polygon: [[x, y], ...] [m]; segments: [[x1, y1, x2, y2], ...] "
-        "[m], in the body frame (its origin the reference point)")
+        None, description="polygon: `[[x, y], ...]` [m]; segments: "
+        "`[[x1, y1, x2, y2], ...]` [m], in the body frame (its origin the reference point)")
 
     def body(self, name: str):
         """The bodies.Body of these keys, named `name`, its reference point at the body
@@ -422,6 +422,19 @@ class Config(_Section):
         """The full configuration as TOML (None values are left out: defaults apply)."""
         return tomli_w.dumps(_drop_none(self.model_dump(mode="json")))
 
+    def replace(self, changes: dict[str, Any], source: str = "configuration") -> "Config":
+        """A new, validated Config with the dotted keys of `changes` set, e.g.
+        {"particles.count": 200, "pulloff.stop_height": 0.03}; IntrudemError naming an
+        unknown key or a value out of range."""
+        data = self.model_dump(mode="json")
+        fields = flatten(data)
+        for key, value in changes.items():
+            if key not in fields:
+                raise IntrudemError(f"{source}: unknown key '{key}' (give dotted keys of "
+                                    "the configuration, e.g. \"pulloff.velocity\")")
+            set_dotted(data, key, value)
+        return from_dict(data, source)
+
     def flat(self) -> dict[str, Any]:
         """The full configuration as {'section.key': value} (None values left out)."""
         return flatten(_drop_none(self.model_dump(mode="json")))
@@ -436,6 +449,14 @@ def flatten(table: dict, prefix: str = "") -> dict[str, Any]:
         else:
             out[f"{prefix}{k}"] = v
     return out
+
+
+def set_dotted(table: dict, key: str, value) -> None:
+    """table['a']['b'] = value for key 'a.b' (the sections must exist)."""
+    *parents, last = key.split(".")
+    for p in parents:
+        table = table[p]
+    table[last] = value
 
 
 def reference_markdown() -> str:

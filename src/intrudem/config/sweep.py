@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .schema import Config, flatten, from_dict, from_toml, load
+from .schema import Config, flatten, from_dict, from_toml, load, set_dotted
 from ..errors import IntrudemError
-from ..version import __version__
+from ..version import __version__, git_commit
 
 MANIFEST = "sweep.json"  # DIR/sweep.json: the sweep's members, written at its start
 BEDS = "beds"  # DIR/beds/NAME.h5: the beds shared by members
@@ -81,7 +81,8 @@ class Sweep:
         return Sweep(self.source, self.keys, self.seeds, self.mode, kept, self.base)
 
     def manifest(self) -> dict[str, Any]:
-        return {"format": 1, "intrudem_version": __version__, "source": self.source,
+        return {"format": 1, "intrudem_version": __version__,
+                "git_commit": git_commit(), "source": self.source,
                 "base": self.base, "keys": self.keys, "seeds": self.seeds,
                 "mode": self.mode,
                 "members": [{"name": m.name, "seed": m.seed, "values": m.values,
@@ -153,7 +154,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
         for seed in seeds:
             data = copy.deepcopy(start_dump)
             for k, v in values.items():
-                _set(data, k, v)
+                set_dotted(data, k, v)
             data["seed"] = seed
             name = f"{label}_seed-{seed}" if label else f"seed-{seed}"
             cfg = from_dict(data, source=f"{source}: member {name}")
@@ -196,13 +197,6 @@ def _leaf_keys(d: dict, prefix: str = "") -> set[str]:
     for k, v in d.items():
         out |= _leaf_keys(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}"}
     return out
-
-
-def _set(d: dict, key: str, value):
-    *parents, last = key.split(".")
-    for p in parents:
-        d = d[p]
-    d[last] = value
 
 
 def _label(values: dict[str, Any], keys: list[str]) -> str:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import tomli_w
 
-from ..version import __version__
+from ..version import __version__, git_commit
 from ..config.schema import Config, from_toml
 from ..engine.simulation import Simulation
 from ..errors import IntrudemError
@@ -28,6 +28,7 @@ def save_bed(path: Path, sim: Simulation, cfg: Config, report) -> Path:
     with atomic_h5(path) as f:
         f.attrs["format"] = "intrudem-bed"
         f.attrs["intrudem_version"] = __version__
+        f.attrs["git_commit"] = git_commit()
         f.attrs["config"] = tomli_w.dumps(cfg.bed_sections())
         for k, v in asdict(report).items():
             f.attrs[k] = v

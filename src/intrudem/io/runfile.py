@@ -18,7 +18,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ..version import __version__
+from ..version import __version__, git_commit
 from ..engine.bodies import rotation
 from ..config.schema import Config, from_toml
 from ..errors import IntrudemError
@@ -142,6 +142,7 @@ class RunWriter:
         f.attrs["format"] = "intrudem-run"
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["intrudem_version"] = __version__
+        f.attrs["git_commit"] = git_commit()
         f.attrs["config"] = self.cfg.to_toml()
         f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
         f.attrs["status"] = "running"
@@ -377,6 +378,7 @@ class Run:
                           "description": ds.attrs.get("description", "")}
         attrs = {"source": str(self.path), "config": self.attrs.get("config", ""),
                  "intrudem_version": str(self.attrs.get("intrudem_version", "")),
+                 "git_commit": str(self.attrs.get("git_commit", "unknown")),
                  "format_version": int(self.attrs.get("format_version", 1))}
         return xr.Dataset({k: ("time", ds[()], var(ds)) for k, ds in columns.items()},
                           coords={"time": ("time", time[()], var(time))}, attrs=attrs)

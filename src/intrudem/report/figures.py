@@ -225,7 +225,8 @@ def result_figures(sc: Scene) -> list[Path]:
                     [("solid fraction of the bed", phi),
                      ("dilatancy phi_0 / phi - 1", phi[0] / phi - 1)], "")
     if len(r.cone.fits):
-        paths += saved(out / "cone_angle", r.cone.plot())
+        if np.isfinite(r.cone.bin_beta_deg).any():  # else empty axes: the headline says why
+            paths += saved(out / "cone_angle", r.cone.plot())
         paths += cone(out / "cone", list(zip(m.cone_labels, m.cone_v_star, r.cone.fits)),
                       m.cone_x, m.cone_y, r.parameters["cone"]["threshold [v*]"],
                       sc.length, sc.thick)

@@ -13,9 +13,12 @@ from ..units import MM
 def cone_rows(r) -> list[tuple]:
     """The cone's rows of the headline table."""
     beta, err, h_beta, how = r.cone_angle()
+    if not math.isfinite(beta):
+        how = f"not measured: no cone could be fitted ({how})"
     return [("cone opening angle beta", beta, err, "deg", how),
             ("cone truncated by the walls above H_beta", h_beta * MM, None, "mm",
-             "(Lc - L) tan(beta) / 2 above the top face"),
+             "(Lc - L) tan(beta) / 2 above the top face" if math.isfinite(h_beta)
+             else "not measured: no cone angle"),
             ("beta of the height bins' mean maps", r.cone.beta_deg,
              r.cone.beta_error_deg, "deg",
              f"{r.cone.bins} bins; averaging widens the mobilised region")]
@@ -26,6 +29,10 @@ def drag_rows(d: dict) -> list[tuple]:
     run's and an experiment's alike."""
     mm = MM
     fit = d.get("amplitude_fit") or {}
+    top, top_note = top_layer(d)
+    spacing_note = (f"{_g(d['event_spacing_d'])} d, {_g(d['event_frequency'])} Hz; error: "
+                    "standard deviation" if d["events"] >= 2 else
+                    f"not measured: {d['events']} event(s), a spacing needs two")
     return [
         ("mean drag force <F>", d["mean_force"], d.get("force_std"), "N/m",
          "error: standard deviation of F over the pull-off"),
@@ -34,14 +41,24 @@ def drag_rows(d: dict) -> list[tuple]:
         ("loading/rupture events", d["events"], None, "count",
          f"drops > {_g(d['fraction'])} of the local mean and > {_g(d['floor'])} N/m"),
         ("event spacing", d["event_spacing"] * mm, d["event_spacing_std"] * mm, "mm",
-         f"{_g(d['event_spacing_d'])} d, {_g(d['event_frequency'])} Hz; error: "
-         "standard deviation"),
+         spacing_note),
         ("event drop", d["mean_drop"], d.get("drop_std"), "N/m",
          f"largest {_g(d['max_drop'])} N/m; error: standard deviation"),
         ("change of the drop with H", fit.get("slope", math.nan) / mm,
          fit.get("slope_error", math.nan) / mm, "N/m per mm", "error: fit"),
-        ("top layer without events", d.get("top_layer_depth", math.nan) * mm, None,
-         "mm", "depth below the free surface")]
+        ("top layer without events", top * mm, None, "mm", top_note)]
+
+
+def top_layer(d: dict) -> tuple[float, str]:
+    """The depth [m] of the top layer without events and its note: NaN, with the reason,
+    where it has no meaning (no event, or the last one above the free surface)."""
+    depth = d.get("top_layer_depth", math.nan)
+    if depth is None or not math.isfinite(depth):
+        return math.nan, "not measured: no event below the free surface"
+    if depth < 0:
+        return math.nan, (f"not measured: the last event lies {_g(-depth * MM)} mm above "
+                          "the free surface")
+    return depth, "depth below the free surface"
 
 
 def headline_rows(r) -> list[tuple]:
@@ -104,13 +121,10 @@ def headline_sentences(r) -> list[str]:
         f"The mean drag force is {_g(d['mean_force'])} N/m, after an initial peak of "
         f"{_g(d['initial_peak_force'])} N/m at H = {_g(d['initial_peak_height'] * mm)} "
         "mm.",
-        f"It shows {d['events']} loading/rupture events, "
-        f"{_g(d['event_spacing'] * mm)} +- {_g(d['event_spacing_std'] * mm)} mm apart "
-        f"({_g(d['event_spacing_d'])} d), each dropping the force by "
-        f"{_g(d['mean_drop'])} N/m on average; none in the top "
-        f"{_g(d.get('top_layer_depth', math.nan) * mm)} mm.",
-        f"The mobilised cone opens at beta = {_g(beta)} +- {_g(beta_err)} deg from the "
-        f"horizontal ({beta_how}).",
+        events_sentence(d),
+        (f"The mobilised cone opens at beta = {_g(beta)} +- {_g(beta_err)} deg from the "
+         f"horizontal ({beta_how})." if math.isfinite(beta) else
+         f"The mobilised cone could not be measured ({beta_how})."),
         (f"{_g(f.sliding_fraction * 100)} % of the contacts slide; the mean |mu*| is "
          f"{_g(f.mean_abs_mu_star_bulk)} in the bulk and {_g(f.mean_abs_mu_star_walls)} "
          "at the walls." if r.contacts else
@@ -121,3 +135,17 @@ def headline_sentences(r) -> list[str]:
         f"{_g(b.solid_fraction)} to {_g(b.solid_fraction_end)}).",
     ]
     return text
+
+
+def events_sentence(d: dict) -> str:
+    """The loading/rupture events in one sentence, saying what could not be measured."""
+    mm, n = MM, d["events"]
+    if n == 0:
+        return "It shows no loading/rupture event."
+    top, _ = top_layer(d)
+    tail = (f"none in the top {_g(top * mm)} mm" if math.isfinite(top) else
+            "no top layer without events could be measured")
+    spacing = (f"{_g(d['event_spacing'] * mm)} +- {_g(d['event_spacing_std'] * mm)} mm "
+               f"apart ({_g(d['event_spacing_d'])} d), " if n >= 2 else "")
+    return (f"It shows {n} loading/rupture event{'s' if n > 1 else ''}, {spacing}"
+            f"each dropping the force by {_g(d['mean_drop'])} N/m on average; {tail}.")

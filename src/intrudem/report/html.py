@@ -8,18 +8,22 @@ from pathlib import Path
 
 import numpy as np
 
+from ..version import __version__, git_commit
+
 UNIT_SHOWN = {"1": "-"}  # how a unit reads in a page: a ratio has none
 MIME = {".png": "image/png", ".gif": "image/gif", ".mp4": "video/mp4"}
 
 
 def render(template: str, **values) -> str:
-    """The template filled with `values` (a missing value is an error, not a blank)."""
+    """The template filled with `values` (a missing value is an error, not a blank);
+    every page ends with the version and commit of the intrudem that wrote it."""
     import jinja2
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("intrudem", "templates"),
                              autoescape=True, undefined=jinja2.StrictUndefined,
                              trim_blocks=True, lstrip_blocks=True)
-    return env.get_template(template).render(**values)
+    return env.get_template(template).render(
+        written_by=f"intrudem {__version__}, commit {git_commit()}", **values)
 
 
 def embed(path: Path) -> dict | None:

@@ -51,7 +51,9 @@ def derived_rows(groups: dict, thresholds=THRESHOLDS) -> list[tuple]:
                              None, "1",
                              f"height bins {'below' if deeper else 'above'} H = "
                              f"{_mm(split)} mm (H_beta = {_mm(_get(fh, 'H_beta'))} mm "
-                             "below the surface), weighted by frames"))
+                             "below the surface), weighted by frames"
+                             if math.isfinite(split) else
+                             "not measured: no H_beta (no cone angle)"))
     rows += zone_growth_rows(groups, thresholds)
     rows += fluctuation_rows(groups)
     by = (groups.get("percolation") or {}).get("by_height")

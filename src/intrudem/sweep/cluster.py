@@ -122,14 +122,16 @@ def run_is_complete(folder: Path) -> bool:
 
 
 def report_task(run_dir: str) -> str:
-    """Write RUN_DIR/report (the defaults of `intrudem report`) unless a report newer than
-    the run file is there; returns the path of its summary.json."""
+    """Write RUN_DIR/report (the defaults of `intrudem report`, without the movie) unless
+    a report newer than the run file is there; returns the path of its summary.json."""
     folder = Path(run_dir)
     summary = folder / "report" / "summary.json"
     if not report_is_current(folder):
         bar = _EventBar(folder.name, "report")
         with open_run(folder) as r:
-            Report().make(r, folder / "report", progress=bar)
+            # no movie: 40 % of a report's time, and an ensemble's beds are compared by
+            # their numbers and figures (`intrudem report MEMBER` makes one)
+            Report(animation_frames=0).make(r, folder / "report", progress=bar)
     return str(summary)
 
 
