@@ -1,6 +1,7 @@
 # The documentation site: `mkdocs build --strict` (docs/architecture.md, "Documentation").
-# The pages are docs/*.md; the home page is the README, the configuration keys come from
-# the schema and the notebooks from examples/ (docs/hooks.py adds them at build time).
+# The pages are docs/*.md; the home page is the README and the configuration keys come
+# from the schema (docs/hooks.py adds both at build time); the notebooks are examples/
+# (docs/examples is a link to it).
 site_name: intrudem
 site_description: 2D DEM of an intruder pulled through a granular bed, and its analysis
 docs_dir: docs
@@ -29,6 +30,7 @@ hooks:
 plugins:
   - search
   - mkdocs-jupyter:
+      include: ["*.ipynb"]
       execute: false
       include_source: true
   - mkdocstrings:

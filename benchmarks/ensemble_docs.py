@@ -4,6 +4,7 @@ spread.
 
     .venv/bin/python benchmarks/ensemble_docs.py runs/ensemble-fast/ensemble/ensemble.json \
         --compare stiff=docs/stiff_2026-12-15_summary.json
+    .venv/bin/python benchmarks/ensemble_docs.py cohesion/ensemble/ensemble.json --across
 
 For each headline number: the mean over beds with its confidence interval, the standard
 deviation over beds, their count; and for each --compare NAME=summary.json, that run's
@@ -47,14 +48,43 @@ def table(ensemble: dict, compare: dict[str, dict], point: int = 0) -> str:
     return "\n".join(lines)
 
 
+def across_points(ensemble: dict, quantities: list[str] | None = None) -> str:
+    """One row per headline number, one column per point of the sweep (its swept
+    values): the mean over beds and, below it, the confidence interval."""
+    points = ensemble["points"]
+    conf = f"{100 * ensemble['confidence']:g} %"
+    heads = [", ".join(f"{k.split('.')[-1]} = {v:g}" for k, v in p["values"].items())
+             for p in points]
+    lines = [f"| quantity | unit | {' | '.join(heads)} |",
+             "|" + "---|" * (len(points) + 2)]
+    rows = {r["quantity"]: r["unit"] for r in points[0]["numbers"]}
+    for q in quantities or list(rows):
+        cells = []
+        for p in points:
+            r = next((r for r in p["numbers"] if r["quantity"] == q), None)
+            cells.append("-" if r is None or r["n"] == 0 else
+                         f"{_g(r['mean'])} ({_g(r['ci_low'])} to {_g(r['ci_high'])}; "
+                         f"{r['n']})")
+        lines.append(f"| {q} | {rows.get(q, '')} | {' | '.join(cells)} |")
+    return (f"Each cell: the mean over beds ({conf} interval; beds).\n\n"
+            + "\n".join(lines))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("ensemble", type=Path)
     ap.add_argument("--compare", action="append", default=[],
                     help="NAME=summary.json of a single run")
     ap.add_argument("--point", type=int, default=0)
+    ap.add_argument("--across", action="store_true",
+                    help="one column per point of the sweep instead")
+    ap.add_argument("--quantity", action="append", default=None,
+                    help="with --across: the rows (default all)")
     a = ap.parse_args(argv)
     ensemble = json.loads(a.ensemble.read_text())
+    if a.across:
+        print(across_points(ensemble, a.quantity))
+        return 0
     compare = {}
     for item in a.compare:
         name, _, path = item.partition("=")

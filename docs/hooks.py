@@ -1,9 +1,9 @@
 """MkDocs hooks of the documentation site (mkdocs.yml): pages made at build time from
-what the repository already holds, so that nothing is written twice.
+what the repository already holds, so that nothing is written twice (the notebooks
+come in through the link docs/examples -> ../examples, rendered by mkdocs-jupyter).
 
 - index.md: the README;
 - changelog.md: CHANGELOG.md;
-- examples/*.ipynb: the example notebooks (rendered by mkdocs-jupyter);
 - configuration.md: its marker replaced by the tables of every key, made from the
   configuration schema (`intrudem.config.reference_markdown`)."""
 from pathlib import Path
@@ -11,20 +11,19 @@ from pathlib import Path
 from mkdocs.structure.files import File
 
 ROOT = Path(__file__).resolve().parents[1]
+PAGES = {"index.md": ROOT / "README.md", "changelog.md": ROOT / "CHANGELOG.md"}
 MARKER = "<!-- every key: generated from intrudem.config.reference_markdown() -->"
 
 
 def on_files(files, config):
-    for uri, source in [("index.md", ROOT / "README.md"),
-                        ("changelog.md", ROOT / "CHANGELOG.md")]:
-        files.append(File.generated(config, uri, content=_site_links(source.read_text())))
-    for notebook in sorted((ROOT / "examples").glob("*.ipynb")):
-        files.append(File.generated(config, f"examples/{notebook.name}",
-                                    abs_src_path=str(notebook)))
+    for uri, source in PAGES.items():
+        files.append(File.generated(config, uri, abs_src_path=str(source)))
     return files
 
 
 def on_page_markdown(markdown, page, config, files):
+    if page.file.src_uri in PAGES:
+        markdown = _site_links(markdown)
     if page.file.src_uri == "configuration.md":
         from intrudem.config import reference_markdown
 

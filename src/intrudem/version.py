@@ -14,13 +14,15 @@ def git_commit() -> str:
     installed wheel: its version then names the code)."""
     here = Path(__file__).resolve().parent
     try:
-        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"],
-                              capture_output=True, text=True, timeout=10)
-        if head.returncode:
+        head = subprocess.run(["git", "-C", str(here), "rev-parse", "--show-toplevel",
+                               "HEAD"], capture_output=True, text=True, timeout=10)
+        top, _, commit = head.stdout.strip().partition("\n")
+        # this source tree's own repository, not one that happens to hold an installation
+        if head.returncode or Path(top).resolve() / "src" / "intrudem" != here:
             return "unknown"
         dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
                                 "--untracked-files=no", "--", "."],
                                capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):  # no git on the machine
         return "unknown"
-    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    return commit + ("+dirty" if dirty.stdout.strip() else "")

@@ -584,6 +584,7 @@ def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, ref
 
 @pytest.mark.parametrize("edit, message", [
     ({"burst_every": 0.004, "burst_interval": 0.001}, "shorter than recording.interval"),
+    ({"burst_every": 0.004, "burst_interval": 0.006}, "not a multiple of recording.interval"),
     ({"burst_every": 0.004, "burst_duration": 0.001, "burst_interval": 0.004},
      "burst_duration"),
     ({"burst_every": 0.004, "burst_heights": [0.01]}, "not both"),

@@ -111,7 +111,7 @@ def check_recording(cfg: "Config") -> None:
 
 def check_bursts(cfg: "Config") -> None:
     """Bursts follow the intruder's travel, so they need a monotone motion; their
-    frames are taken at samples, so they are at least one sample apart."""
+    frames are taken at samples, so they are a whole number of samples apart."""
     rec = cfg.recording
     if rec.burst_every is None and rec.burst_heights is None:
         return
@@ -126,6 +126,11 @@ def check_bursts(cfg: "Config") -> None:
         raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is "
                          f"shorter than recording.interval = {rec.interval:g} s; "
                          "burst frames are taken at samples")
+    ratio = rec.burst_interval / rec.interval
+    if abs(ratio - round(ratio)) > 1e-6 * ratio:  # else the frames drift off the camera's rate
+        raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is not a "
+                         f"multiple of recording.interval = {rec.interval:g} s; burst "
+                         "frames are taken at samples")
     if rec.burst_duration < rec.burst_interval:
         raise ValueError(f"recording.burst_duration = {rec.burst_duration:g} s is "
                          f"shorter than recording.burst_interval = "

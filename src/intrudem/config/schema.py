@@ -548,7 +548,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "quick": {"particles": {"count": 400}, "contact": {"kn": 1e6},
               "time": {"dt_fraction": 0.1},
               "preparation": {"method": "rain", "relax_time": 2.0},
-              "recording": {"interval": 0.02, "frame_interval": 2e-3,
+              # samples every 0.025 s: the camera's 0.05 s is two of them
+              "recording": {"interval": 0.025, "frame_interval": 2e-3,
                             "burst_every": BURST_EVERY}},
 }
 

@@ -22,6 +22,7 @@ def render(template: str, **values) -> str:
     env = jinja2.Environment(loader=jinja2.PackageLoader("intrudem", "templates"),
                              autoescape=True, undefined=jinja2.StrictUndefined,
                              trim_blocks=True, lstrip_blocks=True)
+    env.filters["number"] = number
     return env.get_template(template).render(
         written_by=f"intrudem {__version__}, commit {git_commit()}", **values)
 
