@@ -521,6 +521,10 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
               report: bool = typer.Option(True, "--report/--no-report",
                                           help="write each member's report (needed by "
                                           "intrudem ensemble)"),
+              figures: bool = typer.Option(True, "--figures/--no-figures",
+                                           help="draw each member's figures; "
+                                           "--no-figures: its report's numbers alone, "
+                                           "what intrudem ensemble needs, much faster"),
               longest_first: bool = typer.Option(
                   False, "--longest-first", help="start the costliest pull-offs first "
                   "(disks x steps per metre): the shortest whole sweep when members' "
@@ -556,7 +560,7 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
     try:
         states = sw.run_sweep(plan_all, out, scheduler=scheduler, workers=workers,
                               threads_per_run=threads_per_run, report=report, show=display,
-                              longest_first=longest_first, only=only)
+                              longest_first=longest_first, only=only, figures=figures)
     except KeyboardInterrupt:
         display.close()
         _fail(f"interrupted; the members resume from their checkpoints with: intrudem "
@@ -648,6 +652,9 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5,
                snapshot_height: Optional[float] = typer.Option(
                    None, help="H of the single-frame figures [m]; default mid-depth"),
                animation_frames: int = typer.Option(40, help="frames of the movie; 0: none"),
+               figures: bool = typer.Option(True, "--figures/--no-figures",
+                                            help="draw the figures; --no-figures: the "
+                                            "numbers alone (summary.json, the page)"),
                windows: Optional[str] = typer.Option(
                    None, help="an experiment's PIV windows [px], coarse to fine, e.g. "
                    "64,32 (the default)")):
@@ -672,7 +679,8 @@ def report_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5,
     target = out if out is not None else run_file(run).parent / "report"
     rep = Report(
         drag=drag, friction=Friction(sliding), zones=zones,
-        snapshot_height=snapshot_height, animation_frames=animation_frames)
+        snapshot_height=snapshot_height, animation_frames=animation_frames,
+        figures=figures)
     bar = Reporter(f"report on {r.path}: {r.n_frames} frames, {len(r.diameter)} disks")
     summary = rep.make(r, target, progress=bar)
     if "drag" not in summary:  # an intruder turning in place: the torque alone

@@ -22,10 +22,11 @@ MEMBERS = ["pulloff.velocity=0.02_seed-3", "pulloff.velocity=0.02_seed-4",
 
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
-    """The sweep, run with reports on 2 local workers: (folder, the command's stderr)."""
+    """The sweep, run on 2 local workers with the members' reports without figures
+    (their numbers, what the ensemble reads): (folder, the command's stderr)."""
     root = tmp_path_factory.mktemp("sweep")
     path = write_sweep(root)
-    r = intrudem("sweep", path, "--out", root / "out", "--workers", "2")
+    r = intrudem("sweep", path, "--out", root / "out", "--workers", "2", "--no-figures")
     assert r.returncode == 0, r.stderr
     return root / "out", r.stderr
 
@@ -106,11 +107,17 @@ def ensembled(swept, tmp_path_factory):
 
 
 @pytest.mark.parametrize("page", ["member", "ensemble"])
-def test_pages_in_a_browser(swept, ensembled, page):
-    """A member's report.html and the ensemble.html in headless Chromium at 1280 px:
-    every image loads, no console error, no horizontal scrolling; the screenshot is
-    kept under build/test-artefacts/browser."""
-    html = (swept[0] / MEMBERS[0] / "report" / "report.html" if page == "member"
+def test_pages_in_a_browser(swept, ensembled, page, tmp_path):
+    """A member's whole report.html (figures and a short movie) and the ensemble.html in
+    headless Chromium at 1280 px: every image loads, no console error, no horizontal
+    scrolling; the screenshot is kept under build/test-artefacts/browser."""
+    if page == "member":
+        # the sweep wrote its numbers alone: a page without a figure
+        assert not list((swept[0] / MEMBERS[0] / "report").glob("*.png"))
+        r = intrudem("report", swept[0] / MEMBERS[0], "--out", tmp_path / "report",
+                     "--animation-frames", "4")
+        assert r.returncode == 0, r.stderr
+    html = (tmp_path / "report" / "report.html" if page == "member"
             else ensembled / "ensemble.html")
     shot = ARTEFACTS / "browser" / f"{page}.png"
     seen = browser_check(html, shot)

@@ -249,6 +249,8 @@ class Report:
     [m]: the H of the single-frame figures (default the middle of the pull-off's depth);
     heights: the number of v* maps; cone_bins: height bins whose frames are averaged in
     the intruder's frame for the cone; animation_frames: frames of the movie (0: none);
+    figures: False writes the numbers alone (summary.json and a page without figures, a
+    small part of a report's time: what an ensemble needs);
     percolation, fabric: the strong-network and regional-fabric analyses of each frame;
     vortex_options: keyword arguments of analysis.Vortices (threshold, min_area,
     search_radius, phi_min), applied to the intruder-frame fields of the cone's bins;
@@ -264,7 +266,7 @@ class Report:
                  fabric: RegionalFabric | None = None, vortex_options: dict | None = None,
                  intruder: IntruderAnalysis | None = None, batch: int = 16,
                  burst_batch: int = 32, fluctuations: Fluctuations | None = None,
-                 top_layers: TopLayers | None = None):
+                 top_layers: TopLayers | None = None, figures: bool = True):
         self.drag = drag or DragEvents()
         self.fluctuations = fluctuations or Fluctuations()
         self.top_layers = top_layers or TopLayers(fluctuations=self.fluctuations,
@@ -290,6 +292,7 @@ class Report:
         self.heights, self.cone_bins = int(heights), int(cone_bins)
         self.animation_frames = int(animation_frames)
         self.batch, self.burst_batch = int(batch), int(burst_batch)
+        self.figures = bool(figures)
 
     def parameters(self, dx: float | None = None) -> dict:
         """The parameters of every analysis; dx [m]: the grid used (default self.dx)."""
@@ -378,17 +381,19 @@ class Report:
 
     # ----------------------------------------------------------------- files
     def write(self, results: ReportResults, run, out_dir, progress=None) -> dict:
-        """The figures (plots.report.draw), summary.json and report.html of `results`
-        (from compute on `run`, whose frames the figures draw) into out_dir; returns
-        the summary."""
+        """The figures (plots.report.draw; none unless self.figures), summary.json and
+        report.html of `results` (from compute on `run`, whose frames the figures draw)
+        into out_dir; returns the summary."""
         bursts = run.frames(run.frame_burst >= 0)  # for the event figure
         run = run.frames(run.regular_frames)  # the frames compute used
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = draw(results, run, out, animation_frames=self.animation_frames,
-                     progress=progress, bursts=bursts)
-        if results.intruder is not None:
-            paths += self.intruder.figures(results.intruder, out)
+        paths = []
+        if self.figures:
+            paths = draw(results, run, out, animation_frames=self.animation_frames,
+                         progress=progress, bursts=bursts)
+            if results.intruder is not None:
+                paths += self.intruder.figures(results.intruder, out)
         results.figures = [p.name for p in paths]
         summary = results.to_dict()
         write_page(out, summary, render_html(results, out))

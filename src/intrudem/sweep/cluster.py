@@ -78,11 +78,12 @@ def prepare_task(config_toml: str, path: str) -> str:
 
 
 def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
-                 threads: int | None = None) -> dict[str, Any]:
+                 threads: int | None = None, figures: bool = True) -> dict[str, Any]:
     """Drive the member in `run_dir` to its end: start it from a copy of the shared `bed`
     (None: from its own bed, prepared first when missing, as `intrudem run` does), or
     resume it from its checkpoint, or nothing when it is complete; then, with `report`,
-    write its report (`report_task`). `threads`: numba threads, for a resumed member
+    write its report (`report_task`, with its `figures` or without). `threads`: numba
+    threads, for a resumed member
     too (default its time.threads). Returns {'status', 'start': 'started', 'resumed'
     or 'found complete', 'resumed_from': the samples on disk before (0 for a fresh
     start)}."""
@@ -104,7 +105,7 @@ def pulloff_task(run_dir: str, bed: str | None, report: bool = False,
         outcome = {"status": status, "start": "resumed" if samples else "started",
                    "resumed_from": samples}
     if report:
-        report_task(run_dir)
+        report_task(run_dir, figures)
     return outcome
 
 
@@ -121,9 +122,10 @@ def run_is_complete(folder: Path) -> bool:
         run_summary(folder)["status"] == "complete"
 
 
-def report_task(run_dir: str) -> str:
-    """Write RUN_DIR/report (the defaults of `intrudem report`, without the movie) unless
-    a report newer than the run file is there; returns the path of its summary.json."""
+def report_task(run_dir: str, figures: bool = True) -> str:
+    """Write RUN_DIR/report (the defaults of `intrudem report`, without the movie; without
+    any figure unless `figures`) unless a report newer than the run file is there;
+    returns the path of its summary.json."""
     folder = Path(run_dir)
     summary = folder / "report" / "summary.json"
     if not report_is_current(folder):
@@ -131,7 +133,8 @@ def report_task(run_dir: str) -> str:
         with open_run(folder) as r:
             # no movie: 40 % of a report's time, and an ensemble's beds are compared by
             # their numbers and figures (`intrudem report MEMBER` makes one)
-            Report(animation_frames=0).make(r, folder / "report", progress=bar)
+            Report(animation_frames=0, figures=figures).make(r, folder / "report",
+                                                             progress=bar)
     return str(summary)
 
 
@@ -249,7 +252,7 @@ DURATIONS = {"bed": "4m", "pulloff": "30m", "report": "2m"}
 
 
 def submit(client, sweep: Sweep, out: Path, report: bool = True,
-           longest_first: bool = False) -> dict[str, dict]:
+           longest_first: bool = False, figures: bool = True) -> dict[str, dict]:
     """The sweep's graph: one bed task per shared bed that is still needed, one pull-off
     task per member not yet complete (after its bed), which also writes the member's
     report, and one report task per complete member whose report is missing or older
@@ -286,7 +289,8 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
     for m in order:
         if report and complete[m.name] and not report_is_current(out / m.name):
             futures[m.name]["report"] = client.submit(
-                report_task, str(out / m.name), pure=False, key=("report", m.name, run_id),
+                report_task, str(out / m.name), figures, pure=False,
+                key=("report", m.name, run_id),
                 priority=len(order) + rank[m.name])
     beds = {}
     for m in order:
@@ -297,7 +301,7 @@ def submit(client, sweep: Sweep, out: Path, report: bool = True,
                                         str(out / BEDS / f"{m.bed}.h5"), pure=False,
                                         key=("bed", m.bed, run_id), priority=rank[m.name])
         pull = client.submit(pulloff_task, str(out / m.name), beds.get(m.bed), report,
-                             m.config.time.threads, pure=False,
+                             m.config.time.threads, figures, pure=False,
                              key=("pulloff", m.name, run_id), priority=rank[m.name])
         futures[m.name].update(bed=beds.get(m.bed), pulloff=pull)
     return {m.name: futures[m.name] for m in sweep.members}
@@ -307,14 +311,17 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
               workers: int | None = None, threads_per_run: int = 1, report: bool = True,
               show: Callable[[dict[str, MemberState], str], None] | None = None,
               every: float = 1.0, longest_first: bool = False,
-              only: list[str] | None = None) -> dict[str, MemberState]:
+              only: list[str] | None = None, figures: bool = True
+              ) -> dict[str, MemberState]:
     """Run every member of `sweep` under OUT to its end (and its report); returns the
     members' final states. `scheduler`: the address of a running Dask scheduler; default
     a LocalCluster of `workers` (default cores / threads_per_run) processes. `show` is
     called with the states and the dashboard address every `every` seconds.
     `longest_first`: start the costliest pull-offs first (see `submit`). `only`: run
     just the members matching these shell-style patterns (`Sweep.select`); the folder
-    is still made for the whole sweep, so a later run without them does the rest."""
+    is still made for the whole sweep, so a later run without them does the rest.
+    `figures`: False gives each member's report its numbers alone (what `intrudem
+    ensemble` reads), a small part of a report's time."""
     from distributed import Client
 
     check_positive("threads per run", threads_per_run)
@@ -338,7 +345,7 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
         if client is None:
             cluster = local_cluster(n, threads_per_run)
             client = Client(cluster)
-        return _drive(client, sweep, out, report, show, every, longest_first)
+        return _drive(client, sweep, out, report, show, every, longest_first, figures)
     finally:
         if client is not None:
             client.close()
@@ -347,13 +354,13 @@ def run_sweep(sweep: Sweep, out: Path, *, scheduler: str | None = None,
 
 
 def _drive(client, sweep: Sweep, out: Path, report: bool, show, every: float,
-           longest_first: bool):
+           longest_first: bool, figures: bool = True):
     """Probe, submit, and follow the members to their end."""
     states = {m.name: MemberState(m.name) for m in sweep.members}
     beds_of = {m.name: m.bed for m in sweep.members}
     probe(client, out)
     client.subscribe_topic(TOPIC, lambda event: _on_event(states, beds_of, event[1]))
-    futures = submit(client, sweep, out, report, longest_first)
+    futures = submit(client, sweep, out, report, longest_first, figures)
     link = client.dashboard_link or ""
     while True:
         pending = _collect(states, futures)
