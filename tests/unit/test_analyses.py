@@ -295,3 +295,15 @@ def test_binned_mean_of_a_share_of_frames():
     assert out["frames"] == [5, 5] and out["value"] == [0.8, 0.2]
     np.testing.assert_allclose(out["H [m]"], [0.0225, 0.0675])
     assert math.isnan(binned_mean([0.0, 0.0, 1.0], [1, 1, 1], bins=3)["value"][1])
+
+
+def test_figures_are_png_unless_vector_figures_are_asked_for(tmp_path):
+    from intrudem.plots.common import figure, save, vector_figures
+
+    fig = figure()
+    fig.add_subplot().plot([0, 1], [1, 0])
+    assert save(fig, tmp_path / "a") == [tmp_path / "a.png"]
+    with vector_figures():
+        assert save(fig, tmp_path / "b") == [tmp_path / "b.png", tmp_path / "b.svg"]
+    assert (tmp_path / "b.svg").read_text().startswith("<?xml")
+    assert save(fig, tmp_path / "c") == [tmp_path / "c.png"]  # the context ended

@@ -317,4 +317,4 @@ def test_curves_beside_an_ensemble_are_binned_on_its_bins(tmp_path):
     er = SimpleNamespace(experiment={"name": "e1"})
     result = VersusResult("ensemble", {}, er, [], curves, [], None, (ds, 0))
     paths = _height_curves(result, tmp_path / "height_curves")
-    assert (tmp_path / "height_curves.png").is_file() and len(paths) == 2
+    assert paths == [tmp_path / "height_curves.png"]  # PNG alone, outside vector_figures
