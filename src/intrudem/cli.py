@@ -187,7 +187,10 @@ def restitution_line(law) -> str:
 @_command(config_app, "check")
 def config_check(config: str = typer.Argument(..., help=CONFIG_HELP)):
     """Validate a configuration: exit 0 when valid, 2 with the error otherwise."""
+    from .config.checks import check_new_run
+
     cfg = _load(config)
+    check_new_run(cfg)  # `config check` answers for a run about to start
     typer.echo(f"{config}: valid ({cfg.particles.count} disks, k_n = {cfg.law.kn:.3g} N/m, "
                f"dt = {cfg.time_step:.3g} s = {cfg.time_step / cfg.dt_critical:.3g} dt_c, "
                f"{cfg.preparation.method} filling)")

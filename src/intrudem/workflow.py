@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from .analysis.intruders import SYMMETRY, StickSlip, TorqueCurve
+from .config.checks import check_new_run
 from .config.schema import Config, load
 from .errors import IntrudemError, Interrupted
 from .io.files import is_run_folder
@@ -150,8 +151,10 @@ def resume_run(run_dir: Path, progress: Progress | None = None,
 
 
 def _check_new(cfg: Config, out: Path, bed: Path | None):
-    """Refuse `out` when it is a file or holds a run, and a bed that is unreadable or
-    was prepared otherwise; then create the folder."""
+    """Refuse `out` when it is a file or holds a run, a bed that is unreadable or was
+    prepared otherwise, and what a new run may not have (config.checks.check_new_run);
+    then create the folder."""
+    check_new_run(cfg)
     if out.exists() and not out.is_dir():
         raise IntrudemError(f"{out} exists and is not a folder")
     if is_run_folder(out):

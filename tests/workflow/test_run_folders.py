@@ -584,7 +584,6 @@ def test_bursts_add_frames_at_the_camera_rate_and_change_nothing_else(small, ref
 
 @pytest.mark.parametrize("edit, message", [
     ({"burst_every": 0.004, "burst_interval": 0.001}, "shorter than recording.interval"),
-    ({"burst_every": 0.004, "burst_interval": 0.006}, "not a multiple of recording.interval"),
     ({"burst_every": 0.004, "burst_duration": 0.001, "burst_interval": 0.004},
      "burst_duration"),
     ({"burst_every": 0.004, "burst_heights": [0.01]}, "not both"),
@@ -600,3 +599,23 @@ def test_bad_bursts_are_refused_naming_the_key(edit, message):
                                                  "frame_interval": 0.02},
                           "pulloff": {"motion": "cyclic", "amplitude": 0.0004,
                                       "period": 0.2, "duration": 0.4}})
+
+
+def test_bursts_off_the_sampling_are_refused_for_a_new_run_alone(tmp_path):
+    """Burst frames a whole number of samples apart, or a new run is refused with the
+    keys named (the configuration of an older run that had them still reads)."""
+    from intrudem.config.checks import check_new_run
+    from intrudem.errors import IntrudemError
+    from intrudem.workflow import create_run
+
+    cfg = config.from_dict({**SMALL, "recording": {**SMALL["recording"],
+                                                   "burst_every": 0.004,
+                                                   "burst_interval": 0.006}})
+    with pytest.raises(IntrudemError, match="not a multiple of recording.interval"):
+        create_run(cfg, tmp_path / "run")
+    assert not (tmp_path / "run" / "config.toml").exists()
+    (tmp_path / "odd.toml").write_text(cfg.to_toml())
+    r = intrudem("config", "check", tmp_path / "odd.toml")
+    assert r.returncode == 2 and "recording.burst_interval = 0.006 s" in r.stderr
+    check_new_run(config.from_dict({**SMALL, "recording": {
+        **SMALL["recording"], "burst_every": 0.004, "burst_interval": 0.008}}))

@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from ..engine.state import check_time_step
+from ..errors import IntrudemError
 from .geometry import lattice_sites
 
 if TYPE_CHECKING:
@@ -111,7 +112,7 @@ def check_recording(cfg: "Config") -> None:
 
 def check_bursts(cfg: "Config") -> None:
     """Bursts follow the intruder's travel, so they need a monotone motion; their
-    frames are taken at samples, so they are a whole number of samples apart."""
+    frames are taken at samples, so they are at least one sample apart."""
     rec = cfg.recording
     if rec.burst_every is None and rec.burst_heights is None:
         return
@@ -126,11 +127,6 @@ def check_bursts(cfg: "Config") -> None:
         raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is "
                          f"shorter than recording.interval = {rec.interval:g} s; "
                          "burst frames are taken at samples")
-    ratio = rec.burst_interval / rec.interval
-    if abs(ratio - round(ratio)) > 1e-6 * ratio:  # else the frames drift off the camera's rate
-        raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is not a "
-                         f"multiple of recording.interval = {rec.interval:g} s; burst "
-                         "frames are taken at samples")
     if rec.burst_duration < rec.burst_interval:
         raise ValueError(f"recording.burst_duration = {rec.burst_duration:g} s is "
                          f"shorter than recording.burst_interval = "
@@ -191,3 +187,19 @@ def check_trajectory(cfg: "Config") -> None:
             raise ValueError(f"pulloff.stop_height = {stop:.4g} m lies behind the "
                              f"intruder's start H0 = {h0:.4g} m for velocity "
                              f"{p.velocity} m/s")
+
+
+def check_new_run(cfg: "Config") -> None:
+    """What a run about to start must also satisfy, beyond what every stored
+    configuration does (runs and sweeps written before these rules still read and
+    resume): burst frames a whole number of samples apart, so that they keep the
+    camera's rate (an interval between two numbers of samples was rounded to the
+    nearest). IntrudemError naming the keys."""
+    rec = cfg.recording
+    if rec.burst_every is None and rec.burst_heights is None:
+        return
+    ratio = rec.burst_interval / rec.interval
+    if abs(ratio - round(ratio)) > 1e-6 * ratio:
+        raise IntrudemError(f"recording.burst_interval = {rec.burst_interval:g} s is not a "
+                            f"multiple of recording.interval = {rec.interval:g} s; burst "
+                            "frames are taken at samples")
