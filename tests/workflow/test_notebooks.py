@@ -3,7 +3,7 @@ settings that still show their result: a notebook that no longer runs fails here
 
 Each notebook's cell tagged "parameters" holds its laptop-sized settings; the test adds
 a cell after it with the small ones below (what papermill calls injected parameters)
-and executes the notebook with nbclient in a temporary folder."""
+and executes the notebook with nbclient in a temporary folder that they share."""
 import ast
 import time
 from pathlib import Path
@@ -80,15 +80,23 @@ def inject(nb, values: dict):
     nb.cells.insert(tagged[0] + 1, cell)
 
 
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    """One folder for all the notebooks, as on a user's laptop: a notebook that names
+    the run an earlier one made (02 after 01, 06 after 03) reads it instead of running
+    it again; run alone, each makes its own."""
+    return tmp_path_factory.mktemp("notebooks")
+
+
 @pytest.mark.parametrize("name", notebooks())
-def test_notebook_runs(name, tmp_path):
+def test_notebook_runs(name, workdir):
     nb = nbformat.read(EXAMPLES / f"{name}.ipynb", as_version=4)
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), \
         f"{name}: outputs are stripped in git"
     inject(nb, PARAMETERS[name])
     start = time.perf_counter()
     nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+                            resources={"metadata": {"path": str(workdir)}}).execute()
     images = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
               if "image/png" in o.get("data", {})]
     assert images, f"{name}: no figure shown"
