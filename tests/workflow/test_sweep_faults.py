@@ -14,8 +14,8 @@ from intrudem.io.runfile import open_run
 
 from support import SMALL, SWEEP, assert_identical, intrudem, write_sweep
 
-SLOW = SWEEP.replace("[0.02, 0.03]", "[0.005]")  # a quarter of the speed: caught mid-run
-SLOW_MEMBERS = ["pulloff.velocity=0.005_seed-3", "pulloff.velocity=0.005_seed-4"]
+SLOW = SWEEP.replace("[0.02, 0.03]", "[0.01]")  # half the speed: caught mid-run
+SLOW_MEMBERS = ["pulloff.velocity=0.01_seed-3", "pulloff.velocity=0.01_seed-4"]
 
 
 @pytest.fixture(scope="module")
