@@ -245,6 +245,8 @@ def _pairs_rows(k0, k1, hi, pos, vel, omega, force, torque, radius, pair_i, pair
             k, pos, vel, omega, radius, pair_i, pair_j, pair_cn, pair_ft, pair_mr, pair_fn,
             kn, kt, mu, kr, mu_roll, dt, max_overlap)
         if active:
+            # written out, not _add_pair: through the inlined helper this loop ran at
+            # 0.63 of its speed (compare_versions.py, one and two threads)
             i = U(pair_i[k])
             force[i, 0] += fx
             force[i, 1] += fy
