@@ -6,6 +6,7 @@ come in through the link docs/examples -> ../examples, rendered by mkdocs-jupyte
 - changelog.md: CHANGELOG.md;
 - configuration.md: its marker replaced by the tables of every key, made from the
   configuration schema (`intrudem.config.reference_markdown`)."""
+import re
 from pathlib import Path
 
 from mkdocs.structure.files import File
@@ -35,6 +36,4 @@ def on_page_markdown(markdown, page, config, files):
 
 def _site_links(text: str) -> str:
     """The README's and changelog's mentions of docs/NAME.md as links of the site."""
-    import re
-
     return re.sub(r"(?<![\w/(\[])docs/([\w-]+)\.md", r"[docs/\1.md](\1.md)", text)

@@ -432,7 +432,7 @@ class Config(_Section):
             if key not in fields:
                 raise IntrudemError(f"{source}: unknown key '{key}' (give dotted keys of "
                                     "the configuration, e.g. \"pulloff.velocity\")")
-            set_dotted(data, key, value)
+            _set_dotted(data, key, value)
         return from_dict(data, source)
 
     def flat(self) -> dict[str, Any]:
@@ -451,7 +451,7 @@ def flatten(table: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def set_dotted(table: dict, key: str, value) -> None:
+def _set_dotted(table: dict, key: str, value) -> None:
     """table['a']['b'] = value for key 'a.b' (the sections must exist)."""
     *parents, last = key.split(".")
     for p in parents:

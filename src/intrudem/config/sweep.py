@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .schema import Config, flatten, from_dict, from_toml, load, set_dotted
+from .schema import Config, flatten, from_dict, from_toml, load
 from ..errors import IntrudemError
 from ..version import __version__, git_commit
 
@@ -124,7 +124,7 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
         raise IntrudemError(f"{source}: [sweep] mode = {mode!r}: give \"product\" or "
                             "\"zip\"")
     swept = flatten(table)  # {'pulloff': {'velocity': ..}} and {'pulloff.velocity': ..} alike
-    fields = _leaf_keys(start.model_dump(mode="json"))
+    fields = flatten(start.model_dump(mode="json"))
     for key, values in swept.items():
         if key == "seed":
             raise IntrudemError(f"{source}: [sweep] seed: sweep beds with seeds = N (or a "
@@ -145,19 +145,14 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
         points = list(zip(*swept.values()))
     else:
         points = list(itertools.product(*swept.values()))
-    start_dump = start.model_dump(mode="json")
     bed_keys = [k for k in keys if start.is_bed_key(k)]
     members: list[Member] = []
     for point in points or [()]:
         values = dict(zip(keys, point))
         label = _label(values, keys)
         for seed in seeds:
-            data = copy.deepcopy(start_dump)
-            for k, v in values.items():
-                set_dotted(data, k, v)
-            data["seed"] = seed
             name = f"{label}_seed-{seed}" if label else f"seed-{seed}"
-            cfg = from_dict(data, source=f"{source}: member {name}")
+            cfg = start.replace({**values, "seed": seed}, source=f"{source}: member {name}")
             # the bed's name: the seed and the swept values that the bed depends on
             bed = "_".join(filter(None, [_label(values, bed_keys), f"seed-{seed}"]))
             members.append(Member(name, seed, values, cfg, bed))
@@ -189,13 +184,6 @@ def _merge(base: dict, over: dict) -> dict:
     for k, v in over.items():
         out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) \
             else v
-    return out
-
-
-def _leaf_keys(d: dict, prefix: str = "") -> set[str]:
-    out = set()
-    for k, v in d.items():
-        out |= _leaf_keys(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}"}
     return out
 
 
