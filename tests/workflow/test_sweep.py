@@ -265,6 +265,14 @@ def test_an_archive_gives_the_ensemble_of_the_sweep(swept, ensembled, tmp_path):
         np.testing.assert_array_equal(a[name].values, b[name].values)
     ts = xr.open_dataset(arch / MEMBERS[0] / "timeseries.nc")
     assert ts["drag_force"].attrs["units"] == "N/m" and ts.attrs["wall_time_stepping"] > 0
+    # the run files named relative to the sweep's folder, the summary otherwise as it was
+    kept = json.loads((arch / MEMBERS[0] / "report" / "summary.json").read_text())
+    ran = json.loads((out / MEMBERS[0] / "report" / "summary.json").read_text())
+    assert ts.attrs["source"] == MEMBERS[0] and kept["run"]["path"] == f"{MEMBERS[0]}/run.h5"
+    assert ran["run"]["path"] != kept["run"]["path"]
+    ran["run"]["path"] = kept["run"]["path"]
+    assert json.dumps(kept, sort_keys=True) == json.dumps(ran, sort_keys=True)
+    assert not any(str(tmp_path) in p.read_text() for p in arch.rglob("*.json"))
     fake = tmp_path / "fake"  # a sweep of three of the four members
     fake.mkdir()
     manifest = json.loads((out / "sweep.json").read_text())

@@ -12,7 +12,11 @@ read the sweep itself.
                                         [N/m]; attributes: the run's wall times
                                         (wall_time_* [s], summed over its resumed
                                         segments), the bed's filling wall time
-                                        (bed_wall_time [s])
+                                        (bed_wall_time [s]); source: the
+                                        member's folder (MEMBER)
+    An archive names the member's folder and run file relative to the sweep's folder
+    (MEMBER, MEMBER/run.h5 in the summary): it travels between machines, and into a
+    repository, without the paths of the one that ran the sweep.
 """
 from __future__ import annotations
 
@@ -25,6 +29,7 @@ from ..config.sweep import MANIFEST, from_manifest, same_members
 from ..io.files import replacing
 from .members import SERIES, read_members
 
+_RUN = "{}/run.h5"  # a member's run file, relative to its sweep's folder
 
 
 def archived(out: Path) -> set[str]:
@@ -66,14 +71,16 @@ def archive(folder: Path, out: Path, only: list[str] | None = None
         (target / "report").mkdir(parents=True, exist_ok=True)
         src = folder / m.name
         ts = m.series.copy()  # read by read_members
-        ts.attrs.update(units="wall times in s", source=str(src))
+        ts.attrs.update(units="wall times in s", source=m.name)
         shutil.copyfile(src / "config.toml", target / "config.toml")
         with replacing(target / SERIES) as tmp:
             ts.to_netcdf(tmp, engine="h5netcdf",
                          encoding={c: {"zlib": True} for c in ts.data_vars})
         # the summary last: a member counts as archived once its summary is there
+        summary = json.loads((src / "report" / "summary.json").read_text())
+        summary.get("run", {})["path"] = _RUN.format(m.name)
         with replacing(target / "report" / "summary.json") as tmp:
-            shutil.copyfile(src / "report" / "summary.json", tmp)
+            tmp.write_text(json.dumps(summary, indent=1))
         new.append(m.name)
     return (new, kept, [w for w in waiting if w in have],
             [w for w in waiting if w not in have])
