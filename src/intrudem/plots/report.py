@@ -158,17 +158,20 @@ def zone_maps(path, maps, x, y, thresholds, intruder_boxes, cell) -> list[Path]:
     return save(fig, path)
 
 
-def space_time(path, heights, y, vy_star, surface) -> list[Path]:
-    """Vertical velocity on the centre line, v_y / V, against H (x axis) and y."""
+def space_time(path, heights, y, vy_star, surface, times=None) -> list[Path]:
+    """Vertical velocity on the centre line, v_y / V, against H (x axis) and y; against
+    the frames' `times` [s] instead where given (a spring-driven intruder's H goes back
+    during a slip, and a map needs an axis that only grows)."""
     fig = figure(figsize=(8, 4.5))
     ax = fig.subplots()
+    x = heights * MM if times is None else np.asarray(times)
     # +-1.5 V: beads moving with the intruder (v_y = V) stand out; the fast fall of beads
     # into the cavity during a rupture saturates the colour rather than hiding the rest
-    im = ax.pcolormesh(heights * MM, y * MM, vy_star.T, cmap="RdBu_r", vmin=-1.5, vmax=1.5,
+    im = ax.pcolormesh(x, y * MM, vy_star.T, cmap="RdBu_r", vmin=-1.5, vmax=1.5,
                        shading="nearest", rasterized=True)
-    ax.plot(heights * MM, heights * MM, color="k", lw=0.8, label="intruder (y = H)")
+    ax.plot(x, heights * MM, color="k", lw=0.8, label="intruder (y = H)")
     ax.axhline(surface * MM, color="0.3", ls="--", lw=0.8, label="free surface at the start")
-    ax.set_xlabel("intruder height H [mm]")
+    ax.set_xlabel("intruder height H [mm]" if times is None else "time t [s]")
     ax.set_ylabel("y on the centre line [mm]")
     ax.legend(loc="lower right", fontsize=8)
     fig.colorbar(im, ax=ax, label="v$_y$ / V", extend="both")

@@ -159,8 +159,10 @@ def zone_figures(sc: Scene) -> list[Path]:
     paths = zone_maps(sc.out / "zones", [(f"H = {h[k] * MM:.1f} mm", m.v_star[k])
                                          for k in m.map_frames],
                       m.x, m.y, sc.results.zones.thresholds, boxes, sc.cell)
+    rising = bool(np.all(np.diff(h) > 0))  # else against time: H went back in a slip
     paths += space_time(sc.out / "centre_line", h, m.y, m.centre_line,
-                        sc.results.bed.free_surface)
+                        sc.results.bed.free_surface,
+                        None if rising else sc.results.series["frame_time"])
     if m.flow is not None:
         x, y, vx, vy, hb = m.flow
         near, xs = np.abs(y) <= 3 * length, np.abs(x) <= 3 * length

@@ -425,7 +425,8 @@ SECTIONS = [
     ("Mobility zones and cone", ["zones.png", "zone_areas.png", "cone.png",
                                  "cone_angle.png", "centre_line.png", "intruder_flow.png"],
      "zones", "v* zones at several heights, their areas, the cone angle, the centre-line "
-     "vertical velocity and the flow in the intruder's frame."),
+     "vertical velocity (against H; against time where H goes back, as in a spring's "
+     "slips) and the flow in the intruder's frame."),
     ("Bed", ["solid_fraction.png"], "bed", "Solid fraction and dilatancy."),
     ("By loading/rupture phase", ["cone_phases.png", "zone_phases.png"], "cone_phase",
      "The cone angle fitted on each frame, from the intruder's tips, median and quartiles "
