@@ -603,23 +603,30 @@ def archive_cmd(folder: Path = typer.Argument(..., help="a sweep's folder"),
 
 
 @_command(app, "ensemble", out="folder")
-def ensemble_cmd(folder: Path = typer.Argument(..., help="a sweep's folder (or any folder "
-                                               "of run folders with reports)"),
+def ensemble_cmd(folders: list[Path] = typer.Argument(
+                     ..., help="a sweep's folder, an archive or any folder of run folders "
+                     "with reports; several are pooled (the same swept keys, the same "
+                     "configurations apart from the seed)"),
                  out: Optional[Path] = typer.Option(None, help="folder to write; default "
-                                                    "FOLDER/ensemble"),
+                                                    "FOLDER/ensemble (of one folder)"),
                  confidence: float = typer.Option(0.95, help="of the interval"),
                  resamples: int = typer.Option(9999, help="bootstrap samples"),
                  interval: str = typer.Option("bootstrap", help="bootstrap (BCa) or t "
                                               "(Student: for two to five beds a point)"),
                  drag_bin: float = typer.Option(1e-3, help="H bins of the F(H) curve [m]"),
                  height_bin: float = typer.Option(1e-2, help="H bins of beta and the zone "
-                                                  "areas [m]")):
+                                                  "areas [m]"),
+                 only: Optional[list[str]] = typer.Option(
+                     None, "--only", help="only the members whose name matches this "
+                     "shell-style pattern (repeatable), e.g. 'contact.kn=1.2e+07_*'")):
     """Statistics over beds of every member's report: mean, std, sem, interval."""
     from .study.ensemble import Ensemble
 
+    if out is None and len(folders) > 1:
+        raise IntrudemError("several folders are pooled into one ensemble: give --out")
     result = Ensemble(confidence, resamples, drag_bin=drag_bin, height_bin=height_bin,
-                      interval=interval).compute(folder)
-    target = out if out is not None else folder / "ensemble"
+                      interval=interval).compute(folders, only)
+    target = out if out is not None else folders[0] / "ensemble"
     result.write(target)
     done, total = len(result.finished), len(result.finished) + len(result.waiting)
     typer.echo(f"wrote {target}/ensemble.html, ensemble.nc and ensemble.json: {done} of "

@@ -1,12 +1,17 @@
 """Statistics over beds: known answers for the mean, spread, standard error and the
 bootstrap interval; members grouped by their swept values; curves on common H bins."""
+import json
 import math
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from intrudem.errors import IntrudemError
 from intrudem.study.ensemble import Ensemble, bed_statistics
 from intrudem.study.members import MemberData
+from support import intrudem
 
 
 def test_statistics_of_known_values():
@@ -102,3 +107,57 @@ def test_bad_parameters(kw):
 
     with pytest.raises(IntrudemError):
         Ensemble(**kw)
+
+
+ARCHIVE = Path(__file__).parents[2] / "docs" / "convergence" / "archive" / "convergence"
+SOFT = [f"contact.kn=3e+06_seed-{s}" for s in (1, 2, 3)]
+
+
+def _archive(root: Path, listed: list[str], have: list[str]) -> Path:
+    """An archive listing `listed` members of the stiffness study's and holding `have`."""
+    manifest = json.loads((ARCHIVE / "sweep.json").read_text())
+    root.mkdir()
+    (root / "sweep.json").write_text(json.dumps(
+        {**manifest, "members": [e for e in manifest["members"] if e["name"] in listed]}))
+    for name in have:
+        shutil.copytree(ARCHIVE / name, root / name)
+    return root
+
+
+def test_folders_pooled_give_the_ensemble_of_one(tmp_path):
+    """A study kept in two archives (seeds 1-2 and 2-3 of one level: seed 2 in both) gives
+    the ensemble of one archive holding seeds 1-3: the same numbers, each seed once, none
+    waiting; a folder of other swept keys or a member of another configuration is refused
+    in one line naming the difference; several folders need --out."""
+    a = _archive(tmp_path / "a", SOFT[:2], SOFT[:2])
+    b = _archive(tmp_path / "b", SOFT[1:], SOFT[1:])
+    whole = _archive(tmp_path / "whole", SOFT, SOFT)
+    ens = Ensemble(interval="t")
+    pooled, one = ens.compute([a, b]), ens.compute(whole)
+    assert pooled.finished == one.finished == SOFT and pooled.waiting == []
+    for name in ("value", "mean", "ci_low", "ci_high", "drag_force_mean"):
+        np.testing.assert_array_equal(pooled.dataset[name].values, one.dataset[name].values)
+    assert pooled.dataset["n"].sel(quantity="mean drag force <F>").values.tolist() == [3]
+    # b without its seed 3: it waits, named with its folder
+    shutil.rmtree(b / SOFT[2])
+    assert ens.compute([a, b]).waiting == [f"b/{SOFT[2]}"]
+    plain = tmp_path / "plain"  # a folder of run folders: no swept keys
+    shutil.copytree(ARCHIVE / SOFT[2], plain / SOFT[2])
+    with pytest.raises(IntrudemError, match="sweeps contact.kn and .* nothing: pooled"):
+        ens.compute([a, plain])
+    other = _archive(tmp_path / "other", SOFT[2:], SOFT[2:])
+    cfg = other / SOFT[2] / "config.toml"
+    cfg.write_text(cfg.read_text().replace("velocity = 0.0012", "velocity = 0.0024"))
+    with pytest.raises(IntrudemError, match=r"differs from a/.* in pulloff.velocity \(0.0024"):
+        ens.compute([a, other])
+    r = intrudem("ensemble", a, b)
+    assert r.returncode == 2 and "give --out" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (a / "ensemble").exists()
+    # --only: the members asked for, of every folder
+    r = intrudem("ensemble", a, b, "--out", tmp_path / "ens", "--only", "*_seed-1",
+                 "--interval", "t")
+    assert r.returncode == 0, r.stderr
+    assert "1 of 1 members" in r.stdout  # b's seed 3 waits, but is not asked for
+    r = intrudem("ensemble", a, "--out", tmp_path / "none", "--only", "*_seed-9")
+    assert r.returncode == 2 and "--only '*_seed-9' matches no member" in r.stderr
+    assert not (tmp_path / "none").exists()

@@ -44,11 +44,10 @@ from ..errors import IntrudemError, is_positive
 from ..plots.ensemble import drag_differences, paired_differences
 from ..report.verdicts import (CONVERGED, NO_DIFFERENCE, convergence_flags, shipped,
                                status_of, study_system)
-from ..config.sweep import MANIFEST, from_manifest
 from ..io.files import replacing
 from ..report.html import UNIT_SHOWN, number
 from .ensemble import Ensemble
-from .members import read_members
+from .members import pool
 
 KEY = "contact.kn"  # the study's level
 # the numbers by what users need them for: the table of docs/validation.md gives the
@@ -109,39 +108,11 @@ def gather(folders: list[Path]):
     unfinished in one folder but finished in another is not); names left out as
     duplicates of a seed already counted at their level; the levels planned, finished or
     not)."""
-    members, waiting, pooled, seen, planned = [], [], [], {}, set()
-    reference = None
-    unfinished = []  # (name, (k_n, seed) or None): waiting unless another folder ran it
-    for folder in map(Path, folders):
-        done, wait, _ = read_members(folder)
-        listed = {}
-        if (folder / MANIFEST).exists():
-            listed = {m.name: (m.config.law.kn, m.seed)
-                      for m in from_manifest(folder).members}
-            planned |= {kn for kn, _ in listed.values()}
-        unfinished += [(f"{folder.name}/{w}", listed.get(w)) for w in wait]
-        for m in done:
-            cfg = m.config
-            sig = signature(cfg)
-            if reference is None:
-                reference = (f"{folder.name}/{m.name}", sig)
-            elif sig != reference[1]:
-                key = next(k for k in sorted(set(sig) | set(reference[1]))
-                           if sig.get(k) != reference[1].get(k))
-                raise IntrudemError(
-                    f"{folder.name}/{m.name} differs from {reference[0]} in {key} "
-                    f"({sig.get(key)!r} against {reference[1].get(key)!r}); the study "
-                    "pools only members that differ in seed, threads and contact.kn")
-            kn = cfg.law.kn
-            if (kn, m.seed) in seen:
-                pooled.append(f"{folder.name}/{m.name} (as {seen[kn, m.seed]})")
-                continue
-            seen[kn, m.seed] = f"{folder.name}/{m.name}"
-            members.append(dataclasses.replace(m, values={KEY: kn}))
-            planned.add(kn)
-    waiting = [name for name, key in unfinished if key not in seen]
+    members, waiting, pooled, points = pool(
+        folders, lambda cfg, values: {KEY: cfg.law.kn}, signature,
+        "seed, threads and contact.kn")
     members.sort(key=lambda m: (m.values[KEY], m.seed))
-    return members, waiting, pooled, sorted(planned)
+    return members, waiting, pooled, sorted(p[KEY] for p in points)
 
 
 def _half(level: dict) -> float | None:

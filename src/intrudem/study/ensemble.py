@@ -17,6 +17,7 @@ import dataclasses
 import json
 import math
 import warnings
+from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,8 @@ import numpy as np
 
 from ..analysis.result import clean
 from ..errors import IntrudemError, as_number, check_positive, is_positive
-from .members import MemberData, read_members
+from ..config.sweep import MANIFEST, from_manifest
+from .members import MemberData, pool, read_members
 from ..analysis import binned
 from ..analysis.bins import HEIGHT_BIN
 from ..analysis.zones import ZONES
@@ -118,12 +120,23 @@ class Ensemble:
                                 f"{interval!r}")
         self.interval = interval
 
-    def compute(self, folder: Path) -> "EnsembleResult":
-        members, waiting, keys = read_members(folder)
+    def compute(self, folder: Path | list[Path], only: list[str] | None = None
+                ) -> "EnsembleResult":
+        """The ensemble of a sweep's folder, an archive or a folder of run folders; of
+        several (a list), pooled (`pooled_members`). only: shell-style patterns of the
+        members' names it keeps (finished or waiting); None: all."""
+        folders = [folder] if isinstance(folder, (str, Path)) else list(folder)
+        if len(folders) == 1:
+            members, waiting, keys = read_members(folders[0])
+        else:
+            members, waiting, keys = pooled_members(folders)
+        if only:
+            members, waiting = _select(members, waiting, only)
         if not members:
-            raise IntrudemError(f"{folder}: no finished member yet ({len(waiting)} "
-                                "waiting; a member counts once its report is written)")
-        return self.compute_members(members, waiting, keys, str(folder))
+            raise IntrudemError(f"{', '.join(map(str, folders))}: no finished member yet "
+                                f"({len(waiting)} waiting; a member counts once its "
+                                "report is written)")
+        return self.compute_members(members, waiting, keys, ", ".join(map(str, folders)))
 
     def compute_members(self, members: list[MemberData], waiting: list[str],
                         keys: list[str], source: str = "") -> "EnsembleResult":
@@ -217,6 +230,48 @@ class Ensemble:
                     out[s][p].reshape(-1)[j] = st[s]
         out["n"] = out["n"].astype(int)
         return out
+
+
+def _select(members, waiting, patterns):
+    """The members and waiting names whose name (without a folder in front) matches one
+    of `patterns`; IntrudemError for a pattern that matches none."""
+    def kept(name):
+        return any(fnmatchcase(name.rsplit("/", 1)[-1], p) for p in patterns)
+
+    names = [m.name for m in members] + list(waiting)
+    for p in patterns:
+        if not any(fnmatchcase(n.rsplit("/", 1)[-1], p) for n in names):
+            raise IntrudemError(f"--only {p!r} matches no member")
+    return [m for m in members if kept(m.name)], [w for w in waiting if kept(w)]
+
+
+def pooled_members(folders: list[Path]) -> tuple[list[MemberData], list[str], list[str]]:
+    """(finished members, names waiting, swept keys) of several folders as one ensemble:
+    sweeps or archives of the same keys run in pieces, or on other machines, with other
+    seeds (`pool`). Their configurations must agree apart from the seed, the threads and
+    the swept keys; a seed that two folders both ran at one point counts once. Members
+    are ordered by point (as first listed), then seed."""
+    swept = [(f, from_manifest(f).keys if (Path(f) / MANIFEST).exists() else [])
+             for f in map(Path, folders)]
+    keys = swept[0][1]
+    for f, k in swept[1:]:
+        if k != keys:
+            raise IntrudemError(f"{swept[0][0]} sweeps {', '.join(keys) or 'nothing'} and "
+                                f"{f} {', '.join(k) or 'nothing'}: pooled folders must "
+                                "sweep the same keys")
+
+    def signature(cfg) -> dict[str, Any]:
+        flat = cfg.flat()
+        for k in ("seed", "time.threads", *keys):
+            flat.pop(k, None)
+        return flat
+
+    members, waiting, _, points = pool(
+        folders, lambda cfg, values: {k: values.get(k) for k in keys}, signature,
+        ", ".join(["seed", "threads", *keys]))
+    order = [tuple(p.get(k) for k in keys) for p in points]
+    members.sort(key=lambda m: (order.index(tuple(m.values.get(k) for k in keys)), m.seed))
+    return members, waiting, keys
 
 
 @dataclasses.dataclass

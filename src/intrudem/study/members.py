@@ -96,3 +96,59 @@ def member_series(run_folder: Path):
         with h5py.File(bed, "r") as f:
             ts.attrs["bed_wall_time"] = float(f.attrs["wall_time"])
     return ts
+
+
+def pool(folders, point, signature, varies: str):
+    """The finished members of several folders (sweeps, archives, folders of run folders)
+    as one study. point(config, values) -> {key: value}: the member's point (its values
+    in the pooled study); signature(config) -> flat keys: what must agree between every
+    pair of pooled members (varies: what the signature leaves out, for the error). A
+    seed already counted at its point counts once (its runs are bit-identical); a name
+    already taken gets its folder's name in front. Returns (members, with values =
+    point; names waiting, those unfinished everywhere, once each; names left out as duplicates;
+    points listed by the manifests, finished or not)."""
+    members, pooled, seen, listed_points, unfinished = [], [], {}, [], []
+    reference, names = None, set()
+    for folder in map(Path, folders):
+        done, wait, _ = read_members(folder)
+        listed = {}
+        if (folder / MANIFEST).exists():
+            listed = {m.name: (_key(point(m.config, m.values)), m.seed)
+                      for m in from_manifest(folder).members}
+            for p, _ in listed.values():
+                if p not in listed_points:
+                    listed_points.append(p)
+        unfinished += [(f"{folder.name}/{w}", listed.get(w)) for w in wait]
+        for m in done:
+            sig = signature(m.config)
+            if reference is None:
+                reference = (f"{folder.name}/{m.name}", sig)
+            elif sig != reference[1]:
+                key = next(k for k in sorted(set(sig) | set(reference[1]))
+                           if sig.get(k) != reference[1].get(k))
+                raise IntrudemError(
+                    f"{folder.name}/{m.name} differs from {reference[0]} in {key} "
+                    f"({sig.get(key)!r} against {reference[1].get(key)!r}); members are "
+                    f"pooled only where they differ in {varies}")
+            values = point(m.config, m.values)
+            at = (_key(values), m.seed)
+            if at in seen:
+                pooled.append(f"{folder.name}/{m.name} (as {seen[at]})")
+                continue
+            seen[at] = f"{folder.name}/{m.name}"
+            if at[0] not in listed_points:
+                listed_points.append(at[0])
+            name = m.name if m.name not in names else f"{folder.name}/{m.name}"
+            names.add(name)
+            members.append(dataclasses.replace(m, name=name, values=values))
+    waiting, named = [], set()
+    for name, at in unfinished:  # once each, however many folders list it
+        if at not in seen and (at is None or at not in named):
+            waiting.append(name)
+            named.add(at)
+    return members, waiting, pooled, [dict(p) for p in listed_points]
+
+
+def _key(values: dict) -> tuple:
+    """A point's values as a hashable key (sorted (key, value) pairs)."""
+    return tuple(sorted(values.items()))
