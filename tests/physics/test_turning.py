@@ -127,3 +127,30 @@ def state(sim):
     return (sim.position.copy(), sim.velocity.copy(), sim.spin.copy(),
             sim.wall_load("intruder"), sim.wall_axis("intruder"),
             sim.wall_position("intruder"))
+
+
+def test_a_disk_turning_with_a_turning_line_winds_no_rolling_moment():
+    """The rolling spring against a sphero-line resists the disk's spin relative to the
+    line's: a disk resting on a plate that turns at omega, spinning at omega itself
+    (carried round, not rolling), keeps M_r = 0 (to rounding); a disk that does not spin
+    rolls at -omega relative to the plate and winds M_r = k_r omega dt per step (no
+    friction, so the rolling moment is the disk's only torque; limit out of reach)."""
+    omega, d, kr = 2.0, 2e-3, 1e-3
+    law = ContactLaw(kn=1e5, kt=5e4, restitution=0.5, mu=0.0, kr=kr, mu_roll=1.0)
+    moments = {}
+    for spin in (omega, 0.0):
+        plate = intruder(0.05, 0.05, length=0.020, thickness=0.002, name="plate")
+        # on the plate's top face above its pivot (its centre), overlapping by 1 um
+        disk = Particles([[0.05, 0.05 + 1e-3 + 0.5 * d - 1e-6]], [d], spin=[spin])
+        sim = Simulation(disk, [plate], law, dt_fraction=0.05, gravity=(0.0, 0.0))
+        sim.turn("plate", omega)
+        n = 10  # a few steps of a contact that lasts about 30
+        sim.run(n)
+        c = sim.contacts()
+        assert c.i.size == 1 and c.j[0] == -1  # still on the plate
+        moments[spin] = (float(c.rolling_moment[0]), n * sim.dt)
+    mr, t = moments[0.0]
+    # relative spin 0: rounding of the increments alone (the still-line rule gave k_r omega t)
+    assert abs(moments[omega][0]) < 1e-9 * kr * omega * t
+    # one increment a step; the moment spins the disk up a little meanwhile (0.1 %)
+    assert mr == pytest.approx(kr * omega * t, rel=2e-3)

@@ -489,15 +489,20 @@ def _disk_walls(p, fx, fy, tq, ri, cn, pos, vel, omega, walls, turning, wall_spi
         # (two lines: as one tuple, LLVM fuses the multiply-adds below otherwise)
         wvx = walls[w, W_VX]
         wvy = walls[w, W_VY]
+        mr_old = wall_mr[p, w]
         if turning:  # fixed for the call: the common loop never reads wall_spin
             om_w = wall_spin[w, SPIN_OMEGA]
             wvx -= om_w * (py - arm * ny - wall_spin[w, SPIN_PY])
             wvy += om_w * (px - arm * nx - wall_spin[w, SPIN_PX])
+            # the rolling spring resists the spin relative to the line's, om - om_w (a
+            # disk carried round without rolling winds none): its increment -k_r om dt
+            # in contact_law, plus the line's share here (the still lines' code as it was)
+            mr_old += kr * om_w * dt
         dvx = vx - wvx
         dvy = vy - wvy
         vn = dvx * nx + dvy * ny
         vt = dvy * nx - dvx * ny - arm * om
-        fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], wall_mr[p, w],
+        fn, ft, mr = contact_law(overlap, vn, vt, om, wall_ft[p, w], mr_old,
                                  kn, cn, kt, mu, kr, mu_roll, dt)
         wall_ft[p, w], wall_mr[p, w], wall_fn[p, w] = ft, mr, fn
         cfx, cfy = fn * nx - ft * ny, fn * ny + ft * nx
