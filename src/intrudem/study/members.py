@@ -105,8 +105,8 @@ def pool(folders, point, signature, varies: str):
     pair of pooled members (varies: what the signature leaves out, for the error). A
     seed already counted at its point counts once (its runs are bit-identical); a name
     already taken gets its folder's name in front. Returns (members, with values =
-    point; names waiting, those unfinished everywhere, once each; names left out as duplicates;
-    points listed by the manifests, finished or not)."""
+    point; names waiting, those unfinished everywhere, once each; names left out as
+    duplicates; the points, listed by the manifests or finished, in order)."""
     members, pooled, seen, listed_points, unfinished = [], [], {}, [], []
     reference, names = None, set()
     for folder in map(Path, folders):
