@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from intrudem.kernels.capillary import bridge_force, bridge_work, rupture_gap
+from intrudem.kernels.capillary import (bridge_force, bridge_work, contact_bridge_force,
+                                        rupture_gap)
 
 R1, R2 = 19.0e-6, 32.5e-6  # [m]
 R_STAR = 2 * R1 * R2 / (R1 + R2)
@@ -20,6 +21,16 @@ def test_force_at_contact_is_two_pi_r_gamma_cos_theta():
     for gap in (0.0, -1e-9):
         assert bridge_force(gap, R_STAR, VOLUME, GAMMA * math.cos(THETA)) == \
             pytest.approx(f0, rel=1e-12)
+
+
+def test_the_contact_force_without_the_gap_is_the_same_number():
+    """The kernels' shortcut for a bridge in contact gives bridge_force at gap 0 (and
+    below) bit for bit, over radii of six decades, volumes of twelve and tensions."""
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        r, v, g = 10.0 ** rng.uniform(-6, 0), 10.0 ** rng.uniform(-20, -8), rng.uniform(0, 1)
+        assert contact_bridge_force(r, g) == bridge_force(0.0, r, v, g)
+        assert contact_bridge_force(r, g) == bridge_force(-1e-6 * r, r, v, g)
 
 
 def test_gap_enters_only_through_s_sqrt_r_over_v():

@@ -27,6 +27,14 @@ def bridge_force(gap, r_star, volume, gamma_cos):
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
+def contact_bridge_force(r_star, gamma_cos):
+    """[N] bridge_force in contact (gap <= 0): 2 pi r_star gamma_cos, the same number bit
+    for bit (there the denominator is exactly 1), without the division, square root and
+    division that the gap costs; most of a bed's bridges are at contacts."""
+    return 2.0 * math.pi * r_star * gamma_cos
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=FMA)
 def rupture_gap(r_star, volume, theta):
     """[m] the gap at which the bridge breaks: (1 + theta / 2) (V*^(1/3) + V*^(2/3) / 10)
     r_star, V* = volume / r_star^3 (Willett et al. 2000, eq. 15; its first term is Lian

@@ -23,7 +23,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from .capillary import bridge_force, rupture_gap_cbrt
+from .capillary import bridge_force, contact_bridge_force, rupture_gap_cbrt
 from .contact import FMA, contact_law, spheroline_contact
 from .layout import (B_AVX, B_AVY, B_AX, B_AY, B_C, B_FREE_X, B_FREE_Y, B_FX, B_FY, B_K,
                      B_MASS, B_OX, B_OY, B_SUM_X, B_SUM_Y, B_VX, B_VY, B_X, B_Y,
@@ -125,7 +125,7 @@ def _pair_bridge(k, active, fx, fy, pos, radius, pair_i, pair_j, pair_wet, gc, v
     r_star = 2.0 * radius[i] * radius[j] / rsum
     if active:  # in contact: the bridge forms, or holds, with its force at contact
         pair_wet[k] = 1
-        fb = bridge_force(0.0, r_star, volume, gc) / dist
+        fb = contact_bridge_force(r_star, gc) / dist
     elif dist - rsum < rupture_gap_cbrt(r_star, cbrt_volume, theta):
         fb = bridge_force(dist - rsum, r_star, volume, gc) / dist
     else:  # ruptured: erased until the two touch again
@@ -535,7 +535,7 @@ def _disk_bridges(p, fx, fy, ri, pos, walls, wc_w, wstart, wc_buf, wall_wet, par
         gap = dist - (ri + walls[w, W_R])
         if gap < 0.0:  # in contact: the bridge forms, or holds, with its force at contact
             wall_wet[p, w] = 1
-            fb = bridge_force(0.0, 2.0 * ri, volume, gc)
+            fb = contact_bridge_force(2.0 * ri, gc)
         elif wall_wet[p, w] != 0 and gap < rupture_gap_cbrt(2.0 * ri, cbrt_volume, theta):
             fb = bridge_force(gap, 2.0 * ri, volume, gc)
         else:  # never touched, or ruptured: erased until the two touch again
