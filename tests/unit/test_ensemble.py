@@ -158,6 +158,9 @@ def test_folders_pooled_give_the_ensemble_of_one(tmp_path):
                  "--interval", "t")
     assert r.returncode == 0, r.stderr
     assert "1 of 1 members" in r.stdout  # b's seed 3 waits, but is not asked for
+    # one value of the swept key: no figure against it
+    assert (tmp_path / "ens" / "drag_force.png").is_file()
+    assert not list((tmp_path / "ens").glob("against_*.png"))
     r = intrudem("ensemble", a, "--out", tmp_path / "none", "--only", "*_seed-9")
     assert r.returncode == 2 and "--only '*_seed-9' matches no member" in r.stderr
     assert not (tmp_path / "none").exists()

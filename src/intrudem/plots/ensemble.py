@@ -186,8 +186,9 @@ def draw(result, out: Path) -> list[Path]:
     paths = drag_force(result, out / "drag_force")[:1]
     paths += height_curves(result, out / "height_curves")[:1]
     paths += members(result, out / "members")[:1]
-    for key in result.keys:
-        paths += against(result, key, out / f"against_{key.replace('.', '_')}")[:1]
+    for key in result.keys:  # a key at one value (an ensemble of one point): no axis
+        if len(set(result.dataset[key].values.tolist())) > 1:
+            paths += against(result, key, out / f"against_{key.replace('.', '_')}")[:1]
     return paths
 
 
