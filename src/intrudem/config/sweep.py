@@ -71,13 +71,9 @@ class Sweep:
         none, naming the members."""
         if not patterns:
             return self
-        from fnmatch import fnmatchcase
-
-        for p in patterns:
-            if not any(fnmatchcase(m.name, p) for m in self.members):
-                raise IntrudemError(f"--only {p!r} matches no member of {self.source} "
-                                    f"(members: {', '.join(m.name for m in self.members)})")
-        kept = [m for m in self.members if any(fnmatchcase(m.name, p) for p in patterns)]
+        names = [m.name for m in self.members]
+        keep = matching(names, patterns, f" of {self.source} (members: {', '.join(names)})")
+        kept = [m for m, k in zip(self.members, keep) if k]
         return Sweep(self.source, self.keys, self.seeds, self.mode, kept, self.base)
 
     def manifest(self) -> dict[str, Any]:
@@ -91,6 +87,18 @@ class Sweep:
 
 
 # ---------------------------------------------------------------- the sweep file
+def matching(names: list[str], patterns: list[str], where: str = "") -> list[bool]:
+    """For each of `names`, whether it matches one of the shell-style `patterns` (the
+    `--only` of sweep, archive and ensemble); IntrudemError for a pattern that matches
+    none ("--only P matches no member" + where)."""
+    from fnmatch import fnmatchcase
+
+    for p in patterns:
+        if not any(fnmatchcase(n, p) for n in names):
+            raise IntrudemError(f"--only {p!r} matches no member{where}")
+    return [any(fnmatchcase(n, p) for p in patterns) for n in names]
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; every member's configuration is validated too.
     IntrudemError with one line on any problem."""

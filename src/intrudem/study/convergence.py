@@ -47,7 +47,7 @@ from ..report.verdicts import (CONVERGED, NO_DIFFERENCE, convergence_flags, ship
 from ..io.files import replacing
 from ..report.html import UNIT_SHOWN, number
 from .ensemble import Ensemble
-from .members import pool
+from .members import pool, signature as flat_signature
 
 KEY = "contact.kn"  # the study's level
 # the numbers by what users need them for: the table of docs/validation.md gives the
@@ -125,9 +125,7 @@ def signature(cfg) -> dict[str, Any]:
     """The configuration as flat keys, without what the study varies or ignores: seed,
     time.threads, contact.kn; the filling's k_n as the one used (a plain filling at
     3e6 N/m and a soft one at 3e6 N/m are the same bed)."""
-    flat = cfg.flat()
-    for k in ("seed", "time.threads", KEY):
-        flat.pop(k, None)
+    flat = flat_signature(cfg, (KEY,))
     flat["preparation.fill_kn"] = cfg.fill_law.kn
     return flat
 

@@ -17,7 +17,6 @@ import dataclasses
 import json
 import math
 import warnings
-from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +24,8 @@ import numpy as np
 
 from ..analysis.result import clean
 from ..errors import IntrudemError, as_number, check_positive, is_positive
-from ..config.sweep import MANIFEST, from_manifest
-from .members import MemberData, pool, read_members
+from ..config.sweep import MANIFEST, from_manifest, matching
+from .members import MemberData, pool, read_members, signature
 from ..analysis import binned
 from ..analysis.bins import HEIGHT_BIN
 from ..analysis.zones import ZONES
@@ -234,15 +233,11 @@ class Ensemble:
 
 def _select(members, waiting, patterns):
     """The members and waiting names whose name (without a folder in front) matches one
-    of `patterns`; IntrudemError for a pattern that matches none."""
-    def kept(name):
-        return any(fnmatchcase(name.rsplit("/", 1)[-1], p) for p in patterns)
-
+    of `patterns` (`matching`, which refuses a pattern that matches none)."""
     names = [m.name for m in members] + list(waiting)
-    for p in patterns:
-        if not any(fnmatchcase(n.rsplit("/", 1)[-1], p) for n in names):
-            raise IntrudemError(f"--only {p!r} matches no member")
-    return [m for m in members if kept(m.name)], [w for w in waiting if kept(w)]
+    keep = matching([n.rsplit("/", 1)[-1] for n in names], patterns)
+    return ([m for m, k in zip(members, keep) if k],
+            [w for w, k in zip(waiting, keep[len(members):]) if k])
 
 
 def pooled_members(folders: list[Path]) -> tuple[list[MemberData], list[str], list[str]]:
@@ -260,15 +255,9 @@ def pooled_members(folders: list[Path]) -> tuple[list[MemberData], list[str], li
                                 f"{f} {', '.join(k) or 'nothing'}: pooled folders must "
                                 "sweep the same keys")
 
-    def signature(cfg) -> dict[str, Any]:
-        flat = cfg.flat()
-        for k in ("seed", "time.threads", *keys):
-            flat.pop(k, None)
-        return flat
-
     members, waiting, _, points = pool(
-        folders, lambda cfg, values: {k: values.get(k) for k in keys}, signature,
-        ", ".join(["seed", "threads", *keys]))
+        folders, lambda cfg, values: {k: values.get(k) for k in keys},
+        lambda cfg: signature(cfg, keys), ", ".join(["seed", "threads", *keys]))
     order = [tuple(p.get(k) for k in keys) for p in points]
     members.sort(key=lambda m: (order.index(tuple(m.values.get(k) for k in keys)), m.seed))
     return members, waiting, keys

@@ -98,10 +98,19 @@ def member_series(run_folder: Path):
     return ts
 
 
-def pool(folders, point, signature, varies: str):
+def signature(cfg, varied=()) -> dict[str, Any]:
+    """The configuration as flat keys without what pooled members may differ in: the
+    seed, the threads and the `varied` keys (a study's swept keys)."""
+    flat = cfg.flat()
+    for k in ("seed", "time.threads", *varied):
+        flat.pop(k, None)
+    return flat
+
+
+def pool(folders, point, signature_of, varies: str):
     """The finished members of several folders (sweeps, archives, folders of run folders)
     as one study. point(config, values) -> {key: value}: the member's point (its values
-    in the pooled study); signature(config) -> flat keys: what must agree between every
+    in the pooled study); signature_of(config) -> flat keys: what must agree between every
     pair of pooled members (varies: what the signature leaves out, for the error). A
     seed already counted at its point counts once (its runs are bit-identical); a name
     already taken gets its folder's name in front. Returns (members, with values =
@@ -120,7 +129,7 @@ def pool(folders, point, signature, varies: str):
                     listed_points.append(p)
         unfinished += [(f"{folder.name}/{w}", listed.get(w)) for w in wait]
         for m in done:
-            sig = signature(m.config)
+            sig = signature_of(m.config)
             if reference is None:
                 reference = (f"{folder.name}/{m.name}", sig)
             elif sig != reference[1]:
