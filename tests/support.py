@@ -87,27 +87,33 @@ def intrudem_process(*args, **kw):
 
 
 def intrudem_here(*args):
-    """Run the `intrudem` command in this process (CliRunner), the signal handlers it
-    sets restored after."""
+    """Run the `intrudem` command in this process (the console entry point, `main`, with
+    stdout and stderr captured), the signal handlers it sets restored after."""
+    import contextlib
+    import io
     import signal
     import traceback
 
-    from typer.testing import CliRunner
-
-    from intrudem.cli import app
+    from intrudem.cli import main
 
     argv = [str(a) for a in args]
     handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    out, err = io.StringIO(), io.StringIO()
     try:
-        r = CliRunner().invoke(app, argv)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv)
+            except SystemExit as exit_:
+                code = exit_.code if isinstance(exit_.code, int) else 1
+            except Exception as exc:  # escaped the app: printed as a process would
+                code = 1
+                print("Traceback (most recent call last):\n"
+                      + "".join(traceback.format_exception(exc)), file=sys.stderr)
     finally:
         for s, h in handlers.items():
             signal.signal(s, h)
-    stderr = r.stderr
-    if r.exception is not None and not isinstance(r.exception, SystemExit):
-        stderr += "Traceback (most recent call last):\n" + "".join(
-            traceback.format_exception(r.exception))
-    return subprocess.CompletedProcess(["intrudem", *argv], r.exit_code, r.stdout, stderr)
+    return subprocess.CompletedProcess(["intrudem", *argv], code, out.getvalue(),
+                                       err.getvalue())
 
 
 def assert_identical(a, b):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import math
 import signal
 import sys
 from pathlib import Path
@@ -57,21 +58,38 @@ def _one_line_errors():
         _fail(f"{where}{err.strerror or err}")
     except KeyboardInterrupt as err:  # errors.Interrupted says what was lost
         _fail(str(err) or "interrupted", 130)
+    except MemoryError:  # numpy's request for one array larger than the machine's memory
+        _fail("not enough memory for the arrays these options ask for (a finer grid, a "
+              "larger domain or image than the machine holds)")
+
+
+def _finite_options(kwargs: dict):
+    """Every number option is a length, a time, a speed or a count of the study: nan and
+    inf, which the parser takes as floats, are refused naming the option."""
+    for name, value in kwargs.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise IntrudemError(f"--{name.replace('_', '-')} must be a finite number, got "
+                                f"{value}")
 
 
 def _command(group: typer.Typer, name: str | None = None, *,
-             out: Literal["file", "folder"] | None = None) -> Callable:
+             out: Literal["netcdf", "folder"] | None = None) -> Callable:
     """Register a command of `group` whose errors `_one_line_errors` reports. out: the
-    command writes its `out` argument, a file or a folder, which is checked to be
-    writable before any computation."""
+    command writes its `out` argument, a NetCDF file or a folder, which is checked to be
+    writable before any computation (and, a file, to be NetCDF if it exists)."""
     def register(fn):
         @functools.wraps(fn)  # typer reads the options from fn's signature
         def command(*args, **kwargs):
             with _one_line_errors():
+                _finite_options(kwargs)
                 if out is not None and kwargs.get("out") is not None:
                     from .io.files import check_writable
 
                     check_writable(kwargs["out"], folder=out == "folder")
+                    if out == "netcdf":
+                        from .io.netcdf import check_replaceable
+
+                        check_replaceable(kwargs["out"])
                 return fn(*args, **kwargs)
         return group.command(name)(command)
     return register
@@ -115,9 +133,10 @@ def _numbers(option: str, text: str | None, count: int | None, what: str, kind=f
         values = tuple(kind(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if not values or (count is not None and len(values) != count):
-        raise IntrudemError(f"{option} {text!r}: give {count or 'comma-separated'} numbers "
-                            f"{what}")
+    if (not values or (count is not None and len(values) != count)
+            or not all(math.isfinite(v) for v in values)):
+        raise IntrudemError(f"{option} {text!r}: give {count or 'comma-separated'} finite "
+                            f"numbers {what}")
     return values
 
 
@@ -268,7 +287,7 @@ def export_vtk_cmd(run: Path = typer.Argument(..., help="a run folder or its run
     typer.echo(f"wrote {len(paths)} files to {target} (open the .pvd files in ParaView)")
 
 
-@_command(app, "cg", out="file")
+@_command(app, "cg", out="netcdf")
 def cg_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"),
            out: Path = typer.Option(..., "--out", help="NetCDF file to write (.nc)"),
            frames: Optional[str] = typer.Option(None, help="frames: 0:10:2 or 0,5,9; "
@@ -349,7 +368,7 @@ def render_cmd(run: Path = typer.Argument(..., help="a run folder or its run.h5"
               f"{meta['dt']:.4g} s, {meta['scale']:.1f} px/m)")
 
 
-@_command(app, "piv", out="file")
+@_command(app, "piv", out="netcdf")
 def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP images"),
             out: Path = typer.Option(..., "--out", help="NetCDF file to write (.nc)"),
             dt: Optional[float] = typer.Option(None, help="time between images [s]; "
@@ -382,7 +401,8 @@ def piv_cmd(images: Path = typer.Argument(..., help="folder of PNG/TIFF/BMP imag
                 None, help="reference speed of v* [m/s]; default |camera velocity|"),
             s2n: float = typer.Option(1.05, help="signal-to-noise threshold (peak/mean)"),
             median: float = typer.Option(2.0, help="normalised median test threshold"),
-            workers: Optional[int] = typer.Option(None, help="processes; default all cores"),
+            workers: Optional[int] = typer.Option(None, min=1,
+                                                  help="processes; default all cores"),
             use_camera_file: bool = typer.Option(True, "--camera-file/--no-camera-file",
                                                  help="take defaults from camera.json")):
     """Velocity fields of an image sequence by PIV (OpenPIV), one per image pair."""
@@ -451,10 +471,11 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     """Compare PIV with coarse graining: metrics.json, speed maps and their difference."""
     from .io.netcdf import read_netcdf
     from .io.runfile import open_run
-    from .piv.compare import (Comparison, fields_for_piv, pair_quality, phases_of_run,
-                              source_run, write_comparison)
+    from .piv.compare import (Comparison, check_fields, fields_for_piv, pair_quality,
+                              phases_of_run, source_run, write_comparison)
 
     a = read_netcdf(piv)
+    check_fields(a, piv, "piv")
     cmp = Comparison(_numbers("--thresholds", thresholds, 2, "low,high"), spacing)
     if cg is not None and (velocity is not None or w is not None):
         _fail("--velocity and --w apply when compare coarse-grains the run itself: give "
@@ -468,6 +489,8 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
     with open_run(run) if run is not None else contextlib.nullcontext() as whole:
         b = fields_for_piv(a, whole, velocity or "pair", w=w) if cg is None \
             else read_netcdf(cg)
+        if cg is not None:
+            check_fields(b, cg, "cg")
         phase_of = phases_of_run(whole) if whole is not None else None
         metrics, common = cmp.compute(a, b, phase_of)
         if whole is not None and "source_frames" in a.attrs:  # against PIV's limits
@@ -484,9 +507,10 @@ def compare_cmd(piv: Path = typer.Argument(..., help="PIV fields (.nc from intru
                "or intrudem cg --velocity pair, compares like for like)"))
     if quality is not None:
         moved = quality["per_pair"]["rearrangement [px]"]
+        px = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731 (None: no finite pair)
         typer.echo(f"beads' rearrangement between images: median "
-                   f"{quality['median rearrangement [px]']:.2f} px"
-                   + "".join(f", {p} {m['median rearrangement [px]']:.2f}"
+                   f"{px(quality['median rearrangement [px]'])} px"
+                   + "".join(f", {p} {px(m['median rearrangement [px]'])}"
                              for p, m in quality.get("by_phase", {}).items() if m["pairs"])
                    + f"; {quality['pairs_beyond_rearrangement_limit']} of {len(moved)} "
                    f"pairs beyond the {quality['rearrangement_limit [px]']:g} px within "
@@ -518,9 +542,11 @@ def sweep_cmd(sweep_file: Optional[Path] = typer.Argument(
               scheduler: Optional[str] = typer.Option(
                   None, help="address of a running Dask scheduler (tcp://host:8786); "
                   "default a local cluster"),
-              workers: Optional[int] = typer.Option(None, help="local worker processes; "
-                                                    "default cores / threads-per-run"),
-              threads_per_run: int = typer.Option(1, help="numba threads of each run"),
+              workers: Optional[int] = typer.Option(None, min=1, help="local worker "
+                                                    "processes; default cores / "
+                                                    "threads-per-run"),
+              threads_per_run: int = typer.Option(1, min=1,
+                                                  help="numba threads of each run"),
               report: bool = typer.Option(True, "--report/--no-report",
                                           help="write each member's report (needed by "
                                           "intrudem ensemble)"),
@@ -822,9 +848,28 @@ def version():
     typer.echo(__version__)
 
 
-def main():  # pragma: no cover
-    app()
+def main(argv: list[str] | None = None) -> int:
+    """The console command: `app`, with the parser's usage errors (unknown command or
+    option, missing argument, invalid value) as one line too, status 2."""
+    try:
+        status = app(args=argv, prog_name="intrudem", standalone_mode=False)
+    except typer.Abort:  # Ctrl-C while the arguments are parsed
+        typer.echo("error: interrupted", err=True)
+        return 130
+    except Exception as err:
+        # click's UsageError and its kin: typer releases vendor click under their own
+        # module, so the kind is told by what the error carries, not by its class
+        if not (hasattr(err, "ctx") and hasattr(err, "format_message")
+                and isinstance(getattr(err, "exit_code", None), int)):
+            raise
+        if type(err).__name__ == "NoArgsIsHelpError":  # a bare group: its help
+            typer.echo(err.format_message(), err=True)
+        else:
+            hint = f" (see '{err.ctx.command_path} --help')" if err.ctx is not None else ""
+            typer.echo(f"error: {err.format_message()}{hint}", err=True)
+        return err.exit_code
+    return status if isinstance(status, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(app())
+    sys.exit(main())

@@ -42,6 +42,18 @@ def check_range(name: str, value, low: float = 0.0, high: float = math.inf,
     return number
 
 
+GRID_POINTS = 10**8  # 0.8 GB a float64 field: beyond it a request is a mistyped option
+
+
+def check_grid(name: str, points: float, hint: str) -> None:
+    """IntrudemError when a grid, image or binning `name` would hold more than
+    GRID_POINTS points (`points` a float: inf and NaN are refused too); `hint` says which
+    option to change."""
+    if not points <= GRID_POINTS:
+        raise IntrudemError(f"{name} would hold {points:.3g} points (at most "
+                            f"{GRID_POINTS:.0e}): {hint}")
+
+
 def is_positive(value) -> bool:
     """True for a finite real number > 0; False for anything else (None, NaN, a bool,
     a string)."""

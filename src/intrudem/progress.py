@@ -74,7 +74,8 @@ class Reporter:
     """update(done, total, info): `done` of `total` units of work (total None: unknown);
     info is the text shown (simulated time, H, drag force ...). Steps per second and the
     ETA are added from the calls' timing. Plain lines come every `every` seconds
-    (INTRUDEM_PROGRESS_EVERY overrides)."""
+    (INTRUDEM_PROGRESS_EVERY overrides). The title appears with the first report, so
+    that a command refused before its work prints its error line alone."""
 
     def __init__(self, title: str, every: float = 10.0):
         self.console = Console(stderr=True)
@@ -85,16 +86,23 @@ class Reporter:
         self.step0 = None
         self.done0 = None
         self.title = title
+        self.started = False
+
+    def _start(self):
+        if self.started:
+            return
+        self.started = True
         if self.live:
             self.bar = RichProgress(TextColumn("[bold]{task.description}"), BarColumn(),
                                 TaskProgressColumn(), TextColumn("{task.fields[info]}"),
                                 TimeRemainingColumn(), console=self.console)
-            self.task = self.bar.add_task(title, total=None, info="")
+            self.task = self.bar.add_task(self.title, total=None, info="")
             self.bar.start()
         else:
-            self.console.print(f"{title}", highlight=False)
+            self.console.print(self.title, highlight=False, soft_wrap=True)
 
     def update(self, done: float, total: float | None, info: str, step: int | None = None):
+        self._start()
         now = time.monotonic()
         if step is not None:
             if self.step0 is None:
@@ -120,10 +128,13 @@ class Reporter:
 
     def warn(self, message: str):
         """A line 'warning: message' (above the live bar in a terminal)."""
+        self._start()
         self.console.print(f"warning: {message}", highlight=False, soft_wrap=True)
 
     def close(self, message: str = ""):
-        if self.live:
+        if message:
+            self._start()
+        if self.live and self.started:
             self.bar.stop()
         if message:
             self.console.print(message, highlight=False)

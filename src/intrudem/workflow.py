@@ -151,23 +151,31 @@ def resume_run(run_dir: Path, progress: Progress | None = None,
 
 
 def _check_new(cfg: Config, out: Path, bed: Path | None):
-    """Refuse `out` when it is a file or holds a run, a bed that is unreadable or was
-    prepared otherwise, and what a new run may not have (config.checks.check_new_run);
-    then create the folder."""
+    """Refuse `out` when it is a file or holds a run, a bed (given, or already in `out`)
+    that is unreadable or was prepared otherwise, a given bed beside another in `out`,
+    and what a new run may not have (config.checks.check_new_run); then create the
+    folder."""
     check_new_run(cfg)
     if out.exists() and not out.is_dir():
         raise IntrudemError(f"{out} exists and is not a folder")
     if is_run_folder(out):
         raise IntrudemError(f"{out} already holds a run; continue it with 'intrudem resume "
                             f"{out}' or choose another --out")
+    # checked before anything is written: a refused run leaves the folder as it was
+    there = out / "bed.h5"  # a bed already in the folder is the one the run starts from
     if bed is not None:
         Bed(bed).check_compatible(cfg)
+        if there.exists() and not there.samefile(bed):
+            raise IntrudemError(f"{there} exists: give no --bed to start from it, or "
+                                f"choose another --out")
+    elif there.exists():
+        Bed(there).check_compatible(cfg)
     out.mkdir(parents=True, exist_ok=True)
 
 
 def _fill_folder(cfg: Config, out: Path, bed: Path | None):
     (out / "config.toml").write_text(cfg.to_toml())
-    if bed is not None:  # a copy, so that the run folder is self-contained
+    if bed is not None and not (out / "bed.h5").exists():  # self-contained: a copy
         copy_atomic(bed, out / "bed.h5")
 
 

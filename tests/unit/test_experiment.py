@@ -181,6 +181,20 @@ def camera_folder(tmp_path, shifts, camera, **kw):
     return tmp_path
 
 
+@pytest.mark.parametrize("dropped, words", [
+    ([3, 3], "want distinct indices >= 1"),
+    ([0], "want distinct indices >= 1"),
+    ([3, 50], r"camera.dropped lists \[50\], after the last image \(index 4\)"),
+])
+def test_dropped_images_must_be_gaps_of_the_sequence(tmp_path, dropped, words):
+    """The images lost are gaps inside the numbering: listed twice, the first image, or
+    past the last one, the list is refused (not counted as images lost)."""
+    root = camera_folder(tmp_path, [0.0, 1.0, 2.0, 3.0, 4.0], {"dropped": dropped})
+    (root / "images" / "img_003.png").unlink()
+    with pytest.raises(IntrudemError, match=words):
+        open_experiment(root)
+
+
 def test_rigid_motion_gives_the_known_v_star(tmp_path):
     """Beads moving up rigidly 2 px per image under a fixed camera: v_y = 2 px / (scale x
     0.05 s) = 0.02 m/s, v* = v / V = 16.7 at every valid vector, to 2 %; a dropped image

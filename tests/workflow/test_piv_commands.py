@@ -153,8 +153,8 @@ def test_compare_and_render_command_errors(tmp_path):
     bare = tmp_path / "bare.nc"  # PIV fields that do not say which run they show
     zero = (("time", "y", "x"), np.zeros((2, 3, 3)))
     write_netcdf(xr.Dataset({"velocity_x": zero, "velocity_y": zero},
-                            coords={"time": [0.0, 1.0], "y": [0, 1, 2], "x": [0, 1, 2]}),
-                 bare)
+                            coords={"time": [0.0, 1.0], "y": [0, 1, 2], "x": [0, 1, 2]},
+                            attrs={"windows_px": [32]}), bare)
     for args, message in ((["compare", junk, junk], "not a NetCDF field file"),
                           (["compare", tmp_path / "none.nc", junk], "no such file"),
                           (["compare", bare], "do not name the run frames"),

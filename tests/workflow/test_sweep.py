@@ -192,7 +192,7 @@ BAD = [
     ('mode = "zip"\n"pulloff.velocity" = [0.01, 0.02]\n"intruder.length" = [0.01]',
      "needs lists of one length"),
     ('seed = [1, 2]', "sweep beds with seeds = N"),
-    ('seeds = 0', "seeds = 0: give at least 1"),
+    ('seeds = 0', "seeds = 0: give 1 to 10000 beds"),
     ('mode = "grid"', "mode = 'grid'"),
 ]
 

@@ -4,6 +4,7 @@ the time step's stability, the recording's intervals. Each raises ValueError (or
 IntrudemError) with one line that names the key and says how to fix it."""
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 from ..engine.state import check_time_step
@@ -127,6 +128,17 @@ def check_bursts(cfg: "Config") -> None:
         raise ValueError(f"recording.burst_interval = {rec.burst_interval:g} s is "
                          f"shorter than recording.interval = {rec.interval:g} s; "
                          "burst frames are taken at samples")
+    sample_travel = abs(cfg.pulloff.velocity) * rec.interval
+    if rec.burst_every is not None and not rec.burst_every >= sample_travel:
+        # closer bursts would start at the same sample
+        raise ValueError(f"recording.burst_every = {rec.burst_every:g} m is shorter than "
+                         f"the travel between two samples, {sample_travel:g} m")
+    if rec.burst_heights is not None:
+        h0, sign = cfg.intruder_start_height, math.copysign(1.0, cfg.pulloff.velocity)
+        behind = [h for h in rec.burst_heights if not (h - h0) * sign >= 0]
+        if behind:
+            raise ValueError(f"recording.burst_heights {behind} lie behind the intruder's "
+                             f"start H = {h0:.4g} m")
     if rec.burst_duration < rec.burst_interval:
         raise ValueError(f"recording.burst_duration = {rec.burst_duration:g} s is "
                          f"shorter than recording.burst_interval = "

@@ -268,6 +268,12 @@ class Capillary(_Section):
     def _one(self):
         if self.bond_number is not None and self.surface_tension is not None:
             raise ValueError("give bond_number or surface_tension, not both")
+        # set away from their defaults, on a bed that stays dry: a forgotten Bo, surely
+        unused = [k for k in ("contact_angle", "volume", "wetting")
+                  if getattr(self, k) != type(self).model_fields[k].default]
+        if self.bond_number is None and self.surface_tension is None and unused:
+            raise ValueError(f"{', '.join(unused)} given for a dry bed: give bond_number "
+                             "or surface_tension too (or leave them out)")
         return self
 
 
@@ -441,13 +447,15 @@ class Config(_Section):
 
 
 def flatten(table: dict, prefix: str = "") -> dict[str, Any]:
-    """{'a': {'b': 1}} -> {'a.b': 1}."""
+    """{'a': {'b': 1}} -> {'a.b': 1}; IntrudemError for a key given twice ('a.b' and
+    [a] b), which would otherwise drop one of its values."""
     out = {}
     for k, v in table.items():
-        if isinstance(v, dict):
-            out.update(flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
+        inner = flatten(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v}
+        for key in inner.keys() & out.keys():
+            raise IntrudemError(f"'{key}' is given twice (as a dotted key and in its "
+                                "section): keep one")
+        out.update(inner)
     return out
 
 

@@ -28,6 +28,7 @@ from ..version import __version__, git_commit
 
 MANIFEST = "sweep.json"  # DIR/sweep.json: the sweep's members, written at its start
 BEDS = "beds"  # DIR/beds/NAME.h5: the beds shared by members
+MAX_SEEDS = 10_000  # beds of one sweep: far beyond what a study runs, short of a typo's 1e12
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,10 @@ def _expand(source: str, base: str, start: Config, table: dict[str, Any]) -> Swe
     if mode not in ("product", "zip"):
         raise IntrudemError(f"{source}: [sweep] mode = {mode!r}: give \"product\" or "
                             "\"zip\"")
-    swept = flatten(table)  # {'pulloff': {'velocity': ..}} and {'pulloff.velocity': ..} alike
+    try:  # {'pulloff': {'velocity': ..}} and {'pulloff.velocity': ..} alike
+        swept = flatten(table)
+    except IntrudemError as err:
+        raise IntrudemError(f"{source}: [sweep] {err}") from None
     fields = flatten(start.model_dump(mode="json"))
     for key, values in swept.items():
         if key == "seed":
@@ -176,12 +180,16 @@ def _seeds(source: str, seeds: Any, first: int) -> list[int]:
         raise IntrudemError(f"{source}: [sweep] seeds: give a number of beds or a list of "
                             "seeds")
     if isinstance(seeds, int):
-        if seeds < 1:
-            raise IntrudemError(f"{source}: [sweep] seeds = {seeds}: give at least 1")
+        if not 1 <= seeds <= MAX_SEEDS:
+            raise IntrudemError(f"{source}: [sweep] seeds = {seeds}: give 1 to "
+                                f"{MAX_SEEDS} beds")
         return list(range(first, first + seeds))
     if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
                             for s in seeds):
         raise IntrudemError(f"{source}: [sweep] seeds: give non-negative integers")
+    if len(seeds) > MAX_SEEDS:
+        raise IntrudemError(f"{source}: [sweep] seeds: at most {MAX_SEEDS} beds, got "
+                            f"{len(seeds)}")
     if len(set(seeds)) != len(seeds):
         raise IntrudemError(f"{source}: [sweep] seeds: a seed appears twice")
     return list(seeds)

@@ -49,6 +49,10 @@ def numbered_images(folder, dropped=()) -> tuple[list[Path], np.ndarray]:
                             f"({', '.join(sorted(a + '*' + b for a, b in stems))}); keep one")
     first = numbered[0][0]
     index = np.array([n - first for n, *_ in numbered])
+    beyond = sorted(k for k in dropped if k > index[-1])
+    if beyond:
+        raise IntrudemError(f"{folder}: camera.dropped lists {beyond}, after the last image "
+                            f"(index {int(index[-1])})")
     expected = [k for k in range(int(index[-1]) + 1) if k not in set(dropped)]
     if index.tolist() != expected:
         k = next((n for n, (a, b) in enumerate(zip(index, expected)) if a != b),

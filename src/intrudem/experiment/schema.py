@@ -95,6 +95,10 @@ class CameraSection(_Section):
             if box is not None and not (box[0] < box[1] and box[2] < box[3]):
                 raise ValueError(f"{name}: want column0 < column1 and row0 < row1, "
                                  f"got {list(box)}")
+        # the index counts from the first image kept, so 0 was not lost
+        if len(set(self.dropped)) != len(self.dropped) or any(k < 1 for k in self.dropped):
+            raise ValueError(f"dropped: want distinct indices >= 1 (0 is the first image), "
+                             f"got {self.dropped}")
         return self
 
 

@@ -20,7 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from ..engine.bodies import rotation
-from ..errors import IntrudemError, check_positive
+from ..errors import IntrudemError, check_grid, check_positive
 from ..kernels.cg import gaussian_norm, spread
 from ..engine.state import Contacts
 
@@ -65,6 +65,12 @@ class CoarseGraining:
         if frame not in ("lab", "intruder", "body"):
             raise IntrudemError(f"coarse graining: frame must be 'lab', 'intruder' or "
                                 f"'body', got {frame!r}")
+        check_grid("coarse graining: the grid",
+                   ((x1 - x0) / self.dx + 1) * ((y1 - y0) / self.dx + 1),
+                   "a larger dx or a smaller domain")
+        if self.w > max(x1 - x0, y1 - y0):  # the kernel would spread every grain thinly
+            raise IntrudemError(f"coarse graining: the kernel width w = {self.w:g} m is "
+                                f"larger than the domain ({x1 - x0:g} x {y1 - y0:g} m)")
         self.frame = frame
         self.domain = (x0, x1, y0, y1)
         self.x = x0 + self.dx * np.arange(int(math.floor((x1 - x0) / self.dx + 1e-9)) + 1)

@@ -41,6 +41,34 @@ def write_netcdf(ds, path) -> None:
         ds.to_netcdf(tmp, engine="h5netcdf", encoding=encoding)
 
 
+def is_netcdf(path) -> bool:
+    """True when the file `path` is NetCDF: NetCDF3 ('CDF' first), or NetCDF4 (HDF5 with
+    the root attribute _NCProperties that netCDF4 and h5netcdf write, which run and bed
+    files, HDF5 too, do not carry)."""
+    import h5py
+
+    with open(path, "rb") as fh:
+        magic = fh.read(8)
+    if magic[:3] == b"CDF":
+        return True
+    if magic != b"\x89HDF\r\n\x1a\n":
+        return False
+    try:
+        with h5py.File(path, "r") as f:
+            return "_NCProperties" in f.attrs
+    except OSError:
+        return False
+
+
+def check_replaceable(path) -> None:
+    """An existing `path` may be replaced by a field file only when it is one (NetCDF):
+    a run file, a configuration or an image given as --out by mistake stays as it is."""
+    path = Path(path)
+    if path.is_file() and not is_netcdf(path):
+        raise IntrudemError(f"{path} exists and is not a NetCDF file: not replaced (remove "
+                            f"it or choose another --out)")
+
+
 def read_netcdf(path):
     """A field Dataset from a NetCDF file (coarse-grained or PIV; NetCDF4, or NetCDF3 of
     older versions), loaded into memory."""

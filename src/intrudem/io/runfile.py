@@ -466,8 +466,14 @@ class Run:
                            np.full(b - a, np.nan)) for name in CONTACT_FIELDS}
             contacts = Contacts(**cols, wall_names=list(self.wall_names))
             walls = fr["walls"][k] if "walls" in fr else None
+            position = fr["position"][k]
+            n, i, j = len(position), np.asarray(contacts.i), np.asarray(contacts.j)
+            # a damaged file's members would index past the disks (j < 0: sphero-line -1 - j)
+            if len(i) and (i.min() < 0 or i.max() >= n or j.max() >= n
+                           or j.min() < -len(self.wall_names)):
+                raise ValueError("contact members out of range")
             return Frame(float(fr["time"][k]), int(fr["step"][k]),
-                         float(fr["intruder_height"][k]), fr["position"][k],
+                         float(fr["intruder_height"][k]), position,
                          fr["velocity"][k], fr["spin"][k], contacts, walls)
         except (KeyError, OSError, ValueError, IndexError) as err:
             raise IntrudemError(f"{self.path}: frame {k} is unreadable ({err})") from None

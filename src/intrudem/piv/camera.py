@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import IntrudemError, check_positive
+from ..errors import IntrudemError, check_grid, check_positive, check_range
 from ..io.files import replacing
 from ..kernels.render import draw_beads
 from .process import box_mask, image_shape
@@ -45,6 +45,8 @@ class Camera:
         width, height = (int(v) for v in size)
         if width < 16 or height < 16:
             raise IntrudemError(f"camera: image size {width} x {height} px is too small")
+        check_grid(f"camera: an image of {width} x {height} px", float(width) * height,
+                   "a smaller --size")
         if not (0 <= noise < 1):
             raise IntrudemError(f"camera: noise must be in [0, 1), got {noise}")
         self.scale, self.width, self.height = float(scale), width, height
@@ -148,13 +150,15 @@ def render_run(run, out_dir: Path, *, frames=None, px_per_d: float = PX_PER_D,
                             "spaced ones with --frames"
                             + (", or one burst with --burst K" if np.any(run.frame_burst >= 0)
                                else ""))
+    # a bead narrower than two pixels is no bead for PIV (and none to draw)
+    check_range("render: pixels per bead diameter", px_per_d, 2.0, unit="px")
+    d_mean = cfg.particles.d_mean
+    cam = Camera(px_per_d / d_mean, size, noise=noise, seed=seed)
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()):
         raise IntrudemError(f"{out_dir} is not empty; render into a new folder")
     out_dir.mkdir(parents=True, exist_ok=True)
 
-    d_mean = cfg.particles.d_mean
-    cam = Camera(px_per_d / d_mean, size, noise=noise, seed=seed)
     half_l, half_t = cfg.intruder.length / 2, cfg.intruder.thickness / 2
     origin = (cam.width / 2, cam.height * (1 - anchor))  # intruder centre [px]
     meta_frames = []

@@ -24,7 +24,7 @@ import numpy as np
 from ..analysis.bins import PHASES
 from ..analysis.drag import DragEvents, label_phases
 from ..analysis.zones import THRESHOLDS, ZONES, zone_masks, zone_thresholds
-from ..errors import IntrudemError, check_positive, is_positive
+from ..errors import IntrudemError, check_grid, check_positive, is_positive
 from ..fields.cg import CoarseGraining, default_domain, fields_from_run
 from ..io.files import replacing
 from ..io.netcdf import write_netcdf
@@ -90,6 +90,19 @@ def piv_kernel_width(piv) -> float:
     return float(np.atleast_1d(piv.attrs["windows_px"])[-1]) / float(piv.attrs["scale"])
 
 
+FIELD_MARKS = {"piv": ("windows_px", "PIV fields (made by intrudem piv)"),
+               "cg": ("kernel", "coarse-grained fields (made by intrudem cg)")}
+
+
+def check_fields(ds, path, kind: str) -> None:
+    """IntrudemError unless the Dataset read from `path` holds fields of `kind`, 'piv'
+    or 'cg', told by an attribute each writes (the other's file given by mistake, or the
+    two swapped, would otherwise be compared)."""
+    mark, what = FIELD_MARKS[kind]
+    if mark not in ds.attrs:
+        raise IntrudemError(f"{path}: not {what}")
+
+
 def fields_for_piv(piv, whole, velocity: str = "pair", *, w=None, dx=None,
                    progress=None):
     """The coarse graining that compares like for like with a PIV dataset of images
@@ -106,7 +119,7 @@ def fields_for_piv(piv, whole, velocity: str = "pair", *, w=None, dx=None,
     r = source_frames(piv, whole)
     frame = "intruder" if _moving_camera(piv) else "lab"
     cg = CoarseGraining(r.config.particles.d_mean, default_domain(r, frame),
-                        w=w or piv_kernel_width(piv), dx=dx, frame=frame)
+                        w=piv_kernel_width(piv) if w is None else w, dx=dx, frame=frame)
     picked = range(r.n_frames - 1) if velocity == "pair" else range(r.n_frames)
     return fields_from_run(r, cg, picked, stresses=False, velocity=velocity,
                            progress=progress)
@@ -175,6 +188,13 @@ def rearrangement(piv, whole) -> np.ndarray:
     return np.array(out)
 
 
+def _median(values) -> float | None:
+    """The median of the finite `values`; None when there are none (JSON has no NaN)."""
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    return float(np.median(finite)) if len(finite) else None
+
+
 def pair_quality(piv, whole, phase_of=None) -> dict:
     """Each PIV pair against PIV's measured limits, JSON-able: the beads' rearrangement
     between its images [px] (`rearrangement` in the open run `whole`), and from the PIV
@@ -187,7 +207,7 @@ def pair_quality(piv, whole, phase_of=None) -> dict:
         if name in piv:  # PIV fields older than these records have none
             per_pair[key] = np.asarray(piv[name].values, dtype=float)
     beyond = per_pair["rearrangement [px]"] > REARRANGEMENT_LIMIT
-    out = {"median rearrangement [px]": float(np.nanmedian(per_pair["rearrangement [px]"])),
+    out = {"median rearrangement [px]": _median(per_pair["rearrangement [px]"]),
            "rearrangement_limit [px]": REARRANGEMENT_LIMIT,
            "pairs_beyond_rearrangement_limit": int(beyond.sum()),
            "per_pair": {k: [None if not np.isfinite(x) else float(x) for x in v]
@@ -200,8 +220,7 @@ def pair_quality(piv, whole, phase_of=None) -> dict:
             some = bool(pick.any())
             out["by_phase"][phase] = {
                 "pairs": int(pick.sum()),
-                **{f"median {k}": float(np.nanmedian(v[pick])) if some else None
-                   for k, v in per_pair.items()},
+                **{f"median {k}": _median(v[pick]) for k, v in per_pair.items()},
                 "share_beyond_rearrangement_limit": float(beyond[pick].mean()) if some
                 else None}
     return out
@@ -289,6 +308,8 @@ class Comparison:
                                 "not overlap; check the PIV origin and the CG frame")
         h = self.spacing or max(_spacing(piv.x), _spacing(piv.y), _spacing(cg.x),
                                 _spacing(cg.y))
+        check_grid("the comparison grid", ((x1 - x0) / h + 1) * ((y1 - y0) / h + 1),
+                   "a larger --spacing")
         # clipped: a node a rounding error beyond the common region would read NaN
         gx = np.minimum(x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1), x1)
         gy = np.minimum(y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1), y1)

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import IntrudemError, check_positive, first_line
+from ..errors import IntrudemError, check_positive, check_range, first_line
 
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp")
 # flag values of the `flag` variable (CF flag_values / flag_meanings)
@@ -131,6 +131,8 @@ def _check_options(piv: "PIV") -> None:
                                        for w in piv.windows):
         raise IntrudemError(f"PIV: overlap must be in [0, 1) and leave a step of at "
                             f"least 1 px between windows, got {piv.overlap}")
+    check_range("PIV: s2n_threshold", piv.s2n_threshold, unit="(0: no test)")
+    check_positive("PIV: median_threshold", piv.median_threshold)
     if piv.frame not in ("lab", "camera"):
         raise IntrudemError(f"PIV: frame must be 'lab' or 'camera', got {piv.frame!r}")
     if piv.intruder_speed is not None:

@@ -144,9 +144,13 @@ class Versus:
         self.point = point
 
     def compute(self, exp, reference, progress=None) -> VersusResult:
-        results = self.report.compute(exp, progress)
         path = Path(reference)
-        if (path / ENSEMBLE_FILE).is_file() or path.suffix == ".nc":
+        ensemble = (path / ENSEMBLE_FILE).is_file() or path.suffix == ".nc"
+        if not ensemble and self.point is not None:  # checked before the experiment's PIV
+            raise IntrudemError(f"{path}: a run has no points; --point chooses one of an "
+                                "ensemble's")
+        results = self.report.compute(exp, progress)
+        if ensemble:
             return self._ensemble(results, path / ENSEMBLE_FILE if path.is_dir() else path)
         from ..io.runfile import open_run
 

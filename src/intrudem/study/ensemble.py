@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.result import clean
-from ..errors import IntrudemError, as_number, check_positive, is_positive
+from ..errors import IntrudemError, as_number, check_grid, check_positive, is_positive
 from ..config.sweep import MANIFEST, from_manifest, matching
 from .members import MemberData, pool, read_members, signature
 from ..analysis import binned
@@ -151,6 +151,8 @@ class Ensemble:
         value = np.array([[as_number(h.get(q, {}).get("value")) for q in quantities]
                           for h in heads])
         top = max(float(np.max(m.height)) for m in members)
+        for name, width in (("--drag-bin", self.drag_bin), ("--height-bin", self.height_bin)):
+            check_grid(f"the ensemble's bins of H ({name})", top / width, f"a larger {name}")
         drag_edges = np.arange(0.0, top + self.drag_bin, self.drag_bin)
         drag = np.array([binned(m.height, m.drag_force, drag_edges)["value"]
                          for m in members])
