@@ -43,13 +43,24 @@ _UNITS = {"velocity_x": "m/s", "velocity_y": "m/s", "speed": "m/s", "v_star": "1
 
 
 # ----------------------------------------------------------------- images and masks
+@contextlib.contextmanager
+def _quiet_probing():
+    """imageio tries its plugins in turn on a file none can read, and a legacy one
+    warns of its own deprecation on the way: nothing a user of ours can act on (the
+    error that follows says what is wrong with the file)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        yield
+
+
 def read_image(path) -> np.ndarray:
     """A grayscale image as a float array (rows, columns); colour images are averaged
     over their colour channels (an alpha channel is dropped)."""
     import imageio.v3 as iio  # local: imageio is slow to import, and only images need it
 
     try:
-        img = np.asarray(iio.imread(path))
+        with _quiet_probing():
+            img = np.asarray(iio.imread(path))
     except Exception as err:  # imageio raises many kinds for a bad file
         raise IntrudemError(f"{path}: cannot read the image ({first_line(err)})") from None
     if img.ndim == 3 and img.shape[-1] in (3, 4):
@@ -81,7 +92,8 @@ def image_shape(item) -> tuple[int, int]:
     import imageio.v3 as iio  # local: imageio is slow to import, and only files need it
 
     try:
-        return tuple(iio.improps(item).shape[:2])
+        with _quiet_probing():
+            return tuple(iio.improps(item).shape[:2])
     except Exception as err:  # imageio raises many kinds for a bad file
         raise IntrudemError(f"{item}: cannot read the image ({first_line(err)})") from None
 
