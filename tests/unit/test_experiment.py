@@ -284,6 +284,11 @@ def test_numbers_beside_an_ensemble_are_inside_or_outside_its_interval(tmp_path)
     assert verdict["loading/rupture events"] is True
     assert verdict["initial peak force"] is False
     assert verdict["event spacing"] is None  # not in this ensemble
+    # a sweep's folder, its ensemble where `intrudem ensemble SWEEP` writes it
+    (tmp_path / "sweep" / "ensemble").mkdir(parents=True)
+    ds.to_netcdf(tmp_path / "sweep" / "ensemble" / "ensemble.nc")
+    again = Versus().compute(exp, tmp_path / "sweep")
+    assert {r["quantity"]: r["inside"] for r in again.rows} == verdict
     Versus().write(result, tmp_path / "out")
     html = (tmp_path / "out" / "versus.html").read_text()
     assert "outside" in html and "inside" in html

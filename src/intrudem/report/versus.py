@@ -144,18 +144,22 @@ class Versus:
         self.point = point
 
     def compute(self, exp, reference, progress=None) -> VersusResult:
-        path = Path(reference)
-        ensemble = (path / ENSEMBLE_FILE).is_file() or path.suffix == ".nc"
-        if not ensemble and self.point is not None:  # checked before the experiment's PIV
-            raise IntrudemError(f"{path}: a run has no points; --point chooses one of an "
-                                "ensemble's")
-        results = self.report.compute(exp, progress)
-        if ensemble:
-            return self._ensemble(results, path / ENSEMBLE_FILE if path.is_dir() else path)
+        """`reference`: a run folder or run file; an ensemble file, or the folder holding
+        it (`intrudem ensemble --out`), or a sweep's folder whose ensemble was made in
+        its default place (SWEEP/ensemble). Checked before the experiment's analyses."""
         from ..io.runfile import open_run
 
+        path = Path(reference)
+        found = [p for p in (path, path / ENSEMBLE_FILE, path / "ensemble" / ENSEMBLE_FILE)
+                 if p.suffix == ".nc" and p.is_file()]
+        if found:
+            results = self.report.compute(exp, progress)
+            return self._ensemble(results, found[0])
+        if self.point is not None:
+            raise IntrudemError(f"{path}: a run has no points; --point chooses one of an "
+                                "ensemble's")
         with open_run(path) as run:
-            return self._run(exp, results, run)
+            return self._run(exp, self.report.compute(exp, progress), run)
 
     # ----------------------------------------------------------------- a run
     def _run(self, exp, er, run) -> VersusResult:
