@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -227,6 +228,13 @@ def paired_differences(path, levels, quantities, units, reference, diff, half, v
     return save(fig, path)
 
 
+def _nanmean(a, axis=None):
+    """np.nanmean where an H bin beyond every bed's travel stays NaN without a warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(a, axis=axis)
+
+
 def drag_differences(path, height, drag, member_level, seeds, levels, ref: int,
                      bin: float = 5e-3) -> list[Path]:
     """F(H) of the stiffness study: above, the reference level's beds (thin) and their
@@ -241,13 +249,13 @@ def drag_differences(path, height, drag, member_level, seeds, levels, ref: int,
     centres = 0.5 * (edges[:-1] + edges[1:]) * MM
 
     def binned(f):
-        return np.array([np.nanmean(f[idx == b]) if np.any(idx == b) else np.nan
+        return np.array([_nanmean(f[idx == b]) if np.any(idx == b) else np.nan
                          for b in range(len(centres))])
 
     ref_members = np.flatnonzero(member_level == ref)
     for m in ref_members:
         top.plot(h * MM, drag[m], color="k", lw=0.5, alpha=0.5)
-    top.plot(h * MM, np.nanmean(drag[ref_members], axis=0), color="k", lw=1.6,
+    top.plot(h * MM, _nanmean(drag[ref_members], axis=0), color="k", lw=1.6,
              label=f"k_n = {levels[ref]:.3g} N/m: mean of {len(ref_members)} beds "
                    "(thin: each bed)")
     top.set(ylabel="drag force F [N/m]")
@@ -265,7 +273,7 @@ def drag_differences(path, height, drag, member_level, seeds, levels, ref: int,
         diffs = np.array([binned(drag[m] - drag[r]) for m, r in pairs])
         for d in diffs:
             bottom.plot(centres, d, color=colour, lw=0.5, alpha=0.5)
-        bottom.plot(centres, np.nanmean(diffs, axis=0), color=colour, lw=1.6,
+        bottom.plot(centres, _nanmean(diffs, axis=0), color=colour, lw=1.6,
                     label=f"k_n = {kn:.3g} N/m: mean of {len(pairs)} paired beds")
     bottom.axhline(0.0, color="0.4", lw=0.6)
     bottom.set(xlabel="intruder height H [mm]",
