@@ -2,7 +2,7 @@
 
 Each command parses its arguments, calls one function of the API (most of them in
 `intrudem.workflow`) and prints. Errors are turned into one line and an exit status in
-one place (`_one_line_errors`): 0 done, 2 bad input or unreadable file (one line on
+one place (`_one_line_errors`; the parser's own usage errors in `main`): 0 done, 2 bad input or unreadable file (one line on
 stderr), 1 a run that became unphysical, 130 interrupted (Ctrl-C or SIGTERM; a checkpoint
 was written).
 """
