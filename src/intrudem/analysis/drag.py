@@ -208,19 +208,16 @@ class DragEvents:
         if not fraction < 1:
             raise IntrudemError(f"drag events: fraction must be < 1 (a drop of a share "
                                 f"of the local mean force), got {fraction}")
+        # lengths along H, in a cell of decimetres: 1 m or more is a mistyped option
         for name, value in (("window", window), ("max_drop_length", max_drop_length),
                             ("initial_window", initial_window)):
-            check_positive(f"drag events: {name}", value, "m")
+            if check_positive(f"drag events: {name}", value, "m") >= 1.0:
+                raise IntrudemError(f"drag events: {name} must be < 1 m (a length along "
+                                    f"H), got {value}")
         if floor is not None:
             check_positive("drag events: floor", floor, "N/m")
         for name, value in (("smoothing", smoothing), ("min_separation", min_separation)):
-            check_range(f"drag events: {name}", value, unit="m")
-        for name, value in (("window", window), ("max_drop_length", max_drop_length),
-                            ("initial_window", initial_window), ("smoothing", smoothing),
-                            ("min_separation", min_separation)):
-            if value >= 1.0:  # lengths along H, in a cell of decimetres
-                raise IntrudemError(f"drag events: {name} must be < 1 m (a length along "
-                                    f"H), got {value}")
+            check_range(f"drag events: {name}", value, high=1.0, unit="m")
         if fit_range is not None and (len(fit_range) != 2 or not fit_range[0] < fit_range[1]):
             raise IntrudemError(f"drag events: fit_range must be (H0, H1) [m] with H0 < H1, "
                                 f"got {fit_range}")
