@@ -38,6 +38,17 @@ GL_S = np.array([0.5 - 0.5 * math.sqrt(0.6), 0.5, 0.5 + 0.5 * math.sqrt(0.6)])
 GL_W = np.array([5.0, 8.0, 5.0]) / 18.0
 
 
+def grid_axes(name: str, domain, spacing: float, hint: str) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes x, y [m] of a regular grid of `spacing` [m] from the corner (x0, y0) of
+    `domain` = (x0, x1, y0, y1) [m] up to its far edges, checked for size first
+    (errors.check_grid, with `name` and `hint` in its message)."""
+    x0, x1, y0, y1 = domain
+    check_grid(name, ((x1 - x0) / spacing + 1) * ((y1 - y0) / spacing + 1), hint)
+    # 1e-9: an edge that is a whole number of steps away stays a node despite rounding
+    return tuple(a0 + spacing * np.arange(int(math.floor((a1 - a0) / spacing + 1e-9)) + 1)
+                 for a0, a1 in ((x0, x1), (y0, y1)))
+
+
 class CoarseGraining:
     """Gaussian coarse graining on a rectilinear grid.
 
@@ -65,16 +76,14 @@ class CoarseGraining:
         if frame not in ("lab", "intruder", "body"):
             raise IntrudemError(f"coarse graining: frame must be 'lab', 'intruder' or "
                                 f"'body', got {frame!r}")
-        check_grid("coarse graining: the grid",
-                   ((x1 - x0) / self.dx + 1) * ((y1 - y0) / self.dx + 1),
-                   "a larger dx or a smaller domain")
+        x, y = grid_axes("coarse graining: the grid", (x0, x1, y0, y1), self.dx,
+                         "a larger dx or a smaller domain")
         if self.w > max(x1 - x0, y1 - y0):  # the kernel would spread every grain thinly
             raise IntrudemError(f"coarse graining: the kernel width w = {self.w:g} m is "
                                 f"larger than the domain ({x1 - x0:g} x {y1 - y0:g} m)")
         self.frame = frame
         self.domain = (x0, x1, y0, y1)
-        self.x = x0 + self.dx * np.arange(int(math.floor((x1 - x0) / self.dx + 1e-9)) + 1)
-        self.y = y0 + self.dx * np.arange(int(math.floor((y1 - y0) / self.dx + 1e-9)) + 1)
+        self.x, self.y = x, y
 
     @property
     def norm(self) -> float:

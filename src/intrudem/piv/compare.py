@@ -15,7 +15,6 @@ V_intruder on both, with the coarse-grained dataset's V_intruder.
 from __future__ import annotations
 
 import json
-import math
 import warnings
 from pathlib import Path
 
@@ -24,8 +23,8 @@ import numpy as np
 from ..analysis.bins import PHASES
 from ..analysis.drag import DragEvents, label_phases
 from ..analysis.zones import THRESHOLDS, ZONES, zone_masks, zone_thresholds
-from ..errors import IntrudemError, check_grid, check_positive, is_positive
-from ..fields.cg import CoarseGraining, default_domain, fields_from_run
+from ..errors import IntrudemError, check_positive, is_positive
+from ..fields.cg import CoarseGraining, default_domain, fields_from_run, grid_axes
 from ..io.files import replacing
 from ..io.netcdf import write_netcdf
 from ..plots.piv import plot_comparison
@@ -308,12 +307,9 @@ class Comparison:
                                 "not overlap; check the PIV origin and the CG frame")
         h = self.spacing or max(_spacing(piv.x), _spacing(piv.y), _spacing(cg.x),
                                 _spacing(cg.y))
-        check_grid("the comparison grid", ((x1 - x0) / h + 1) * ((y1 - y0) / h + 1),
-                   "a larger --spacing")
+        gx, gy = grid_axes("the comparison grid", (x0, x1, y0, y1), h, "a larger --spacing")
         # clipped: a node a rounding error beyond the common region would read NaN
-        gx = np.minimum(x0 + h * np.arange(int(math.floor((x1 - x0) / h + 1e-9)) + 1), x1)
-        gy = np.minimum(y0 + h * np.arange(int(math.floor((y1 - y0) / h + 1e-9)) + 1), y1)
-        return gx, gy, h
+        return np.minimum(gx, x1), np.minimum(gy, y1), h
 
     def _agreements(self, v_star, grid, times, ref: float, phase_of) -> dict:
         """The metrics of agreement: over every point, of the time-mean maps (time_mean),
