@@ -78,6 +78,10 @@ def test_verdicts_against_the_stiffest_level():
     assert "No reference yet" in early.markdown()
     table = r.markdown()
     assert "| b | - |" in table and "not converged" in table
+    # the table shows the difference the verdict judges, d +- h_d, from rows()
+    row = next(x for x in r.rows() if x["quantity"] == "b")["levels"][0]
+    assert row["half_d"] == pytest.approx(row["diff"] / row["z"], rel=1e-12)
+    assert f"d = {row['diff']:+.2g} ± {row['half_d']:.2g}, not converged" in table
     # the cheapest level at which all of some numbers are converged
     assert r.cheapest(["a"]) == 3e6 and r.cheapest(["a", "b"]) == 1.2e7
     assert r.cheapest(["c"]) == 1.92e8 and early.cheapest(["a"]) is None

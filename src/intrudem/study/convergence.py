@@ -232,16 +232,17 @@ class ConvergenceResult:
         return int(np.argmax(self.levels))
 
     def rows(self) -> list[dict]:
-        """Per quantity: unit, and per level n, mean, ci_low, ci_high, diff (from the
-        reference, paired or not), z, pairs (the seeds the comparison with the reference
-        pairs, 0 unpaired), verdict."""
+        """Per quantity: unit, and per level n, mean, ci_low, ci_high, diff (d, from the
+        reference, paired or not), half_d (h_d, its 95 % half-width), z, pairs (the seeds
+        the comparison with the reference pairs, 0 unpaired), verdict."""
         ds = self.ensemble.dataset
         out = []
         for j, q in enumerate(ds.quantity.values):
             out.append({"quantity": str(q), "unit": str(ds.unit.values[j]), "levels": [
                 {KEY: kn, "n": int(ds["n"].values[p, j]),
                  **{s: clean(ds[s].values[p, j]) for s in ("mean", "ci_low", "ci_high")},
-                 "diff": clean(self.diff[p, j]), "z": clean(self.z[p, j]),
+                 "diff": clean(self.diff[p, j]), "half_d": clean(self.half[p, j]),
+                 "z": clean(self.z[p, j]),
                  "pairs": int(self.pairs[p, j]),
                  "verdict": str(self.verdict[p, j])}
                 for p, kn in enumerate(self.levels)]})
@@ -284,8 +285,9 @@ class ConvergenceResult:
 
     def markdown(self) -> str:
         """The table: a row per number, a column per level with mean +- half-width of
-        the interval, z and the verdict; a level's heading says how many of its beds
-        the comparison pairs with the reference's."""
+        the interval, the difference from the reference d +- h_d (what the verdict
+        judges) and the verdict; a level's heading says how many of its beds the
+        comparison pairs with the reference's."""
         beds = self.beds()
         head = ["quantity", "unit"] + [
             f"k_n = {kn:.3g} N/m ({b} bed{'s' if b != 1 else ''}"
@@ -306,8 +308,10 @@ class ConvergenceResult:
                         0.5 * (lv["ci_high"] - lv["ci_low"]))
                 text = number(lv["mean"]) + ("" if half is None else f" ± {number(half, 2)}")
                 if lv["verdict"] != "reference":
-                    z = "" if lv["z"] is None else f"z = {lv['z']:+.1f}, "
-                    text += f"; {z}{lv['verdict']}"
+                    d = ("" if lv["diff"] is None or lv["half_d"] is None else
+                         f"d = {'+' if lv['diff'] >= 0 else ''}{number(lv['diff'], 2)} ± "
+                         f"{number(lv['half_d'], 2)}, ")
+                    text += f"; {d}{lv['verdict']}"
                 cells.append(text)
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines) + "\n"
