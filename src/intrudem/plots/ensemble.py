@@ -93,10 +93,10 @@ def height_curves(result, path) -> list[Path]:
     return save(fig, path)
 
 
-def _grid(n: int):
+def _grid(n: int, title_room: float = 0.5):
     cols = min(5, n)
     rows = math.ceil(n / cols)
-    fig, axs = panel_grid(rows, cols, 2.6, 2.1)
+    fig, axs = panel_grid(rows, cols, 2.6, 2.1, title_room)
     for ax in axs[n:]:
         ax.set_visible(False)
     return fig, axs
@@ -201,7 +201,7 @@ def paired_differences(path, levels, quantities, units, reference, diff, half, v
     reference's |mean| (reference (Q,)), with the tolerance (+-tolerance) shaded and
     each level's verdict (P, Q) as its marker. Returns the PNG and SVG paths."""
     levels = np.asarray(levels, dtype=float)
-    fig, axs = _grid(len(quantities))
+    fig, axs = _grid(len(quantities), title_room=0.7)  # a title of two lines
     marker = {"converged": ("o", "#2e7d32"), "not converged": ("X", "#c62828"),
               "not shown": ("s", "0.55"), "reference": ("*", "k")}
     for j, ax in enumerate(axs[:len(quantities)]):
@@ -221,10 +221,11 @@ def paired_differences(path, levels, quantities, units, reference, diff, half, v
         ax.set_title(textwrap.fill(f"{quantities[j]} [{units[j]}]", 34), fontsize=7)
         ax.tick_params(labelsize=6)
     fig.supxlabel("contact stiffness k_n [N/m]", fontsize=8)
-    fig.supylabel("(level - reference) / |reference| [%]", fontsize=8)
-    fig.suptitle(f"paired differences from the reference and their 95 % half-widths, as "
-                 f"the verdicts use them; shaded: +-{100 * tolerance:g} %; circle "
-                 "converged, cross not converged, square not shown", fontsize=8)
+    # no supylabel: beside the first column's tick labels it would overlap them
+    fig.suptitle("paired differences d from the reference and their 95 % half-widths h_d, "
+                 "as the verdicts use them, in % of the reference's |mean| (the unit in a "
+                 f"panel's title is the number's own)\nshaded: +-{100 * tolerance:g} %; "
+                 "circle converged, cross not converged, square not shown", fontsize=8)
     return save(fig, path)
 
 
