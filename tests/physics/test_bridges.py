@@ -29,6 +29,16 @@ def bridges_of(bond: float) -> BridgeLaw:
                      volume=VOLUME, depth=D)
 
 
+def test_the_law_refuses_what_it_cannot_compute_and_says_its_bound():
+    from intrudem.errors import IntrudemError
+    assert bridges_of(1.0).contact_angle == 0.0  # a fully wetting liquid is allowed
+    with pytest.raises(IntrudemError, match=r"contact_angle must be finite and in \[0, "
+                                            r"pi/2\) \[rad\], got 1.57"):
+        BridgeLaw(tension=0.07, contact_angle=0.5 * math.pi, volume=VOLUME, depth=D)
+    with pytest.raises(IntrudemError, match=r"volume must be finite and > 0 \[m\^3\]"):
+        BridgeLaw(tension=0.07, contact_angle=0.0, volume=0.0, depth=D)
+
+
 def law(restitution=0.9):
     return ContactLaw(kn=1e6, kt=5e5, restitution=restitution, mu=0.5, kr=0.0, mu_roll=0.0)
 

@@ -233,3 +233,40 @@ def test_the_threshold_free_measures_reach_the_summary_and_the_page(tmp_path):
     assert math.isnan(results.top_layers.chains)  # no frames' chains given
     page = render_html(results, tmp_path)
     assert "fluctuation wavelength" in page and "top layer: fluctuations vanish" in page
+
+
+def test_the_study_beside_a_run_has_fast_and_the_papers_beds_at_every_k_n(tmp_path):
+    """The table "Beside the study's beds" gives the study's beds at `fast`'s level and
+    at the paper's for a run at either, the run's own level's beds where it is a third
+    one, and the verdict at `fast`'s level beside a run that is not at it."""
+    from intrudem.config import schema as config
+    from intrudem.report.pulloff import render_html
+    from intrudem.report.verdicts import convergence_flags
+
+    entry = {"verdicts": ["not converged", "converged", "reference"],
+             "mean": [60.0, 64.0, 64.8], "half": [0.5, 0.9, 1.4], "beds": [3, 10, 6]}
+    study = {"source": "test", "levels [N/m]": [3e6, 1.2e7, 1.92e8], "dt_fraction": 0.1,
+             "reference [N/m]": 1.92e8, "system": {}, "members_waiting": 0,
+             "numbers": {"mean drag force <F>": entry}}
+
+    def beside(cfg):
+        results = synthetic_results()
+        results.convergence = convergence_flags(cfg, study)
+        page = render_html(results, tmp_path)
+        table = page[page.index('<table class="headline study">'):]
+        table = table[:table.index("</table>")]
+        head = table[:table.index("</tr>")]
+        row = next(t for t in table.split("<tr") if "<td>mean drag force &lt;F&gt;" in t)
+        return head, row
+
+    head, row = beside(config.preset("stiff"))  # the reference: fast's column and verdict
+    assert "study, this k_n" not in head and "at <code>fast</code>" in head
+    assert "64 &plusmn; 0.9 (10 beds)" in row and "64.8 &plusmn; 1.4 (6 beds)" in row
+    assert row.count('class="flag"') == 2 and ">reference<" in row and ">converged<" in row
+    head, row = beside(config.preset("fast"))  # at fast: no column twice
+    assert "study, this k_n" not in head and "at <code>fast</code>" not in head
+    assert row.count("64 &plusmn; 0.9 (10 beds)") == 1
+    soft = config.preset("fast").replace({"contact.kn": 3e6})  # a third level
+    head, row = beside(soft)
+    assert "study, this k_n" in head and "60 &plusmn; 0.5 (3 beds)" in row
+    assert ">not converged<" in row and ">converged<" in row

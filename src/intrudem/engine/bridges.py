@@ -32,14 +32,14 @@ class BridgeLaw:
     depth: float
 
     def __post_init__(self):
-        checks = (("tension", self.tension, self.tension > 0, "N/m"),
+        checks = (("tension", self.tension, self.tension > 0, "> 0", "N/m"),
                   ("contact_angle", self.contact_angle,
-                   0.0 <= self.contact_angle < 0.5 * math.pi, "rad, in [0, pi/2)"),
-                  ("volume", self.volume, self.volume > 0, "m^3"),
-                  ("depth", self.depth, self.depth > 0, "m"))
-        for name, value, ok, unit in checks:
+                   0.0 <= self.contact_angle < 0.5 * math.pi, "in [0, pi/2)", "rad"),
+                  ("volume", self.volume, self.volume > 0, "> 0", "m^3"),
+                  ("depth", self.depth, self.depth > 0, "> 0", "m"))
+        for name, value, ok, bound, unit in checks:
             if not (math.isfinite(value) and ok):
-                raise IntrudemError(f"capillary bridges: {name} must be finite and > 0 "
+                raise IntrudemError(f"capillary bridges: {name} must be finite and {bound} "
                                     f"[{unit}], got {value}")
 
     @property

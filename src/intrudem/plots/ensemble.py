@@ -17,6 +17,27 @@ CM2 = 1e4  # m^2 -> cm^2
 # standard deviations, often through a physical bound); their own curves instead
 MIN_BAND = 4
 BETA_BOUNDS = (0.0, 90.0)  # [deg]: the band of the cone angle drawn within these
+
+
+def headline_bounds(quantity: str, unit: str) -> tuple[float, float]:
+    """The physical bounds of a headline number (in its unit) that its drawn interval is
+    clipped to: slopes (a unit "... per ..."), the dilatancy and the depth where the
+    fluctuations' line reaches zero (above the surface: negative) have none; angles lie
+    in BETA_BOUNDS, shares and mobilisations (unit 1, the coordination number aside) in
+    [0, 1], every other number (forces, counts, lengths, areas, frequencies) is >= 0."""
+    if " per " in unit or unit == "%" or quantity == "top layer: fluctuations vanish":
+        return (-math.inf, math.inf)
+    if unit == "deg":
+        return BETA_BOUNDS
+    if unit == "1" and not quantity.startswith("coordination number"):
+        return (0.0, 1.0)
+    return (0.0, math.inf)
+
+
+def _clipped_error(m, lo, hi, bounds):
+    """Error bar lengths (2, ...) of mean m with interval [lo, hi] drawn within bounds."""
+    lo, hi = np.clip(lo, *bounds), np.clip(hi, *bounds)
+    return np.vstack([np.atleast_1d(m - lo), np.atleast_1d(hi - m)])
 COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"]
 
 
@@ -116,6 +137,7 @@ def members(result, path) -> list[Path]:
     q = ds.quantity.values
     fig, axs = _grid(len(q))
     for j, ax in enumerate(axs[:len(q)]):
+        bounds = headline_bounds(str(q[j]), str(ds.unit.values[j]))
         for p in range(len(ds.point)):
             colour = COLOURS[p % len(COLOURS)]
             v = ds.value.values[ds.member_point.values == p, j]
@@ -123,17 +145,18 @@ def members(result, path) -> list[Path]:
                     color=colour, ms=4)
             m, lo, hi = (ds[s].values[p, j] for s in ("mean", "ci_low", "ci_high"))
             if np.isfinite(m):
-                err = ([[m - lo], [hi - m]] if np.isfinite(lo) and len(v) >= MIN_BAND
-                       else None)
+                err = (_clipped_error(m, lo, hi, bounds)
+                       if np.isfinite(lo) and len(v) >= MIN_BAND else None)
                 ax.errorbar([p + 0.3], [m], yerr=err, fmt="s", color="k", ms=3,
                             capsize=2)
         _title(ax, ds, j)
         ax.set_xticks(range(len(ds.point)))
-        ax.set_xticklabels([_label(result, p) for p in range(len(ds.point))], fontsize=5)
+        ax.set_xticklabels([_label(result, p) for p in range(len(ds.point))], fontsize=5,
+                           rotation=30, ha="right")  # side by side they overlap
         ax.tick_params(labelsize=6)
     fig.suptitle(f"headline numbers per bed (dots) and their mean (black), with its "
                  f"{100 * ds.attrs['confidence']:g} % interval where {MIN_BAND} or more beds "
-                 "give it")
+                 "give it, within the number's physical bounds")
     return save(fig, path)
 
 
@@ -156,7 +179,7 @@ def against(result, key: str, path) -> list[Path]:
             xs = x[ps] if numeric else np.arange(len(ps))
             m, lo, hi = (ds[s].values[ps, j] for s in ("mean", "ci_low", "ci_high"))
             n = np.array([np.sum(ds.member_point.values == p) for p in ps])
-            err = np.vstack([m - lo, hi - m])
+            err = _clipped_error(m, lo, hi, headline_bounds(str(q[j]), str(ds.unit.values[j])))
             err = np.where(np.isfinite(err) & (n >= MIN_BAND), err, 0.0)
             for xp, p in zip(xs, ps):  # the beds themselves
                 v = ds.value.values[ds.member_point.values == p, j]
@@ -177,7 +200,7 @@ def against(result, key: str, path) -> list[Path]:
         axs[0].legend(fontsize=5)
     fig.suptitle(f"headline numbers against {key}: each bed (dots), the mean over beds "
                  f"and its {100 * ds.attrs['confidence']:g} % interval where {MIN_BAND} or "
-                 "more beds give it")
+                 "more beds give it, within the number's physical bounds")
     return save(fig, path)
 
 

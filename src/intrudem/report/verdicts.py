@@ -8,6 +8,7 @@ import json
 from importlib import resources
 
 from ..analysis.zones import zone_labels
+from ..config import FAST_KN
 
 FLAGGED = ("not converged", "not shown", "not studied")  # flagged in reports
 CONVERGED = ("converged", "reference")
@@ -81,9 +82,13 @@ def convergence_flags(cfg, verdicts: dict | None = None) -> dict:
         else:
             numbers[q] = entry["verdicts"][levels.index(level)]
         values[q] = {"level": _stats(entry, levels, level),
-                     "reference": _stats(entry, levels, ref)}
+                     "fast": _stats(entry, levels, FAST_KN),
+                     "reference": _stats(entry, levels, ref),
+                     "fast verdict": (entry["verdicts"][levels.index(FAST_KN)]
+                                      if FAST_KN in levels else None)}
     return {**out, "study": study["source"], "level [N/m]": level, "numbers": numbers,
             "reference [N/m]": ref, "confidence": study.get("confidence", 0.95),
+            "fast [N/m]": FAST_KN if FAST_KN in levels else None,
             "values": values, "note": "; ".join(notes)}
 
 
@@ -116,8 +121,10 @@ def study_system(cfg) -> dict:
 def beside_study(rows: list[tuple], flags: dict, fmt) -> list[tuple]:
     """The study's findings among a run's headline rows (quantity, value, error, unit,
     note), each beside the study's beds: (quantity, the run's value, the study's mean
-    +- half-width (beds) at the run's level and at the reference, unit, verdict). fmt:
-    a number formatter. Empty without shipped values."""
+    +- half-width (beds) at the run's level (None where that is `fast`'s or the
+    reference, which have columns of their own), at `fast`'s level and at the
+    reference, unit, the verdict at the run's level, the verdict at `fast`'s). fmt: a
+    number formatter. Empty without shipped values."""
     values = flags.get("values") or {}
     if not values:
         return []
@@ -129,12 +136,15 @@ def beside_study(rows: list[tuple], flags: dict, fmt) -> list[tuple]:
         half = "" if stats["half"] is None else f" &plusmn; {fmt(stats['half'], 2)}"
         return f"{fmt(stats['mean'])}{half} ({stats['beds']} beds)"
 
+    own = flags.get("level [N/m]") not in (flags.get("fast [N/m]"),
+                                           flags.get("reference [N/m]"))
     out = []
     for q in FINDINGS:
         if q in by_name and q in values:
-            r = by_name[q]
-            out.append((q, fmt(r[1]), shown(values[q]["level"]),
-                        shown(values[q]["reference"]), r[3], status_of(flags, q)))
+            r, v = by_name[q], values[q]
+            out.append((q, fmt(r[1]), shown(v["level"]) if own else None,
+                        shown(v.get("fast")), shown(v["reference"]), r[3],
+                        status_of(flags, q), v.get("fast verdict") or "-"))
     return out
 
 
