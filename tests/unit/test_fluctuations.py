@@ -97,6 +97,13 @@ def test_top_layers_three_ways_with_their_sensitivities():
     assert r.spread("chains") <= 0.01
     no_tables = TopLayers().compute(h, f, 0.155, d_mean=3e-3)
     assert math.isnan(no_tables.chains)
+    # the study's rows carry each way's sensitivity as a number [mm]
+    from intrudem.report.numbers import fluctuation_rows
+    rows = {q: v for q, v, *_ in fluctuation_rows({"top_layers": r.to_dict()})}
+    for way, name in (("amplitude", "top layer: fluctuations vanish, spread over the window"),
+                      ("events", "top layer: last event, spread over the fraction"),
+                      ("chains", "top layer: no strong chain to a wall, spread over the share")):
+        assert rows[name] == pytest.approx(r.spread(way) * 1e3, rel=1e-12), name
 
 
 @pytest.mark.parametrize("kw", [{"trend": 0}, {"segment": -1.0}, {"window": float("nan")},

@@ -114,6 +114,10 @@ def fluctuation_rows(groups: dict) -> list[tuple]:
             ("top layer: fluctuations vanish", _get(tl, "amplitude") * MM, None, "mm",
              "depth where the amplitude's fit reaches zero; spread over its windows "
              f"{_mm(_spread(tl, 'amplitude_depths'))} mm"),
+            ("top layer: fluctuations vanish, spread over the window",
+             _spread(tl, "amplitude_depths") * MM, None, "mm",
+             "max - min of the depth where the amplitude's fit reaches zero, windows "
+             + ", ".join(f"{x * MM:g}" for x in tl.get("amplitude_windows") or []) + " mm"),
             ("top layer: last event, spread over the fraction",
              _spread(tl, "event_depths") * MM, None, "mm",
              "max - min of the depth above the last event, fractions "
@@ -121,7 +125,12 @@ def fluctuation_rows(groups: dict) -> list[tuple]:
             ("top layer: no strong chain to a wall", _get(tl, "chains") * MM, None, "mm",
              "depth above which fewer than half the frames have a strong chain from the "
              f"intruder to a wall; spread over levels 1/4-3/4 "
-             f"{_mm(_spread(tl, 'chain_depths'))} mm")]
+             f"{_mm(_spread(tl, 'chain_depths'))} mm"),
+            ("top layer: no strong chain to a wall, spread over the share",
+             _spread(tl, "chain_depths") * MM, None, "mm",
+             "max - min of the depth above which fewer than that share of the frames "
+             "have a strong chain to a wall, shares "
+             + ", ".join(f"{x:g}" for x in tl.get("chain_levels") or []))]
     return rows
 
 
