@@ -220,10 +220,14 @@ def test_the_threshold_free_measures_reach_the_summary_and_the_page(tmp_path):
         results, fluctuations=fl.compute(h, f, surface=0.08, velocity=1.2e-3,
                                          start_height=0.0),
         top_layers=TopLayers(fluctuations=fl).compute(h, f, 0.08, d_mean=3e-3,
-                                                      start_height=0.0))
+                                                      start_height=0.0),
+        parameters={**results.parameters, "fluctuations": fl.parameters()})
     summary = json.loads(json.dumps(results.to_dict()))
     rows = {r["quantity"]: r for r in summary["headline"]}
     assert math.isclose(rows["fluctuation wavelength"]["value"], 2.5, rel_tol=0.05)  # mm
+    # the method's lengths are the run's, not the defaults (segments of 20 mm)
+    assert "Hann segments of 10 mm" in rows["fluctuation wavelength"]["note"]
+    assert "windows of 3 mm" in rows["change of the fluctuation amplitude with H"]["note"]
     assert math.isclose(rows["fluctuation frequency"]["value"],
                         1.2e-3 / (rows["fluctuation wavelength"]["value"] * 1e-3),
                         rel_tol=1e-9)

@@ -28,6 +28,7 @@ from ..analysis.result import clean
 from ..experiment.folder import RECORD_INTERVAL
 from ..progress import stage_updates
 from ..units import MM
+from .figures import fluctuation_axes
 from .headline import drag_rows
 from .html import UNIT_SHOWN, embed, render
 from .html import number as _g
@@ -201,10 +202,10 @@ def _figures(r: ExperimentResults, out: Path) -> list[Path]:
     if r.drag.sensitivity is not None:
         paths += save(r.drag.plot_sensitivity().figure, out / "event_sensitivity")
     if r.fluctuations is not None:
-        paths += save(r.fluctuations.plot().figure, out / "spectrum")
-        surface = r.drag.summary.get("free_surface_height")
-        paths += save(r.fluctuations.plot_amplitude(surface=surface).figure,
-                      out / "amplitude")
+        spectrum, amplitude = fluctuation_axes(r.fluctuations, r.parameters["fluctuations"],
+                                               r.drag.summary.get("free_surface_height"))
+        paths += save(spectrum.figure, out / "spectrum") + save(amplitude.figure,
+                                                                out / "amplitude")
     if r.piv is not None:
         p = r.piv
         paths += save(p["zones"].plot(height=p["height"], area="the area PIV measures").figure, out / "zone_areas")
@@ -243,6 +244,7 @@ def headline(r: ExperimentResults) -> list[tuple]:
     rows = drag_rows(r.drag.summary)
     groups = {name: res.to_dict() for name, res in (("fluctuations", r.fluctuations),
                                                      ("top_layers", r.top_layers)) if res}
+    groups["parameters"] = r.parameters  # the lengths of the method, in the rows' notes
     rows += [row for row in fluctuation_rows(groups) if row[0] not in NEEDS_CONTACTS]
     if r.piv is not None:
         z = r.piv["zones"]

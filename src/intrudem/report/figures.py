@@ -216,6 +216,19 @@ def contact_figures(sc: Scene) -> list[Path]:
     return paths
 
 
+def fluctuation_axes(fluctuations, parameters: dict, surface: float | None):
+    """(spectrum axes, amplitude axes) of a FluctuationResult, each titled with the
+    lengths of its method (parameters: `Fluctuations.parameters()`, [m]); surface [m]."""
+    spectrum = fluctuations.plot()
+    spectrum.set_title(f"Welch: Hann segments of {parameters['segment [m]'] * MM:g} mm of "
+                       f"travel, 50 % overlap; <F> over {parameters['trend [m]'] * MM:g} mm",
+                       fontsize=8)
+    amplitude = fluctuations.plot_amplitude(surface=surface)
+    amplitude.set_title(f"std of F - <F> in windows of {parameters['window [m]'] * MM:g} mm "
+                        "of H", fontsize=8)
+    return spectrum, amplitude
+
+
 def result_figures(sc: Scene) -> list[Path]:
     """The figures the results draw themselves (`plot()`): zone areas, the bed's
     solid fraction, the cone, the events' sensitivity, the phases, percolation and
@@ -235,9 +248,9 @@ def result_figures(sc: Scene) -> list[Path]:
     if r.drag.sensitivity is not None:
         paths += saved(out / "event_sensitivity", r.drag.plot_sensitivity())
     if r.fluctuations is not None:
-        paths += saved(out / "spectrum", r.fluctuations.plot())
-        paths += saved(out / "amplitude",
-                       r.fluctuations.plot_amplitude(surface=r.bed.free_surface))
+        spectrum, amplitude = fluctuation_axes(r.fluctuations, r.parameters["fluctuations"],
+                                               r.bed.free_surface)
+        paths += saved(out / "spectrum", spectrum) + saved(out / "amplitude", amplitude)
     for name, result in (("cone_phases", r.cone_phase), ("zone_phases", r.zones_phase),
                          ("friction_height", r.friction_height)):
         if result is not None:

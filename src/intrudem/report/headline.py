@@ -101,7 +101,8 @@ def headline_rows(r) -> list[tuple]:
     # the per-frame zone areas, as summary.json's series holds them
     series = {"frame_height [m]": r.series["frame_height"],
               **{f"zones_{k}": getattr(r.zones, k) for k in type(r.zones).UNITS}}
-    rows += derived_rows({"drag": d, **extra, "series": series}, r.zones.thresholds)
+    rows += derived_rows({"drag": d, **extra, "series": series, "parameters": r.parameters},
+                         r.zones.thresholds)
     if r.intruder is not None:
         rows += r.intruder.rows
     return rows

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..analysis.bins import PHASES
-from ..analysis.fluctuations import fluctuations_of
+from ..analysis.fluctuations import Fluctuations, fluctuations_of
 from ..analysis.zones import THRESHOLDS, zone_labels
 from ..units import MM
 
@@ -90,6 +90,9 @@ def fluctuation_rows(groups: dict) -> list[tuple]:
     """Rows of the threshold-free measures and the three top layers, from the groups
     "fluctuations" and "top_layers" (FluctuationResult and TopLayerResult as dicts)."""
     fl, tl = groups.get("fluctuations") or {}, groups.get("top_layers") or {}
+    # a summary written before these analyses had them computed with the defaults
+    par = ((groups.get("parameters") or {}).get("fluctuations")
+           or Fluctuations().parameters())
     rows = []
     if fl:
         freq = _get(fl, "peak_frequency")
@@ -98,7 +101,8 @@ def fluctuation_rows(groups: dict) -> list[tuple]:
         fit = fl.get("amplitude_fit") or {}
         rows += [
             ("fluctuation wavelength", _get(fl, "peak_wavelength") * MM, None, "mm",
-             "peak of k S(k) of F/<F> - 1 against travel (Welch, Hann segments); "
+             "peak of k S(k) of F/<F> - 1 against travel (Welch, Hann segments of "
+             f"{_mm(_get(par, 'segment [m]'))} mm, 50 % overlap); "
              f"{_num(freq)} Hz at the run's velocity" + red),
             ("fluctuation frequency", freq, None, "Hz", "V / the fluctuation wavelength"),
             ("force autocorrelation length", _get(fl, "correlation_length") * MM, None, "mm",
@@ -108,7 +112,8 @@ def fluctuation_rows(groups: dict) -> list[tuple]:
              "standard deviation of F/<F> - 1, <F> the running mean"),
             ("change of the fluctuation amplitude with H", _get(fit, "slope") / MM,
              _get(fit, "slope_error") / MM, "N/m per mm",
-             "std of F - <F> in windows against H, fitted over the upper bed; error: fit")]
+             f"std of F - <F> in windows of {_mm(_get(par, 'window [m]'))} mm against H, "
+             "fitted over the upper bed; error: fit")]
     if tl:
         rows += [
             ("top layer: fluctuations vanish", _get(tl, "amplitude") * MM, None, "mm",
