@@ -1,6 +1,7 @@
 """A wet bed end to end: one key makes the small bed wet; its run records the bridges of
 every frame (each contact of the first frame bridged, the forces those of the law), it
-reuses the dry bed (wetted as it lies), and a run killed and resumed is bit-identical."""
+reuses the dry bed (wetted as it lies), a bed filled wet is its own, and a run killed
+and resumed is bit-identical."""
 import os
 import signal
 
@@ -109,3 +110,29 @@ def test_the_report_of_a_wet_run_draws_its_bridges(wet, tmp_path):
     assert (tmp_path / "rep" / "bridges.png").stat().st_size > 10_000
     assert (tmp_path / "rep" / "force_network.png").exists()
     assert "Liquid bridges" in (tmp_path / "rep" / "report.html").read_text()
+
+
+def test_a_bed_filled_wet_is_its_own_bed(wet, tmp_path):
+    """`capillary.wetting = "filling"`: the bridges act from the first contact of the
+    filling, so the bed is not the dry one (other positions), it starts the pull-off
+    with every contact bridged, and a dry run refuses it as its bed."""
+    root, _ = wet
+    cfg = tmp_path / "filled.toml"
+    cfg.write_text(tomli_w.dumps({**SMALL_UNKILLED, "capillary": {
+        "bond_number": 2.0, "wetting": "filling"}}))
+    r = intrudem("run", cfg, "--out", tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    with open_run(tmp_path / "run") as filled, open_run(root / "run") as settled:
+        a, b = filled.frame(0), settled.frame(0)
+        assert not np.allclose(a.position, b.position, rtol=0, atol=1e-6)  # other packings
+        first = a.contacts
+        bridged = set(zip(filled.bridges(0)["i"].tolist(), filled.bridges(0)["j"].tolist()))
+        assert len(first) > 50 and set(zip(first.i.tolist(), first.j.tolist())) <= bridged
+    dry = tmp_path / "dry.toml"
+    dry.write_text(tomli_w.dumps(SMALL_UNKILLED))
+    r = intrudem("run", dry, "--out", tmp_path / "dry", "--bed", tmp_path / "run" / "bed.h5")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "[capillary]" in r.stderr
+    # nor does a bed filled dry serve a run that fills wet
+    r = intrudem("run", cfg, "--out", tmp_path / "again", "--bed", root / "run" / "bed.h5")
+    assert r.returncode == 2 and "[capillary]" in r.stderr, r.stderr

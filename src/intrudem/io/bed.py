@@ -61,8 +61,9 @@ class Bed:
     def check_compatible(self, cfg: Config):
         """Refuse a bed prepared with other particles, geometry, contact law or dt."""
         mine, theirs = self.config.bed_sections(), cfg.bed_sections()
-        for section in mine:
-            if mine[section] != theirs[section]:
+        # a bed filled wet has a [capillary] section that a dry or settled-wet one lacks
+        for section in dict.fromkeys([*mine, *theirs]):
+            if mine.get(section) != theirs.get(section):
                 raise IntrudemError(f"{self.path}: the bed was prepared with another "
                                     f"[{section}] section than this configuration; prepare "
                                     "a bed with this configuration")
