@@ -90,14 +90,20 @@ def test_members_grouped_by_their_values():
 def test_writes_netcdf_json_figures_and_html(tmp_path):
     import xarray as xr
 
-    members = [member("a", 1, 0.01, 10.0, 60.0), member("b", 2, 0.01, 14.0, 62.0)]
-    paths = Ensemble(resamples=999).compute_members(
-        members, [], ["pulloff.velocity"]).write(tmp_path)
+    members = [member("a", 1, 0.01, 10.0, 60.0), member("b", 2, 0.01, 14.0, 62.0),
+               member("c", 1, 0.02, 30.0, 70.0), member("d", 2, 0.02, 30.0, 72.0)]
+    result = Ensemble(resamples=999).compute_members(members, [], ["pulloff.velocity"])
+    paths = result.write(tmp_path)
     assert all(p.is_file() for p in paths)
+    # F(H) paired bed by bed with the slowest pull-off: seed 1 30 - 10, seed 2 30 - 14
+    ref, centres, diffs, _ = result.paired()
+    assert ref == 0 and set(diffs) == {1}
+    np.testing.assert_allclose(np.nanmean(diffs[1], axis=1), [20.0, 16.0], rtol=1e-12)
+    assert tmp_path / "drag_differences.png" in paths
     ds = xr.open_dataset(tmp_path / "ensemble.nc")
     assert ds["drag_force_mean"].attrs["units"] == "N/m" and ds.H.attrs["units"] == "m"
     html = (tmp_path / "ensemble.html").read_text()
-    assert "2 of 2 members finished" in html and "mean drag force" in html
+    assert "4 of 4 members finished" in html and "mean drag force" in html
 
 
 @pytest.mark.parametrize("kw", [{"confidence": 1.0}, {"confidence": 0}, {"resamples": 0},
@@ -164,3 +170,24 @@ def test_folders_pooled_give_the_ensemble_of_one(tmp_path):
     r = intrudem("ensemble", a, "--out", tmp_path / "none", "--only", "*_seed-9")
     assert r.returncode == 2 and "--only '*_seed-9' matches no member" in r.stderr
     assert not (tmp_path / "none").exists()
+
+
+def test_paired_drag_differences_are_bed_by_bed_against_the_reference():
+    """Point 1 is point 0 plus 1, 2 and 3 N/m on seeds 1, 2 and 3: its paired
+    differences are exactly those in every bin, whatever each bed's own F(H); seed 4,
+    at point 1 alone, pairs with nothing; point 2 shares no seed and is left out."""
+    from intrudem.study.ensemble import paired_drag_differences
+
+    h = np.arange(0.0, 0.02, 1e-3) + 5e-4
+    rng = np.random.default_rng(0)
+    beds = {s: 50.0 + 10.0 * rng.standard_normal(len(h)) for s in (1, 2, 3, 4, 9)}
+    members = ([(0, s, beds[s]) for s in (1, 2, 3)] + [(1, s, beds[s] + s) for s in (1, 2, 3)]
+               + [(1, 4, beds[4]), (2, 9, beds[9])])
+    point = np.array([m[0] for m in members])
+    seeds = np.array([m[1] for m in members])
+    drag = np.array([m[2] for m in members])
+    centres, diffs = paired_drag_differences(h, drag, point, seeds, ref=0, bin=5e-3)
+    assert set(diffs) == {1} and diffs[1].shape == (3, len(centres))
+    np.testing.assert_allclose(diffs[1], np.repeat([[1.0], [2.0], [3.0]], len(centres), 1),
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.diff(centres), 5e-3, rtol=1e-12)

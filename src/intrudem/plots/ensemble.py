@@ -204,10 +204,13 @@ def against(result, key: str, path) -> list[Path]:
     return save(fig, path)
 
 
-def draw(result, out: Path) -> list[Path]:
-    """Every figure into OUT (PNG and SVG); returns the PNG paths."""
+def draw(result, out: Path, paired=None) -> list[Path]:
+    """Every figure into OUT (PNG and SVG); returns the PNG paths. paired: the
+    arguments of drag_differences after `path` and `result` (None: no such figure)."""
     out = Path(out)
     paths = drag_force(result, out / "drag_force")[:1]
+    if paired is not None:
+        paths += drag_differences(out / "drag_differences", result, *paired)[:1]
     paths += height_curves(result, out / "height_curves")[:1]
     paths += members(result, out / "members")[:1]
     for key in result.keys:  # a key at one value (an ensemble of one point): no axis
@@ -259,48 +262,35 @@ def _nanmean(a, axis=None):
         return np.nanmean(a, axis=axis)
 
 
-def drag_differences(path, height, drag, member_level, seeds, levels, ref: int,
-                     bin: float = 5e-3) -> list[Path]:
-    """F(H) of the stiffness study: above, the reference level's beds (thin) and their
-    mean; below, each level's paired difference from the reference, bed by bed (thin,
-    the same seed at both levels) and their mean, in bins of `bin` [m] of H. height (H,)
-    [m]; drag (members, H) [N/m]; member_level, seeds (members,); levels (P,) [N/m]."""
+def drag_differences(path, result, ref: int, centres, differences,
+                     bin: float) -> list[Path]:
+    """F(H) of the ensemble's point `ref`: above, its beds (thin) and their mean; below,
+    each other point's paired difference from it, bed by bed (thin: the same seed at
+    both points) and their mean. centres (B,) [m] and differences {point: (pairs, B)
+    [N/m]}: `study.ensemble.paired_drag_differences`, in bins of `bin` [m] of H.
+    Returns the PNG and SVG paths."""
+    ds = result.dataset
     fig = figure(figsize=(8, 6.5))
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=(1.2, 1))
-    h = np.asarray(height, dtype=float)
-    edges = np.arange(h.min() - 0.5 * (h[1] - h[0]), h.max() + bin, bin)
-    idx = np.digitize(h, edges) - 1
-    centres = 0.5 * (edges[:-1] + edges[1:]) * MM
-
-    def binned(f):
-        return np.array([_nanmean(f[idx == b]) if np.any(idx == b) else np.nan
-                         for b in range(len(centres))])
-
-    ref_members = np.flatnonzero(member_level == ref)
-    for m in ref_members:
+    h, drag = np.asarray(ds.H.values, dtype=float), ds.drag_force.values
+    reference_members = np.flatnonzero(ds.member_point.values == ref)
+    for m in reference_members:
         top.plot(h * MM, drag[m], color="k", lw=0.5, alpha=0.5)
-    top.plot(h * MM, _nanmean(drag[ref_members], axis=0), color="k", lw=1.6,
-             label=f"k_n = {levels[ref]:.3g} N/m: mean of {len(ref_members)} beds "
+    top.plot(h * MM, _nanmean(drag[reference_members], axis=0), color="k", lw=1.6,
+             label=f"{_label(result, ref)}: mean of {len(reference_members)} beds "
                    "(thin: each bed)")
     top.set(ylabel="drag force F [N/m]")
     top.set_ylim(bottom=0.0)
     top.legend(fontsize=8)
-    ref_of = {int(seeds[m]): m for m in ref_members}
-    for p, kn in enumerate(levels):
-        if p == ref:
-            continue
+    x = np.asarray(centres, dtype=float) * MM
+    for p, diffs in differences.items():
         colour = COLOURS[p % len(COLOURS)]
-        pairs = [(m, ref_of[int(seeds[m])]) for m in np.flatnonzero(member_level == p)
-                 if int(seeds[m]) in ref_of]
-        if not pairs:
-            continue
-        diffs = np.array([binned(drag[m] - drag[r]) for m, r in pairs])
         for d in diffs:
-            bottom.plot(centres, d, color=colour, lw=0.5, alpha=0.5)
-        bottom.plot(centres, _nanmean(diffs, axis=0), color=colour, lw=1.6,
-                    label=f"k_n = {kn:.3g} N/m: mean of {len(pairs)} paired beds")
+            bottom.plot(x, d, color=colour, lw=0.5, alpha=0.5)
+        bottom.plot(x, _nanmean(diffs, axis=0), color=colour, lw=1.6,
+                    label=f"{_label(result, p)}: mean of {len(diffs)} paired beds")
     bottom.axhline(0.0, color="0.4", lw=0.6)
     bottom.set(xlabel="intruder height H [mm]",
-               ylabel=f"F(level) - F(reference) [N/m]\n(same bed, {bin * MM:g} mm bins)")
+               ylabel=f"F - F(reference) [N/m]\n(same bed, {bin * MM:g} mm bins)")
     bottom.legend(fontsize=7)
     return save(fig, path)

@@ -41,7 +41,7 @@ import numpy as np
 from ..analysis.result import clean
 from ..analysis.zones import zone_labels
 from ..errors import IntrudemError, is_positive
-from ..plots.ensemble import drag_differences, paired_differences
+from ..plots.ensemble import paired_differences
 from ..report.verdicts import (CONVERGED, NO_DIFFERENCE, convergence_flags, shipped,
                                status_of, study_system)
 from ..io.files import replacing
@@ -338,20 +338,17 @@ class ConvergenceResult:
                     "beds": [lv["n"] for lv in r["levels"]]} for r in self.rows()}}
 
     def figures(self, out: Path) -> list[Path]:
-        """The study's own figures: the paired differences with their half-widths
-        (differences.png) and F(H) of the reference with each level's paired difference
-        (drag_differences.png). Returns the PNG paths."""
+        """The study's own figure: the paired differences with their half-widths
+        (differences.png; F(H) of the reference with each level's paired difference,
+        drag_differences.png, is the ensemble's, taken from the reference). Returns the
+        PNG paths."""
         ds = self.ensemble.dataset
         if not self.has_reference:
             return []
-        paths = paired_differences(
+        return paired_differences(
             out / "differences", self.levels, [str(q) for q in ds.quantity.values],
             [str(u) for u in ds.unit.values], ds["mean"].values[self.reference],
             self.diff, self.half, self.verdict, self.tolerance)[:1]
-        paths += drag_differences(out / "drag_differences", ds.H.values,
-                                  ds.drag_force.values, ds.member_point.values,
-                                  ds.seed.values, self.levels, self.reference)[:1]
-        return paths
 
     def to_dict(self) -> dict:
         return {**self.verdicts(), "rows": self.rows(), "pooled": self.pooled,
@@ -361,7 +358,7 @@ class ConvergenceResult:
         """OUT/: the ensemble's files and figures (ensemble.nc, .json, .html, PNG) and
         convergence.json (the table and the verdicts) and convergence.md (the table)."""
         out = Path(out)
-        paths = self.ensemble.write(out)
+        paths = self.ensemble.write(out, self.reference if self.has_reference else None)
         paths += self.figures(out)
         with replacing(out / "convergence.json") as tmp:
             tmp.write_text(json.dumps(self.to_dict(), indent=1))

@@ -57,6 +57,30 @@ INTERVALS = {"bootstrap": "bootstrap (BCa; percentile where BCa is undefined) of
              "t": "Student t interval of the mean over beds, mean +- t(n - 1) sem"}
 
 
+PAIR_BIN = 5e-3  # [m] of H: the bins of the paired drag differences
+
+
+def paired_drag_differences(height, drag, member_point, seeds, ref: int,
+                            bin: float = PAIR_BIN) -> tuple[np.ndarray, dict]:
+    """Each point's drag force minus the reference point's on the same seed, bed by bed,
+    as means over bins of `bin` [m] of H: (bin centres (B,) [m], {point: (pairs, B)
+    [N/m]}), points sharing no seed with `ref` left out. height (H,) [m]; drag
+    (members, H) [N/m]; member_point, seeds (members,). The beds' own spread cancels in
+    each difference, which three beds a point cannot show as a band."""
+    h = np.asarray(height, dtype=float)
+    edges = np.arange(h.min() - 0.5 * (h[1] - h[0]), h.max() + bin, bin)
+    point, seed = np.asarray(member_point), np.asarray(seeds)
+    ref_of = {int(seed[m]): m for m in np.flatnonzero(point == ref)}
+    out = {}
+    for p in sorted(set(point.tolist()) - {ref}):
+        pairs = [(m, ref_of[int(seed[m])]) for m in np.flatnonzero(point == p)
+                 if int(seed[m]) in ref_of]
+        if pairs:
+            out[p] = np.array([binned(h, drag[m] - drag[r], edges)["value"]
+                               for m, r in pairs])
+    return 0.5 * (edges[1:] + edges[:-1]), out
+
+
 def bed_statistics(x, confidence: float = 0.95, resamples: int = 9999,
                    seed: int = 0, interval: str = "bootstrap") -> dict[str, float]:
     """Over the finite values x (one per bed): mean, std (n - 1), sem = std / sqrt(n),
@@ -279,6 +303,25 @@ class EnsembleResult:
     def flags(self, point: int) -> dict:
         return self.convergence[point] if self.convergence else {}
 
+    def paired(self, ref: int | None = None):
+        """The arguments of plots.ensemble.drag_differences after its path and result:
+        (ref, bin centres [m], {point: paired differences (pairs, B) [N/m]}, bin [m]),
+        each point's F(H) paired bed by bed with point `ref` (default: for one swept
+        numeric key, its smallest value: the dry bed of a Bond-number sweep, the
+        slowest pull-off); None where there is no such point or no point shares a seed
+        with it."""
+        ds = self.dataset
+        if ref is None:
+            if len(self.keys) != 1 or ds.sizes["point"] < 2:
+                return None
+            values = ds[self.keys[0]].values
+            if not np.issubdtype(values.dtype, np.number):
+                return None
+            ref = int(np.argmin(values))
+        centres, diffs = paired_drag_differences(ds.H.values, ds.drag_force.values,
+                                                 ds.member_point.values, ds.seed.values, ref)
+        return (ref, centres, diffs, PAIR_BIN) if diffs else None
+
     def table(self, point: int = 0) -> list[dict[str, Any]]:
         """The headline numbers of one point: quantity, unit, the STATS and the stiffness
         study's verdict."""
@@ -308,15 +351,16 @@ class EnsembleResult:
                                                 for j, q in enumerate(ds.quantity.values)}}
                             for i, m in enumerate(ds.member.values)}}
 
-    def write(self, out: Path) -> list[Path]:
+    def write(self, out: Path, reference: int | None = None) -> list[Path]:
         """OUT/ensemble.nc, ensemble.json, the figures and ensemble.html; returns the
-        paths."""
+        paths. reference: the point the paired drag differences are taken from
+        (`paired`'s default where None)."""
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         write_netcdf(self.dataset, out / "ensemble.nc")
         with replacing(out / "ensemble.json") as tmp:
             tmp.write_text(json.dumps(self.to_dict(), indent=1))
-        figures = draw(self, out)
+        figures = draw(self, out, self.paired(reference))
         page = render("ensemble.html.j2", **self.page(out, figures))
         with replacing(out / "ensemble.html") as tmp:
             tmp.write_text(page)
