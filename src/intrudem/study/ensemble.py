@@ -66,7 +66,7 @@ def paired_drag_differences(height, drag, member_point, seeds, ref: int,
     as means over bins of `bin` [m] of H: (bin centres (B,) [m], {point: (pairs, B)
     [N/m]}), points sharing no seed with `ref` left out. height (H,) [m]; drag
     (members, H) [N/m]; member_point, seeds (members,). The beds' own spread cancels in
-    each difference, which three beds a point cannot show as a band."""
+    each difference: three beds a point show a change that bands over them would hide."""
     h = np.asarray(height, dtype=float)
     edges = np.arange(h.min() - 0.5 * (h[1] - h[0]), h.max() + bin, bin)
     point, seed = np.asarray(member_point), np.asarray(seeds)
