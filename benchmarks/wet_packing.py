@@ -4,8 +4,12 @@ prepared with `capillary.wetting = "filling"` and dry, seed by seed, and each be
 solid fraction in a band away from the floor and the surface. Writes a JSON (--out)
 and prints the table.
 
+    .venv/bin/python benchmarks/wet_packing.py --preset quick --out quick.json  # 15 s
     .venv/bin/python benchmarks/wet_packing.py --seeds 1 2
-    .venv/bin/python benchmarks/wet_packing.py --preset quick --out quick.json
+
+`quick`'s rained bed takes seconds. `cohesive`'s hopper filling wet costs far more than
+dry: on a core shared with two other runs, seed 1's wet filling had not finished after
+38 min of CPU time.
 """
 from __future__ import annotations
 
