@@ -5,7 +5,7 @@ Each member's top layers (`analysis.fluctuations.TopLayers`: the amplitude's zer
 windows of 2, 3 and 5 mm, the last event over least relative drops of 0.05-0.5, the
 chains' crossing over shares of 1/4, 1/2 and 3/4) are read from its report's summary, or
 computed from its archived drag force where the summary predates them
-(`report.numbers.fluctuation_groups`). The table goes between the markers of
+(`report.numbers.with_fluctuation_groups`). The table goes between the markers of
 docs/validation.md (--docs) and is printed.
 
     .venv/bin/python benchmarks/top_layers.py docs/convergence/archive/convergence \\
@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _common import replace_block  # noqa: E402
 
-from intrudem.report.numbers import fluctuation_groups  # noqa: E402
+from intrudem.report.numbers import with_fluctuation_groups  # noqa: E402
 from intrudem.study.members import read_members  # noqa: E402
 
 MARKERS = "<!-- top-layer-sensitivity -->", "<!-- /top-layer-sensitivity -->"
@@ -39,10 +39,8 @@ STILL = 1e-3  # [m]: a depth that moves less than this over its parameter "does 
 
 def top_layers(member) -> dict:
     """The member's TopLayerResult as a dict ({} where it has none)."""
-    if "top_layers" in member.summary:
-        return member.summary["top_layers"] or {}
-    return fluctuation_groups(member.summary, member.height, member.drag_force).get(
-        "top_layers", {})
+    groups = with_fluctuation_groups(member.summary, member.height, member.drag_force)
+    return groups.get("top_layers") or {}
 
 
 def table(members) -> str:

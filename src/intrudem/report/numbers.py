@@ -155,6 +155,15 @@ def fluctuation_groups(summary: dict, height, force) -> dict:
     return {} if fl is None else {"fluctuations": fl.to_dict(), "top_layers": tl.to_dict()}
 
 
+def with_fluctuation_groups(summary: dict, height=None, force=None) -> dict:
+    """`summary`, with the groups "fluctuations" and "top_layers" computed from the
+    member's drag force (height, force (K,) [m], [N/m]; `fluctuation_groups`) where it
+    lacks them and the force is given."""
+    if "fluctuations" in summary or height is None or force is None:
+        return summary
+    return {**summary, **fluctuation_groups(summary, height, force)}
+
+
 def study_numbers(summary: dict, height=None, force=None) -> list[dict]:
     """The headline rows of a summary.json (dicts: quantity, value, error, unit, note),
     with the derived rows that an older summary lacks; with the member's drag force
@@ -163,9 +172,7 @@ def study_numbers(summary: dict, height=None, force=None) -> list[dict]:
     have = {r["quantity"] for r in rows}
     thresholds = ((summary.get("parameters") or {}).get("zones") or {}).get(
         "thresholds [v*]", THRESHOLDS)
-    groups = summary
-    if "fluctuations" not in summary and height is not None and force is not None:
-        groups = {**summary, **fluctuation_groups(summary, height, force)}
+    groups = with_fluctuation_groups(summary, height, force)
     rows += [dict(zip(("quantity", "value", "error", "unit", "note"), r))
              for r in derived_rows(groups, thresholds) if r[0] not in have]
     return rows
@@ -217,4 +224,4 @@ def _spread(group: dict, key: str) -> float:
 
 
 __all__ = ["derived_rows", "fluctuation_groups", "fluctuation_rows", "percolation_height",
-           "study_numbers"]
+           "study_numbers", "with_fluctuation_groups"]
