@@ -631,8 +631,8 @@ def archive_cmd(folder: Path = typer.Argument(..., help="a sweep's folder"),
 @_command(app, "ensemble", out="folder")
 def ensemble_cmd(folders: list[Path] = typer.Argument(
                      ..., help="a sweep's folder, an archive or any folder of run folders "
-                     "with reports; several are pooled (the same swept keys, the same "
-                     "configurations apart from the seed)"),
+                     "with reports; several are pooled (the first one's swept keys; the same "
+                     "configurations apart from the seed and those keys)"),
                  out: Optional[Path] = typer.Option(None, help="folder to write; default "
                                                     "FOLDER/ensemble (of one folder)"),
                  confidence: float = typer.Option(0.95, help="of the interval"),

@@ -256,3 +256,18 @@ def test_the_bond_number_sets_the_bridge_and_the_surface_tension_gives_it():
     assert "capillary" in filled.bed_sections()
     assert filled.is_bed_key("capillary.bond_number")
     assert not cfg.is_bed_key("capillary.bond_number")
+
+
+
+def test_a_key_left_unset_reads_as_the_number_it_stands_for():
+    """Config.value: a key as set, or the number the model derives for it (k_n = E
+    d_mean for `paper`; a dry bed's Bond number 0, as the Bond-number sweep sets it)."""
+    paper, fast = config.preset("paper"), config.preset("fast")
+    assert "contact.kn" not in paper.flat()
+    assert paper.value("contact.kn") == paper.material.young * paper.particles.d_mean
+    assert fast.value("contact.kn") == config.FAST_KN
+    assert "capillary.bond_number" not in fast.flat()
+    assert fast.value("capillary.bond_number") == 0.0
+    assert config.preset("cohesive").value("capillary.bond_number") == 1.0
+    with pytest.raises(IntrudemError, match="no key 'contact.knn'"):
+        fast.value("contact.knn")

@@ -147,10 +147,10 @@ def test_folders_pooled_give_the_ensemble_of_one(tmp_path):
     # b without its seed 3: it waits, named with its folder
     shutil.rmtree(b / SOFT[2])
     assert ens.compute([a, b]).waiting == [f"b/{SOFT[2]}"]
-    plain = tmp_path / "plain"  # a folder of run folders: no swept keys
+    plain = tmp_path / "plain"  # a folder of run folders, no swept keys: seed 3 by its kn
     shutil.copytree(ARCHIVE / SOFT[2], plain / SOFT[2])
-    with pytest.raises(IntrudemError, match="sweeps contact.kn and .* nothing: pooled"):
-        ens.compute([a, plain])
+    np.testing.assert_array_equal(ens.compute([a, plain]).dataset["value"].values,
+                                  one.dataset["value"].values)
     other = _archive(tmp_path / "other", SOFT[2:], SOFT[2:])
     cfg = other / SOFT[2] / "config.toml"
     cfg.write_text(cfg.read_text().replace("velocity = 0.0012", "velocity = 0.0024"))
@@ -170,6 +170,41 @@ def test_folders_pooled_give_the_ensemble_of_one(tmp_path):
     r = intrudem("ensemble", a, "--out", tmp_path / "none", "--only", "*_seed-9")
     assert r.returncode == 2 and "--only '*_seed-9' matches no member" in r.stderr
     assert not (tmp_path / "none").exists()
+
+
+def test_runs_of_another_study_join_at_the_values_their_configuration_gives(tmp_path):
+    """A sweep over the Bond number pooled with the dry beds of the stiffness study
+    (another swept key, contact.kn): those join at Bo = 0, the Bond number their
+    configuration gives, when --only keeps the level whose configuration is the sweep's
+    apart from Bo; without it, the other levels are refused in one line naming contact.kn.
+    The wet members here are copies of the dry ones, so every difference is zero."""
+    manifest = json.loads((ARCHIVE / "sweep.json").read_text())
+    wet = tmp_path / "wet"
+    entries = []
+    for e in manifest["members"]:
+        if e["name"] not in SOFT:
+            continue
+        name = f"capillary.bond_number=1_seed-{e['seed']}"
+        config = e["config"] + "\n[capillary]\nbond_number = 1.0\n"
+        entries.append({**e, "name": name, "values": {"capillary.bond_number": 1.0},
+                        "config": config})
+        shutil.copytree(ARCHIVE / e["name"], wet / name)
+        (wet / name / "config.toml").write_text(config)
+    (wet / "sweep.json").write_text(json.dumps(
+        {**manifest, "keys": ["capillary.bond_number"], "members": entries}))
+    ens = Ensemble(interval="t")
+    with pytest.raises(IntrudemError, match=r"differs from wet/.* in contact.kn"):
+        ens.compute([wet, ARCHIVE])
+    r = ens.compute([wet, ARCHIVE], only=["capillary.*", "contact.kn=3e+06_*"])
+    assert r.keys == ["capillary.bond_number"] and r.waiting == []
+    assert r.dataset["capillary.bond_number"].values.tolist() == [1.0, 0.0]
+    assert r.finished == [e["name"] for e in entries] + SOFT
+    drag = r.dataset["mean"].sel(quantity="mean drag force <F>").values
+    assert drag[0] == drag[1] and np.isfinite(drag[0])
+    assert r.dataset["n"].sel(quantity="mean drag force <F>").values.tolist() == [3, 3]
+    ref, _, diffs, _ = r.paired()  # against the smallest Bond number, the dry beds
+    assert ref == 1 and set(diffs) == {0} and diffs[0].shape[0] == 3
+    np.testing.assert_array_equal(diffs[0][np.isfinite(diffs[0])], 0.0)
 
 
 def test_paired_drag_differences_are_bed_by_bed_against_the_reference():

@@ -445,6 +445,22 @@ class Config(_Section):
         """The full configuration as {'section.key': value} (None values left out)."""
         return flatten(_drop_none(self.model_dump(mode="json")))
 
+    def value(self, key: str) -> Any:
+        """The value of a dotted key ('contact.kn') as a sweep would set it; a key left
+        unset reads as the number it stands for (k_n: the law's, E d_mean; the Bond
+        number: the bed's own, 0 when dry)."""
+        flat = self.flat()
+        if key in flat:
+            return flat[key]
+        if key in DERIVED:
+            return DERIVED[key](self)
+        raise IntrudemError(f"the configuration has no key {key!r}")
+
+
+# the keys whose unset value stands for a number the model derives (Config.value)
+DERIVED = {"contact.kn": lambda cfg: cfg.law.kn,
+           "capillary.bond_number": lambda cfg: cfg.bond_number}
+
 
 def flatten(table: dict, prefix: str = "") -> dict[str, Any]:
     """{'a': {'b': 1}} -> {'a.b': 1}; IntrudemError for a key given twice ('a.b' and

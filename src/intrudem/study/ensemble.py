@@ -152,8 +152,8 @@ class Ensemble:
         if len(folders) == 1:
             members, waiting, keys = read_members(folders[0])
         else:
-            members, waiting, keys = pooled_members(folders)
-        if only:
+            members, waiting, keys = pooled_members(folders, only)
+        if only:  # refuses a pattern that matches no member
             members, waiting = _select(members, waiting, only)
         if not members:
             raise IntrudemError(f"{', '.join(map(str, folders))}: no finished member yet "
@@ -266,24 +266,23 @@ def _select(members, waiting, patterns):
             [w for w, k in zip(waiting, keep[len(members):]) if k])
 
 
-def pooled_members(folders: list[Path]) -> tuple[list[MemberData], list[str], list[str]]:
-    """(finished members, names waiting, swept keys) of several folders as one ensemble:
-    sweeps or archives of the same keys run in pieces, or on other machines, with other
-    seeds (`pool`). Their configurations must agree apart from the seed, the threads and
-    the swept keys; a seed that two folders both ran at one point counts once. Members
-    are ordered by point (as first listed), then seed."""
-    swept = [(f, from_manifest(f).keys if (Path(f) / MANIFEST).exists() else [])
-             for f in map(Path, folders)]
-    keys = swept[0][1]
-    for f, k in swept[1:]:
-        if k != keys:
-            raise IntrudemError(f"{swept[0][0]} sweeps {', '.join(keys) or 'nothing'} and "
-                                f"{f} {', '.join(k) or 'nothing'}: pooled folders must "
-                                "sweep the same keys")
-
+def pooled_members(folders: list[Path], only: list[str] | None = None
+                   ) -> tuple[list[MemberData], list[str], list[str]]:
+    """(finished members, names waiting, swept keys) of several folders as one ensemble
+    (`pool`): sweeps or archives of the same keys run in pieces, or on other machines,
+    with other seeds; or runs of the same configuration from another study, such as the
+    dry beds of a stiffness study beside a sweep over the Bond number. The first folder's
+    swept keys are the ensemble's; a member of a folder that does not sweep them stands
+    at the values its configuration gives (`Config.value`). Configurations must agree
+    apart from the seed, the threads and those keys (only: the names kept before that
+    check); a seed that two folders both ran at one point counts once. Members are
+    ordered by point (as first listed), then seed."""
+    first = Path(folders[0])
+    keys = from_manifest(first).keys if (first / MANIFEST).exists() else []
     members, waiting, _, points = pool(
-        folders, lambda cfg, values: {k: values.get(k) for k in keys},
-        lambda cfg: signature(cfg, keys), ", ".join(["seed", "threads", *keys]))
+        folders, lambda cfg, values: {k: values[k] if k in values else cfg.value(k)
+                                      for k in keys},
+        lambda cfg: signature(cfg, keys), ", ".join(["seed", "threads", *keys]), only)
     order = [tuple(p.get(k) for k in keys) for p in points]
     members.sort(key=lambda m: (order.index(tuple(m.values.get(k) for k in keys)), m.seed))
     return members, waiting, keys

@@ -107,23 +107,31 @@ def signature(cfg, varied=()) -> dict[str, Any]:
     return flat
 
 
-def pool(folders, point, signature_of, varies: str):
+def pool(folders, point, signature_of, varies: str, only: list[str] | None = None):
     """The finished members of several folders (sweeps, archives, folders of run folders)
     as one study. point(config, values) -> {key: value}: the member's point (its values
     in the pooled study); signature_of(config) -> flat keys: what must agree between every
-    pair of pooled members (varies: what the signature leaves out, for the error). A
-    seed already counted at its point counts once (its runs are bit-identical); a name
-    already taken gets its folder's name in front. Returns (members, with values =
-    point; names waiting, those unfinished everywhere, once each; names left out as
-    duplicates; the points, listed by the manifests or finished, in order)."""
+    pair of pooled members (varies: what the signature leaves out, for the error). only:
+    shell-style patterns of the names kept (finished, waiting or listed), before any
+    check; None: all. A seed already counted at its point counts once (its runs are
+    bit-identical); a name already taken gets its folder's name in front. Returns
+    (members, with values = point; names waiting, those unfinished everywhere, once each;
+    names left out as duplicates; the points, listed by the manifests or finished, in
+    order)."""
+    from fnmatch import fnmatchcase
+
+    def kept(name):
+        return not only or any(fnmatchcase(name, p) for p in only)
+
     members, pooled, seen, listed_points, unfinished = [], [], {}, [], []
     reference, names = None, set()
     for folder in map(Path, folders):
         done, wait, _ = read_members(folder)
+        done, wait = [m for m in done if kept(m.name)], [w for w in wait if kept(w)]
         listed = {}
         if (folder / MANIFEST).exists():
             listed = {m.name: (_key(point(m.config, m.values)), m.seed)
-                      for m in from_manifest(folder).members}
+                      for m in from_manifest(folder).members if kept(m.name)}
             for p, _ in listed.values():
                 if p not in listed_points:
                     listed_points.append(p)
