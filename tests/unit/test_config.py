@@ -258,7 +258,6 @@ def test_the_bond_number_sets_the_bridge_and_the_surface_tension_gives_it():
     assert not cfg.is_bed_key("capillary.bond_number")
 
 
-
 def test_a_key_left_unset_reads_as_the_number_it_stands_for():
     """Config.value: a key as set, or the number the model derives for it (k_n = E
     d_mean for `paper`; a dry bed's Bond number 0, as the Bond-number sweep sets it)."""

@@ -88,16 +88,21 @@ class Sweep:
 
 
 # ---------------------------------------------------------------- the sweep file
-def matching(names: list[str], patterns: list[str], where: str = "") -> list[bool]:
-    """For each of `names`, whether it matches one of the shell-style `patterns` (the
-    `--only` of sweep, archive and ensemble); IntrudemError for a pattern that matches
-    none ("--only P matches no member" + where)."""
+def matches(name: str, patterns: list[str]) -> bool:
+    """Whether `name` matches one of the shell-style `patterns` (the `--only` of sweep,
+    archive and ensemble)."""
     from fnmatch import fnmatchcase
 
+    return any(fnmatchcase(name, p) for p in patterns)
+
+
+def matching(names: list[str], patterns: list[str], where: str = "") -> list[bool]:
+    """For each of `names`, whether it `matches` one of `patterns`; IntrudemError for a
+    pattern that matches none ("--only P matches no member" + where)."""
     for p in patterns:
-        if not any(fnmatchcase(n, p) for n in names):
+        if not any(matches(n, [p]) for n in names):
             raise IntrudemError(f"--only {p!r} matches no member{where}")
-    return [any(fnmatchcase(n, p) for p in patterns) for n in names]
+    return [matches(n, patterns) for n in names]
 
 
 def load_sweep(path: str | Path) -> Sweep:

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..config.schema import load
-from ..config.sweep import MANIFEST, from_manifest
+from ..config.sweep import MANIFEST, from_manifest, matches
 from ..errors import IntrudemError
 from ..io.files import is_run_folder
 from ..io.runfile import open_run
@@ -118,10 +118,8 @@ def pool(folders, point, signature_of, varies: str, only: list[str] | None = Non
     (members, with values = point; names waiting, those unfinished everywhere, once each;
     names left out as duplicates; the points, listed by the manifests or finished, in
     order)."""
-    from fnmatch import fnmatchcase
-
     def kept(name):
-        return not only or any(fnmatchcase(name, p) for p in only)
+        return not only or matches(name, only)
 
     members, pooled, seen, listed_points, unfinished = [], [], {}, [], []
     reference, names = None, set()
